@@ -1,0 +1,17 @@
+//! talkface engine: makes the mouth of a face in one photo follow a video model,
+//! after Huang, "A Study on Automatic Creation of Virtual Faces with Dynamic Mouth
+//! Movements from Single Images Using Video Models" (NCTU, 2009).
+//!
+//! Every algorithm is plain Rust over slices; `wasm_api` is the thin
+//! wasm-bindgen layer and is compiled only for `wasm32`.
+
+pub mod error;
+pub mod frame;
+pub mod points;
+
+#[cfg(target_arch = "wasm32")]
+mod wasm_api;
+
+pub use error::CoreError;
+pub use frame::{Plane, RgbaView};
+pub use points::{MouthPoints, Pt, P};
