@@ -9,6 +9,23 @@ pub mod error;
 pub mod frame;
 pub mod points;
 
+// Tracking (thesis ch. 3).
+pub mod closed_mouth;
+pub mod edges;
+pub mod mouth_state;
+pub mod ncc;
+pub mod synth;
+pub mod tracker;
+pub mod windows;
+
+// Virtual face creation (thesis ch. 4).
+pub mod bilinear;
+pub mod compose;
+pub mod mouth_region;
+pub mod quads;
+pub mod scaling;
+pub mod warp;
+
 #[cfg(target_arch = "wasm32")]
 mod wasm_api;
 
