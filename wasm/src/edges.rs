@@ -121,8 +121,8 @@ mod tests {
         let img = RgbaView::new("test", &data, 3, 3).unwrap();
         assert_eq!(sobel_green(&img, 1, 1), 320.0);
         // At the corner (0,0) the border is replicated:
-        //  10 10 20 / 10 10 20 / 40 40 50 → Gy = 130-40 = 90, Gx = 90-60 = 30.
-        assert_eq!(sobel_green(&img, 0, 0), 120.0);
+        //  10 10 20 / 10 10 20 / 40 40 50 → Gy = 170-50 = 120, Gx = 110-70 = 40.
+        assert_eq!(sobel_green(&img, 0, 0), 160.0);
     }
 
     #[test]
