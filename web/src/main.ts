@@ -1,9 +1,1005 @@
-import init, { pointModel } from './wasm-pkg/talkface.js';
+/**
+ * talkface page: the thesis's workflow (§5.1) in the browser. Photo and video
+ * model in, 26 points on each (box → template, drag, symmetry), tracking in a
+ * worker, a timeline with MW0/MH0/state (Fig. 3.5), playback side by side, and
+ * a WebM download. The engine runs only in workers (see bridge.ts, engine.ts).
+ * The selector contract is listed in web/README.md.
+ */
+import './style.css';
+import { CancelledError, WorkerBridge, type Progress } from './bridge';
+import { PointsEditor, type PointModelInfo } from './editor';
+import { faceFileText, orderPoints, parseFaceFile } from './facefile';
+import { Timeline } from './timeline';
+import { openRecorder } from './recorder';
+import type { TrackOutput } from './job.worker';
+import type { VideoInfo } from './video-io';
 
-const status = document.getElementById('status')!;
-init().then(() => {
-  const model = JSON.parse(pointModel()) as { names: string[] };
-  status.textContent = `engine ready: ${model.names.length}-point mouth model`;
-}).catch((e: unknown) => {
-  status.textContent = `engine failed to load: ${String(e)}`;
+/** Photos larger than this on a side are scaled down (the export has the photo's size; bigger encodes very slowly). */
+export const MAX_PHOTO_SIDE = 2048;
+const PHOTO_TYPES = ['image/jpeg', 'image/png', 'image/webp'];
+
+const $ = <T extends HTMLElement = HTMLElement>(id: string): T => {
+  const el = document.getElementById(id);
+  if (!el) throw new Error(`missing #${id}`);
+  return el as T;
+};
+
+// ---------------------------------------------------------------- workers
+
+const newPointsWorker = () => new Worker(new URL('./points.worker.ts', import.meta.url), { type: 'module', name: 'points' });
+const newMediaWorker = () => new Worker(new URL('./media.worker.ts', import.meta.url), { type: 'module', name: 'media' });
+const newJobWorker = () => new Worker(new URL('./job.worker.ts', import.meta.url), { type: 'module', name: 'job' });
+
+const pointsBridge = new WorkerBridge(newPointsWorker);
+let media: WorkerBridge | null = null;
+let job: WorkerBridge | null = null;
+
+// ---------------------------------------------------------------- state
+
+interface Photo {
+  bitmap: ImageBitmap;
+  rgba: Uint8Array;
+  width: number;
+  height: number;
+  name: string;
+  original: { width: number; height: number };
+}
+
+interface Video {
+  file: Blob;
+  name: string;
+  info: VideoInfo;
+}
+
+const S = {
+  model: null as PointModelInfo | null,
+  engineStub: false,
+  photo: null as Photo | null,
+  video: null as Video | null,
+  refIndex: 0,
+  refPoints: null as Float32Array | null,
+  tracks: null as TrackOutput | null,
+  current: 0,
+  busy: null as null | 'track' | 'export',
+  example: false,
+  audio: null as AudioBuffer | null,
+  audioStart: 0,
+};
+
+// ---------------------------------------------------------------- messages & progress
+
+const messageEl = $('message');
+function say(level: 'error' | 'warning' | 'info', text: string): void {
+  messageEl.dataset.level = level;
+  messageEl.textContent = text;
+}
+function clearMessage(): void {
+  messageEl.textContent = '';
+  messageEl.dataset.level = 'info';
+}
+
+const progressEl = $<HTMLProgressElement>('progress');
+const progressLabel = $('progress-label');
+const cancelButton = $<HTMLButtonElement>('cancel-button');
+function showProgress(task: string, p: Progress | null, label = ''): void {
+  progressEl.hidden = false;
+  progressEl.dataset.task = task;
+  cancelButton.hidden = false;
+  if (p) {
+    progressEl.max = Math.max(1, p.total);
+    progressEl.value = Math.min(p.done, p.total);
+    progressLabel.textContent = `${label} ${p.done} / ${p.total}`;
+  } else {
+    progressEl.max = 1;
+    progressEl.value = 0;
+    progressLabel.textContent = label;
+  }
+}
+function hideProgress(): void {
+  progressEl.hidden = true;
+  delete progressEl.dataset.task;
+  progressEl.value = 0;
+  cancelButton.hidden = true;
+  progressLabel.textContent = '';
+}
+
+// ---------------------------------------------------------------- editors
+
+const photoCanvas = $<HTMLCanvasElement>('photo-canvas');
+const frameCanvas = $<HTMLCanvasElement>('frame-canvas');
+const resultCanvas = $<HTMLCanvasElement>('result-canvas');
+let photoEditor: PointsEditor;
+let frameEditor: PointsEditor;
+let activeEditor: PointsEditor | null = null;
+
+function makeEditors(model: PointModelInfo): void {
+  photoEditor = new PointsEditor(photoCanvas, model, {
+    fitBox: (x0, y0, x1, y1) => pointsBridge.call<Float32Array>('fit', { x0, y0, x1, y1 }),
+    changed: () => {
+      void checkProblems('photo');
+      pushComposer();
+    },
+    focus: () => (activeEditor = photoEditor),
+  });
+  frameEditor = new PointsEditor(frameCanvas, model, {
+    fitBox: (x0, y0, x1, y1) => pointsBridge.call<Float32Array>('fit', { x0, y0, x1, y1 }),
+    changed: (p) => {
+      if (S.current !== S.refIndex) return;
+      S.refPoints = p ? p.slice() : null;
+      invalidateTracks();
+      void checkProblems('frame');
+      pushComposer();
+    },
+    focus: () => (activeEditor = frameEditor),
+  });
+  const boxButtons: [PointsEditor, string][] = [[photoEditor, 'photo-box-button'], [frameEditor, 'frame-box-button']];
+  for (const [ed, id] of boxButtons) {
+    const b = $<HTMLButtonElement>(id);
+    b.setAttribute('aria-pressed', 'false');
+    ed.onModeChange = (m) => b.setAttribute('aria-pressed', String(m === 'box'));
+    b.addEventListener('click', () => {
+      activeEditor = ed;
+      ed.startBox();
+    });
+  }
+  for (const [ed, pre] of [[photoEditor, 'photo'], [frameEditor, 'frame']] as const) {
+    $(`${pre}-undo`).addEventListener('click', () => ed.undo());
+    $(`${pre}-redo`).addEventListener('click', () => ed.redo());
+    $(`${pre}-zoom-in`).addEventListener('click', () => ed.zoomBy(1.5));
+    $(`${pre}-zoom-out`).addEventListener('click', () => ed.zoomBy(1 / 1.5));
+    $(`${pre}-zoom-fit`).addEventListener('click', () => ed.fit());
+    const snap = $<HTMLInputElement>(`${pre}-snap`);
+    snap.addEventListener('change', () => (ed.snap = snap.checked));
+    $(`${pre}-sym-button`).addEventListener('click', async () => {
+      if (!ed.points) return say('warning', 'Place the points first (draw a box around the lips or load a points file).');
+      if (ed === frameEditor && S.current !== S.refIndex) return;
+      ed.setPoints(await pointsBridge.call<Float32Array>('symmetrize', { xy: ed.points }));
+    });
+  }
+  $('photo-save').addEventListener('click', () => savePoints('photo'));
+  $('frame-save').addEventListener('click', () => savePoints('frame'));
+}
+
+async function checkProblems(which: 'photo' | 'frame'): Promise<void> {
+  const ed = which === 'photo' ? photoEditor : frameEditor;
+  const list = $(`${which}-problems`);
+  list.textContent = '';
+  if (!ed.points || !ed.imageWidth) return;
+  if (which === 'frame' && S.current !== S.refIndex) return;
+  let text = '';
+  try {
+    text = await pointsBridge.call<string>('problems', { xy: ed.points, width: ed.imageWidth, height: ed.imageHeight });
+  } catch (e) {
+    text = errText(e);
+  }
+  list.textContent = '';
+  for (const line of text.split('\n').filter(Boolean)) {
+    const li = document.createElement('li');
+    li.textContent = line;
+    list.append(li);
+  }
+}
+
+function savePoints(which: 'photo' | 'frame'): void {
+  const ed = which === 'photo' ? photoEditor : frameEditor;
+  const pts = which === 'photo' ? ed.points : S.refPoints;
+  if (!pts || !S.model) return say('warning', 'There are no points to save yet.');
+  const base = which === 'photo' ? baseName(S.photo?.name ?? 'photo') : `${baseName(S.video?.name ?? 'video')}-frame${S.refIndex}`;
+  const w = which === 'photo' ? S.photo!.width : S.video!.info.width;
+  const h = which === 'photo' ? S.photo!.height : S.video!.info.height;
+  download(new Blob([faceFileText(pts, S.model.names, w, h)], { type: 'application/json' }), `${base}.face.json`);
+}
+
+async function loadPointsFile(which: 'photo' | 'frame', file: File): Promise<boolean> {
+  if (!S.model) return false;
+  const isPhoto = which === 'photo';
+  if (isPhoto && !S.photo) {
+    say('warning', 'Load a photo before its points file.');
+    return false;
+  }
+  if (!isPhoto && !S.video) {
+    say('warning', 'Load a video model before its points file.');
+    return false;
+  }
+  try {
+    const text = await file.text();
+    const w = isPhoto ? S.photo!.width : S.video!.info.width;
+    const h = isPhoto ? S.photo!.height : S.video!.info.height;
+    const part = parseFaceFile(text, S.model.names, w, h, isPhoto ? S.photo!.original : undefined);
+    const pts = part.complete
+      ? orderPoints(part, S.model.names)
+      : await pointsBridge.call<Float32Array>('fill', { names: part.names, xy: part.xy });
+    if (isPhoto) {
+      photoEditor.setPoints(pts);
+    } else {
+      if (S.current !== S.refIndex) await seek(S.refIndex);
+      frameEditor.setPoints(pts);
+    }
+    const filled = part.complete ? '' : ` (${part.names.length} given, the other ${S.model.names.length - part.names.length} filled from the template)`;
+    say('info', `Loaded ${isPhoto ? 'photo' : 'reference-frame'} points from ${file.name}${filled}.`);
+    return true;
+  } catch (e) {
+    say('error', `${file.name}: ${errText(e)}`);
+    return false;
+  }
+}
+
+// ---------------------------------------------------------------- photo
+
+async function loadPhotoFile(file: Blob, name: string, quiet = false): Promise<boolean> {
+  if (S.busy && S.example) await cancelJob();
+  if (S.busy === 'export') {
+    say('warning', 'Wait for the export to finish (or cancel it) before changing the photo.');
+    return false;
+  }
+  let bmp: ImageBitmap;
+  try {
+    bmp = await createImageBitmap(file);
+  } catch {
+    say('error', `“${name}” is not an image talkface can read. Use a JPEG, PNG or WebP photo.`);
+    return false;
+  }
+  const original = { width: bmp.width, height: bmp.height };
+  let note = '';
+  if (file.type && !PHOTO_TYPES.includes(file.type)) note = ` (${file.type} read as an image)`;
+  if (Math.max(bmp.width, bmp.height) > MAX_PHOTO_SIDE) {
+    const k = MAX_PHOTO_SIDE / Math.max(bmp.width, bmp.height);
+    const w = Math.max(2, Math.round(bmp.width * k));
+    const h = Math.max(2, Math.round(bmp.height * k));
+    const small = await createImageBitmap(bmp, { resizeWidth: w, resizeHeight: h, resizeQuality: 'high' });
+    bmp.close();
+    bmp = small;
+    note = `: it is ${original.width}×${original.height}, so it was scaled down to ${w}×${h} (at most ${MAX_PHOTO_SIDE} px on a side; the video has the photo's size)`;
+  }
+  const c = new OffscreenCanvas(bmp.width, bmp.height);
+  const ctx = c.getContext('2d', { willReadFrequently: true })!;
+  ctx.drawImage(bmp, 0, 0);
+  const d = ctx.getImageData(0, 0, bmp.width, bmp.height).data;
+  S.photo?.bitmap.close();
+  S.photo = { bitmap: bmp, rgba: new Uint8Array(d.buffer), width: bmp.width, height: bmp.height, name, original };
+  photoEditor.clearHistory();
+  photoEditor.setPoints(null, false);
+  photoEditor.setImage(bmp, bmp.width, bmp.height);
+  $('photo-stage').classList.add('has-image');
+  $('photo-name').textContent = name;
+  $('photo-dims').textContent = `${bmp.width}×${bmp.height}`;
+  $('photo-problems').textContent = '';
+  media?.send('setPhoto', { rgba: S.photo.rgba, width: S.photo.width, height: S.photo.height });
+  pushComposer();
+  drawResult(null);
+  if (!quiet) say(note.startsWith(':') ? 'warning' : 'info', `Photo “${name}” loaded${note}. Now draw a box around the lips (or load its points file).`);
+  update();
+  return true;
+}
+
+// ---------------------------------------------------------------- video
+
+async function loadVideoFile(file: Blob, name: string, quiet = false): Promise<boolean> {
+  if (S.busy && S.example) await cancelJob();
+  if (S.busy) {
+    say('warning', 'Wait for the current job to finish (or cancel it) before changing the video model.');
+    return false;
+  }
+  player.pause();
+  const next = new WorkerBridge(newMediaWorker);
+  let info: VideoInfo;
+  try {
+    showProgress('probe', null, 'reading video…');
+    const r = await next.call<{ info: VideoInfo; engine: { stub: boolean } }>('open', { file });
+    info = r.info;
+  } catch (e) {
+    next.terminate();
+    hideProgress();
+    say('error', `“${name}”: ${errText(e)}`);
+    return false;
+  }
+  hideProgress();
+  media?.terminate();
+  media = next;
+  media.on('frame', (d) => player.onFrame(d as PlayFrame));
+  media.on('ended', () => undefined);
+  S.video = { file, name, info };
+  S.refIndex = 0;
+  S.refPoints = null;
+  S.current = 0;
+  S.audio = null;
+  invalidateTracks();
+  frameEditor.clearHistory();
+  frameEditor.setPoints(null, false);
+  if (S.photo) media.send('setPhoto', { rgba: S.photo.rgba.slice(), width: S.photo.width, height: S.photo.height });
+  $('video-name').textContent = name;
+  $('frame-dims').textContent = `${info.width}×${info.height} · ${info.frameCount} frames · ${fmt(info.fps)} fps${info.hasAudio ? '' : ' · no audio'}`;
+  const slider = $<HTMLInputElement>('frame-slider');
+  slider.max = String(info.frameCount - 1);
+  slider.value = '0';
+  timeline.frameCount = info.frameCount;
+  timeline.reference = 0;
+  timeline.current = 0;
+  $('frame-stage').classList.add('has-image');
+  await seek(0, true);
+  void loadAudio(media);
+  if (!quiet) {
+    if (!info.hasAudio) say('warning', `Video model “${name}” has no audio: the talking photo will be silent. Now place the points on its first frame.`);
+    else if (!info.audioDecodable) say('warning', `The audio of “${name}” (${info.audioCodec}) cannot be decoded in this browser: playback and export will be silent.`);
+    else say('info', `Video model “${name}” loaded: ${info.frameCount} frames at ${fmt(info.fps)} fps. Now place the points on the reference frame.`);
+  }
+  (window as unknown as { talkfaceDebug: object }).talkfaceDebug = { frameCount: info.frameCount, fps: info.fps, hasAudio: info.hasAudio };
+  update();
+  return true;
+}
+
+async function loadAudio(bridge: WorkerBridge): Promise<void> {
+  if (!S.video?.info.hasAudio || !S.video.info.audioDecodable) return;
+  try {
+    const a = await bridge.call<{ sampleRate: number; channels: Float32Array[]; start: number } | null>('audio');
+    if (!a || bridge !== media || !a.channels.length || !a.channels[0].length) return;
+    const buf = new AudioBuffer({ length: a.channels[0].length, numberOfChannels: a.channels.length, sampleRate: a.sampleRate });
+    a.channels.forEach((ch, i) => buf.copyToChannel(ch as Float32Array<ArrayBuffer>, i));
+    S.audio = buf;
+    S.audioStart = a.start;
+  } catch (e) {
+    if (!(e instanceof CancelledError)) say('warning', `The audio could not be decoded for playback: ${errText(e)}`);
+  }
+}
+
+// ---------------------------------------------------------------- frames
+
+interface FrameReply {
+  index: number;
+  frame: ImageBitmap;
+  result: ImageBitmap | null;
+}
+let frameInFlight = false;
+let framePending: number | null = null;
+
+/** Shows frame i (coalesces requests while one is being decoded). */
+async function seek(i: number, force = false): Promise<void> {
+  if (!S.video || !media) return;
+  const n = S.video.info.frameCount;
+  i = Math.max(0, Math.min(n - 1, Math.round(i)));
+  if (i === S.current && !force && frameEditor.imageWidth) {
+    // still refresh the result (points may have changed)
+  }
+  S.current = i;
+  updateFrameUi();
+  if (frameInFlight) {
+    framePending = i;
+    return;
+  }
+  frameInFlight = true;
+  try {
+    const bridge = media;
+    const r = await bridge.call<FrameReply>('frame', { index: i });
+    if (bridge === media) showFrame(r);
+  } catch (e) {
+    if (!(e instanceof CancelledError)) say('error', `Frame ${i + 1}: ${errText(e)}`);
+  } finally {
+    frameInFlight = false;
+  }
+  if (framePending !== null) {
+    const p = framePending;
+    framePending = null;
+    await seek(p, true);
+  }
+}
+
+let frameBitmap: ImageBitmap | null = null;
+function showFrame(r: FrameReply): void {
+  if (!S.video) return;
+  frameBitmap?.close();
+  frameBitmap = r.frame;
+  frameEditor.setImage(r.frame, S.video.info.width, S.video.info.height, true);
+  applyFramePoints(r.index);
+  drawResult(r.result);
+}
+
+function applyFramePoints(i: number): void {
+  const isRef = i === S.refIndex;
+  frameEditor.setEditable(isRef && S.busy !== 'track');
+  if (isRef) frameEditor.setPoints(S.refPoints, false);
+  else if (S.tracks) frameEditor.setPoints(S.tracks.points.subarray(i * 52, i * 52 + 52), false);
+  else frameEditor.setPoints(null, false);
+}
+
+let resultBitmap: ImageBitmap | null = null;
+function drawResult(bmp: ImageBitmap | null): void {
+  const stage = $('result-stage');
+  resultBitmap?.close();
+  resultBitmap = bmp;
+  const src: CanvasImageSource | null = bmp ?? S.photo?.bitmap ?? null;
+  const c = resultCanvas.getContext('2d')!;
+  const r = resultCanvas.getBoundingClientRect();
+  const dpr = window.devicePixelRatio || 1;
+  resultCanvas.width = Math.max(1, Math.round(r.width * dpr));
+  resultCanvas.height = Math.max(1, Math.round(r.height * dpr));
+  c.clearRect(0, 0, resultCanvas.width, resultCanvas.height);
+  if (!src || !S.photo) {
+    stage.classList.remove('has-image');
+    return;
+  }
+  stage.classList.add('has-image');
+  stage.style.setProperty('--aspect', `${S.photo.width} / ${S.photo.height}`);
+  const k = Math.min(resultCanvas.width / S.photo.width, resultCanvas.height / S.photo.height);
+  const w = S.photo.width * k;
+  const h = S.photo.height * k;
+  c.drawImage(src, (resultCanvas.width - w) / 2, (resultCanvas.height - h) / 2, w, h);
+}
+
+function updateFrameUi(): void {
+  const n = S.video?.info.frameCount ?? 0;
+  $<HTMLInputElement>('frame-slider').value = String(S.current);
+  $('frame-label').textContent = n ? `${S.current + 1} / ${n}` : '– / –';
+  $('ref-label').textContent = `Reference frame: ${S.refIndex + 1}${S.current === S.refIndex ? ' (shown, editable)' : ''}`;
+  $<HTMLButtonElement>('set-ref-button').disabled = !S.video || S.current === S.refIndex || !!S.busy;
+  timeline.current = S.current;
+  timeline.reference = S.refIndex;
+  timeline.render();
+}
+
+let composerTimer = 0;
+/** Tells the media worker which points the display compositor uses (debounced). */
+function pushComposer(): void {
+  clearTimeout(composerTimer);
+  composerTimer = window.setTimeout(() => {
+    if (!media) return;
+    const ok = S.photo && photoEditor.points && S.refPoints;
+    media.send('setComposer', ok ? {
+      photoPoints: photoEditor.points!.slice(), refPoints: S.refPoints!.slice(), refIndex: S.refIndex,
+      edge: edgeValue(), hEdge: hEdgeValue(),
+    } : null);
+    if (!player.playing) void seek(S.current, true);
+  }, 60);
+}
+
+function invalidateTracks(): void {
+  if (S.tracks) {
+    S.tracks = null;
+    media?.send('setTracks', { points: null });
+  }
+  timeline.series = null;
+  timeline.render();
+  update();
+}
+
+// ---------------------------------------------------------------- tracking
+
+async function track(): Promise<void> {
+  if (!S.video || S.busy) return;
+  if (!S.refPoints) {
+    say('warning', `Place the 26 points on the reference frame first: “Box around lips” on the video model, then adjust; or load its points file.`);
+    return;
+  }
+  player.pause();
+  const t0 = performance.now();
+  S.busy = 'track';
+  job = new WorkerBridge(newJobWorker);
+  update();
+  showProgress('track', { done: 0, total: S.video.info.frameCount }, 'tracking');
+  try {
+    const out = await job.call<TrackOutput>('track', {
+      file: S.video.file, refIndex: S.refIndex, refPoints: S.refPoints, mode: modeValue(), edge: edgeValue(),
+    }, [], (p) => showProgress('track', p, 'tracking'));
+    S.tracks = out;
+    media?.send('setTracks', { points: out.points.slice() });
+    timeline.series = out;
+    const secs = (performance.now() - t0) / 1000;
+    say(out.stub ? 'warning' : 'info', out.stub
+      ? `Tracked ${out.states.length} frames, but this engine build has no tracker yet: the points stay where they were placed.`
+      : `Tracked ${out.states.length} frames in ${fmt(secs)} s. Scrub the timeline to check the points, then play or download.`);
+  } catch (e) {
+    if (e instanceof CancelledError) say('info', 'Tracking cancelled.');
+    else say('error', `Tracking failed: ${errText(e)}`);
+  } finally {
+    job?.terminate();
+    job = null;
+    S.busy = null;
+    hideProgress();
+    update();
+    void seek(S.current, true);
+  }
+}
+
+// ---------------------------------------------------------------- export
+
+async function exportVideo(): Promise<void> {
+  if (!S.video || !S.photo || !S.tracks || S.busy) return;
+  if (!photoEditor.points) return say('warning', 'Place the points on the photo first.');
+  if (!S.refPoints) return say('warning', 'Place the points on the reference frame first.');
+  player.pause();
+  S.busy = 'export';
+  update();
+  const n = S.video.info.frameCount;
+  showProgress('export', { done: 0, total: n }, 'exporting');
+  job = new WorkerBridge(newJobWorker);
+  const name = `${baseName(S.photo.name)}-talking.webm`;
+  try {
+    const photo = { rgba: S.photo.rgba.slice(), width: S.photo.width, height: S.photo.height };
+    const r = await job.call<{ buffer: ArrayBuffer; notes: string[]; codec: string; audio: boolean; fps: number; frames: number; stub: boolean }>('export', {
+      file: S.video.file, photo, photoPoints: photoEditor.points.slice(), refPoints: S.refPoints.slice(),
+      tracks: S.tracks.points.slice(), edge: edgeValue(), hEdge: hEdgeValue(),
+    }, [photo.rgba.buffer], (p) => showProgress('export', p, 'exporting'));
+    download(new Blob([r.buffer], { type: 'video/webm' }), name);
+    const notes = [...r.notes];
+    if (r.stub) notes.push('This engine build has no compositor yet: the video shows the photo unchanged.');
+    const msg = `Downloaded ${name}: ${r.frames} frames, ${r.codec.toUpperCase()}${r.audio ? ' + Opus' : ', no audio'}, encoded at ${fmt(r.fps)} frames/s.`;
+    say(notes.length ? 'warning' : 'info', notes.length ? `${msg} ${notes.join(' ')}` : msg);
+  } catch (e) {
+    if (e instanceof CancelledError) say('info', 'Export cancelled.');
+    else say('error', `Export failed: ${errText(e)}`);
+  } finally {
+    job?.terminate();
+    job = null;
+    S.busy = null;
+    hideProgress();
+    update();
+  }
+}
+
+function tracksJson(): void {
+  if (!S.tracks || !S.video || !S.model) return;
+  const t = S.tracks;
+  const n = t.states.length;
+  const r2 = (v: number) => Math.round(v * 100) / 100;
+  const frames: number[][][] = [];
+  for (let i = 0; i < n; i++) {
+    const f: number[][] = [];
+    for (let k = 0; k < 26; k++) f.push([r2(t.points[i * 52 + 2 * k]), r2(t.points[i * 52 + 2 * k + 1])]);
+    frames.push(f);
+  }
+  const doc = {
+    points: S.model.names,
+    fps: S.video.info.fps,
+    width: S.video.info.width,
+    height: S.video.info.height,
+    referenceFrame: S.refIndex,
+    frames,
+    states: Array.from(t.states, (s) => (s === 1 ? 'closing' : 'opening')),
+    closedShapes: Array.from(t.closed),
+    mw0: Array.from(t.mw0, r2),
+    mh0: Array.from(t.mh0, r2),
+  };
+  download(new Blob([JSON.stringify(doc)], { type: 'application/json' }), `${baseName(S.video.name)}.tracks.json`);
+}
+
+// ---------------------------------------------------------------- playback
+
+interface PlayFrame extends FrameReply {
+  gen: number;
+}
+
+class Player {
+  playing = false;
+  private gen = 0;
+  private from = 0;
+  private t0 = 0; // clock time at which frame `from` is due
+  private ctx: AudioContext | null = null;
+  private src: AudioBufferSourceNode | null = null;
+  private queue: PlayFrame[] = [];
+  private raf = 0;
+  private lastShown = -1;
+
+  private now(): number {
+    return this.ctx && this.src ? this.ctx.currentTime : performance.now() / 1000;
+  }
+
+  toggle(): void {
+    if (this.playing) this.pause();
+    else this.play();
+  }
+
+  play(): void {
+    if (!S.video || !media || this.playing) return;
+    const n = S.video.info.frameCount;
+    let from = S.current;
+    if (from >= n - 1) from = 0;
+    this.start(from);
+  }
+
+  private start(from: number): void {
+    if (!S.video || !media) return;
+    this.stopAudio();
+    this.playing = true;
+    this.from = from;
+    this.queue = [];
+    this.lastShown = -1;
+    this.gen++;
+    const gen = this.gen;
+    const ts = S.video.info.timestamps;
+    media.call('play', { from, gen }).catch(() => undefined);
+    if (S.audio) {
+      this.ctx ??= new AudioContext();
+      void this.ctx.resume();
+      const src = this.ctx.createBufferSource();
+      src.buffer = S.audio;
+      src.connect(this.ctx.destination);
+      const at = this.ctx.currentTime + 0.08;
+      const offset = ts[from] - S.audioStart;
+      if (offset >= 0) src.start(at, offset);
+      else src.start(at - offset);
+      this.src = src;
+      this.t0 = at;
+    } else {
+      this.t0 = performance.now() / 1000 + 0.08;
+    }
+    setPlayLabel(true);
+    const tick = () => {
+      if (!this.playing || gen !== this.gen || !S.video) return;
+      const elapsed = this.now() - this.t0;
+      const due = frameAt(ts, ts[this.from] + Math.max(0, elapsed));
+      media?.send('clock', { index: due });
+      while (this.queue.length > 1 && this.queue[1].index <= due) this.queue.shift()!.frame.close();
+      const f = this.queue[0];
+      if (f && f.index <= due && f.index !== this.lastShown) {
+        this.queue.shift();
+        this.lastShown = f.index;
+        S.current = f.index;
+        showFrame(f);
+        updateFrameUi();
+      }
+      const endT = ts[ts.length - 1] + 1 / S.video.info.fps;
+      if (ts[this.from] + elapsed >= endT) {
+        if ($<HTMLInputElement>('loop-toggle').checked) {
+          this.start(0);
+          return;
+        }
+        this.pause();
+        return;
+      }
+      this.raf = requestAnimationFrame(tick);
+    };
+    this.raf = requestAnimationFrame(tick);
+  }
+
+  onFrame(f: PlayFrame): void {
+    if (!this.playing || f.gen !== this.gen) {
+      f.frame.close();
+      f.result?.close();
+      return;
+    }
+    this.queue.push(f);
+  }
+
+  private stopAudio(): void {
+    try {
+      this.src?.stop();
+    } catch {
+      /* not started */
+    }
+    this.src?.disconnect();
+    this.src = null;
+  }
+
+  pause(): void {
+    if (!this.playing) return;
+    this.playing = false;
+    this.gen++;
+    cancelAnimationFrame(this.raf);
+    media?.send('stop');
+    this.stopAudio();
+    for (const f of this.queue) {
+      f.frame.close();
+      f.result?.close();
+    }
+    this.queue = [];
+    setPlayLabel(false);
+    void seek(S.current, true);
+  }
+}
+
+function frameAt(ts: number[], t: number): number {
+  let lo = 0;
+  let hi = ts.length - 1;
+  while (lo < hi) {
+    const mid = (lo + hi + 1) >> 1;
+    if (ts[mid] <= t + 1e-6) lo = mid;
+    else hi = mid - 1;
+  }
+  return lo;
+}
+
+const player = new Player();
+
+function setPlayLabel(playing: boolean): void {
+  const b = $('play-button');
+  b.innerHTML = playing
+    ? '<svg class="ic" viewBox="0 0 16 16" aria-hidden="true"><path d="M3.5 2.5h3v11h-3zM9.5 2.5h3v11h-3z"/></svg><span>Pause</span>'
+    : '<svg class="ic" viewBox="0 0 16 16" aria-hidden="true"><path d="M4 2.5v11l9-5.5z"/></svg><span>Play</span>';
+  b.setAttribute('aria-pressed', String(playing));
+}
+
+// ---------------------------------------------------------------- timeline
+
+const timeline = new Timeline($<HTMLCanvasElement>('chart'), (f) => {
+  if (player.playing) player.pause();
+  void seek(f);
 });
+
+// ---------------------------------------------------------------- misc helpers
+
+function modeValue(): 'robust' | 'thesis' | 'fixed' {
+  return $<HTMLSelectElement>('mode-select').value as 'robust' | 'thesis' | 'fixed';
+}
+function edgeValue(): number {
+  const v = Number($<HTMLInputElement>('edge-input').value);
+  return Number.isFinite(v) ? Math.max(1, Math.min(255, v)) : 100;
+}
+function hEdgeValue(): number {
+  const v = Number($<HTMLInputElement>('hedge-input').value);
+  return Number.isFinite(v) ? Math.max(0, Math.min(20, v)) : 2;
+}
+function fmt(v: number): string {
+  return Number.isInteger(v) ? String(v) : v.toFixed(v < 10 ? 2 : 1);
+}
+function baseName(name: string): string {
+  return name.replace(/\.[^.]*$/, '').replace(/\.face$/, '').replace(/[^\w.-]+/g, '-') || 'talkface';
+}
+function errText(e: unknown): string {
+  return e instanceof Error ? e.message : String(e);
+}
+function download(blob: Blob, name: string): void {
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(blob);
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(a.href), 60_000);
+}
+
+function update(): void {
+  const has = !!(S.photo && S.video);
+  document.body.dataset.state = S.busy === 'track' ? 'tracking' : S.busy === 'export' ? 'exporting'
+    : has && S.tracks ? 'tracked' : has ? 'ready' : 'empty';
+  document.body.classList.toggle('example', S.example);
+  $('example-banner').hidden = !S.example;
+  const busy = !!S.busy;
+  $<HTMLButtonElement>('track-button').disabled = busy || !S.video;
+  $<HTMLButtonElement>('export-button').disabled = busy || !S.tracks || !S.photo;
+  $<HTMLButtonElement>('tracks-button').disabled = !S.tracks;
+  $<HTMLButtonElement>('play-button').disabled = !S.video || S.busy === 'export';
+  $<HTMLButtonElement>('prev-button').disabled = !S.video;
+  $<HTMLButtonElement>('next-button').disabled = !S.video;
+  $<HTMLButtonElement>('record-button').disabled = busy;
+  for (const id of ['photo-box-button', 'photo-sym-button', 'photo-save', 'photo-undo', 'photo-redo']) $<HTMLButtonElement>(id).disabled = !S.photo;
+  for (const id of ['frame-box-button', 'frame-sym-button', 'frame-save', 'frame-undo', 'frame-redo']) {
+    $<HTMLButtonElement>(id).disabled = !S.video || S.busy === 'track';
+  }
+  if (frameEditor) frameEditor.setEditable(S.current === S.refIndex && S.busy !== 'track');
+  updateFrameUi();
+}
+
+// ---------------------------------------------------------------- input wiring
+
+function routeFile(file: File, hint?: 'photo' | 'video' | 'photo-points' | 'frame-points'): void {
+  const isJson = /\.json$/i.test(file.name) || file.type === 'application/json';
+  if (isJson) {
+    void loadPointsFile(hint === 'frame-points' || hint === 'video' ? 'frame' : hint === 'photo' || hint === 'photo-points' ? 'photo' : S.photo && !photoEditor.points ? 'photo' : 'frame', file);
+    return;
+  }
+  const looksVideo = file.type.startsWith('video/') || /\.(mp4|m4v|webm|mkv|mov)$/i.test(file.name);
+  const looksImage = file.type.startsWith('image/') || /\.(jpe?g|png|webp|gif|bmp|avif)$/i.test(file.name);
+  if (hint === 'photo' || (!hint && looksImage)) void loadPhotoFile(file, file.name).then((ok) => ok && leaveExample());
+  else if (hint === 'video' || (!hint && looksVideo)) void loadVideoFile(file, file.name).then((ok) => ok && leaveExample());
+  else say('error', `“${file.name}” is neither a photo (JPEG, PNG, WebP) nor a video model (MP4, WebM).`);
+}
+
+function leaveExample(): void {
+  if (S.example) {
+    S.example = false;
+    update();
+  }
+}
+
+function wireInputs(): void {
+  const fileInput = (id: string, kind: 'photo' | 'video' | 'photo-points' | 'frame-points') => {
+    const el = $<HTMLInputElement>(id);
+    el.addEventListener('change', () => {
+      const f = el.files?.[0];
+      el.value = '';
+      if (f) routeFile(f, kind);
+    });
+  };
+  fileInput('photo-input', 'photo');
+  fileInput('video-input', 'video');
+  fileInput('photo-points-input', 'photo-points');
+  fileInput('video-points-input', 'frame-points');
+
+  const zones: [HTMLElement, 'photo' | 'video'][] = [
+    [$('photo-drop'), 'photo'], [$('photo-panel'), 'photo'], [$('video-drop'), 'video'], [$('frame-panel'), 'video'],
+  ];
+  for (const [el, kind] of zones) {
+    el.addEventListener('dragover', (e) => {
+      e.preventDefault();
+      el.classList.add('over');
+    });
+    el.addEventListener('dragleave', () => el.classList.remove('over'));
+    el.addEventListener('drop', (e) => {
+      e.preventDefault();
+      e.stopPropagation();
+      el.classList.remove('over');
+      const f = e.dataTransfer?.files[0];
+      if (f) routeFile(f, kind);
+    });
+  }
+  window.addEventListener('dragover', (e) => e.preventDefault());
+  window.addEventListener('drop', (e) => {
+    e.preventDefault();
+    const f = e.dataTransfer?.files[0];
+    if (f) routeFile(f);
+  });
+  window.addEventListener('paste', (e) => {
+    const item = Array.from(e.clipboardData?.items ?? []).find((it) => it.kind === 'file');
+    const f = item?.getAsFile();
+    if (f) {
+      e.preventDefault();
+      const named = f.name && f.name !== 'image.png' ? f.name : `pasted.${(f.type.split('/')[1] || 'png').replace('jpeg', 'jpg')}`;
+      routeFile(new File([f], named, { type: f.type }), f.type.startsWith('image/') ? 'photo' : undefined);
+    }
+  });
+
+  $('track-button').addEventListener('click', () => void track());
+  $('export-button').addEventListener('click', () => void exportVideo());
+  $('tracks-button').addEventListener('click', tracksJson);
+  cancelButton.addEventListener('click', () => job?.terminate());
+  $('play-button').addEventListener('click', () => player.toggle());
+  $('prev-button').addEventListener('click', () => step(-1));
+  $('next-button').addEventListener('click', () => step(1));
+  $<HTMLInputElement>('frame-slider').addEventListener('input', (e) => {
+    if (player.playing) player.pause();
+    void seek(Number((e.target as HTMLInputElement).value));
+  });
+  $('set-ref-button').addEventListener('click', () => {
+    if (!S.video || S.busy) return;
+    const i = S.current;
+    if (S.tracks) S.refPoints = S.tracks.points.slice(i * 52, i * 52 + 52);
+    S.refIndex = i;
+    invalidateTracks();
+    applyFramePoints(i);
+    pushComposer();
+    void checkProblems('frame');
+    say('info', `Frame ${i + 1} is now the reference frame: check its points, then track again (frames after it are tracked forward, before it backward).`);
+  });
+  for (const id of ['edge-input', 'hedge-input']) $(id).addEventListener('change', pushComposer);
+  $('mode-select').addEventListener('change', invalidateTracks);
+  $('edge-input').addEventListener('change', invalidateTracks);
+  $('own-files-button').addEventListener('click', startOwn);
+  $('record-button').addEventListener('click', () => {
+    player.pause();
+    openRecorder((blob, name) => void loadVideoFile(blob, name).then((ok) => ok && leaveExample()), (m) => say('error', m));
+  });
+
+  window.addEventListener('keydown', (e) => {
+    const t = e.target as HTMLElement;
+    if (t && (t.tagName === 'INPUT' && (t as HTMLInputElement).type !== 'range' && (t as HTMLInputElement).type !== 'checkbox' || t.tagName === 'SELECT' || t.tagName === 'TEXTAREA')) return;
+    if ((e.ctrlKey || e.metaKey) && (e.key === 'z' || e.key === 'Z' || e.key === 'y')) {
+      const ed = activeEditor ?? photoEditor;
+      if (!ed) return;
+      e.preventDefault();
+      if (e.key === 'y' || e.shiftKey) ed.redo();
+      else ed.undo();
+      return;
+    }
+    if (e.ctrlKey || e.metaKey || e.altKey) return;
+    if (e.key === ' ') {
+      e.preventDefault();
+      player.toggle();
+    } else if (e.key === 'ArrowLeft') {
+      e.preventDefault();
+      step(-1);
+    } else if (e.key === 'ArrowRight') {
+      e.preventDefault();
+      step(1);
+    } else if (e.key === 'Escape') {
+      photoEditor?.inBoxMode && photoEditor.startBox();
+      frameEditor?.inBoxMode && frameEditor.startBox();
+    }
+  });
+  let resizeTimer = 0;
+  window.addEventListener('resize', () => {
+    clearTimeout(resizeTimer);
+    resizeTimer = window.setTimeout(() => (S.video ? void seek(S.current, true) : drawResult(null)), 120);
+  });
+}
+
+/** Terminates the running job and lets its clean-up run. */
+async function cancelJob(): Promise<void> {
+  job?.terminate();
+  await new Promise((r) => setTimeout(r, 0));
+}
+
+function step(d: number): void {
+  if (!S.video) return;
+  if (player.playing) player.pause();
+  void seek(S.current + d);
+}
+
+function startOwn(): void {
+  if (S.busy) job?.terminate();
+  player.pause();
+  media?.terminate();
+  media = null;
+  S.photo?.bitmap.close();
+  S.photo = null;
+  S.video = null;
+  S.refPoints = null;
+  S.tracks = null;
+  S.refIndex = 0;
+  S.current = 0;
+  S.audio = null;
+  S.example = false;
+  photoEditor.setPoints(null, false);
+  photoEditor.setImage(null, 0, 0);
+  photoEditor.clearHistory();
+  frameEditor.setPoints(null, false);
+  frameEditor.setImage(null, 0, 0);
+  frameEditor.clearHistory();
+  for (const id of ['photo-stage', 'frame-stage', 'result-stage']) $(id).classList.remove('has-image');
+  for (const id of ['photo-name', 'video-name', 'photo-dims', 'frame-dims', 'photo-problems', 'frame-problems']) $(id).textContent = '';
+  timeline.frameCount = 0;
+  timeline.series = null;
+  drawResult(null);
+  delete (window as unknown as { talkfaceDebug?: object }).talkfaceDebug;
+  say('info', 'Drop a photo of a neutral face and a video model of someone talking (or record one with your webcam).');
+  update();
+}
+
+// ---------------------------------------------------------------- example
+
+async function fetchExample(path: string, kind: 'image' | 'video' | 'json'): Promise<Blob | null> {
+  try {
+    const r = await fetch(path);
+    if (!r.ok) return null;
+    const type = r.headers.get('content-type') ?? '';
+    if (type.includes('text/html')) return null; // SPA fallback, not the file
+    const b = await r.blob();
+    if (kind === 'json') {
+      JSON.parse(await b.text());
+    }
+    return b;
+  } catch {
+    return null;
+  }
+}
+
+async function loadExample(): Promise<void> {
+  const [photo, video] = await Promise.all([
+    fetchExample('example/photo.png', 'image'), fetchExample('example/model.webm', 'video'),
+  ]);
+  if (!photo || !video) {
+    say('info', 'Drop a photo of a neutral face and a video model of someone talking (or record one with your webcam).');
+    return;
+  }
+  const [pp, vp] = await Promise.all([
+    fetchExample('example/photo.face.json', 'json'), fetchExample('example/model.face.json', 'json'),
+  ]);
+  if (!(await loadPhotoFile(photo, 'example.png', true))) return;
+  if (!(await loadVideoFile(video, 'example-model.webm', true))) return;
+  S.example = true;
+  if (pp) await loadPointsFile('photo', new File([pp], 'photo.face.json'));
+  if (vp) await loadPointsFile('frame', new File([vp], 'model.face.json'));
+  update();
+  say('info', 'This is the built-in example: a photo and a synthetic talking video model. Press Track mouth, then Play — or start with your own files.');
+  if (pp && vp && !S.busy) void track();
+}
+
+// ---------------------------------------------------------------- start
+
+async function main(): Promise<void> {
+  update();
+  say('info', 'Loading the engine…');
+  try {
+    const r = await pointsBridge.call<{ model: PointModelInfo; engine: { stub: boolean } }>('model');
+    S.model = r.model;
+    S.engineStub = r.engine.stub;
+  } catch (e) {
+    say('error', `The engine failed to load: ${errText(e)}`);
+    return;
+  }
+  makeEditors(S.model);
+  wireInputs();
+  update();
+  clearMessage();
+  await loadExample();
+}
+
+void main();

@@ -1,0 +1,207 @@
+/**
+ * Media worker: owns the loaded video model, decodes single frames for the
+ * editor and timeline, composes the talking photo for display, and streams
+ * frames during playback. One per loaded video; the page replaces it when the
+ * video changes.
+ */
+import { serve, transferring, type JobContext } from './bridge';
+import { createCompositor, engineInfo, loadEngine, type EngineCompositor } from './engine';
+import { AudioSampleSink } from 'mediabunny';
+import { FrameReader, probeVideo, VideoSampleSink, type OpenVideo } from './video-io';
+
+let open: OpenVideo | null = null;
+let sink: VideoSampleSink | null = null;
+let reader: FrameReader | null = null;
+let photo: { rgba: Uint8Array; width: number; height: number } | null = null;
+let compositor: EngineCompositor | null = null;
+let composerKey: { photoPoints: Float32Array; refPoints: Float32Array; edge: number; hEdge: number } | null = null;
+let tracks: Float32Array | null = null; // frameCount × 52
+let playGen = 0;
+let clockIndex = 0;
+let clockWaiter: (() => void) | null = null;
+
+function framePoints(i: number): Float32Array | null {
+  if (!tracks || !open) return null;
+  if ((i + 1) * 52 > tracks.length) return null;
+  return tracks.subarray(i * 52, (i + 1) * 52);
+}
+
+function ensureCompositor(): EngineCompositor | null {
+  if (compositor) return compositor;
+  if (!photo || !composerKey) return null;
+  const k = composerKey;
+  compositor = createCompositor(photo.rgba, photo.width, photo.height, k.photoPoints, k.refPoints, k.edge, k.hEdge);
+  return compositor;
+}
+
+function resetCompositor(): void {
+  compositor?.free();
+  compositor = null;
+}
+
+async function composeBitmap(rgba: Uint8Array, i: number): Promise<ImageBitmap | null> {
+  const pts = framePoints(i) ?? (composerKey && i === refIndex ? composerKey.refPoints : null);
+  if (!pts || !reader || !photo) return null;
+  const c = ensureCompositor();
+  if (!c) return null;
+  const out = c.compose(rgba, reader.width, reader.height, pts);
+  const img = new ImageData(new Uint8ClampedArray(out.buffer as ArrayBuffer, out.byteOffset, out.byteLength), photo.width, photo.height);
+  return createImageBitmap(img);
+}
+
+let refIndex = 0;
+
+async function renderFrame(i: number): Promise<{ index: number; frame: ImageBitmap; result: ImageBitmap | null }> {
+  if (!open || !sink || !reader) throw new Error('no video loaded');
+  const ts = open.info.timestamps;
+  const idx = Math.max(0, Math.min(ts.length - 1, i | 0));
+  const sample = await sink.getSample(ts[idx]);
+  if (!sample) throw new Error(`frame ${idx} could not be decoded`);
+  try {
+    const rgba = reader.rgba(sample);
+    const result = await composeBitmap(rgba, idx);
+    const frame = await createImageBitmap(reader.canvas);
+    return { index: idx, frame, result };
+  } finally {
+    sample.close();
+  }
+}
+
+serve({
+  async open(args: { file: Blob }) {
+    await loadEngine();
+    open?.input.dispose();
+    open = await probeVideo(args.file);
+    sink = new VideoSampleSink(open.video);
+    reader = new FrameReader(open.info.width, open.info.height);
+    tracks = null;
+    resetCompositor();
+    return { info: open.info, engine: engineInfo() };
+  },
+
+  async frame(args: { index: number }) {
+    const r = await renderFrame(args.index);
+    return transferring(r, r.result ? [r.frame, r.result] : [r.frame]);
+  },
+
+  /** Raw RGBA of one frame (for the reference frame handed to jobs). */
+  async rgba(args: { index: number }) {
+    if (!open || !sink || !reader) throw new Error('no video loaded');
+    const ts = open.info.timestamps;
+    const sample = await sink.getSample(ts[args.index]);
+    if (!sample) throw new Error(`frame ${args.index} could not be decoded`);
+    try {
+      const px = reader.rgba(sample).slice();
+      return transferring({ rgba: px, width: reader.width, height: reader.height }, [px.buffer]);
+    } finally {
+      sample.close();
+    }
+  },
+
+  /** The whole audio track as planar float channels, for playback in the page. */
+  async audio() {
+    if (!open?.audio || !open.info.audioDecodable) return null;
+    const sink = new AudioSampleSink(open.audio);
+    const parts: Float32Array[][] = [];
+    let sampleRate = 0;
+    let channels = 0;
+    let start = Infinity;
+    let total = 0;
+    for await (const s of sink.samples()) {
+      try {
+        if (!sampleRate) {
+          sampleRate = s.sampleRate;
+          channels = Math.min(2, s.numberOfChannels);
+        }
+        if (s.sampleRate !== sampleRate) continue;
+        start = Math.min(start, s.timestamp);
+        const planes: Float32Array[] = [];
+        for (let c = 0; c < channels; c++) {
+          const buf = new Float32Array(s.numberOfFrames);
+          s.copyTo(buf, { planeIndex: Math.min(c, s.numberOfChannels - 1), format: 'f32-planar' });
+          planes.push(buf);
+        }
+        parts.push(planes);
+        total += s.numberOfFrames;
+      } finally {
+        s.close();
+      }
+    }
+    if (!total) return null;
+    const out: Float32Array[] = [];
+    for (let c = 0; c < channels; c++) {
+      const ch = new Float32Array(total);
+      let o = 0;
+      for (const p of parts) {
+        ch.set(p[c], o);
+        o += p[c].length;
+      }
+      out.push(ch);
+    }
+    return transferring({ sampleRate, channels: out, start: Number.isFinite(start) ? start : 0 }, out.map((c) => c.buffer));
+  },
+
+  setPhoto(args: { rgba: Uint8Array; width: number; height: number } | null) {
+    photo = args;
+    resetCompositor();
+  },
+
+  setComposer(args: { photoPoints: Float32Array; refPoints: Float32Array; refIndex: number; edge: number; hEdge: number } | null) {
+    composerKey = args;
+    refIndex = args?.refIndex ?? 0;
+    resetCompositor();
+  },
+
+  setTracks(args: { points: Float32Array | null }) {
+    tracks = args.points;
+  },
+
+  clock(args: { index: number }) {
+    clockIndex = args.index;
+    clockWaiter?.();
+  },
+
+  stop() {
+    playGen++;
+    clockWaiter?.();
+  },
+
+  /** Streams frames from `from` on; drops frames the page's clock has passed; stays ≤ 3 frames ahead. */
+  async play(args: { from: number; gen: number }, ctx: JobContext) {
+    if (!open || !sink || !reader) throw new Error('no video loaded');
+    const gen = ++playGen;
+    clockIndex = args.from;
+    const ts = open.info.timestamps;
+    let i = args.from;
+    const it = sink.samples(ts[args.from]);
+    try {
+      for await (const sample of it) {
+        try {
+          if (gen !== playGen) break;
+          while (i > clockIndex + 3 && gen === playGen) {
+            await new Promise<void>((res) => {
+              clockWaiter = res;
+            });
+            clockWaiter = null;
+          }
+          if (gen !== playGen) break;
+          if (i < clockIndex - 1 && i < ts.length - 1) {
+            i++;
+            continue; // late: skip composing this one
+          }
+          const rgba = reader.rgba(sample);
+          const result = await composeBitmap(rgba, i);
+          const frame = await createImageBitmap(reader.canvas);
+          ctx.emit('frame', { index: i, frame, result, gen: args.gen }, result ? [frame, result] : [frame]);
+          i++;
+        } finally {
+          sample.close();
+        }
+      }
+    } finally {
+      await it.return(undefined);
+    }
+    ctx.emit('ended', { gen: args.gen });
+    return null;
+  },
+});

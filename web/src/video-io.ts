@@ -1,0 +1,157 @@
+/**
+ * Reading video models with mediabunny (MP4 and WebM only, to keep the bundle
+ * small). Frames are decoded one at a time, never all at once.
+ */
+import {
+  BlobSource, EncodedPacketSink, Input, MP4, VideoSampleSink, WEBM,
+  type InputAudioTrack, type InputVideoTrack, type VideoSample,
+} from 'mediabunny';
+
+export interface VideoInfo {
+  width: number;
+  height: number;
+  frameCount: number;
+  fps: number;
+  duration: number;
+  hasAudio: boolean;
+  audioDecodable: boolean;
+  codec: string;
+  audioCodec: string | null;
+  /** Presentation timestamps in seconds, one per frame, ascending. */
+  timestamps: number[];
+}
+
+export function openInput(blob: Blob): Input {
+  return new Input({ formats: [MP4, WEBM], source: new BlobSource(blob) });
+}
+
+export interface OpenVideo {
+  input: Input;
+  video: InputVideoTrack;
+  audio: InputAudioTrack | null;
+  info: VideoInfo;
+}
+
+/** Opens a video model and reads its frame table; throws a user-facing message when it cannot be used. */
+export async function probeVideo(blob: Blob): Promise<OpenVideo> {
+  const input = openInput(blob);
+  let ok = false;
+  try {
+    let readable = false;
+    try {
+      readable = await input.canRead();
+    } catch {
+      readable = false;
+    }
+    if (!readable) throw new Error('This file is not a video talkface can read (use MP4 with H.264, or WebM with VP8/VP9).');
+    const video = await input.getPrimaryVideoTrack();
+    if (!video) throw new Error('This file has no video track.');
+    const codec = (await video.getCodec()) ?? 'unknown';
+    if (!(await video.canDecode())) {
+      throw new Error(`This browser cannot decode the video's codec (${codec}); use H.264 MP4 or VP8/VP9 WebM.`);
+    }
+    const audio = await input.getPrimaryAudioTrack();
+    const audioDecodable = audio ? await audio.canDecode().catch(() => false) : false;
+    const timestamps = await frameTimestamps(video);
+    if (timestamps.length === 0) throw new Error('The video has no frames (the file may be truncated).');
+    await checkComplete(video, timestamps);
+    const width = await video.getDisplayWidth();
+    const height = await video.getDisplayHeight();
+    const frameCount = timestamps.length;
+    const fps = frameRate(timestamps);
+    const duration = timestamps[frameCount - 1] - timestamps[0] + 1 / fps;
+    ok = true;
+    return {
+      input, video, audio,
+      info: {
+        width, height, frameCount, fps, duration, hasAudio: !!audio, audioDecodable,
+        codec, audioCodec: audio ? await audio.getCodec() : null, timestamps,
+      },
+    };
+  } catch (e) {
+    if (e instanceof Error && /truncat|no frames|cannot decode|not a video|no video/.test(e.message)) throw e;
+    throw new Error(`Could not read this video: ${e instanceof Error ? e.message : String(e)}`);
+  } finally {
+    if (!ok) input.dispose();
+  }
+}
+
+async function frameTimestamps(video: InputVideoTrack): Promise<number[]> {
+  const sink = new EncodedPacketSink(video);
+  const ts: number[] = [];
+  for await (const p of sink.packets(undefined, undefined, { metadataOnly: true })) ts.push(p.timestamp);
+  ts.sort((a, b) => a - b);
+  return ts;
+}
+
+/** A truncated file lists frames whose bytes are missing: read the last one to find out. */
+async function checkComplete(video: InputVideoTrack, ts: number[]): Promise<void> {
+  const sink = new EncodedPacketSink(video);
+  let last = null;
+  try {
+    last = await sink.getPacket(ts[ts.length - 1]);
+  } catch {
+    last = null;
+  }
+  if (!last || last.data.byteLength === 0) {
+    throw new Error('The video file is truncated or damaged: its last frames are missing. Re-export or re-download it.');
+  }
+}
+
+/** Reads RGBA pixels of decoded samples through one reusable canvas. */
+export class FrameReader {
+  readonly canvas: OffscreenCanvas;
+  private ctx: OffscreenCanvasRenderingContext2D;
+
+  constructor(readonly width: number, readonly height: number) {
+    this.canvas = new OffscreenCanvas(width, height);
+    const ctx = this.canvas.getContext('2d', { willReadFrequently: true });
+    if (!ctx) throw new Error('no 2D canvas in this worker');
+    this.ctx = ctx;
+  }
+
+  draw(sample: VideoSample): void {
+    sample.drawWithFit(this.ctx, { fit: 'fill' });
+  }
+
+  rgba(sample: VideoSample): Uint8Array {
+    this.draw(sample);
+    const d = this.ctx.getImageData(0, 0, this.width, this.height).data;
+    return new Uint8Array(d.buffer, d.byteOffset, d.byteLength);
+  }
+}
+
+const COMMON_RATES = [23.976, 24, 25, 29.97, 30, 48, 50, 59.94, 60, 90, 120];
+
+/**
+ * Frame rate from the frame timestamps: the median frame step, snapped to a
+ * common rate when within 1 % (WebM timestamps are rounded to milliseconds).
+ */
+export function frameRate(ts: number[]): number {
+  if (ts.length < 2) return 30;
+  const steps: number[] = [];
+  for (let i = 1; i < ts.length; i++) if (ts[i] > ts[i - 1]) steps.push(ts[i] - ts[i - 1]);
+  if (!steps.length) return 30;
+  steps.sort((a, b) => a - b);
+  const median = steps[steps.length >> 1];
+  const mean = (ts[ts.length - 1] - ts[0]) / (ts.length - 1);
+  // Constant rate: the median step is exact; variable rate (webcam recordings): the mean step.
+  let fps = Math.abs(median - mean) / mean < 0.02 ? 1 / median : 1 / mean;
+  for (const r of COMMON_RATES) if (Math.abs(fps - r) / r < 0.01) fps = r;
+  return fps;
+}
+
+/** Index of the frame whose timestamp is nearest to t. */
+export function nearestFrame(ts: number[], t: number): number {
+  let lo = 0;
+  let hi = ts.length - 1;
+  while (lo < hi) {
+    const mid = (lo + hi) >> 1;
+    if (ts[mid] < t) lo = mid + 1;
+    else hi = mid;
+  }
+  if (lo > 0 && Math.abs(ts[lo - 1] - t) <= Math.abs(ts[lo] - t)) return lo - 1;
+  return lo;
+}
+
+export { VideoSampleSink };
