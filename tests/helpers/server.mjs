@@ -27,9 +27,12 @@ export async function startPreview() {
     throw new Error('dist/ is missing: run `node_modules/.bin/vite build` first (scripts/test.sh does)');
   }
   const port = await freePort();
-  const child = spawn(process.execPath, [join(ROOT, 'node_modules/vite/bin/vite.js'), 'preview', '--host', '127.0.0.1', '--strictPort', '--port', String(port)], {
+  const child = spawn(process.execPath, [join(ROOT, 'node_modules/vite/bin/vite.js'), 'preview', '--host', '127.0.0.1', '--strictPort', '--port', String(port), '--bypass-lock'], {
     cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'],
   });
+  // Never leave the server behind, even when the test process dies.
+  const killChild = () => child.exitCode === null && child.kill('SIGKILL');
+  process.once('exit', killChild);
   let log = '';
   child.stdout.on('data', (d) => (log += d));
   child.stderr.on('data', (d) => (log += d));
@@ -54,7 +57,10 @@ export async function startPreview() {
     port,
     stop: () => new Promise((resolve) => {
       if (child.exitCode !== null) return resolve();
-      child.once('exit', () => resolve());
+      child.once('exit', () => {
+        process.off('exit', killChild);
+        resolve();
+      });
       child.kill('SIGTERM');
       setTimeout(() => child.exitCode === null && child.kill('SIGKILL'), 3000).unref();
     }),

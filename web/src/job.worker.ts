@@ -3,7 +3,7 @@
  * encoding). One worker per job; cancelling terminates it.
  */
 import {
-  BufferTarget, canEncodeAudio, canEncodeVideo, Conversion, Output, QUALITY_HIGH, WebMOutputFormat,
+  BufferTarget, canEncodeAudio, canEncodeVideo, Conversion, Output, WebMOutputFormat,
   type VideoSample,
 } from 'mediabunny';
 import { serve, transferring, type JobContext } from './bridge';
@@ -170,7 +170,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
   const conversion = await Conversion.init({
     input, output, tracks: 'primary',
     video: {
-      codec: videoCodec, forceTranscode: true, bitrate: QUALITY_HIGH, processedWidth: pw, processedHeight: ph,
+      codec: videoCodec, forceTranscode: true, bitrate: videoBitrate(pw, ph, info.fps), processedWidth: pw, processedHeight: ph,
       process: (sample: VideoSample) => {
         const k = Math.min(i, n - 1);
         const rgba = reader.rgba(sample);
@@ -202,6 +202,14 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
     buffer, mime: 'video/webm', codec: videoCodec, audio: keepAudio, notes, frames: i, seconds,
     fps: i / seconds, stub: !engineInfo().compositor,
   }, [buffer]);
+}
+
+/**
+ * Video bitrate: 0.2 bit per pixel per frame (about 4 Mb/s for 720×1280 at 30 fps), so the
+ * photo's pixels come through the encoder close to unchanged (≥ 35 dB PSNR on the first frame).
+ */
+function videoBitrate(w: number, h: number, fps: number): number {
+  return Math.round(Math.max(1_000_000, Math.min(25_000_000, w * h * Math.min(60, fps || 30) * 0.2)));
 }
 
 serve({ track, export: exportWebm });

@@ -234,7 +234,7 @@ async function loadPhotoFile(file: Blob, name: string, quiet = false): Promise<b
   }
   let bmp: ImageBitmap;
   try {
-    bmp = await createImageBitmap(file);
+    bmp = await createImageBitmap(file, { colorSpaceConversion: 'none' });
   } catch {
     say('error', `“${name}” is not an image talkface can read. Use a JPEG, PNG or WebP photo.`);
     return false;
@@ -255,11 +255,12 @@ async function loadPhotoFile(file: Blob, name: string, quiet = false): Promise<b
   const ctx = c.getContext('2d', { willReadFrequently: true })!;
   ctx.drawImage(bmp, 0, 0);
   const d = ctx.getImageData(0, 0, bmp.width, bmp.height).data;
-  S.photo?.bitmap.close();
+  const old = S.photo;
   S.photo = { bitmap: bmp, rgba: new Uint8Array(d.buffer), width: bmp.width, height: bmp.height, name, original };
   photoEditor.clearHistory();
-  photoEditor.setPoints(null, false);
   photoEditor.setImage(bmp, bmp.width, bmp.height);
+  photoEditor.setPoints(null, false);
+  old?.bitmap.close();
   $('photo-stage').classList.add('has-image');
   $('photo-name').textContent = name;
   $('photo-dims').textContent = `${bmp.width}×${bmp.height}`;
@@ -319,7 +320,8 @@ async function loadVideoFile(file: Blob, name: string, quiet = false): Promise<b
   await seek(0, true);
   void loadAudio(media);
   if (!quiet) {
-    if (!info.hasAudio) say('warning', `Video model “${name}” has no audio: the talking photo will be silent. Now place the points on its first frame.`);
+    if (info.truncatedFrom) say('warning', `“${name}” looks truncated: its header announces ${fmt(info.truncatedFrom)} s but only ${fmt(info.duration)} s (${info.frameCount} frames) can be read. talkface uses what is there.`);
+    else if (!info.hasAudio) say('warning', `Video model “${name}” has no audio: the talking photo will be silent. Now place the points on its first frame.`);
     else if (!info.audioDecodable) say('warning', `The audio of “${name}” (${info.audioCodec}) cannot be decoded in this browser: playback and export will be silent.`);
     else say('info', `Video model “${name}” loaded: ${info.frameCount} frames at ${fmt(info.fps)} fps. Now place the points on the reference frame.`);
   }
@@ -627,7 +629,11 @@ class Player {
       const elapsed = this.now() - this.t0;
       const due = frameAt(ts, ts[this.from] + Math.max(0, elapsed));
       media?.send('clock', { index: due });
-      while (this.queue.length > 1 && this.queue[1].index <= due) this.queue.shift()!.frame.close();
+      while (this.queue.length > 1 && this.queue[1].index <= due) {
+        const old = this.queue.shift()!;
+        old.frame.close();
+        old.result?.close();
+      }
       const f = this.queue[0];
       if (f && f.index <= due && f.index !== this.lastShown) {
         this.queue.shift();
@@ -918,7 +924,7 @@ function startOwn(): void {
   player.pause();
   media?.terminate();
   media = null;
-  S.photo?.bitmap.close();
+  const oldPhoto = S.photo;
   S.photo = null;
   S.video = null;
   S.refPoints = null;
@@ -933,6 +939,7 @@ function startOwn(): void {
   frameEditor.setPoints(null, false);
   frameEditor.setImage(null, 0, 0);
   frameEditor.clearHistory();
+  oldPhoto?.bitmap.close();
   for (const id of ['photo-stage', 'frame-stage', 'result-stage']) $(id).classList.remove('has-image');
   for (const id of ['photo-name', 'video-name', 'photo-dims', 'frame-dims', 'photo-problems', 'frame-problems']) $(id).textContent = '';
   timeline.frameCount = 0;

@@ -4,7 +4,7 @@
  */
 import {
   BlobSource, EncodedPacketSink, Input, MP4, VideoSampleSink, WEBM,
-  type InputAudioTrack, type InputVideoTrack, type VideoSample,
+  type EncodedPacket, type InputAudioTrack, type InputVideoTrack, type VideoSample,
 } from 'mediabunny';
 
 export interface VideoInfo {
@@ -17,6 +17,8 @@ export interface VideoInfo {
   audioDecodable: boolean;
   codec: string;
   audioCodec: string | null;
+  /** Duration the file's header announces when the readable frames cover clearly less (a truncated file). */
+  truncatedFrom: number | null;
   /** Presentation timestamps in seconds, one per frame, ascending. */
   timestamps: number[];
 }
@@ -52,23 +54,31 @@ export async function probeVideo(blob: Blob): Promise<OpenVideo> {
     }
     const audio = await input.getPrimaryAudioTrack();
     const audioDecodable = audio ? await audio.canDecode().catch(() => false) : false;
-    const timestamps = await frameTimestamps(video);
+    const { ts: timestamps, last } = await frameTimestamps(video);
     if (timestamps.length === 0) throw new Error('The video has no frames (the file may be truncated).');
-    await checkComplete(video, timestamps);
+    await checkComplete(video, last);
     const width = await video.getDisplayWidth();
     const height = await video.getDisplayHeight();
     const frameCount = timestamps.length;
     const fps = frameRate(timestamps);
     const duration = timestamps[frameCount - 1] - timestamps[0] + 1 / fps;
+    let truncatedFrom: number | null = null;
+    try {
+      const announced = await video.getDurationFromMetadata();
+      if (announced && announced - duration > Math.max(0.5, 0.05 * announced)) truncatedFrom = announced;
+    } catch {
+      truncatedFrom = null;
+    }
     ok = true;
     return {
       input, video, audio,
       info: {
-        width, height, frameCount, fps, duration, hasAudio: !!audio, audioDecodable,
+        width, height, frameCount, fps, duration, hasAudio: !!audio, audioDecodable, truncatedFrom,
         codec, audioCodec: audio ? await audio.getCodec() : null, timestamps,
       },
     };
   } catch (e) {
+    if (e instanceof Error && /moov|incomplete|unexpected end|out of bounds/i.test(e.message)) throw new Error(TRUNCATED);
     if (e instanceof Error && /truncat|no frames|cannot decode|not a video|no video/.test(e.message)) throw e;
     throw new Error(`Could not read this video: ${e instanceof Error ? e.message : String(e)}`);
   } finally {
@@ -76,27 +86,37 @@ export async function probeVideo(blob: Blob): Promise<OpenVideo> {
   }
 }
 
-async function frameTimestamps(video: InputVideoTrack): Promise<number[]> {
+async function frameTimestamps(video: InputVideoTrack): Promise<{ ts: number[]; last: EncodedPacket | null }> {
   const sink = new EncodedPacketSink(video);
   const ts: number[] = [];
-  for await (const p of sink.packets(undefined, undefined, { metadataOnly: true })) ts.push(p.timestamp);
+  let last: EncodedPacket | null = null;
+  for await (const p of sink.packets(undefined, undefined, { metadataOnly: true })) {
+    ts.push(p.timestamp);
+    last = p;
+  }
   ts.sort((a, b) => a - b);
-  return ts;
+  return { ts, last };
 }
 
-/** A truncated file lists frames whose bytes are missing: read the last one to find out. */
-async function checkComplete(video: InputVideoTrack, ts: number[]): Promise<void> {
+/**
+ * A truncated file lists frames whose bytes are missing: read the last packet
+ * (in file order) and compare its size with the one the index gives.
+ */
+async function checkComplete(video: InputVideoTrack, lastMeta: EncodedPacket | null): Promise<void> {
+  if (!lastMeta) return;
   const sink = new EncodedPacketSink(video);
-  let last = null;
+  let last: EncodedPacket | null = null;
   try {
-    last = await sink.getPacket(ts[ts.length - 1]);
+    last = await sink.getPacket(lastMeta.timestamp);
   } catch {
     last = null;
   }
-  if (!last || last.data.byteLength === 0) {
-    throw new Error('The video file is truncated or damaged: its last frames are missing. Re-export or re-download it.');
+  if (!last || last.data.byteLength === 0 || (lastMeta.byteLength > 0 && last.data.byteLength < lastMeta.byteLength)) {
+    throw new Error(TRUNCATED);
   }
 }
+
+const TRUNCATED = 'The video file is truncated or damaged: part of it is missing. Re-export or re-download it.';
 
 /** Reads RGBA pixels of decoded samples through one reusable canvas. */
 export class FrameReader {
