@@ -777,6 +777,10 @@ function update(): void {
 // ---------------------------------------------------------------- input wiring
 
 function routeFile(file: File, hint?: 'photo' | 'video' | 'photo-points' | 'frame-points'): void {
+  if (!S.model) {
+    void engineReady.then(() => routeFile(file, hint));
+    return;
+  }
   const isJson = /\.json$/i.test(file.name) || file.type === 'application/json';
   if (isJson) {
     void loadPointsFile(hint === 'frame-points' || hint === 'video' ? 'frame' : hint === 'photo' || hint === 'photo-points' ? 'photo' : S.photo && !photoEditor.points ? 'photo' : 'frame', file);
@@ -868,8 +872,9 @@ function wireInputs(): void {
   for (const id of ['edge-input', 'hedge-input']) $(id).addEventListener('change', pushComposer);
   $('mode-select').addEventListener('change', invalidateTracks);
   $('edge-input').addEventListener('change', invalidateTracks);
-  $('own-files-button').addEventListener('click', startOwn);
-  $('record-button').addEventListener('click', () => {
+  $('own-files-button').addEventListener('click', () => void engineReady.then(startOwn));
+  $('record-button').addEventListener('click', async () => {
+    await engineReady;
     player.pause();
     openRecorder((blob, name) => void loadVideoFile(blob, name).then((ok) => ok && leaveExample()), (m) => say('error', m));
   });
@@ -877,6 +882,7 @@ function wireInputs(): void {
   window.addEventListener('keydown', (e) => {
     const t = e.target as HTMLElement;
     if (t && (t.tagName === 'INPUT' && (t as HTMLInputElement).type !== 'range' && (t as HTMLInputElement).type !== 'checkbox' || t.tagName === 'SELECT' || t.tagName === 'TEXTAREA')) return;
+    if (!S.model) return;
     if ((e.ctrlKey || e.metaKey) && (e.key === 'z' || e.key === 'Z' || e.key === 'y')) {
       const ed = activeEditor ?? photoEditor;
       if (!ed) return;
@@ -991,7 +997,12 @@ async function loadExample(): Promise<void> {
 
 // ---------------------------------------------------------------- start
 
+let resolveReady: () => void = () => undefined;
+/** Resolves once the point model is loaded and the editors exist. */
+const engineReady = new Promise<void>((r) => (resolveReady = r));
+
 async function main(): Promise<void> {
+  wireInputs();
   update();
   say('info', 'Loading the engine…');
   try {
@@ -1003,7 +1014,7 @@ async function main(): Promise<void> {
     return;
   }
   makeEditors(S.model);
-  wireInputs();
+  resolveReady();
   update();
   clearMessage();
   await loadExample();

@@ -29,7 +29,7 @@ function show(phase: 'live' | 'countdown' | 'recording' | 'review'): void {
   $('rec-use').hidden = phase !== 'review';
   $('rec-live').hidden = phase === 'review';
   $('rec-review').hidden = phase !== 'review';
-  $('rec-guide').hidden = phase === 'review';
+  $('rec-guide').toggleAttribute('hidden', phase === 'review');
   $('rec-countdown').hidden = phase !== 'countdown';
   $('rec-timer').hidden = phase !== 'recording';
   $<HTMLSelectElement>('rec-seconds').disabled = phase !== 'live';
