@@ -61,3 +61,18 @@ export function run(cmd, args) {
   if (r.status !== 0) throw new Error(`${cmd} ${args.join(' ')} failed: ${r.stderr}`);
   return r.stdout;
 }
+
+/** Decodes the frames with the given indices (0-based) to raw RGBA, in index order. */
+export function rgbaFramesAt(file, width, height, indices) {
+  const sorted = [...new Set(indices)].sort((a, b) => a - b);
+  const expr = sorted.map((i) => `eq(n\\,${i})`).join('+');
+  const buf = execFileSync('ffmpeg', [
+    '-v', 'error', '-i', file, '-vf', `select='${expr}'`, '-vsync', '0', '-f', 'rawvideo', '-pix_fmt', 'rgba', '-s', `${width}x${height}`, '-',
+  ], { maxBuffer: 1 << 30 });
+  const size = width * height * 4;
+  const out = new Map();
+  sorted.forEach((idx, k) => {
+    if ((k + 1) * size <= buf.length) out.set(idx, buf.subarray(k * size, (k + 1) * size));
+  });
+  return out;
+}

@@ -3,12 +3,12 @@
  * encoding). One worker per job; cancelling terminates it.
  */
 import {
-  BufferTarget, canEncodeAudio, canEncodeVideo, Conversion, Output, WebMOutputFormat,
-  type VideoSample,
+  AudioSampleSink, AudioSampleSource, BufferTarget, canEncodeAudio, canEncodeVideo, Output, VideoSample,
+  VideoSampleSource, WebMOutputFormat,
 } from 'mediabunny';
 import { serve, transferring, type JobContext } from './bridge';
 import { createCompositor, createTracker, engineInfo, fapu, loadEngine, type TrackMode } from './engine';
-import { FrameReader, openInput, probeVideo, VideoSampleSink } from './video-io';
+import { FrameReader, FrameSource, probeVideo } from './video-io';
 
 export interface TrackArgs {
   file: Blob;
@@ -26,6 +26,8 @@ export interface TrackOutput {
   mw0: Float32Array;
   mh0: Float32Array;
   stub: boolean;
+  /** Frames actually decoded (the others repeat their neighbour's points). */
+  decoded: number;
 }
 
 const BLOCK = 24; // frames held at once while tracking backwards
@@ -39,7 +41,7 @@ async function track(a: TrackArgs, ctx: JobContext) {
     const ref = Math.max(0, Math.min(n - 1, a.refIndex | 0));
     const out: TrackOutput = {
       points: new Float32Array(n * 52), states: new Uint8Array(n), closed: new Uint8Array(n),
-      changed: new Uint8Array(n), mw0: new Float32Array(n), mh0: new Float32Array(n), stub: !engineInfo().tracker,
+      changed: new Uint8Array(n), mw0: new Float32Array(n), mh0: new Float32Array(n), stub: !engineInfo().tracker, decoded: 0,
     };
     const put = (i: number, p: Float32Array, state: number, closed: number, changed: boolean, mw: number, mh: number) => {
       out.points.set(p, i * 52);
@@ -50,8 +52,9 @@ async function track(a: TrackArgs, ctx: JobContext) {
       out.mh0[i] = mh;
     };
     const reader = new FrameReader(w, h);
-    const sink = new VideoSampleSink(v.video);
+    const frames = new FrameSource(v);
     let done = 0;
+    let decoded = 0;
     const tick = () => {
       done++;
       if (done % 4 === 0 || done === n) ctx.progress(done, n);
@@ -61,9 +64,9 @@ async function track(a: TrackArgs, ctx: JobContext) {
     let refRgba: Uint8Array | null = null;
     let tracker = null;
     let i = ref;
-    for await (const sample of sink.samples(ts[ref])) {
+    for await (const { index, sample } of frames.frames(ref)) {
       try {
-        if (i >= n) break;
+        i = index;
         const rgba = reader.rgba(sample);
         if (i === ref) {
           refRgba = rgba.slice();
@@ -73,6 +76,7 @@ async function track(a: TrackArgs, ctx: JobContext) {
           const r = tracker.track(rgba);
           put(i, r.points, r.state, r.closed, r.changed, r.mw0, r.mh0);
         }
+        decoded++;
         i++;
         tick();
       } finally {
@@ -97,10 +101,9 @@ async function track(a: TrackArgs, ctx: JobContext) {
       while (end > 0) {
         const start = Math.max(0, end - BLOCK);
         const block: Uint8Array[] = [];
-        for await (const sample of sink.samples(ts[start], ts[end])) {
+        for await (const { index, sample } of frames.frames(start, end)) {
           try {
-            if (block.length >= end - start) break;
-            block.push(reader.rgba(sample).slice());
+            block[index - start] = reader.rgba(sample).slice();
           } finally {
             sample.close();
           }
@@ -110,6 +113,7 @@ async function track(a: TrackArgs, ctx: JobContext) {
           if (rgba) {
             const r = back.track(rgba);
             put(k, r.points, r.state, r.closed, r.changed, r.mw0, r.mh0);
+            decoded++;
           } else {
             out.points.copyWithin(k * 52, (k + 1) * 52, (k + 2) * 52);
           }
@@ -119,6 +123,7 @@ async function track(a: TrackArgs, ctx: JobContext) {
       }
       back.free();
     }
+    out.decoded = decoded;
     return transferring(out, [out.points.buffer, out.states.buffer, out.closed.buffer, out.changed.buffer, out.mw0.buffer, out.mh0.buffer]);
   } finally {
     v.input.dispose();
@@ -137,9 +142,8 @@ export interface ExportArgs {
 
 async function exportWebm(a: ExportArgs, ctx: JobContext) {
   await loadEngine();
-  const probe = await probeVideo(a.file);
-  const info = probe.info;
-  probe.input.dispose();
+  const v = await probeVideo(a.file);
+  const info = v.info;
   const { width: pw, height: ph } = a.photo;
   const n = info.frameCount;
   const videoCodec = (await canEncodeVideo('vp9', { width: pw, height: ph })) ? 'vp9'
@@ -163,38 +167,72 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
   const outCtx = outCanvas.getContext('2d');
   if (!outCtx) throw new Error('no 2D canvas in this worker');
 
-  const input = openInput(a.file);
+  const frames = new FrameSource(v);
   const target = new BufferTarget();
   const output = new Output({ format: new WebMOutputFormat(), target });
+  const videoSource = new VideoSampleSource({
+    codec: videoCodec, bitrate: videoBitrate(pw, ph, info.fps), sizeChangeBehavior: 'deny',
+  });
+  // Made-up timestamps sit on the frame grid; real ones are kept as they are (they may vary).
+  output.addVideoTrack(videoSource, info.timestampsValid ? {} : { frameRate: info.fps });
+  let audioSource: AudioSampleSource | null = null;
+  if (keepAudio && v.audio) {
+    audioSource = new AudioSampleSource({
+      codec: 'opus', bitrate: 96_000,
+      transform: { sampleRate: 48_000, numberOfChannels: Math.min(2, Math.max(1, v.audio.numberOfChannels)) },
+    });
+    output.addAudioTrack(audioSource);
+  }
+  await output.start();
+  const ts = info.timestamps;
+  // Video timestamps start at ≥ 0; audio before 0 (encoder priming) is cut, as players do.
+  const shift = -Math.min(0, ts[0]);
+  const t0 = performance.now();
   let i = 0;
-  const conversion = await Conversion.init({
-    input, output, tracks: 'primary',
-    video: {
-      codec: videoCodec, forceTranscode: true, bitrate: videoBitrate(pw, ph, info.fps), processedWidth: pw, processedHeight: ph,
-      process: (sample: VideoSample) => {
-        const k = Math.min(i, n - 1);
+
+  const videoLoop = async () => {
+    for await (const { index, sample } of frames.frames(0)) {
+      try {
         const rgba = reader.rgba(sample);
-        const pts = a.tracks.subarray(k * 52, k * 52 + 52);
+        const pts = a.tracks.subarray(index * 52, index * 52 + 52);
         const px = compositor.compose(rgba, info.width, info.height, pts);
         outCtx.putImageData(new ImageData(new Uint8ClampedArray(px.buffer as ArrayBuffer, px.byteOffset, px.byteLength), pw, ph), 0, 0);
-        i++;
-        if (i % 3 === 0 || i === n) ctx.progress(Math.min(i, n), n);
-        return outCanvas;
-      },
-    },
-    audio: keepAudio ? { codec: 'opus', bitrate: 96_000 } : { discard: true },
-  });
-  if (!conversion.isValid) {
-    const why = conversion.discardedTracks.map((d) => `${d.track.type}: ${d.reason}`).join(', ');
-    throw new Error(`The export cannot be set up (${why}).`);
-  }
-  for (const d of conversion.discardedTracks) {
-    if (d.track.type === 'audio' && keepAudio) notes.push(`The audio could not be kept (${d.reason}): the exported video is silent.`);
-  }
-  const t0 = performance.now();
-  await conversion.execute();
+      } finally {
+        sample.close();
+      }
+      const out = new VideoSample(outCanvas, { timestamp: ts[index] + shift, duration: 1 / info.fps });
+      try {
+        await videoSource.add(out);
+      } finally {
+        out.close();
+      }
+      i++;
+      if (i % 3 === 0 || i === n) ctx.progress(Math.min(i, n), n);
+    }
+    videoSource.close();
+  };
+  const audioLoop = async () => {
+    if (!audioSource || !v.audio) return;
+    const sink = new AudioSampleSink(v.audio);
+    for await (const raw of sink.samples()) {
+      let s = raw;
+      try {
+        const t = s.timestamp + shift;
+        if (t + s.duration <= 0) continue;
+        if (t < 0) s = s.trim(Math.round(-t * s.sampleRate));
+        s.setTimestamp(Math.max(0, t));
+        await audioSource.add(s);
+      } finally {
+        if (s !== raw) s.close();
+        raw.close();
+      }
+    }
+    audioSource.close();
+  };
+  await Promise.all([videoLoop(), audioLoop()]);
+  await output.finalize();
   compositor.free();
-  input.dispose();
+  v.input.dispose();
   const buffer = target.buffer;
   if (!buffer) throw new Error('the encoder produced no file');
   const seconds = (performance.now() - t0) / 1000;

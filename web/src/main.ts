@@ -320,7 +320,8 @@ async function loadVideoFile(file: Blob, name: string, quiet = false): Promise<b
   await seek(0, true);
   void loadAudio(media);
   if (!quiet) {
-    if (info.truncatedFrom) say('warning', `“${name}” looks truncated: its header announces ${fmt(info.truncatedFrom)} s but only ${fmt(info.duration)} s (${info.frameCount} frames) can be read. talkface uses what is there.`);
+    if (!info.timestampsValid) say('warning', `The frames of “${name}” carry no usable timestamps (a broken file): talkface spaces its ${info.frameCount} frames at ${fmt(info.fps)} fps; seeking is slower. Re-encoding the file fixes this.`);
+    else if (info.truncatedFrom) say('warning', `“${name}” looks truncated: its header announces ${fmt(info.truncatedFrom)} s but only ${fmt(info.duration)} s (${info.frameCount} frames) can be read. talkface uses what is there.`);
     else if (!info.hasAudio) say('warning', `Video model “${name}” has no audio: the talking photo will be silent. Now place the points on its first frame.`);
     else if (!info.audioDecodable) say('warning', `The audio of “${name}” (${info.audioCodec}) cannot be decoded in this browser: playback and export will be silent.`);
     else say('info', `Video model “${name}” loaded: ${info.frameCount} frames at ${fmt(info.fps)} fps. Now place the points on the reference frame.`);
@@ -485,7 +486,9 @@ async function track(): Promise<void> {
     media?.send('setTracks', { points: out.points.slice() });
     timeline.series = out;
     const secs = (performance.now() - t0) / 1000;
-    say(out.stub ? 'warning' : 'info', out.stub
+    const lost = out.states.length - out.decoded;
+    if (lost > 0) say('warning', `Tracked ${out.states.length} frames, but ${lost} could not be decoded and repeat their neighbour's points.`);
+    else say(out.stub ? 'warning' : 'info', out.stub
       ? `Tracked ${out.states.length} frames, but this engine build has no tracker yet: the points stay where they were placed.`
       : `Tracked ${out.states.length} frames in ${fmt(secs)} s. Scrub the timeline to check the points, then play or download.`);
   } catch (e) {
@@ -734,7 +737,7 @@ function hEdgeValue(): number {
   return Number.isFinite(v) ? Math.max(0, Math.min(20, v)) : 2;
 }
 function fmt(v: number): string {
-  return Number.isInteger(v) ? String(v) : v.toFixed(v < 10 ? 2 : 1);
+  return String(Number(v.toFixed(2)));
 }
 function baseName(name: string): string {
   return name.replace(/\.[^.]*$/, '').replace(/\.face$/, '').replace(/[^\w.-]+/g, '-') || 'talkface';
@@ -894,7 +897,7 @@ function wireInputs(): void {
     if (e.ctrlKey || e.metaKey || e.altKey) return;
     if (e.key === ' ') {
       e.preventDefault();
-      player.toggle();
+      if (!e.repeat) player.toggle();
     } else if (e.key === 'ArrowLeft') {
       e.preventDefault();
       step(-1);
@@ -905,6 +908,10 @@ function wireInputs(): void {
       photoEditor?.inBoxMode && photoEditor.startBox();
       frameEditor?.inBoxMode && frameEditor.startBox();
     }
+  });
+  // Space on a focused button would also "click" it on keyup: the page's shortcut wins.
+  window.addEventListener('keyup', (e) => {
+    if (e.key === ' ' && (e.target as HTMLElement)?.tagName === 'BUTTON') e.preventDefault();
   });
   let resizeTimer = 0;
   window.addEventListener('resize', () => {

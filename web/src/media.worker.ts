@@ -7,10 +7,10 @@
 import { serve, transferring, type JobContext } from './bridge';
 import { createCompositor, engineInfo, loadEngine, type EngineCompositor } from './engine';
 import { AudioSampleSink } from 'mediabunny';
-import { FrameReader, probeVideo, VideoSampleSink, type OpenVideo } from './video-io';
+import { FrameReader, FrameSource, probeVideo, type OpenVideo } from './video-io';
 
 let open: OpenVideo | null = null;
-let sink: VideoSampleSink | null = null;
+let sink: FrameSource | null = null;
 let reader: FrameReader | null = null;
 let photo: { rgba: Uint8Array; width: number; height: number } | null = null;
 let compositor: EngineCompositor | null = null;
@@ -55,8 +55,8 @@ async function renderFrame(i: number): Promise<{ index: number; frame: ImageBitm
   if (!open || !sink || !reader) throw new Error('no video loaded');
   const ts = open.info.timestamps;
   const idx = Math.max(0, Math.min(ts.length - 1, i | 0));
-  const sample = await sink.getSample(ts[idx]);
-  if (!sample) throw new Error(`frame ${idx} could not be decoded`);
+  const sample = await sink.frame(idx);
+  if (!sample) throw new Error(`frame ${idx + 1} could not be decoded`);
   try {
     const rgba = reader.rgba(sample);
     const result = await composeBitmap(rgba, idx);
@@ -72,7 +72,7 @@ serve({
     await loadEngine();
     open?.input.dispose();
     open = await probeVideo(args.file);
-    sink = new VideoSampleSink(open.video);
+    sink = new FrameSource(open);
     reader = new FrameReader(open.info.width, open.info.height);
     tracks = null;
     resetCompositor();
@@ -87,9 +87,8 @@ serve({
   /** Raw RGBA of one frame (for the reference frame handed to jobs). */
   async rgba(args: { index: number }) {
     if (!open || !sink || !reader) throw new Error('no video loaded');
-    const ts = open.info.timestamps;
-    const sample = await sink.getSample(ts[args.index]);
-    if (!sample) throw new Error(`frame ${args.index} could not be decoded`);
+    const sample = await sink.frame(args.index);
+    if (!sample) throw new Error(`frame ${args.index + 1} could not be decoded`);
     try {
       const px = reader.rgba(sample).slice();
       return transferring({ rgba: px, width: reader.width, height: reader.height }, [px.buffer]);
@@ -171,35 +170,25 @@ serve({
     if (!open || !sink || !reader) throw new Error('no video loaded');
     const gen = ++playGen;
     clockIndex = args.from;
-    const ts = open.info.timestamps;
-    let i = args.from;
-    const it = sink.samples(ts[args.from]);
-    try {
-      for await (const sample of it) {
-        try {
-          if (gen !== playGen) break;
-          while (i > clockIndex + 3 && gen === playGen) {
-            await new Promise<void>((res) => {
-              clockWaiter = res;
-            });
-            clockWaiter = null;
-          }
-          if (gen !== playGen) break;
-          if (i < clockIndex - 1 && i < ts.length - 1) {
-            i++;
-            continue; // late: skip composing this one
-          }
-          const rgba = reader.rgba(sample);
-          const result = await composeBitmap(rgba, i);
-          const frame = await createImageBitmap(reader.canvas);
-          ctx.emit('frame', { index: i, frame, result, gen: args.gen }, result ? [frame, result] : [frame]);
-          i++;
-        } finally {
-          sample.close();
+    const n = open.info.frameCount;
+    for await (const { index: i, sample } of sink.frames(args.from)) {
+      try {
+        if (gen !== playGen) break;
+        while (i > clockIndex + 3 && gen === playGen) {
+          await new Promise<void>((res) => {
+            clockWaiter = res;
+          });
+          clockWaiter = null;
         }
+        if (gen !== playGen) break;
+        if (i < clockIndex - 1 && i < n - 1) continue; // late: skip composing this one
+        const rgba = reader.rgba(sample);
+        const result = await composeBitmap(rgba, i);
+        const frame = await createImageBitmap(reader.canvas);
+        ctx.emit('frame', { index: i, frame, result, gen: args.gen }, result ? [frame, result] : [frame]);
+      } finally {
+        sample.close();
       }
-    } finally {
-      await it.return(undefined);
     }
     ctx.emit('ended', { gen: args.gen });
     return null;

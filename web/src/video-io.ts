@@ -19,6 +19,11 @@ export interface VideoInfo {
   audioCodec: string | null;
   /** Duration the file's header announces when the readable frames cover clearly less (a truncated file). */
   truncatedFrom: number | null;
+  /**
+   * False when the file's frame timestamps do not increase (a broken mux, e.g. every frame at 0):
+   * frames are then addressed by their order and `timestamps` are made up at `fps`.
+   */
+  timestampsValid: boolean;
   /** Presentation timestamps in seconds, one per frame, ascending. */
   timestamps: number[];
 }
@@ -54,18 +59,35 @@ export async function probeVideo(blob: Blob): Promise<OpenVideo> {
     }
     const audio = await input.getPrimaryAudioTrack();
     const audioDecodable = audio ? await audio.canDecode().catch(() => false) : false;
-    const { ts: timestamps, last } = await frameTimestamps(video);
-    if (timestamps.length === 0) throw new Error('The video has no frames (the file may be truncated).');
+    const { ts: rawTs, last } = await frameTimestamps(video);
+    if (rawTs.length === 0) throw new Error('The video has no frames (the file may be truncated).');
     await checkComplete(video, last);
     const width = await video.getDisplayWidth();
     const height = await video.getDisplayHeight();
-    const frameCount = timestamps.length;
-    const fps = frameRate(timestamps);
+    const frameCount = rawTs.length;
+    let timestampsValid = distinctShare(rawTs) > 0.9;
+    let timestamps = rawTs;
+    let fps: number;
+    if (timestampsValid) {
+      fps = frameRate(rawTs);
+    } else {
+      // Every frame at (nearly) one time: use the announced or the audio's duration to space them.
+      let span = 0;
+      try {
+        span = (await input.getDurationFromMetadata()) ?? 0;
+        if (audio) span = Math.max(span, await audio.computeDuration());
+      } catch {
+        span = 0;
+      }
+      fps = span > 0 ? snapRate(frameCount / span) : 30;
+      timestamps = rawTs.map((_, i) => i / fps);
+      timestampsValid = false;
+    }
     const duration = timestamps[frameCount - 1] - timestamps[0] + 1 / fps;
     let truncatedFrom: number | null = null;
     try {
       const announced = await video.getDurationFromMetadata();
-      if (announced && announced - duration > Math.max(0.5, 0.05 * announced)) truncatedFrom = announced;
+      if (timestampsValid && announced && announced - duration > Math.max(0.5, 0.05 * announced)) truncatedFrom = announced;
     } catch {
       truncatedFrom = null;
     }
@@ -74,7 +96,7 @@ export async function probeVideo(blob: Blob): Promise<OpenVideo> {
       input, video, audio,
       info: {
         width, height, frameCount, fps, duration, hasAudio: !!audio, audioDecodable, truncatedFrom,
-        codec, audioCodec: audio ? await audio.getCodec() : null, timestamps,
+        codec, audioCodec: audio ? await audio.getCodec() : null, timestamps, timestampsValid,
       },
     };
   } catch (e) {
@@ -157,8 +179,73 @@ export function frameRate(ts: number[]): number {
   const mean = (ts[ts.length - 1] - ts[0]) / (ts.length - 1);
   // Constant rate: the median step is exact; variable rate (webcam recordings): the mean step.
   let fps = Math.abs(median - mean) / mean < 0.02 ? 1 / median : 1 / mean;
-  for (const r of COMMON_RATES) if (Math.abs(fps - r) / r < 0.01) fps = r;
-  return fps;
+  return snapRate(fps);
+}
+
+/** The nearest common frame rate when within 1 %, else the rate itself. */
+export function snapRate(fps: number): number {
+  let best = fps;
+  let bestErr = 0.01;
+  for (const r of COMMON_RATES) {
+    const err = Math.abs(fps - r) / r;
+    if (err < bestErr) {
+      best = r;
+      bestErr = err;
+    }
+  }
+  return best;
+}
+
+function distinctShare(ts: number[]): number {
+  let distinct = 1;
+  for (let i = 1; i < ts.length; i++) if (ts[i] - ts[i - 1] > 1e-6) distinct++;
+  return distinct / ts.length;
+}
+
+/**
+ * Decoded frames by index, in order. With valid timestamps it seeks; without
+ * (see `VideoInfo.timestampsValid`) it decodes from the start and counts.
+ */
+export class FrameSource {
+  private sink: VideoSampleSink;
+
+  constructor(private v: OpenVideo) {
+    this.sink = new VideoSampleSink(v.video);
+  }
+
+  /** Frames from..to−1 (to defaults to the end), in order, each with its index. Close every sample. */
+  async *frames(from: number, to?: number): AsyncGenerator<{ index: number; sample: VideoSample }> {
+    const { timestamps: ts, timestampsValid, frameCount } = this.v.info;
+    const end = Math.min(frameCount, to ?? frameCount);
+    if (from >= end) return;
+    let i = timestampsValid ? from : 0;
+    const it = timestampsValid ? this.sink.samples(ts[from], end < frameCount ? ts[end] : undefined) : this.sink.samples();
+    try {
+      for await (const sample of it) {
+        if (i >= end) {
+          sample.close();
+          break;
+        }
+        if (i < from) {
+          sample.close();
+          i++;
+          continue;
+        }
+        yield { index: i, sample };
+        i++;
+      }
+    } finally {
+      await it.return(undefined);
+    }
+  }
+
+  /** One frame (null when it cannot be decoded). */
+  async frame(i: number): Promise<VideoSample | null> {
+    const { timestamps: ts, timestampsValid } = this.v.info;
+    if (timestampsValid) return this.sink.getSample(ts[i]);
+    for await (const f of this.frames(i, i + 1)) return f.sample;
+    return null;
+  }
 }
 
 /** Index of the frame whose timestamp is nearest to t. */

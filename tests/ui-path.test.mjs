@@ -1,0 +1,431 @@
+// The whole user path through the page, in headless Chromium, driven like a person:
+// photo and video model in, points by box / drag / points files, track, scrub, play, download
+// the WebM and the tracks, then check the WebM with ffprobe / ffmpeg. Also: bad inputs, and a
+// video model recorded with Chromium's fake camera. No request may leave the page's origin.
+//
+// Data: a synthetic face and talking clip made here (always), and the real clips in
+// ../shared/fixtures when that folder exists (skipped cleanly otherwise).
+import assert from 'node:assert/strict';
+import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { after, before, describe, test } from 'node:test';
+
+import { chromePath, launch } from './helpers/browser.mjs';
+import { haveFfmpeg, probe, psnr, rgbaFrames, rgbaFramesAt, run } from './helpers/media.mjs';
+import { drawBox, download, downloadJson, faceFile, imageToPage, message, state, waitMessage, waitState } from './helpers/page.mjs';
+import { ROOT, startPreview } from './helpers/server.mjs';
+import { drawFace, writeClip, writePhoto } from './helpers/synthetic.mjs';
+
+const FIXTURES = join(ROOT, '..', 'shared', 'fixtures');
+const haveFixtures = existsSync(join(FIXTURES, 'video-models'));
+const missing = !chromePath() ? 'no Chromium (apt-get install chromium)' : !haveFfmpeg() ? 'no ffmpeg/ffprobe (apt-get install ffmpeg)' : null;
+const MIN_PSNR = 35;
+
+let server;
+let browser;
+let dir;
+const timings = {};
+
+function timed(name, fn) {
+  return async (t) => {
+    const t0 = Date.now();
+    try {
+      await fn(t);
+    } finally {
+      timings[name] = (Date.now() - t0) / 1000;
+    }
+  };
+}
+
+/** A fresh page; every request that leaves the origin is recorded in `outside`. */
+async function openPage({ contextOptions = {}, permissions = [] } = {}) {
+  const context = await browser.newContext({ viewport: { width: 1280, height: 860 }, acceptDownloads: true, ...contextOptions });
+  if (permissions.length) await context.grantPermissions(permissions, { origin: server.url.replace(/\/$/, '') });
+  const outside = [];
+  const origin = new URL(server.url).origin;
+  context.on('request', (req) => {
+    const u = req.url();
+    if (!u.startsWith('data:') && !u.startsWith('blob:') && new URL(u).origin !== origin) outside.push(u);
+  });
+  // Test-only probe: count audio buffers the page starts (the page exposes nothing for this).
+  await context.addInitScript(() => {
+    const w = window;
+    w.__audioStarts = [];
+    const orig = AudioBufferSourceNode.prototype.start;
+    AudioBufferSourceNode.prototype.start = function (...a) {
+      w.__audioStarts.push(this.buffer ? this.buffer.duration : 0);
+      return orig.apply(this, a);
+    };
+  });
+  const page = await context.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(e.message));
+  await page.goto(server.url);
+  await page.waitForFunction(() => document.querySelector('#message').textContent !== 'Loading the engine…' && document.body.dataset.state, null, { timeout: 30000 });
+  return { context, page, outside, errors };
+}
+
+async function closePage(p) {
+  assert.deepEqual(p.outside, [], 'requests left the origin');
+  assert.deepEqual(p.errors, [], 'uncaught page errors');
+  await p.context.close();
+}
+
+async function startOwn(page) {
+  if (await page.locator('#own-files-button').isVisible()) await page.click('#own-files-button');
+}
+
+/** Loads photo + video (+ optional points files) through the file inputs. */
+async function loadInputs(page, { photo, video, photoPoints, videoPoints }) {
+  await startOwn(page);
+  await page.setInputFiles('#photo-input', photo);
+  await waitMessage(page, /Photo .* loaded/);
+  await page.setInputFiles('#video-input', video);
+  await page.waitForFunction(() => window.talkfaceDebug, null, { timeout: 60000 });
+  if (photoPoints) {
+    await page.setInputFiles('#photo-points-input', photoPoints);
+    await waitMessage(page, /Loaded photo points/);
+  }
+  if (videoPoints) {
+    await page.setInputFiles('#video-points-input', videoPoints);
+    await waitMessage(page, /Loaded reference-frame points/);
+  }
+  assert.equal(await state(page), 'ready');
+}
+
+async function trackAndCheck(page, frameCount) {
+  await page.click('#track-button');
+  // The progress bar shows while tracking (unless it was too quick to see).
+  const sawProgress = await page.waitForFunction(() => {
+    const p = document.querySelector('#progress');
+    return (!p.hidden && p.dataset.task === 'track') || document.body.dataset.state === 'tracked';
+  }, null, { timeout: 30000 }).then(() => true);
+  assert.ok(sawProgress);
+  await waitState(page, 'tracked', 180000);
+  assert.equal(await page.locator('#progress').isHidden(), true, 'progress hidden when idle');
+  const m = await message(page);
+  assert.match(m.text, new RegExp(`Tracked ${frameCount} frames`));
+}
+
+async function scrubAndPlay(page, frameCount) {
+  // Click the chart in its middle: the frame follows.
+  const chart = await page.locator('#chart').boundingBox();
+  await page.mouse.click(chart.x + chart.width / 2, chart.y + chart.height / 2);
+  await page.waitForFunction((n) => {
+    const v = Number(document.querySelector('#frame-slider').value);
+    return Math.abs(v - (n - 1) / 2) <= 2;
+  }, frameCount, { timeout: 10000 });
+  // Arrow keys step frames.
+  const before = Number(await page.inputValue('#frame-slider'));
+  await page.locator('body').press('ArrowRight');
+  await page.waitForFunction((b) => Number(document.querySelector('#frame-slider').value) === b + 1, before);
+  // Play from the start for a moment (space bar toggles).
+  await page.evaluate(() => {
+    const s = document.querySelector('#frame-slider');
+    s.value = '0';
+    s.dispatchEvent(new Event('input', { bubbles: true }));
+  });
+  await page.click('#play-button');
+  await page.waitForFunction(() => Number(document.querySelector('#frame-slider').value) >= 6, null, { timeout: 15000 });
+  await page.locator('body').press(' ');
+  await page.waitForFunction(() => document.querySelector('#play-button').getAttribute('aria-pressed') === 'false');
+}
+
+/** Exports, saves the WebM and checks it against the model and the photo. */
+async function exportAndCheck(page, { name, model, photo, photoSize, mouthBox, expectAudio }) {
+  const t0 = Date.now();
+  const downloaded = page.waitForEvent('download', { timeout: 300000 });
+  await page.click('#export-button');
+  const d = await downloaded;
+  const out = join(dir, d.suggestedFilename());
+  await d.saveAs(out);
+  const secs = (Date.now() - t0) / 1000;
+  await waitState(page, 'tracked');
+  assert.equal(d.suggestedFilename(), name);
+  const msg = await message(page);
+  assert.match(msg.text, /Downloaded/);
+
+  const got = probe(out);
+  const want = probe(model);
+  assert.match(got.format, /webm|matroska/);
+  assert.ok(['vp9', 'vp8'].includes(got.video.codec), `video codec ${got.video.codec}`);
+  assert.equal(got.video.width, photoSize.width);
+  assert.equal(got.video.height, photoSize.height);
+  assert.ok(Math.abs(got.video.frames - want.video.frames) <= 1, `frames ${got.video.frames} vs ${want.video.frames}`);
+  const fps = want.video.fps || 30;
+  assert.ok(Math.abs(got.duration - want.duration) <= 1 / fps + 0.01, `duration ${got.duration} vs ${want.duration}`);
+  if (expectAudio) {
+    assert.ok(got.audio, 'audio present');
+    assert.equal(got.audio.codec, 'opus');
+  } else {
+    assert.equal(got.audio, null, 'no audio track');
+    assert.match(msg.text, /silent/);
+  }
+
+  // First frame ≈ photo; far from the mouth, every sampled frame ≈ photo.
+  const { width: w, height: h } = photoSize;
+  const [ref] = rgbaFrames(photo, w, h, 1);
+  const n = got.video.frames;
+  const picks = [0, Math.floor(n / 3), Math.floor((2 * n) / 3), n - 1];
+  const frames = rgbaFramesAt(out, w, h, picks);
+  const first = psnr(frames.get(0), ref, w, h);
+  assert.ok(first >= MIN_PSNR, `first frame PSNR ${first.toFixed(1)} dB`);
+  const outside = (x, y) => x < mouthBox.x0 || x > mouthBox.x1 || y < mouthBox.y0 || y > mouthBox.y1;
+  const worst = Math.min(...picks.map((i) => psnr(frames.get(i), ref, w, h, outside)));
+  assert.ok(worst >= MIN_PSNR, `PSNR outside the mouth-and-chin box ${worst.toFixed(1)} dB`);
+  return { out, secs, fps: n / secs, first, worst, probe: got };
+}
+
+async function tracksCheck(page, frameCount, width, height) {
+  const t = await downloadJson(page, '#tracks-button', join(dir, 'tracks.json'));
+  assert.match(t.name, /\.tracks\.json$/);
+  assert.equal(t.json.points.length, 26);
+  assert.ok(t.json.points.includes('8.4') && t.json.points.includes('2.1'));
+  assert.equal(t.json.frames.length, frameCount);
+  assert.equal(t.json.states.length, frameCount);
+  assert.ok(t.json.fps > 0);
+  for (const f of [t.json.frames[0], t.json.frames.at(-1)]) {
+    assert.equal(f.length, 26);
+    for (const [x, y] of f) assert.ok(x >= 0 && x <= width && y >= 0 && y <= height, `point ${x},${y} inside the frame`);
+  }
+  return t.json;
+}
+
+/** Mouth-and-chin box from a (partial) set of photo points: generous, the chin moves. */
+function mouthBoxFrom(points, w, h) {
+  const xs = Object.values(points).map((p) => p[0]);
+  const ys = Object.values(points).map((p) => p[1]);
+  const mw = points['8.3'][0] - points['8.4'][0];
+  return {
+    x0: Math.max(0, Math.min(...xs) - 0.6 * mw), x1: Math.min(w, Math.max(...xs) + 0.6 * mw),
+    y0: Math.max(0, Math.min(...ys) - 0.5 * mw), y1: Math.min(h, Math.max(...ys) + 0.6 * mw),
+  };
+}
+
+describe('talkface page, the whole user path', { skip: missing ?? false }, () => {
+  before(async () => {
+    dir = mkdtempSync(join(tmpdir(), 'talkface-ui-'));
+    server = await startPreview();
+    browser = await launch([
+      '--use-fake-device-for-media-stream', '--use-fake-ui-for-media-stream',
+      `--use-file-for-fake-video-capture=${join(dir, 'camera.y4m')}`,
+    ]);
+  });
+
+  after(async () => {
+    await browser?.close();
+    await server?.stop();
+    if (dir) rmSync(dir, { recursive: true, force: true });
+    console.log(`ui-path timings (s): ${JSON.stringify(timings)}`);
+  });
+
+  test('synthetic photo and clip: boxes, drag, undo, track, scrub, play, export, tracks', timed('synthetic', async () => {
+    const photoFile = join(dir, 'face.png');
+    const clipFile = join(dir, 'talking.mp4');
+    const photo = await writePhoto(photoFile, 400, 480);
+    const clip = await writeClip(clipFile, { frames: 75, container: 'mp4' });
+    const p = await openPage();
+    const { page } = p;
+    await loadInputs(page, { photo: photoFile, video: clipFile });
+    assert.deepEqual(await page.evaluate(() => window.talkfaceDebug), { frameCount: 75, fps: 30, hasAudio: true });
+
+    // Points from a box drawn around the lips, on the photo and on the reference frame.
+    const pad = 2;
+    const box = (l) => ({ x0: l.x0 - pad, y0: l.y0 - pad, x1: l.x1 + pad, y1: l.y1 + pad });
+    await drawBox(page, '#photo-box-button', '#photo-canvas', 400, 480, box(photo.lips));
+    await drawBox(page, '#frame-box-button', '#frame-canvas', clip.w, clip.h, box(clip.lips));
+    await page.waitForTimeout(200);
+
+    // Save, drag 8.2 down with the mouse, save again, undo (Ctrl+Z), save: back where it was.
+    const saved0 = (await downloadJson(page, '#photo-save', join(dir, 'a.face.json'))).json;
+    assert.equal(saved0.format, 'talkface.face/1');
+    assert.equal(Object.keys(saved0.points).length, 26);
+    const [x, y] = saved0.points['8.2'];
+    const from = await imageToPage(page, '#photo-canvas', 400, 480, x, y);
+    await page.mouse.move(from.x, from.y);
+    await page.mouse.down();
+    await page.mouse.move(from.x + 1, from.y + 6, { steps: 3 });
+    await page.mouse.move(from.x + 2, from.y + 12, { steps: 3 });
+    await page.mouse.up();
+    const saved1 = (await downloadJson(page, '#photo-save', join(dir, 'b.face.json'))).json;
+    assert.ok(saved1.points['8.2'][1] > y + 3, 'dragging moved 8.2 down');
+    await page.keyboard.press('Control+z');
+    const saved2 = (await downloadJson(page, '#photo-save', join(dir, 'c.face.json'))).json;
+    assert.deepEqual(saved2.points['8.2'], saved0.points['8.2'], 'undo restored 8.2');
+    await page.keyboard.press('Control+Shift+z');
+    const saved3 = (await downloadJson(page, '#photo-save', join(dir, 'd.face.json'))).json;
+    assert.deepEqual(saved3.points['8.2'], saved1.points['8.2'], 'redo moved it again');
+    await page.keyboard.press('Control+z');
+
+    await trackAndCheck(page, 75);
+    await scrubAndPlay(page, 75);
+    assert.ok((await page.evaluate(() => window.__audioStarts)).some((d) => Math.abs(d - 2.5) < 0.2), 'the model audio played');
+
+    const mouthBox = mouthBoxFrom(saved0.points, 400, 480);
+    const r = await exportAndCheck(page, {
+      name: 'face-talking.webm', model: clipFile, photo: photoFile, photoSize: { width: 400, height: 480 }, mouthBox, expectAudio: true,
+    });
+    console.log(`synthetic export: ${r.probe.video.codec}, ${r.probe.video.frames} frames, first ${r.first.toFixed(1)} dB, outside ${r.worst.toFixed(1)} dB`);
+    await tracksCheck(page, 75, clip.w, clip.h);
+    await closePage(p);
+  }));
+
+  for (const c of [
+    { clip: 'd18.webm', ref: 'd18.json', photo: 'woman-frontal.jpg', photoRef: 'woman-frontal.json', out: 'woman-frontal-talking.webm' },
+    { clip: 'd10.mp4', ref: 'd10.json', photo: 'mona-lisa.jpg', photoRef: 'mona-lisa.json', out: 'mona-lisa-talking.webm' },
+  ]) {
+    test(`fixtures: ${c.photo} + ${c.clip} with reference points files`, { skip: haveFixtures ? false : 'no ../shared/fixtures' }, timed(c.clip, async () => {
+      const ref = JSON.parse(readFileSync(join(FIXTURES, 'reference', c.ref), 'utf8'));
+      const pref = JSON.parse(readFileSync(join(FIXTURES, 'reference', c.photoRef), 'utf8'));
+      const videoPoints = join(dir, `${c.clip}.face.json`);
+      const photoPoints = join(dir, `${c.photo}.face.json`);
+      writeFileSync(videoPoints, faceFile(ref.width, ref.height, Object.fromEntries(ref.points.map((n, i) => [n, ref.frames[0][i]]))));
+      writeFileSync(photoPoints, faceFile(pref.width, pref.height, pref.points));
+      const p = await openPage();
+      const { page } = p;
+      const model = join(FIXTURES, 'video-models', c.clip);
+      const photo = join(FIXTURES, 'photos', c.photo);
+      await loadInputs(page, { photo, video: model, photoPoints, videoPoints });
+      const dbg = await page.evaluate(() => window.talkfaceDebug);
+      assert.equal(dbg.frameCount, ref.n_frames);
+      assert.equal(dbg.hasAudio, true);
+      const t0 = Date.now();
+      await trackAndCheck(page, ref.n_frames);
+      const trackSecs = (Date.now() - t0) / 1000;
+      await scrubAndPlay(page, ref.n_frames);
+      const r = await exportAndCheck(page, {
+        name: c.out, model, photo, photoSize: { width: pref.width, height: pref.height },
+        mouthBox: mouthBoxFrom(pref.points, pref.width, pref.height), expectAudio: true,
+      });
+      console.log(`${c.clip}: track ${trackSecs.toFixed(1)} s (${(ref.n_frames / trackSecs).toFixed(0)} fps), export ${r.secs.toFixed(1)} s (${r.fps.toFixed(1)} fps), first ${r.first.toFixed(1)} dB, outside ${r.worst.toFixed(1)} dB`);
+      await tracksCheck(page, ref.n_frames, ref.width, ref.height);
+      await closePage(p);
+    }));
+  }
+
+  test('bad inputs give clear messages and the page stays usable', timed('bad-inputs', async () => {
+    const fake = join(dir, 'not-a-photo.jpg');
+    writeFileSync(fake, 'this is a text file, renamed\n');
+    const good = join(dir, 'good.png');
+    const photo = await writePhoto(good, 320, 384);
+    const big = join(dir, 'huge.png');
+    run('ffmpeg', ['-v', 'error', '-y', '-f', 'lavfi', '-i', 'color=c=0x886655:s=6000x6000', '-frames:v', '1', big]);
+    const full = join(dir, 'full.mp4');
+    await writeClip(full, { frames: 60, container: 'mp4' });
+    const truncated = join(dir, 'truncated.mp4');
+    writeFileSync(truncated, readFileSync(full).subarray(0, 6000));
+    const silent = join(dir, 'silent.webm');
+    const sclip = await writeClip(silent, { frames: 45, container: 'webm', audio: false });
+    const otherPoints = join(dir, 'other.face.json');
+    writeFileSync(otherPoints, faceFile(1024, 768, { '8.4': [400, 500], '8.3': [600, 500], '8.1': [500, 480], '8.2': [500, 530] }));
+
+    const p = await openPage();
+    const { page } = p;
+    await startOwn(page);
+    const expectError = async (input, file, re) => {
+      await page.setInputFiles(input, file);
+      const m = await waitMessage(page, re);
+      assert.equal(m.level, 'error', m.text);
+    };
+    await expectError('#photo-input', fake, /not an image/);
+    assert.equal(await state(page), 'empty');
+    await expectError('#video-input', truncated, /truncated|damaged/);
+    await expectError('#video-input', fake, /not a video|neither/);
+
+    await page.setInputFiles('#photo-input', big);
+    const mb = await waitMessage(page, /6000×6000/, 60000);
+    assert.equal(mb.level, 'warning');
+    assert.match(mb.text, /scaled down to 2048×2048/);
+
+    await page.setInputFiles('#photo-input', good);
+    await waitMessage(page, /good\.png.* loaded/);
+    await expectError('#photo-points-input', otherPoints, /1024×768.*320×384|another image/);
+
+    await page.setInputFiles('#video-input', silent);
+    const ms = await waitMessage(page, /no audio/);
+    assert.equal(ms.level, 'warning');
+    assert.equal((await page.evaluate(() => window.talkfaceDebug)).hasAudio, false);
+    assert.equal(await state(page), 'ready');
+
+    // Still usable: place points by boxes, track, export a silent video.
+    const pad = 2;
+    await drawBox(page, '#photo-box-button', '#photo-canvas', 320, 384, { x0: photo.lips.x0 - pad, y0: photo.lips.y0 - pad, x1: photo.lips.x1 + pad, y1: photo.lips.y1 + pad });
+    await drawBox(page, '#frame-box-button', '#frame-canvas', sclip.w, sclip.h, { x0: sclip.lips.x0 - pad, y0: sclip.lips.y0 - pad, x1: sclip.lips.x1 + pad, y1: sclip.lips.y1 + pad });
+    await trackAndCheck(page, 45);
+    const saved = (await downloadJson(page, '#photo-save', join(dir, 'good.face.json'))).json;
+    await exportAndCheck(page, {
+      name: 'good-talking.webm', model: silent, photo: good, photoSize: { width: 320, height: 384 },
+      mouthBox: mouthBoxFrom(saved.points, 320, 384), expectAudio: false,
+    });
+    await closePage(p);
+  }));
+
+  test('cancel stops tracking and the page goes on', timed('cancel', async () => {
+    const photoFile = join(dir, 'c.png');
+    const clipFile = join(dir, 'long.webm');
+    const photo = await writePhoto(photoFile, 320, 384);
+    const clip = await writeClip(clipFile, { frames: 450, container: 'webm' });
+    const p = await openPage();
+    const { page } = p;
+    await loadInputs(page, { photo: photoFile, video: clipFile });
+    await drawBox(page, '#frame-box-button', '#frame-canvas', clip.w, clip.h, clip.lips);
+    await drawBox(page, '#photo-box-button', '#photo-canvas', 320, 384, photo.lips);
+    await page.click('#track-button');
+    await waitState(page, 'tracking', 10000);
+    await page.click('#cancel-button');
+    await waitMessage(page, /cancelled/);
+    assert.equal(await state(page), 'ready');
+    assert.equal(await page.locator('#progress').isHidden(), true);
+    await trackAndCheck(page, 450);
+    await closePage(p);
+  }));
+
+  test('record a video model with the (fake) webcam and use it', timed('record', async () => {
+    // Chromium's fake camera plays this clip; its fake microphone beeps.
+    const cam = join(dir, 'camera.mp4');
+    await writeClip(cam, { frames: 90, container: 'mp4', audio: false });
+    run('ffmpeg', ['-v', 'error', '-y', '-i', cam, '-pix_fmt', 'yuv420p', '-f', 'yuv4mpegpipe', join(dir, 'camera.y4m')]);
+    const photoFile = join(dir, 'r.png');
+    const photo = await writePhoto(photoFile, 320, 384);
+    const p = await openPage({ permissions: ['camera', 'microphone'] });
+    const { page } = p;
+    await startOwn(page);
+    await page.setInputFiles('#photo-input', photoFile);
+    await waitMessage(page, /loaded/);
+    await page.click('#record-button');
+    await page.waitForFunction(() => document.querySelector('#record-dialog').dataset.phase === 'live');
+    await page.selectOption('#rec-seconds', '3');
+    await page.click('#rec-start');
+    await page.waitForFunction(() => document.querySelector('#record-dialog').dataset.phase === 'recording', null, { timeout: 10000 });
+    await page.waitForFunction(() => document.querySelector('#record-dialog').dataset.phase === 'review', null, { timeout: 20000 });
+    // Retake once, then use the second take.
+    await page.click('#rec-retake');
+    await page.click('#rec-start');
+    await page.waitForFunction(() => document.querySelector('#record-dialog').dataset.phase === 'review', null, { timeout: 20000 });
+    await page.click('#rec-use');
+    await page.waitForFunction(() => window.talkfaceDebug, null, { timeout: 30000 });
+    const dbg = await page.evaluate(() => window.talkfaceDebug);
+    assert.ok(dbg.frameCount >= 30, `recorded ${dbg.frameCount} frames`);
+    assert.equal(dbg.hasAudio, true);
+    assert.equal(await state(page), 'ready');
+    await drawBox(page, '#photo-box-button', '#photo-canvas', 320, 384, photo.lips);
+    // The fake camera's frames are the synthetic clip's, scaled to the recording size.
+    const size = await page.evaluate(() => document.querySelector('#frame-dims').textContent);
+    const [fw, fh] = size.split(' ')[0].split('×').map(Number);
+    const k = Math.min(fw / 320, fh / 320);
+    const ox = (fw - 320 * k) / 2;
+    const oy = (fh - 320 * k) / 2;
+    const l = drawFace(320, 320, { open: 0 }).lips;
+    await drawBox(page, '#frame-box-button', '#frame-canvas', fw, fh, { x0: ox + l.x0 * k, y0: oy + l.y0 * k, x1: ox + l.x1 * k, y1: oy + l.y1 * k });
+    await trackAndCheck(page, dbg.frameCount);
+    const [d] = await Promise.all([page.waitForEvent('download', { timeout: 120000 }), page.click('#export-button')]);
+    const out = join(dir, 'recorded-out.webm');
+    await d.saveAs(out);
+    const got = probe(out);
+    assert.ok(['vp8', 'vp9'].includes(got.video.codec));
+    assert.ok(Math.abs(got.video.frames - dbg.frameCount) <= 1, `${got.video.frames} vs ${dbg.frameCount}`);
+    assert.equal(got.audio?.codec, 'opus');
+    await closePage(p);
+  }));
+});
