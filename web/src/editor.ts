@@ -149,6 +149,22 @@ export class PointsEditor {
 
   zoomBy(f: number, sx?: number, sy?: number): void {
     if (!this.image) return;
+    if (sx === undefined && this.points) {
+      // Buttons zoom onto the mouth.
+      let x = 0;
+      let y = 0;
+      const n = this.points.length / 2;
+      for (let i = 0; i < n; i++) {
+        x += this.points[2 * i];
+        y += this.points[2 * i + 1];
+      }
+      this.zoom = Math.max(1, Math.min(24, this.zoom * f));
+      this.cx = x / n;
+      this.cy = y / n;
+      this.clampView();
+      this.render();
+      return;
+    }
     const rect = this.canvas.getBoundingClientRect();
     const px = sx ?? rect.width / 2;
     const py = sy ?? rect.height / 2;
