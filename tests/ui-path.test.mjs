@@ -8,7 +8,7 @@
 import assert from 'node:assert/strict';
 import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
-import { join } from 'node:path';
+import { basename, join } from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
 import { chromePath, launch } from './helpers/browser.mjs';
@@ -62,7 +62,9 @@ async function openPage({ contextOptions = {}, permissions = [] } = {}) {
   const errors = [];
   page.on('pageerror', (e) => errors.push(e.message));
   await page.goto(server.url);
-  await page.waitForFunction(() => document.querySelector('#message').textContent !== 'Loading the engine…' && document.body.dataset.state, null, { timeout: 30000 });
+  // Wait for the first look to settle: the built-in example (when shipped) or the empty page.
+  await page.waitForFunction(() => !document.querySelector('#example-banner').hidden
+    || /Drop a photo/.test(document.querySelector('#message').textContent), null, { timeout: 60000 });
   return { context, page, outside, errors };
 }
 
@@ -82,7 +84,7 @@ async function loadInputs(page, { photo, video, photoPoints, videoPoints }) {
   await page.setInputFiles('#photo-input', photo);
   await waitMessage(page, /Photo .* loaded/);
   await page.setInputFiles('#video-input', video);
-  await page.waitForFunction(() => window.talkfaceDebug, null, { timeout: 60000 });
+  await page.waitForFunction((n) => window.talkfaceDebug && document.querySelector('#video-name').textContent === n, basename(video), { timeout: 60000 });
   if (photoPoints) {
     await page.setInputFiles('#photo-points-input', photoPoints);
     await waitMessage(page, /Loaded photo points/);
@@ -361,7 +363,7 @@ describe('talkface page, the whole user path', { skip: missing ?? false }, () =>
     await closePage(p);
   }));
 
-  test('cancel stops tracking and the page goes on', timed('cancel', async () => {
+  test('cancel stops tracking and export, and the page goes on', timed('cancel', async () => {
     const photoFile = join(dir, 'c.png');
     const clipFile = join(dir, 'long.webm');
     const photo = await writePhoto(photoFile, 320, 384);
@@ -378,6 +380,26 @@ describe('talkface page, the whole user path', { skip: missing ?? false }, () =>
     assert.equal(await state(page), 'ready');
     assert.equal(await page.locator('#progress').isHidden(), true);
     await trackAndCheck(page, 450);
+    await page.click('#export-button');
+    await waitState(page, 'exporting', 10000);
+    await page.waitForFunction(() => Number(document.querySelector('#progress').value) > 0, null, { timeout: 20000 });
+    await page.click('#cancel-button');
+    await waitMessage(page, /Export cancelled/);
+    assert.equal(await state(page), 'tracked');
+    await closePage(p);
+  }));
+
+  test('the built-in example opens by itself, labelled, and gives way to own files', {
+    skip: existsSync(join(ROOT, 'public', 'example', 'model.webm')) ? false : 'no public/example yet',
+  }, timed('example', async () => {
+    const p = await openPage();
+    const { page } = p;
+    assert.equal(await page.locator('#example-banner').isVisible(), true);
+    assert.match(await page.textContent('#example-banner'), /Example/i);
+    await waitState(page, 'tracked', 120000);
+    await page.click('#own-files-button');
+    assert.equal(await state(page), 'empty');
+    assert.equal(await page.locator('#example-banner').isVisible(), false);
     await closePage(p);
   }));
 
@@ -404,7 +426,7 @@ describe('talkface page, the whole user path', { skip: missing ?? false }, () =>
     await page.click('#rec-start');
     await page.waitForFunction(() => document.querySelector('#record-dialog').dataset.phase === 'review', null, { timeout: 20000 });
     await page.click('#rec-use');
-    await page.waitForFunction(() => window.talkfaceDebug, null, { timeout: 30000 });
+    await page.waitForFunction(() => window.talkfaceDebug && /^recording-/.test(document.querySelector('#video-name').textContent), null, { timeout: 30000 });
     const dbg = await page.evaluate(() => window.talkfaceDebug);
     assert.ok(dbg.frameCount >= 30, `recorded ${dbg.frameCount} frames`);
     assert.equal(dbg.hasAudio, true);

@@ -33,6 +33,7 @@ const newJobWorker = () => new Worker(new URL('./job.worker.ts', import.meta.url
 const pointsBridge = new WorkerBridge(newPointsWorker);
 let media: WorkerBridge | null = null;
 let job: WorkerBridge | null = null;
+let probing: WorkerBridge | null = null;
 
 // ---------------------------------------------------------------- state
 
@@ -285,14 +286,18 @@ async function loadVideoFile(file: Blob, name: string, quiet = false): Promise<b
   const next = new WorkerBridge(newMediaWorker);
   let info: VideoInfo;
   try {
+    probing = next;
     showProgress('probe', null, 'reading video…');
     const r = await next.call<{ info: VideoInfo; engine: { stub: boolean } }>('open', { file });
     info = r.info;
   } catch (e) {
     next.terminate();
     hideProgress();
-    say('error', `“${name}”: ${errText(e)}`);
+    if (e instanceof CancelledError) say('info', 'Reading the video was cancelled.');
+    else say('error', `“${name}”: ${errText(e)}`);
     return false;
+  } finally {
+    probing = null;
   }
   hideProgress();
   media?.terminate();
@@ -779,11 +784,19 @@ function update(): void {
 
 // ---------------------------------------------------------------- input wiring
 
+/** Runs `fn` once the engine is up and any example load has stopped (user input wins over the example). */
+function afterExample(fn: () => void): void {
+  exampleToken++;
+  if (S.example && S.busy) job?.terminate();
+  void Promise.all([engineReady, exampleLoading]).then(fn);
+}
+
 function routeFile(file: File, hint?: 'photo' | 'video' | 'photo-points' | 'frame-points'): void {
-  if (!S.model) {
-    void engineReady.then(() => routeFile(file, hint));
+  if (!S.model || exampleRunning) {
+    afterExample(() => routeFile(file, hint));
     return;
   }
+  exampleToken++;
   const isJson = /\.json$/i.test(file.name) || file.type === 'application/json';
   if (isJson) {
     void loadPointsFile(hint === 'frame-points' || hint === 'video' ? 'frame' : hint === 'photo' || hint === 'photo-points' ? 'photo' : S.photo && !photoEditor.points ? 'photo' : 'frame', file);
@@ -853,7 +866,7 @@ function wireInputs(): void {
   $('track-button').addEventListener('click', () => void track());
   $('export-button').addEventListener('click', () => void exportVideo());
   $('tracks-button').addEventListener('click', tracksJson);
-  cancelButton.addEventListener('click', () => job?.terminate());
+  cancelButton.addEventListener('click', () => (job ?? probing)?.terminate());
   $('play-button').addEventListener('click', () => player.toggle());
   $('prev-button').addEventListener('click', () => step(-1));
   $('next-button').addEventListener('click', () => step(1));
@@ -875,9 +888,9 @@ function wireInputs(): void {
   for (const id of ['edge-input', 'hedge-input']) $(id).addEventListener('change', pushComposer);
   $('mode-select').addEventListener('change', invalidateTracks);
   $('edge-input').addEventListener('change', invalidateTracks);
-  $('own-files-button').addEventListener('click', () => void engineReady.then(startOwn));
+  $('own-files-button').addEventListener('click', () => afterExample(startOwn));
   $('record-button').addEventListener('click', async () => {
-    await engineReady;
+    await new Promise<void>((r) => afterExample(r));
     player.pause();
     openRecorder((blob, name) => void loadVideoFile(blob, name).then((ok) => ok && leaveExample()), (m) => say('error', m));
   });
@@ -932,33 +945,45 @@ function step(d: number): void {
   void seek(S.current + d);
 }
 
-function startOwn(): void {
-  if (S.busy) job?.terminate();
+function clearPhoto(): void {
+  const old = S.photo;
+  S.photo = null;
+  photoEditor.setPoints(null, false);
+  photoEditor.setImage(null, 0, 0);
+  photoEditor.clearHistory();
+  old?.bitmap.close();
+  media?.send('setPhoto', null);
+  for (const id of ['photo-name', 'photo-dims', 'photo-problems']) $(id).textContent = '';
+  $('photo-stage').classList.remove('has-image');
+  drawResult(null);
+}
+
+function clearVideo(): void {
   player.pause();
   media?.terminate();
   media = null;
-  const oldPhoto = S.photo;
-  S.photo = null;
   S.video = null;
   S.refPoints = null;
   S.tracks = null;
   S.refIndex = 0;
   S.current = 0;
   S.audio = null;
-  S.example = false;
-  photoEditor.setPoints(null, false);
-  photoEditor.setImage(null, 0, 0);
-  photoEditor.clearHistory();
   frameEditor.setPoints(null, false);
   frameEditor.setImage(null, 0, 0);
   frameEditor.clearHistory();
-  oldPhoto?.bitmap.close();
-  for (const id of ['photo-stage', 'frame-stage', 'result-stage']) $(id).classList.remove('has-image');
-  for (const id of ['photo-name', 'video-name', 'photo-dims', 'frame-dims', 'photo-problems', 'frame-problems']) $(id).textContent = '';
+  for (const id of ['video-name', 'frame-dims', 'frame-problems']) $(id).textContent = '';
+  $('frame-stage').classList.remove('has-image');
   timeline.frameCount = 0;
   timeline.series = null;
-  drawResult(null);
   delete (window as unknown as { talkfaceDebug?: object }).talkfaceDebug;
+}
+
+function startOwn(): void {
+  exampleToken++;
+  if (S.busy) job?.terminate();
+  clearPhoto();
+  clearVideo();
+  S.example = false;
   say('info', 'Drop a photo of a neutral face and a video model of someone talking (or record one with your webcam).');
   update();
 }
@@ -981,10 +1006,18 @@ async function fetchExample(path: string, kind: 'image' | 'video' | 'json'): Pro
   }
 }
 
+/** Bumped by anything the user loads: a still-running example load then stops. */
+let exampleToken = 0;
+let exampleRunning = false;
+let exampleLoading: Promise<void> = Promise.resolve();
+
 async function loadExample(): Promise<void> {
+  const token = exampleToken;
+  const stale = () => token !== exampleToken;
   const [photo, video] = await Promise.all([
     fetchExample('example/photo.png', 'image'), fetchExample('example/model.webm', 'video'),
   ]);
+  if (stale()) return;
   if (!photo || !video) {
     say('info', 'Drop a photo of a neutral face and a video model of someone talking (or record one with your webcam).');
     return;
@@ -992,14 +1025,32 @@ async function loadExample(): Promise<void> {
   const [pp, vp] = await Promise.all([
     fetchExample('example/photo.face.json', 'json'), fetchExample('example/model.face.json', 'json'),
   ]);
-  if (!(await loadPhotoFile(photo, 'example.png', true))) return;
+  // If the user loads something while the example is still loading, take the example's part back out.
+  const undoStale = () => {
+    if (S.photo?.name === 'example.png' && S.photo.bitmap === examplePhoto) clearPhoto();
+    if (S.video?.file === video) clearVideo();
+    update();
+  };
+  let examplePhoto: ImageBitmap | null = null;
+  if (stale() || !(await loadPhotoFile(photo, 'example.png', true))) return;
+  examplePhoto = S.photo?.bitmap ?? null;
+  if (stale()) return undoStale();
   if (!(await loadVideoFile(video, 'example-model.webm', true))) return;
+  if (stale()) return undoStale();
   S.example = true;
   if (pp) await loadPointsFile('photo', new File([pp], 'photo.face.json'));
-  if (vp) await loadPointsFile('frame', new File([vp], 'model.face.json'));
+  if (vp && !stale()) await loadPointsFile('frame', new File([vp], 'model.face.json'));
+  if (stale()) {
+    S.example = false;
+    return undoStale();
+  }
   update();
-  say('info', 'This is the built-in example: a photo and a synthetic talking video model. Press Track mouth, then Play — or start with your own files.');
-  if (pp && vp && !S.busy) void track();
+  const intro = 'This is the built-in example: a photo and a synthetic talking video model. Press Play, scrub the timeline, download the WebM — or start with your own files.';
+  say('info', intro);
+  if (pp && vp && !S.busy) {
+    await track();
+    if (S.example && !stale() && messageEl.dataset.level !== 'error') say('info', intro);
+  }
 }
 
 // ---------------------------------------------------------------- start
@@ -1024,7 +1075,11 @@ async function main(): Promise<void> {
   resolveReady();
   update();
   clearMessage();
-  await loadExample();
+  exampleRunning = true;
+  exampleLoading = loadExample().finally(() => {
+    exampleRunning = false;
+  });
+  await exampleLoading;
 }
 
 void main();

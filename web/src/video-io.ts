@@ -166,19 +166,14 @@ export class FrameReader {
 const COMMON_RATES = [23.976, 24, 25, 29.97, 30, 48, 50, 59.94, 60, 90, 120];
 
 /**
- * Frame rate from the frame timestamps: the median frame step, snapped to a
- * common rate when within 1 % (WebM timestamps are rounded to milliseconds).
+ * Frame rate from the frame timestamps, snapped to a common rate when within 1 %.
  */
 export function frameRate(ts: number[]): number {
   if (ts.length < 2) return 30;
-  const steps: number[] = [];
-  for (let i = 1; i < ts.length; i++) if (ts[i] > ts[i - 1]) steps.push(ts[i] - ts[i - 1]);
-  if (!steps.length) return 30;
-  steps.sort((a, b) => a - b);
-  const median = steps[steps.length >> 1];
-  const mean = (ts[ts.length - 1] - ts[0]) / (ts.length - 1);
-  // Constant rate: the median step is exact; variable rate (webcam recordings): the mean step.
-  let fps = Math.abs(median - mean) / mean < 0.02 ? 1 / median : 1 / mean;
+  if (!(ts[ts.length - 1] > ts[0])) return 30;
+  // The mean step over the whole clip: exact for constant rates even when the container rounds
+  // timestamps (WebM: milliseconds), and the average for variable rates (webcam recordings).
+  const fps = (ts.length - 1) / (ts[ts.length - 1] - ts[0]);
   return snapRate(fps);
 }
 
