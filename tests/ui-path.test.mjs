@@ -390,7 +390,7 @@ describe('talkface page, the whole user path', { skip: missing ?? false }, () =>
   }));
 
   test('the built-in example opens by itself, labelled, and gives way to own files', {
-    skip: existsSync(join(ROOT, 'public', 'example', 'model.webm')) ? false : 'no public/example yet',
+    skip: existsSync(join(ROOT, 'dist', 'example', 'model.webm')) ? false : 'no built-in example in dist/ (public/example/) yet',
   }, timed('example', async () => {
     const p = await openPage();
     const { page } = p;
