@@ -386,6 +386,21 @@ describe('talkface page, the whole user path', { skip: missing ?? false }, () =>
     await page.click('#cancel-button');
     await waitMessage(page, /Export cancelled/);
     assert.equal(await state(page), 'tracked');
+
+    // Another reference frame: frames after it are tracked forward, before it backward.
+    await page.evaluate(() => {
+      const s = document.querySelector('#frame-slider');
+      s.value = '300';
+      s.dispatchEvent(new Event('input', { bubbles: true }));
+    });
+    await page.waitForFunction(() => document.querySelector('#frame-label').textContent.startsWith('301 /'));
+    await page.click('#set-ref-button');
+    await waitMessage(page, /Frame 301 is now the reference frame/);
+    assert.equal(await state(page), 'ready');
+    await trackAndCheck(page, 450);
+    const tracks = await downloadJson(page, '#tracks-button', join(dir, 'ref300.tracks.json'));
+    assert.equal(tracks.json.referenceFrame, 300);
+    assert.equal(tracks.json.frames.length, 450);
     await closePage(p);
   }));
 

@@ -356,6 +356,7 @@ interface FrameReply {
   index: number;
   frame: ImageBitmap;
   result: ImageBitmap | null;
+  composeError?: string | null;
 }
 let frameInFlight = false;
 let framePending: number | null = null;
@@ -399,6 +400,15 @@ function showFrame(r: FrameReply): void {
   frameEditor.setImage(r.frame, S.video.info.width, S.video.info.height, true);
   applyFramePoints(r.index);
   drawResult(r.result);
+  if (r.composeError !== undefined) {
+    const list = $('result-problems');
+    list.textContent = '';
+    if (r.composeError) {
+      const li = document.createElement('li');
+      li.textContent = `The talking photo cannot be made with these points: ${r.composeError}`;
+      list.append(li);
+    }
+  }
 }
 
 function applyFramePoints(i: number): void {

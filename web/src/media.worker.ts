@@ -39,19 +39,29 @@ function resetCompositor(): void {
   compositor = null;
 }
 
+let composeError: string | null = null;
+
+/** The talking photo for frame i, or null (no points yet, or the engine refused: see composeError). */
 async function composeBitmap(rgba: Uint8Array, i: number): Promise<ImageBitmap | null> {
   const pts = framePoints(i) ?? (composerKey && i === refIndex ? composerKey.refPoints : null);
   if (!pts || !reader || !photo) return null;
-  const c = ensureCompositor();
-  if (!c) return null;
-  const out = c.compose(rgba, reader.width, reader.height, pts);
+  let out: Uint8Array;
+  try {
+    const c = ensureCompositor();
+    if (!c) return null;
+    out = c.compose(rgba, reader.width, reader.height, pts);
+    composeError = null;
+  } catch (e) {
+    composeError = e instanceof Error ? e.message : String(e);
+    return null;
+  }
   const img = new ImageData(new Uint8ClampedArray(out.buffer as ArrayBuffer, out.byteOffset, out.byteLength), photo.width, photo.height);
   return createImageBitmap(img);
 }
 
 let refIndex = 0;
 
-async function renderFrame(i: number): Promise<{ index: number; frame: ImageBitmap; result: ImageBitmap | null }> {
+async function renderFrame(i: number): Promise<{ index: number; frame: ImageBitmap; result: ImageBitmap | null; composeError: string | null }> {
   if (!open || !sink || !reader) throw new Error('no video loaded');
   const ts = open.info.timestamps;
   const idx = Math.max(0, Math.min(ts.length - 1, i | 0));
@@ -61,7 +71,7 @@ async function renderFrame(i: number): Promise<{ index: number; frame: ImageBitm
     const rgba = reader.rgba(sample);
     const result = await composeBitmap(rgba, idx);
     const frame = await createImageBitmap(reader.canvas);
-    return { index: idx, frame, result };
+    return { index: idx, frame, result, composeError };
   } finally {
     sample.close();
   }
