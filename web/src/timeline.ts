@@ -86,13 +86,14 @@ export class Timeline {
           c.fillRect(Math.max(pad, x0), h - band - 4, Math.max(1, x(i + 0.5) - x0), 3);
         }
       }
-      const plot = (v: Float32Array, color: string) => {
+      const plot = (v: Float32Array, color: string): [number, number] => {
         let lo = Infinity;
         let hi = -Infinity;
         for (const a of v) {
           if (a < lo) lo = a;
           if (a > hi) hi = a;
         }
+        const range: [number, number] = [lo, hi];
         if (hi - lo < 1e-3) {
           hi += 1;
           lo -= 1;
@@ -106,19 +107,22 @@ export class Timeline {
         c.strokeStyle = color;
         c.lineWidth = 1.5;
         c.stroke();
+        return range;
       };
-      plot(s.mw0, '#4cc9f0');
-      plot(s.mh0, '#f72585');
-      c.fillStyle = '#4cc9f0';
-      c.fillText('MW0 (width)', pad, 12);
-      c.fillStyle = '#f72585';
-      c.fillText('MH0 (height)', pad + 80, 12);
-      c.fillStyle = '#29bf12';
-      c.fillText('opening', pad + 165, 12);
-      c.fillStyle = '#e4572e';
-      c.fillText('closing', pad + 215, 12);
-      c.fillStyle = '#ffd166';
-      c.fillText('closed mouth', pad + 262, 12);
+      // Each curve has its own scale; the legend gives its range in pixels.
+      const [wl, wh] = plot(s.mw0, '#4cc9f0');
+      const [hl, hh] = plot(s.mh0, '#f72585');
+      let lx = pad;
+      const label = (text: string, color: string) => {
+        c.fillStyle = color;
+        c.fillText(text, lx, 12);
+        lx += c.measureText(text).width + 14;
+      };
+      label(`MW0 width ${wl.toFixed(0)}–${wh.toFixed(0)} px`, '#4cc9f0');
+      label(`MH0 height ${hl.toFixed(0)}–${hh.toFixed(0)} px`, '#f72585');
+      label('opening', '#29bf12');
+      label('closing', '#e4572e');
+      label('closed mouth', '#ffd166');
     } else {
       c.fillStyle = '#8a8f98';
       c.fillText('Track the mouth to see MW0, MH0 and the mouth state per frame (thesis Fig. 3.5).', pad, 14);
