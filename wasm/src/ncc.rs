@@ -1,1 +1,430 @@
-//! (being written)
+//! Image matching by the correlation coefficient γ (thesis §1.2.2 Eq. 1.1,
+//! §3.3 Eq. 3.1).
+//!
+//! A *content window* `w` is cut around a point P of the previous (template)
+//! frame, with distances [S_start, S_end, T_start, T_end] from P to its left,
+//! right, top and bottom borders ([`Content`]). It is moved over every offset
+//! of a range ([`Offsets`]) in the current frame `f`, and
+//!
+//! ```text
+//! γ = Σ (w − w̄)(f − f̄) / sqrt( Σ (w − w̄)² · Σ (f − f̄)² )
+//! ```
+//!
+//! is computed at each offset (Eq. 1.1 with the square misplaced by the PDF
+//! restored). The best offset is the largest γ.
+//!
+//! Cost: the template is made zero-mean once ([`Template`]), so the numerator
+//! is Σ w′·f (Σ w′ f̄ = 0). The window sum and sum of squares of `f` come from
+//! integral images ([`Integral`]) built once per frame over the area that all
+//! searches use, so each offset costs one dot product and O(1) for the
+//! denominator.
+//!
+//! Defined results: a flat template or a flat image window (zero variance)
+//! has γ = 0, never NaN; among equal γ the offset nearest to (0, 0) wins, so a
+//! point on flat skin stays where it is. Offsets whose window leaves the
+//! integral area or the image are not candidates.
+
+use crate::edges::Rect;
+use crate::frame::Plane;
+
+/// Distances from P to the borders of a content window (§3.3, Fig. 3.6):
+/// the window spans x ∈ [P.x − s_start, P.x + s_end], y ∈ [P.y − t_start, P.y + t_end].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Content {
+    pub s_start: i32,
+    pub s_end: i32,
+    pub t_start: i32,
+    pub t_end: i32,
+}
+
+impl Content {
+    /// A square window of side `2·half + 1` centred on P.
+    pub const fn square(half: i32) -> Self {
+        Content { s_start: half, s_end: half, t_start: half, t_end: half }
+    }
+    pub fn width(&self) -> i32 {
+        self.s_start + self.s_end + 1
+    }
+    pub fn height(&self) -> i32 {
+        self.t_start + self.t_end + 1
+    }
+}
+
+/// The offsets (dx, dy) the content window is tried at, inclusive ranges.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Offsets {
+    pub dx_min: i32,
+    pub dx_max: i32,
+    pub dy_min: i32,
+    pub dy_max: i32,
+}
+
+impl Offsets {
+    /// ±r in both directions.
+    pub const fn square(r: i32) -> Self {
+        Offsets { dx_min: -r, dx_max: r, dy_min: -r, dy_max: r }
+    }
+    /// The same range moved by (sx, sy).
+    pub fn shifted(self, sx: i32, sy: i32) -> Self {
+        Offsets { dx_min: self.dx_min + sx, dx_max: self.dx_max + sx, dy_min: self.dy_min + sy, dy_max: self.dy_max + sy }
+    }
+    pub fn cols(&self) -> usize {
+        (self.dx_max - self.dx_min + 1).max(0) as usize
+    }
+    pub fn rows(&self) -> usize {
+        (self.dy_max - self.dy_min + 1).max(0) as usize
+    }
+}
+
+/// Integral images of the sum and the sum of squares of a plane over an area.
+#[derive(Clone, Debug)]
+pub struct Integral {
+    area: Rect,
+    /// (w + 1) × (h + 1), row-major; entry (i, j) = Σ over area x < x0 + i, y < y0 + j.
+    sum: Vec<f64>,
+    sq: Vec<f64>,
+}
+
+impl Default for Integral {
+    fn default() -> Self {
+        Integral { area: Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, sum: Vec::new(), sq: Vec::new() }
+    }
+}
+
+impl Integral {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The area the sums cover (clipped to the plane by [`Integral::build`]).
+    pub fn area(&self) -> Rect {
+        self.area
+    }
+
+    /// Builds the sums of `plane` over `area` (clipped to the plane), reusing the buffers.
+    pub fn build(&mut self, plane: &Plane, area: Rect) {
+        let a = Rect {
+            x0: area.x0.min(plane.width),
+            y0: area.y0.min(plane.height),
+            x1: area.x1.min(plane.width),
+            y1: area.y1.min(plane.height),
+        };
+        let (w, h) = (a.width(), a.height());
+        self.area = a;
+        let stride = w + 1;
+        self.sum.clear();
+        self.sum.resize(stride * (h + 1), 0.0);
+        self.sq.clear();
+        self.sq.resize(stride * (h + 1), 0.0);
+        for j in 0..h {
+            let src = &plane.data[(a.y0 + j) * plane.width + a.x0..][..w];
+            let (prev_s, cur_s) = self.sum.split_at_mut((j + 1) * stride);
+            let (prev_q, cur_q) = self.sq.split_at_mut((j + 1) * stride);
+            let prev_s = &prev_s[j * stride..];
+            let prev_q = &prev_q[j * stride..];
+            let mut rs = 0.0f64;
+            let mut rq = 0.0f64;
+            for i in 0..w {
+                let v = src[i] as f64;
+                rs += v;
+                rq += v * v;
+                cur_s[i + 1] = prev_s[i + 1] + rs;
+                cur_q[i + 1] = prev_q[i + 1] + rq;
+            }
+        }
+    }
+
+    /// (Σ f, Σ f²) over x ∈ [x0, x1), y ∈ [y0, y1) in image coordinates, or
+    /// `None` when that rectangle is not inside the area.
+    #[inline]
+    pub fn rect_sums(&self, x0: i64, y0: i64, x1: i64, y1: i64) -> Option<(f64, f64)> {
+        let a = self.area;
+        if x0 < a.x0 as i64 || y0 < a.y0 as i64 || x1 > a.x1 as i64 || y1 > a.y1 as i64 || x0 >= x1 || y0 >= y1 {
+            return None;
+        }
+        let stride = a.width() + 1;
+        let (i0, i1) = ((x0 - a.x0 as i64) as usize, (x1 - a.x0 as i64) as usize);
+        let (j0, j1) = ((y0 - a.y0 as i64) as usize, (y1 - a.y0 as i64) as usize);
+        let s = self.sum[j1 * stride + i1] - self.sum[j0 * stride + i1] - self.sum[j1 * stride + i0]
+            + self.sum[j0 * stride + i0];
+        let q = self.sq[j1 * stride + i1] - self.sq[j0 * stride + i1] - self.sq[j1 * stride + i0] + self.sq[j0 * stride + i0];
+        Some((s, q))
+    }
+}
+
+/// A zero-mean content window cut from the template frame.
+#[derive(Clone, Debug, Default)]
+pub struct Template {
+    data: Vec<f32>,
+    w: usize,
+    h: usize,
+    /// The window actually cut (clipped at the image border).
+    content: Option<Content>,
+    /// Integer pixel of P in the template frame.
+    anchor: (i64, i64),
+    /// Σ (w − w̄)².
+    energy: f64,
+}
+
+impl Template {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Cuts the window `content` around the pixel `at` of `plane`, clipped to
+    /// the plane (a clipped side gets a shorter distance). Returns false, and
+    /// leaves an empty template that matches nothing, when nothing of the
+    /// window is inside the plane.
+    pub fn extract(&mut self, plane: &Plane, at: (i64, i64), content: Content) -> bool {
+        self.content = None;
+        self.anchor = at;
+        let (px, py) = at;
+        let (pw, ph) = (plane.width as i64, plane.height as i64);
+        let x0 = (px - content.s_start.max(0) as i64).max(0);
+        let x1 = (px + content.s_end.max(0) as i64).min(pw - 1);
+        let y0 = (py - content.t_start.max(0) as i64).max(0);
+        let y1 = (py + content.t_end.max(0) as i64).min(ph - 1);
+        if x0 > x1 || y0 > y1 {
+            self.w = 0;
+            self.h = 0;
+            self.data.clear();
+            return false;
+        }
+        let (w, h) = ((x1 - x0 + 1) as usize, (y1 - y0 + 1) as usize);
+        self.w = w;
+        self.h = h;
+        self.data.clear();
+        let mut sum = 0.0f64;
+        for y in y0..=y1 {
+            let row = &plane.data[y as usize * plane.width + x0 as usize..][..w];
+            self.data.extend_from_slice(row);
+            sum += row.iter().map(|&v| v as f64).sum::<f64>();
+        }
+        let mean = (sum / (w * h) as f64) as f32;
+        let mut energy = 0.0f64;
+        for v in self.data.iter_mut() {
+            *v -= mean;
+            energy += (*v as f64) * (*v as f64);
+        }
+        self.energy = energy;
+        self.content = Some(Content {
+            s_start: (px - x0) as i32,
+            s_end: (x1 - px) as i32,
+            t_start: (py - y0) as i32,
+            t_end: (y1 - py) as i32,
+        });
+        true
+    }
+
+    /// The window as cut, or `None` when the template is empty.
+    pub fn content(&self) -> Option<Content> {
+        self.content
+    }
+    pub fn anchor(&self) -> (i64, i64) {
+        self.anchor
+    }
+    /// True when the template has no variance (γ is 0 everywhere).
+    pub fn is_flat(&self) -> bool {
+        self.energy <= 1e-6 * (self.w * self.h).max(1) as f64
+    }
+}
+
+/// The best offset of a search.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Match {
+    /// Integer offset of the best γ from the template's anchor.
+    pub dx: i32,
+    pub dy: i32,
+    /// Sub-pixel refinement in [−0.5, 0.5]: the vertex of a quadratic fitted
+    /// to γ around the best offset (0 when not asked or not a peak).
+    pub sub_x: f32,
+    pub sub_y: f32,
+    /// γ at the integer offset; 0 for flat windows; −1 when nothing was searched.
+    pub gamma: f32,
+    /// False when no offset of the range was inside the image and the integral area.
+    pub valid: bool,
+}
+
+impl Match {
+    /// Offset including the sub-pixel part.
+    pub fn offset(&self) -> (f32, f32) {
+        (self.dx as f32 + self.sub_x, self.dy as f32 + self.sub_y)
+    }
+    const NONE: Match = Match { dx: 0, dy: 0, sub_x: 0.0, sub_y: 0.0, gamma: -1.0, valid: false };
+}
+
+/// Score of offsets that are not candidates.
+const INVALID: f32 = -2.0;
+
+/// Reusable search state (the γ map of the last search).
+#[derive(Clone, Debug, Default)]
+pub struct Matcher {
+    scores: Vec<f32>,
+    last: Option<Offsets>,
+}
+
+/// Σ a·b, with eight accumulators so that the compiler vectorises it.
+#[inline]
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f32; 8];
+    let ca = a.chunks_exact(8);
+    let cb = b.chunks_exact(8);
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut s = (acc[0] + acc[4]) + (acc[1] + acc[5]) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
+
+/// γ of `tpl` at offset (dx, dy) in `cur`, or `None` when the window is not
+/// inside the image and the integral area.
+pub fn gamma_at(cur: &Plane, integ: &Integral, tpl: &Template, dx: i32, dy: i32) -> Option<f32> {
+    let c = tpl.content?;
+    let (ax, ay) = tpl.anchor;
+    let x0 = ax + dx as i64 - c.s_start as i64;
+    let y0 = ay + dy as i64 - c.t_start as i64;
+    let (w, h) = (tpl.w as i64, tpl.h as i64);
+    if x0 < 0 || y0 < 0 || x0 + w > cur.width as i64 || y0 + h > cur.height as i64 {
+        return None;
+    }
+    let (s, q) = integ.rect_sums(x0, y0, x0 + w, y0 + h)?;
+    let n = (w * h) as f64;
+    let var = q - s * s / n;
+    if tpl.is_flat() || var <= 1e-6 * n {
+        return Some(0.0);
+    }
+    let mut num = 0.0f32;
+    for j in 0..tpl.h {
+        let row = &cur.data[(y0 as usize + j) * cur.width + x0 as usize..][..tpl.w];
+        num += dot(&tpl.data[j * tpl.w..][..tpl.w], row);
+    }
+    let g = num as f64 / (tpl.energy * var).sqrt();
+    Some(g.clamp(-1.0, 1.0) as f32)
+}
+
+impl Matcher {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Tries `tpl` at every offset of `off` in `cur` and returns the best.
+    /// With `subpixel`, the peak is refined by [`refine`]'s quadratic fit.
+    pub fn search(&mut self, cur: &Plane, integ: &Integral, tpl: &Template, off: Offsets, subpixel: bool) -> Match {
+        let (cols, rows) = (off.cols(), off.rows());
+        self.scores.clear();
+        self.scores.resize(cols * rows, INVALID);
+        self.last = Some(off);
+        let mut best = Match::NONE;
+        let mut best_d2 = i64::MAX;
+        for r in 0..rows {
+            let dy = off.dy_min + r as i32;
+            for c in 0..cols {
+                let dx = off.dx_min + c as i32;
+                let Some(g) = gamma_at(cur, integ, tpl, dx, dy) else { continue };
+                self.scores[r * cols + c] = g;
+                let d2 = dx as i64 * dx as i64 + dy as i64 * dy as i64;
+                let better = !best.valid || g > best.gamma + 1e-6 || (g >= best.gamma - 1e-6 && d2 < best_d2);
+                if better {
+                    best = Match { dx, dy, sub_x: 0.0, sub_y: 0.0, gamma: g, valid: true };
+                    best_d2 = d2;
+                }
+            }
+        }
+        if subpixel && best.valid {
+            let c = (best.dx - off.dx_min) as i64;
+            let r = (best.dy - off.dy_min) as i64;
+            let at = |dr: i64, dc: i64| -> f32 {
+                let (rr, cc) = (r + dr, c + dc);
+                if rr < 0 || cc < 0 || rr >= rows as i64 || cc >= cols as i64 {
+                    INVALID
+                } else {
+                    self.scores[rr as usize * cols + cc as usize]
+                }
+            };
+            let (sx, sy) = refine(&at);
+            best.sub_x = sx;
+            best.sub_y = sy;
+        }
+        best
+    }
+
+    /// The γ map of the last search, row-major over its offsets (dy rows, dx
+    /// columns); non-candidates hold −2.
+    pub fn scores(&self) -> (&[f32], Option<Offsets>) {
+        (&self.scores, self.last)
+    }
+}
+
+/// Sub-pixel peak from the 3×3 γ neighbourhood `at(dy, dx)` of the best
+/// offset: the vertex of the 2-D quadratic through it (the correlation peak of
+/// textured windows is often an oblique ridge, which separate 1-D fits get
+/// wrong), else 1-D parabolas per axis when a neighbour is missing or the
+/// quadratic is not a peak near the centre.
+fn refine(at: &dyn Fn(i64, i64) -> f32) -> (f32, f32) {
+    let g0 = at(0, 0);
+    let n = [at(-1, -1), at(-1, 0), at(-1, 1), at(0, -1), at(0, 1), at(1, -1), at(1, 0), at(1, 1)];
+    if n.iter().all(|&v| v > INVALID) {
+        let gx = 0.5 * (at(0, 1) - at(0, -1));
+        let gy = 0.5 * (at(1, 0) - at(-1, 0));
+        let hxx = at(0, 1) - 2.0 * g0 + at(0, -1);
+        let hyy = at(1, 0) - 2.0 * g0 + at(-1, 0);
+        let hxy = 0.25 * (at(1, 1) - at(1, -1) - at(-1, 1) + at(-1, -1));
+        let det = hxx * hyy - hxy * hxy;
+        if hxx < 0.0 && det > 1e-12 {
+            let dx = -(hyy * gx - hxy * gy) / det;
+            let dy = -(hxx * gy - hxy * gx) / det;
+            if dx.abs() <= 0.75 && dy.abs() <= 0.75 {
+                return (dx.clamp(-0.5, 0.5), dy.clamp(-0.5, 0.5));
+            }
+        }
+    }
+    (parabola(at(0, -1), g0, at(0, 1)), parabola(at(-1, 0), g0, at(1, 0)))
+}
+
+/// Vertex of the parabola through (−1, a), (0, b), (1, c), in (−0.5, 0.5);
+/// 0 when b is not a strict peak or a neighbour is not a candidate.
+#[inline]
+pub fn parabola(a: f32, b: f32, c: f32) -> f32 {
+    if a <= INVALID || c <= INVALID {
+        return 0.0;
+    }
+    let den = a - 2.0 * b + c;
+    if den >= -1e-9 || b < a || b < c {
+        return 0.0;
+    }
+    (0.5 * (a - c) / den).clamp(-0.5, 0.5)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flat_windows_give_zero_not_nan() {
+        let p = Plane { data: vec![7.0; 400], width: 20, height: 20 };
+        let mut integ = Integral::new();
+        integ.build(&p, Rect { x0: 0, y0: 0, x1: 20, y1: 20 });
+        let mut t = Template::new();
+        assert!(t.extract(&p, (10, 10), Content::square(3)));
+        assert!(t.is_flat());
+        let m = Matcher::new().search(&p, &integ, &t, Offsets::square(2), true);
+        assert!(m.valid);
+        assert_eq!((m.dx, m.dy, m.gamma), (0, 0, 0.0));
+    }
+
+    #[test]
+    fn parabola_vertex() {
+        // y = -(x - 0.25)^2: a = -1.5625, b = -0.0625, c = -0.5625.
+        let v = parabola(-1.5625, -0.0625, -0.5625);
+        assert!((v - 0.25).abs() < 1e-5, "{v}");
+        assert_eq!(parabola(1.0, 0.0, 1.0), 0.0);
+    }
+}
