@@ -192,6 +192,40 @@ impl WindowSet {
     }
 }
 
+/// Robust mode's content windows (a departure from §3.3, see
+/// [`crate::tracker::TrackMode::Robust`]): each point's window holds only
+/// what moves with that point, extending the thesis's own idea for 2.2
+/// (T_end = 0, §3.3.1) to every lip point:
+/// - outer upper lip (8.6, 8.9, 8.1, 8.10, 8.5): skin above and the upper lip
+///   down to its inner contour (T_end = upper lip height, addX);
+/// - inner upper lip (2.7, 2.2, 2.6): the upper lip above (T_start = addY, T_end = 0);
+/// - inner lower lip (2.9, 2.3, 2.8): the lower lip below (T_start = 0,
+///   T_end = lower lip height + addX);
+/// - outer lower lip: the lower lip above and the skin below (T_start =
+///   lower lip height);
+/// - corners, chin, cheeks, nose: the square window.
+/// The cavity and the teeth, which appear and vanish as the mouth moves,
+/// are thus kept out of every template but the corners'.
+pub fn robust_windows(first: &MouthPoints, half: i32, margin: i32) -> [PointWindow; N_POINTS] {
+    use P::*;
+    let clampi = |v: f32| if v.is_finite() { (v.abs().round() as i32).clamp(1, 2 * half) } else { half };
+    let upper = clampi(first.upper_lip_height());
+    let lower = clampi(first[P8_2].y - first[P2_3].y);
+    let sq = Content::square(half);
+    let mut out = [PointWindow::with_margin(sq, margin); N_POINTS];
+    for p in crate::points::ALL {
+        let c = match p {
+            P8_6 | P8_9 | P8_1 | P8_10 | P8_5 => Content { t_end: upper, ..sq },
+            P2_7 | P2_2 | P2_6 => Content { t_start: (2 * upper).max(half / 2), t_end: 0, ..sq },
+            P2_9 | P2_3 | P2_8 => Content { t_start: 0, t_end: lower + upper, ..sq },
+            P84_88 | P8_8 | P88_82 | P8_2 | P82_87 | P8_7 | P87_83 => Content { t_start: lower, ..sq },
+            _ => sq,
+        };
+        out[p.index()] = PointWindow::with_margin(c, margin);
+    }
+    out
+}
+
 /// The points §3.3.4 balances, in the order it lists them.
 pub const BALANCED: [P; 15] = [
     P::P2_2,

@@ -1,0 +1,138 @@
+//! Shared helpers of the tracking tests: fixtures, streaming ffmpeg decoding,
+//! reference points, error statistics.
+#![allow(dead_code)]
+
+use std::io::Read;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+
+use talkface::points::{fill_from_partial, MouthPoints, Pt, P};
+
+/// `<repo>/../shared/fixtures`, or `None` (with a printed reason) when absent.
+pub fn fixtures() -> Option<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures");
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        println!("skipped: no fixtures folder at {}", dir.display());
+        None
+    }
+}
+
+pub fn have_ffmpeg() -> bool {
+    let ok = Command::new("ffmpeg").arg("-version").stdout(Stdio::null()).stderr(Stdio::null()).status().map(|s| s.success()).unwrap_or(false);
+    if !ok {
+        println!("skipped: ffmpeg is not installed");
+    }
+    ok
+}
+
+/// Frames of a video, decoded to RGBA by an ffmpeg child process and read
+/// one at a time from its stdout.
+pub struct Frames {
+    child: Child,
+    pub width: usize,
+    pub height: usize,
+    buf: Vec<u8>,
+}
+
+impl Frames {
+    pub fn open(path: &std::path::Path, width: usize, height: usize) -> std::io::Result<Frames> {
+        let child = Command::new("ffmpeg")
+            .args(["-v", "error", "-i"])
+            .arg(path)
+            .args(["-f", "rawvideo", "-pix_fmt", "rgba", "-"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()?;
+        Ok(Frames { child, width, height, buf: vec![0; width * height * 4] })
+    }
+
+    /// The next frame, or `None` at the end.
+    pub fn next_frame(&mut self) -> Option<&[u8]> {
+        let out = self.child.stdout.as_mut()?;
+        out.read_exact(&mut self.buf).ok()?;
+        Some(&self.buf)
+    }
+}
+
+impl Drop for Frames {
+    fn drop(&mut self) {
+        // Our own child only, by its handle.
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// A clip's reference landmarks (`reference/{clip}.json`).
+pub struct Reference {
+    pub width: usize,
+    pub height: usize,
+    pub names: Vec<P>,
+    /// Per frame: `None` when there is no face, else the named points.
+    pub frames: Vec<Option<Vec<Pt>>>,
+}
+
+pub fn load_reference(path: &std::path::Path) -> Reference {
+    let text = std::fs::read_to_string(path).expect("reference json");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("valid json");
+    let names: Vec<P> = v["points"]
+        .as_array()
+        .expect("points")
+        .iter()
+        .map(|n| P::from_name(n.as_str().expect("name")).expect("known point name"))
+        .collect();
+    let face = v["face"].as_array().expect("face");
+    let frames = v["frames"]
+        .as_array()
+        .expect("frames")
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            if face.get(i).and_then(|x| x.as_f64()).unwrap_or(0.0) == 0.0 {
+                return None;
+            }
+            let pts = f.as_array()?;
+            Some(
+                pts.iter()
+                    .map(|p| Pt::new(p[0].as_f64().unwrap_or(f64::NAN) as f32, p[1].as_f64().unwrap_or(f64::NAN) as f32))
+                    .collect(),
+            )
+        })
+        .collect();
+    Reference {
+        width: v["width"].as_u64().expect("width") as usize,
+        height: v["height"].as_u64().expect("height") as usize,
+        names,
+        frames,
+    }
+}
+
+impl Reference {
+    /// The 26 points of frame `i` filled from its named points.
+    pub fn filled(&self, i: usize) -> Option<MouthPoints> {
+        let f = self.frames.get(i)?.as_ref()?;
+        let given: Vec<(P, Pt)> = self.names.iter().copied().zip(f.iter().copied()).collect();
+        fill_from_partial(&given).ok()
+    }
+}
+
+/// Mean, 95th percentile and max of a list of errors.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Stats {
+    pub mean: f32,
+    pub p95: f32,
+    pub max: f32,
+    pub n: usize,
+}
+
+pub fn stats(errs: &mut [f32]) -> Stats {
+    if errs.is_empty() {
+        return Stats::default();
+    }
+    errs.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    let n = errs.len();
+    let mean = errs.iter().sum::<f32>() / n as f32;
+    let p95 = errs[((n as f32 * 0.95).ceil() as usize).clamp(1, n) - 1];
+    Stats { mean, p95, max: errs[n - 1], n }
+}

@@ -1,0 +1,104 @@
+//! Tracking on the real video models against MediaPipe reference points.
+//! Skips cleanly without /work/shared/fixtures or ffmpeg.
+
+mod common;
+
+use common::{fixtures, have_ffmpeg, load_reference, stats, Frames, Stats};
+use talkface::frame::RgbaView;
+use talkface::tracker::{TrackMode, Tracker, TrackerParams};
+
+const CLIPS: [&str; 3] = ["d18", "d10", "d3"];
+const MODES: [(TrackMode, &str); 3] = [(TrackMode::FixedWindow, "fixed"), (TrackMode::Thesis, "thesis"), (TrackMode::Robust, "robust")];
+
+/// Tracks a clip in one mode; errors over the reference's named points.
+fn run(dir: &std::path::Path, clip: &str, mode: TrackMode) -> Stats {
+    let reference = load_reference(&dir.join(format!("reference/{clip}.json")));
+    let (w, h) = (reference.width, reference.height);
+    let mut frames = Frames::open(&dir.join(format!("video-models/{clip}.mp4")), w, h).expect("ffmpeg starts");
+    let first = frames.next_frame().expect("a first frame").to_vec();
+    let start = reference.filled(0).expect("frame 0 has a face");
+    let params = TrackerParams { mode, ..TrackerParams::default() };
+    let mut tracker = Tracker::new(RgbaView::new("frame", &first, w, h).unwrap(), &start, params).unwrap();
+    let mut errs = Vec::new();
+    let mut per_point = vec![0.0f32; reference.names.len()];
+    let mut i = 1;
+    let per_frame = std::env::var("TRACK_DEBUG").is_ok();
+    while let Some(buf) = frames.next_frame() {
+        let t = tracker.track(RgbaView::new("frame", buf, w, h).unwrap()).unwrap();
+        if let Some(Some(truth)) = reference.frames.get(i) {
+            let mut fe = 0.0;
+            for (k, &p) in reference.names.iter().enumerate() {
+                let e = t.points[p].dist(truth[k]);
+                errs.push(e);
+                per_point[k] += e;
+                fe += e;
+            }
+            if let Ok(dir) = std::env::var("TRACK_DUMP") {
+                let every: usize = std::env::var("TRACK_DUMP_EVERY").ok().and_then(|v| v.parse().ok()).unwrap_or(10);
+                if i % every == 0 {
+                    dump(&format!("{dir}/{clip}-{mode:?}-{i:03}.ppm"), buf, w, h, &t.points, truth);
+                }
+            }
+            if per_frame {
+                let errs_s: Vec<String> = reference.names.iter().enumerate().map(|(k, &p)| format!("{}:{:.0}", p.name(), t.points[p].dist(truth[k]))).collect();
+                eprintln!("{clip} {i} mean {:.1} {:?} {}", fe / reference.names.len() as f32, t.state, errs_s.join(" "));
+            }
+        }
+        i += 1;
+    }
+    if std::env::var("TRACK_POINTS").is_ok() {
+        let n = (errs.len() / reference.names.len()).max(1) as f32;
+        let s: Vec<String> = reference.names.iter().zip(&per_point).map(|(p, e)| format!("{}:{:.1}", p.name(), e / n)).collect();
+        println!("{clip} {mode:?} per point: {}", s.join(" "));
+    }
+    stats(&mut errs)
+}
+
+/// Debug only (TRACK_DUMP=dir): the frame with tracked points (red, all 26)
+/// and the reference (green).
+fn dump(path: &str, rgba: &[u8], w: usize, h: usize, pts: &talkface::MouthPoints, truth: &[talkface::Pt]) {
+    use std::io::Write;
+    let mut img: Vec<u8> = rgba.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    let mut mark = |p: talkface::Pt, c: [u8; 3]| {
+        for d in -2i32..=2 {
+            for (x, y) in [(p.x.round() as i32 + d, p.y.round() as i32), (p.x.round() as i32, p.y.round() as i32 + d)] {
+                if x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h {
+                    let i = (y as usize * w + x as usize) * 3;
+                    img[i..i + 3].copy_from_slice(&c);
+                }
+            }
+        }
+    };
+    for &p in truth {
+        mark(p, [0, 255, 0]);
+    }
+    for &p in pts.0.iter() {
+        mark(p, [255, 0, 0]);
+    }
+    let mut f = std::fs::File::create(path).unwrap();
+    write!(f, "P6\n{w} {h}\n255\n").unwrap();
+    f.write_all(&img).unwrap();
+}
+
+#[test]
+fn tracking_on_video_models() {
+    let Some(dir) = fixtures() else { return };
+    if !have_ffmpeg() {
+        return;
+    }
+    let only: Option<String> = std::env::var("TRACK_CLIP").ok();
+    let mut table = Vec::new();
+    for clip in CLIPS {
+        if only.as_deref().is_some_and(|c| c != clip) {
+            continue;
+        }
+        for (mode, name) in MODES {
+            if std::env::var("TRACK_MODE").is_ok_and(|m| m != name) {
+                continue;
+            }
+            let s = run(&dir, clip, mode);
+            println!("{clip:>4} {name:>7}: mean {:6.2}  p95 {:6.2}  max {:6.2}  (n = {})", s.mean, s.p95, s.max, s.n);
+            table.push((clip, mode, s));
+        }
+    }
+}
