@@ -1,1 +1,189 @@
-//! (being written)
+//! Backward warping of one quadrilateral of an image into a quadrilateral of
+//! another (thesis §4.3.3, Alg. 4.1, Fig. 4.6), with bilinear sampling.
+//!
+//! For every destination pixel (x', y') in the destination quad A′B′C′D′, the
+//! inverse map of A′B′C′D′ (Eq. 4.13–4.15) gives (u, v), the forward map of
+//! the source quad ABCD (Eq. 4.2–4.3) gives the source position, and the
+//! source is sampled bilinearly (clamped at its border). A pixel is inside
+//! when its (u, v) lies in `[0,1]²` grown by [`UV_TOL`]; only the quad's
+//! bounding box, clipped to the buffer, is visited. Pixel (i, j) has its
+//! centre at (i, j). Nothing is allocated.
+
+use crate::bilinear::{Coeffs, InverseBilinear, Quad, UV_TOL};
+use crate::edges::Rect;
+use crate::error::CoreError;
+use crate::frame::{RgbaView, MAX_SIDE};
+
+/// A mutable RGBA image (row-major, 4 bytes a pixel), the destination of a warp.
+#[derive(Debug)]
+pub struct RgbaMut<'a> {
+    pub data: &'a mut [u8],
+    pub width: usize,
+    pub height: usize,
+}
+
+impl<'a> RgbaMut<'a> {
+    /// Checks the buffer length and the dimensions; `what` names the image in the message.
+    pub fn new(what: &'static str, data: &'a mut [u8], width: usize, height: usize) -> Result<Self, CoreError> {
+        if width == 0 || height == 0 || width > MAX_SIDE || height > MAX_SIDE {
+            return Err(CoreError::ImageSize { what, width, height });
+        }
+        let expected = width * height * 4;
+        if data.len() != expected {
+            return Err(CoreError::BufferSize { what, expected, actual: data.len() });
+        }
+        Ok(RgbaMut { data, width, height })
+    }
+
+    pub fn view(&self) -> RgbaView<'_> {
+        RgbaView { data: self.data, width: self.width, height: self.height }
+    }
+}
+
+/// Bilinear sample of `src` at (x, y), clamped to the image; RGBA in 0..=255.
+/// A non-finite position samples the nearest corner (never panics).
+#[inline]
+pub fn sample_bilinear(src: &RgbaView, x: f32, y: f32) -> [f32; 4] {
+    let (w, h) = (src.width, src.height);
+    if w == 0 || h == 0 || src.data.len() < w * h * 4 {
+        return [0.0; 4];
+    }
+    let xm = (w - 1) as f32;
+    let ym = (h - 1) as f32;
+    let x = if x.is_nan() { 0.0 } else { x.clamp(0.0, xm) };
+    let y = if y.is_nan() { 0.0 } else { y.clamp(0.0, ym) };
+    let x0 = x as usize; // x ≥ 0: truncation is floor
+    let y0 = y as usize;
+    let x1 = (x0 + 1).min(w - 1);
+    let y1 = (y0 + 1).min(h - 1);
+    let fx = x - x0 as f32;
+    let fy = y - y0 as f32;
+    let d = src.data;
+    let (r0, r1) = (y0 * w, y1 * w);
+    let (i00, i10, i01, i11) = ((r0 + x0) * 4, (r0 + x1) * 4, (r1 + x0) * 4, (r1 + x1) * 4);
+    let mut out = [0f32; 4];
+    for (c, o) in out.iter_mut().enumerate() {
+        let top = d[i00 + c] as f32 + (d[i10 + c] as f32 - d[i00 + c] as f32) * fx;
+        let bot = d[i01 + c] as f32 + (d[i11 + c] as f32 - d[i01 + c] as f32) * fx;
+        *o = top + (bot - top) * fy;
+    }
+    out
+}
+
+/// The pixels whose centres may lie in `q`: its bounding box grown by a
+/// hair, clipped to a `width` × `height` buffer; `None` when empty or not finite.
+pub fn quad_rect(q: &Quad, width: usize, height: usize) -> Option<Rect> {
+    let (x0, y0, x1, y1) = q.bounds();
+    if !(x0.is_finite() && y0.is_finite() && x1.is_finite() && y1.is_finite()) {
+        return None;
+    }
+    let lo = |v: f32, n: usize| ((v - 1e-3).ceil().max(0.0) as usize).min(n);
+    let hi = |v: f32, n: usize| {
+        let e = (v + 1e-3).floor() + 1.0;
+        if e <= 0.0 {
+            0
+        } else {
+            (e as usize).min(n)
+        }
+    };
+    let r = Rect { x0: lo(x0, width), y0: lo(y0, height), x1: hi(x1, width), y1: hi(y1, height) };
+    (r.width() > 0 && r.height() > 0).then_some(r)
+}
+
+/// The backward map of Alg. 4.1 from a destination quad to a source quad.
+#[derive(Clone, Copy, Debug)]
+pub struct QuadMap {
+    dst: InverseBilinear,
+    src: Coeffs,
+}
+
+impl QuadMap {
+    /// Steps 1–2 of Alg. 4.1: coefficients of both quads.
+    pub fn new(src: &Quad, dst: &Quad) -> Self {
+        QuadMap { dst: InverseBilinear::new(dst), src: src.coeffs() }
+    }
+
+    /// Step 3 for one pixel: `Some((sx, sy, u, v))` when (x, y) lies in the
+    /// destination quad, with (sx, sy) the corresponding source position.
+    #[inline]
+    pub fn source_of(&self, x: f32, y: f32) -> Option<(f32, f32, f32, f32)> {
+        let (u, v) = self.dst.contains(x, y, UV_TOL)?;
+        let (sx, sy) = self.src.eval(u as f64, v as f64);
+        Some((sx as f32, sy as f32, u, v))
+    }
+
+    /// The source position for (x, y) even outside the destination quad (extrapolated, finite).
+    #[inline]
+    pub fn source_of_any(&self, x: f32, y: f32) -> (f32, f32) {
+        let (u, v) = self.dst.map(x, y);
+        let (sx, sy) = self.src.eval(u as f64, v as f64);
+        (sx as f32, sy as f32)
+    }
+}
+
+/// Writes `px` over the destination pixel at byte index `i` with weight `alpha`
+/// (Alg. 4.2 step 1.6.2's alpha blending; `alpha ≥ 1` replaces).
+#[inline]
+pub fn blend_pixel(dst: &mut [u8], i: usize, px: [f32; 4], alpha: f32) {
+    let a = if alpha.is_nan() { 0.0 } else { alpha.clamp(0.0, 1.0) };
+    if a <= 0.0 {
+        return;
+    }
+    for c in 0..4 {
+        let old = dst[i + c] as f32;
+        let v = old + (px[c] - old) * a;
+        dst[i + c] = (v + 0.5).clamp(0.0, 255.0) as u8;
+    }
+}
+
+/// Alg. 4.1: fills the destination quad `dst_quad` of `dst` from the quad
+/// `src_quad` of `src`. `weight(u, v)` is the per-pixel alpha in [0, 1]
+/// (return 1.0 to replace). Returns the rectangle that was visited, or
+/// `None` when the quad misses the buffer. Never allocates.
+pub fn warp_quad(
+    src: &RgbaView,
+    src_quad: &Quad,
+    dst: &mut RgbaMut,
+    dst_quad: &Quad,
+    mut weight: impl FnMut(f32, f32) -> f32,
+) -> Option<Rect> {
+    let r = quad_rect(dst_quad, dst.width, dst.height)?;
+    if !src_quad.is_finite() || dst.data.len() < dst.width * dst.height * 4 {
+        return None;
+    }
+    let map = QuadMap::new(src_quad, dst_quad);
+    let w = dst.width;
+    for y in r.y0..r.y1 {
+        for x in r.x0..r.x1 {
+            if let Some((sx, sy, u, v)) = map.source_of(x as f32, y as f32) {
+                let a = weight(u, v);
+                if a > 0.0 {
+                    blend_pixel(dst.data, (y * w + x) * 4, sample_bilinear(src, sx, sy), a);
+                }
+            }
+        }
+    }
+    Some(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::points::Pt;
+
+    #[test]
+    fn sampling_clamps_and_interpolates() {
+        let data: Vec<u8> = vec![0, 0, 0, 255, 100, 0, 0, 255];
+        let img = RgbaView::new("t", &data, 2, 1).unwrap();
+        assert_eq!(sample_bilinear(&img, 0.5, 0.0)[0], 50.0);
+        assert_eq!(sample_bilinear(&img, -3.0, 7.0)[0], 0.0);
+        assert_eq!(sample_bilinear(&img, 9.0, 0.0)[0], 100.0);
+        assert_eq!(sample_bilinear(&img, f32::NAN, f32::INFINITY)[0], 0.0);
+    }
+
+    #[test]
+    fn rect_of_a_far_quad_is_none() {
+        let q = Quad::new(Pt::new(-50.0, -50.0), Pt::new(-40.0, -50.0), Pt::new(-40.0, -40.0), Pt::new(-50.0, -40.0));
+        assert!(quad_rect(&q, 10, 10).is_none());
+    }
+}
