@@ -95,6 +95,29 @@ impl Quad {
         s
     }
 
+    /// Whether (x, y) lies inside the polygon A→B→C→D (crossing number, so a
+    /// point on an edge shared by two quads belongs to one of them). For a
+    /// convex quad this is the set the bilinear map covers; for a concave one
+    /// it excludes the fold that the bilinear image spills past the reflex
+    /// vertex; for a self-intersecting one it is the bow tie's two lobes.
+    #[inline]
+    pub fn polygon_contains(&self, x: f32, y: f32) -> bool {
+        let q = &self.0;
+        let mut inside = false;
+        let mut j = 3;
+        for i in 0..4 {
+            let (a, b) = (q[i], q[j]);
+            if (a.y > y) != (b.y > y) {
+                let t = (y - a.y) / (b.y - a.y);
+                if x < a.x + t * (b.x - a.x) {
+                    inside = !inside;
+                }
+            }
+            j = i;
+        }
+        inside
+    }
+
     /// True when every turn has the same strict sign: a proper convex quad.
     pub fn is_strictly_convex(&self) -> bool {
         let q = &self.0;

@@ -5,7 +5,8 @@
 //! inverse map of A′B′C′D′ (Eq. 4.13–4.15) gives (u, v), the forward map of
 //! the source quad ABCD (Eq. 4.2–4.3) gives the source position, and the
 //! source is sampled bilinearly (clamped at its border). A pixel is inside
-//! when its (u, v) lies in `[0,1]²` grown by [`UV_TOL`]; only the quad's
+//! when its (u, v) lies in `[0,1]²` grown by [`UV_TOL`] (and, for quads that
+//! are not convex, in the quad's polygon: see [`DstQuad`]); only the quad's
 //! bounding box, clipped to the buffer, is visited. Pixel (i, j) has its
 //! centre at (i, j). Nothing is allocated.
 
@@ -90,24 +91,55 @@ pub fn quad_rect(q: &Quad, width: usize, height: usize) -> Option<Rect> {
     (r.width() > 0 && r.height() > 0).then_some(r)
 }
 
+/// A destination quad ready for per-pixel inside tests.
+///
+/// Inside means: the inverse map gives (u, v) in `[0,1]²` grown by
+/// [`UV_TOL`] — for a regular (convex) quad that is all there is. For a
+/// collapsed, concave or self-intersecting quad the pixel must also lie in
+/// the quad's polygon, so that the fold of its bilinear image does not spill
+/// over its neighbours; (u, v) is then the preimage in `[0,1]²`.
+#[derive(Clone, Copy, Debug)]
+pub struct DstQuad {
+    pub quad: Quad,
+    pub inv: InverseBilinear,
+}
+
+impl DstQuad {
+    pub fn new(quad: &Quad) -> Self {
+        DstQuad { quad: *quad, inv: InverseBilinear::new(quad) }
+    }
+
+    /// `Some((u, v))` when (x, y) is inside (see the type's doc).
+    #[inline]
+    pub fn hit(&self, x: f32, y: f32) -> Option<(f32, f32)> {
+        if self.inv.is_regular() {
+            self.inv.contains(x, y, UV_TOL)
+        } else if self.quad.polygon_contains(x, y) {
+            Some(self.inv.map(x, y))
+        } else {
+            None
+        }
+    }
+}
+
 /// The backward map of Alg. 4.1 from a destination quad to a source quad.
 #[derive(Clone, Copy, Debug)]
 pub struct QuadMap {
-    dst: InverseBilinear,
-    src: Coeffs,
+    pub dst: DstQuad,
+    pub src: Coeffs,
 }
 
 impl QuadMap {
     /// Steps 1–2 of Alg. 4.1: coefficients of both quads.
     pub fn new(src: &Quad, dst: &Quad) -> Self {
-        QuadMap { dst: InverseBilinear::new(dst), src: src.coeffs() }
+        QuadMap { dst: DstQuad::new(dst), src: src.coeffs() }
     }
 
     /// Step 3 for one pixel: `Some((sx, sy, u, v))` when (x, y) lies in the
     /// destination quad, with (sx, sy) the corresponding source position.
     #[inline]
     pub fn source_of(&self, x: f32, y: f32) -> Option<(f32, f32, f32, f32)> {
-        let (u, v) = self.dst.contains(x, y, UV_TOL)?;
+        let (u, v) = self.dst.hit(x, y)?;
         let (sx, sy) = self.src.eval(u as f64, v as f64);
         Some((sx as f32, sy as f32, u, v))
     }
@@ -115,7 +147,7 @@ impl QuadMap {
     /// The source position for (x, y) even outside the destination quad (extrapolated, finite).
     #[inline]
     pub fn source_of_any(&self, x: f32, y: f32) -> (f32, f32) {
-        let (u, v) = self.dst.map(x, y);
+        let (u, v) = self.dst.inv.map(x, y);
         let (sx, sy) = self.src.eval(u as f64, v as f64);
         (sx as f32, sy as f32)
     }
