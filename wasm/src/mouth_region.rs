@@ -1,1 +1,248 @@
-//! (being written)
+//! Extraction of the mouth region from a scaled-mouth image (thesis §4.4.3,
+//! Alg. 4.3), gap filling and boundary smoothing (§4.4.4, Alg. 4.4), and the
+//! feathered boundary we paste with.
+//!
+//! All images here cover the region R1 (`w × h`, row-major) of Fig. 4.12.
+//!
+//! ## Alg. 4.3
+//! The binary edge image B (Alg. 3.3) is scanned column by column, top to
+//! bottom: black (face), a run of more than `H_edge` white pixels (the face
+//! contour: jaw and chin), then black (neck). Everything from the top through
+//! the contour is the mouth region; what lies below is not. Shorter white runs
+//! are noise and are kept. The mouth rectangle R2 is blanked first (step 2).
+//! B′ holds [`BLACK`] (kept skin), [`BLUE`] (kept edge) and [`WHITE`] (removed).
+//!
+//! Our choices where the text is unclear: the scan of a column starts at the
+//! mouth-corner level, and below R2 in the columns that cross R2, so that the
+//! nose, the nasolabial folds and the lip edges (which lie above) cannot be
+//! taken for the face contour; pixels above the start are kept. The scan
+//! starts in the black state (the thesis's initial `white` would take an edge
+//! touching the top of R1 for the contour).
+//!
+//! ## Alg. 4.4
+//! As printed, steps 1.2.2–1.2.3 recolour a removed pixel green (removed) and
+//! a kept pixel red (kept), which changes nothing. Fig. 4.13's intent is that
+//! gaps are filled and the boundary is smoothed, so we read them as:
+//! a removed pixel whose left neighbour is kept and with a kept pixel among
+//! its k right neighbours is filled (red); a kept pixel whose left neighbour
+//! is removed and with a removed pixel among its k right neighbours is removed
+//! (green). Scanning left to right this closes horizontal gaps and removes
+//! kept spikes up to k pixels wide: the columns where the contour was missed
+//! or found too high. k is the caller's (the compositor uses 3 thesis pixels,
+//! scaled to the photo).
+//!
+//! ## Feathering (§4.4.4's seams)
+//! [`feather`] turns the kept mask into an alpha that rises from 0 at the
+//! region's boundary to 1 a few pixels inside, by a chamfer distance
+//! transform, so that the pasted region blends into the photo without a seam.
+
+use crate::edges::Rect;
+
+/// B′ colours (Alg. 4.3).
+pub const BLACK: u8 = 0;
+pub const WHITE: u8 = 1;
+pub const BLUE: u8 = 2;
+
+/// §5.1 uses H_edge = 2 (and 5 for other photos).
+pub const DEFAULT_H_EDGE: usize = 2;
+
+/// Alg. 4.3 over R1. `b` is the binary edge image of R1 (1 = edge, modified:
+/// R2 is blanked); `r2` is the mouth rectangle in R1's coordinates;
+/// `side_start` is the first row scanned in columns that do not cross R2.
+/// Writes B′ into `bprime` (resized, allocation reused).
+pub fn extract(b: &mut [u8], w: usize, h: usize, r2: Rect, side_start: usize, h_edge: usize, bprime: &mut Vec<u8>) {
+    bprime.clear();
+    bprime.resize(w * h, BLACK);
+    if b.len() < w * h {
+        return;
+    }
+    // Step 2: blank R2.
+    let r2 = Rect { x0: r2.x0.min(w), y0: r2.y0.min(h), x1: r2.x1.min(w), y1: r2.y1.min(h) };
+    for y in r2.y0..r2.y1 {
+        b[y * w + r2.x0..y * w + r2.x1].fill(0);
+    }
+    // Step 3: the vertical scans.
+    for x in 0..w {
+        let start = if x >= r2.x0 && x < r2.x1 && r2.height() > 0 { r2.y1 } else { side_start.min(h) };
+        let mut pre = BLACK;
+        let mut run = 0usize;
+        for y in start..h {
+            let i = y * w + x;
+            let c = if b[i] != 0 { WHITE } else { BLACK };
+            bprime[i] = match (pre, c) {
+                (BLUE, _) => WHITE, // 3.3.6: below the contour
+                (BLACK, BLACK) => BLACK, // 3.3.1
+                (BLACK, _) => {
+                    // 3.3.2
+                    pre = WHITE;
+                    run = 1;
+                    BLUE
+                }
+                (_, WHITE) => {
+                    // 3.3.5
+                    run += 1;
+                    BLUE
+                }
+                _ => {
+                    // C_pre = white, C = black
+                    if run > h_edge {
+                        pre = BLUE; // 3.3.3: the contour is confirmed
+                    } else {
+                        pre = BLACK; // 3.3.4: noise
+                        run = 0;
+                    }
+                    BLACK
+                }
+            };
+        }
+    }
+}
+
+/// Alg. 4.4 (our reading, see the module doc): from B′ to the kept mask
+/// (`keep[i] = 1` for the mouth region), with gaps and spikes up to `k`
+/// pixels wide closed and removed along each row.
+pub fn fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut Vec<u8>) {
+    keep.clear();
+    keep.extend(bprime.iter().take(w * h).map(|&c| (c != WHITE) as u8));
+    keep.resize(w * h, 0);
+    if k == 0 || w < 2 {
+        return;
+    }
+    for y in 0..h {
+        let row = &mut keep[y * w..(y + 1) * w];
+        for x in 1..w {
+            let right = &row[x + 1..(x + 1 + k).min(w)];
+            if row[x] == 0 && row[x - 1] != 0 && right.iter().any(|&c| c != 0) {
+                row[x] = 1; // red: fill the gap
+            } else if row[x] != 0 && row[x - 1] == 0 && right.iter().any(|&c| c == 0) {
+                row[x] = 0; // green: remove the spike
+            }
+        }
+    }
+}
+
+/// Alpha for pasting: 0 outside the mask, rising linearly over `width`
+/// pixels inside it (distance to the nearest pixel outside the mask or
+/// outside R1, by a 1/√2 chamfer transform), 1 deeper in. `dist` and
+/// `alpha` are resized and reused.
+pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<f32>, alpha: &mut Vec<f32>) {
+    const D1: f32 = 1.0;
+    const D2: f32 = std::f32::consts::SQRT_2;
+    let n = w * h;
+    dist.clear();
+    dist.extend(keep.iter().take(n).map(|&k| if k != 0 { f32::INFINITY } else { 0.0 }));
+    dist.resize(n, 0.0);
+    let at = |d: &[f32], x: isize, y: isize| -> f32 {
+        if x < 0 || y < 0 || x >= w as isize || y >= h as isize {
+            0.0
+        } else {
+            d[y as usize * w + x as usize]
+        }
+    };
+    for y in 0..h as isize {
+        for x in 0..w as isize {
+            let i = y as usize * w + x as usize;
+            if dist[i] == 0.0 {
+                continue;
+            }
+            let v = (at(dist, x - 1, y) + D1)
+                .min(at(dist, x, y - 1) + D1)
+                .min(at(dist, x - 1, y - 1) + D2)
+                .min(at(dist, x + 1, y - 1) + D2);
+            dist[i] = dist[i].min(v);
+        }
+    }
+    for y in (0..h as isize).rev() {
+        for x in (0..w as isize).rev() {
+            let i = y as usize * w + x as usize;
+            if dist[i] == 0.0 {
+                continue;
+            }
+            let v = (at(dist, x + 1, y) + D1)
+                .min(at(dist, x, y + 1) + D1)
+                .min(at(dist, x + 1, y + 1) + D2)
+                .min(at(dist, x - 1, y + 1) + D2);
+            dist[i] = dist[i].min(v);
+        }
+    }
+    let width = if width.is_finite() && width > 0.0 { width } else { 1.0 };
+    alpha.clear();
+    alpha.extend(dist.iter().map(|&d| ((d - 0.5) / width).clamp(0.0, 1.0)));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scan_removes_below_a_thick_edge_and_keeps_noise() {
+        // 3 columns × 12 rows. Column 0: edge of 3 px at rows 4–6 → removed from row 8.
+        // Column 1: a 2 px run (noise at H_edge = 2) → all kept. Column 2: no edge.
+        let (w, h) = (3, 12);
+        let mut b = vec![0u8; w * h];
+        for y in 4..7 {
+            b[y * w] = 1;
+        }
+        for y in 5..7 {
+            b[y * w + 1] = 1;
+        }
+        let mut bp = Vec::new();
+        extract(&mut b, w, h, Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, 0, 2, &mut bp);
+        let col = |x: usize| (0..h).map(|y| bp[y * w + x]).collect::<Vec<_>>();
+        assert_eq!(col(0), vec![0, 0, 0, 0, 2, 2, 2, 0, 1, 1, 1, 1]);
+        assert_eq!(col(1), vec![0, 0, 0, 0, 0, 2, 2, 0, 0, 0, 0, 0]);
+        assert_eq!(col(2), vec![0; 12]);
+        // With H_edge = 3 the 3 px edge is noise too.
+        let mut b2 = vec![0u8; w * h];
+        for y in 4..7 {
+            b2[y * w] = 1;
+        }
+        extract(&mut b2, w, h, Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, 0, 3, &mut bp);
+        assert!(bp.iter().all(|&c| c != WHITE));
+    }
+
+    #[test]
+    fn r2_is_blanked_and_the_scan_starts_below_it() {
+        let (w, h) = (4, 10);
+        let mut b = vec![1u8; w * h]; // all edges
+        let mut bp = Vec::new();
+        // R2 covers columns 1–2, rows 0–4; sides start at row 6.
+        extract(&mut b, w, h, Rect { x0: 1, y0: 0, x1: 3, y1: 5 }, 6, 2, &mut bp);
+        assert!((0..5).all(|y| b[y * w + 1] == 0 && b[y * w + 2] == 0));
+        // Side columns: rows < 6 kept black, rows 6.. are one long white run: blue (never confirmed).
+        assert_eq!(bp[0], BLACK);
+        assert_eq!(bp[7 * w], BLUE);
+        assert!(bp.iter().all(|&c| c != WHITE));
+    }
+
+    #[test]
+    fn gaps_are_filled_and_spikes_removed() {
+        let w = 12;
+        let b: Vec<u8> = [0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0, 0].iter().map(|&c| if c == 1 { WHITE } else { BLACK }).collect();
+        let mut keep = Vec::new();
+        fill_and_smooth(&b, w, 1, 2, &mut keep);
+        assert_eq!(keep, vec![1; 12], "gaps of 1 and 2 px are filled");
+        let b: Vec<u8> = [1, 1, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1].iter().map(|&c| if c == 1 { WHITE } else { BLACK }).collect();
+        fill_and_smooth(&b, w, 1, 2, &mut keep);
+        assert_eq!(keep, vec![0; 12], "spikes of 1 and 2 px are removed");
+        let b: Vec<u8> = [0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 0].iter().map(|&c| if c == 1 { WHITE } else { BLACK }).collect();
+        fill_and_smooth(&b, w, 1, 2, &mut keep);
+        assert_eq!(keep, vec![1, 1, 1, 0, 0, 0, 0, 1, 1, 1, 1, 1], "a 4 px gap stays");
+    }
+
+    #[test]
+    fn feather_rises_from_the_boundary() {
+        let (w, h) = (9, 9);
+        let keep = vec![1u8; w * h];
+        let (mut d, mut a) = (Vec::new(), Vec::new());
+        feather(&keep, w, h, 3.0, &mut d, &mut a);
+        assert!((a[0] - 0.5 / 3.0).abs() < 1e-6);
+        assert_eq!(a[4 * w + 4], 1.0);
+        assert!(a[4 * w + 1] > a[4 * w] && a[4 * w + 2] > a[4 * w + 1]);
+        let mut keep2 = keep.clone();
+        keep2[4 * w + 4] = 0;
+        feather(&keep2, w, h, 3.0, &mut d, &mut a);
+        assert_eq!(a[4 * w + 4], 0.0);
+        assert!(a[4 * w + 5] < 0.2);
+    }
+}
