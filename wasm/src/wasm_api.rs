@@ -3,8 +3,12 @@
 
 use wasm_bindgen::prelude::*;
 
+use crate::compose::{ComposeParams, Compositor};
 use crate::error::CoreError;
+use crate::frame::RgbaView;
+use crate::mouth_state::MouthState;
 use crate::points::{self, MouthPoints, Pt, P};
+use crate::tracker::{TrackMode, TrackedFrame, Tracker, TrackerParams};
 
 fn js_err(e: CoreError) -> JsError {
     JsError::new(&e.to_string())
@@ -72,4 +76,258 @@ pub fn symmetrize(xy: &[f32]) -> Result<Vec<f32>, JsError> {
 pub fn point_problems(xy: &[f32], width: u32, height: u32) -> Result<String, JsError> {
     let m = MouthPoints::from_flat(xy).map_err(js_err)?;
     Ok(m.problems(width as usize, height as usize).join("\n"))
+}
+
+/// Parses the tracking mode names used by the UI.
+fn track_mode(mode: &str) -> Result<TrackMode, JsError> {
+    match mode {
+        "robust" | "" => Ok(TrackMode::Robust),
+        "thesis" => Ok(TrackMode::Thesis),
+        "fixed" => Ok(TrackMode::FixedWindow),
+        other => Err(JsError::new(&format!("unknown tracking mode \"{other}\" (robust, thesis or fixed)"))),
+    }
+}
+
+fn view<'a>(what: &'static str, rgba: &'a [u8], width: u32, height: u32) -> Result<RgbaView<'a>, JsError> {
+    RgbaView::new(what, rgba, width as usize, height as usize).map_err(js_err)
+}
+
+/// One tracked frame: points (52 numbers), mouth state, closed-mouth flags, MW0, MH0.
+#[wasm_bindgen]
+pub struct TrackResult {
+    points: Vec<f32>,
+    state: u8,
+    changed: bool,
+    closed: u8,
+    mw0: f32,
+    mh0: f32,
+}
+
+impl From<&TrackedFrame> for TrackResult {
+    fn from(t: &TrackedFrame) -> Self {
+        TrackResult {
+            points: t.points.to_flat(),
+            state: match t.state {
+                MouthState::Opening => 0,
+                MouthState::Closing => 1,
+            },
+            changed: t.changed,
+            closed: t.closed.iter().enumerate().map(|(i, &c)| (c as u8) << i).sum(),
+            mw0: t.mw0,
+            mh0: t.mh0,
+        }
+    }
+}
+
+#[wasm_bindgen]
+impl TrackResult {
+    /// x, y of the 26 points in `pointModel().names` order.
+    #[wasm_bindgen(getter)]
+    pub fn points(&self) -> Vec<f32> {
+        self.points.clone()
+    }
+    /// 0 = opening, 1 = closing (Alg. 3.1).
+    #[wasm_bindgen(getter)]
+    pub fn state(&self) -> u8 {
+        self.state
+    }
+    /// Whether the mouth size changed from the previous frame (a "changed frame", §3.2).
+    #[wasm_bindgen(getter)]
+    pub fn changed(&self) -> bool {
+        self.changed
+    }
+    /// Closed-mouth shapes S1..S3 of Alg. 3.2 as bits 0..2.
+    #[wasm_bindgen(getter)]
+    pub fn closed(&self) -> u8 {
+        self.closed
+    }
+    #[wasm_bindgen(getter)]
+    pub fn mw0(&self) -> f32 {
+        self.mw0
+    }
+    #[wasm_bindgen(getter)]
+    pub fn mh0(&self) -> f32 {
+        self.mh0
+    }
+}
+
+/// Frame-to-frame tracker of the 26 points through a video model (thesis ch. 3).
+#[wasm_bindgen(js_name = Tracker)]
+pub struct JsTracker {
+    inner: Tracker,
+    width: u32,
+    height: u32,
+    input: Vec<u8>,
+}
+
+#[wasm_bindgen(js_class = Tracker)]
+impl JsTracker {
+    /// Starts from the reference frame's RGBA and its 26 points.
+    #[wasm_bindgen(constructor)]
+    pub fn new(rgba: &[u8], width: u32, height: u32, points: &[f32], mode: &str, edge_threshold: f32) -> Result<JsTracker, JsError> {
+        let first = view("reference frame", rgba, width, height)?;
+        let pts = MouthPoints::from_flat(points).map_err(js_err)?;
+        let params = TrackerParams { edge_threshold, mode: track_mode(mode)?, ..TrackerParams::default() };
+        let inner = Tracker::new(first, &pts, params).map_err(js_err)?;
+        Ok(JsTracker { inner, width, height, input: vec![0; rgba.len()] })
+    }
+
+    /// Tracks the next frame (RGBA of the reference frame's size).
+    pub fn track(&mut self, rgba: &[u8]) -> Result<TrackResult, JsError> {
+        let frame = view("video frame", rgba, self.width, self.height)?;
+        self.inner.track(frame).map(|t| TrackResult::from(&t)).map_err(js_err)
+    }
+
+    /// A view of the tracker's own input buffer in wasm memory: copy a frame
+    /// into it and call `trackInput()` to avoid a second copy. Invalid after
+    /// wasm memory grows; fetch it again for each frame.
+    #[wasm_bindgen(js_name = inputView)]
+    pub fn input_view(&mut self) -> js_sys::Uint8Array {
+        // SAFETY: the view aliases `self.input`, which lives as long as the
+        // tracker; JS must not keep it across calls that may grow memory.
+        unsafe { js_sys::Uint8Array::view_mut_raw(self.input.as_mut_ptr(), self.input.len()) }
+    }
+
+    /// Tracks the frame previously written into `inputView()`.
+    #[wasm_bindgen(js_name = trackInput)]
+    pub fn track_input(&mut self) -> Result<TrackResult, JsError> {
+        let frame = view("video frame", &self.input, self.width, self.height)?;
+        self.inner.track(frame).map(|t| TrackResult::from(&t)).map_err(js_err)
+    }
+}
+
+/// Creates the talking photo's frames (thesis ch. 4).
+#[wasm_bindgen(js_name = Compositor)]
+pub struct JsCompositor {
+    inner: Compositor,
+    out: Vec<u8>,
+    input: Vec<u8>,
+}
+
+#[wasm_bindgen(js_class = Compositor)]
+impl JsCompositor {
+    /// The photo's RGBA and 26 points, and the 26 points of the video model's reference frame.
+    #[wasm_bindgen(constructor)]
+    pub fn new(
+        photo: &[u8],
+        width: u32,
+        height: u32,
+        photo_points: &[f32],
+        first_frame_points: &[f32],
+        edge_threshold: f32,
+        h_edge: u32,
+    ) -> Result<JsCompositor, JsError> {
+        let img = view("photo", photo, width, height)?;
+        let pp = MouthPoints::from_flat(photo_points).map_err(js_err)?;
+        let fp = MouthPoints::from_flat(first_frame_points).map_err(js_err)?;
+        let params = ComposeParams { edge_threshold, h_edge: h_edge as usize, ..ComposeParams::default() };
+        let inner = Compositor::new(img, &pp, &fp, params).map_err(js_err)?;
+        Ok(JsCompositor { inner, out: photo.to_vec(), input: Vec::new() })
+    }
+
+    /// Composes one talking frame from a video frame and its points; returns the photo-sized RGBA.
+    pub fn compose(&mut self, frame: &[u8], width: u32, height: u32, frame_points: &[f32]) -> Result<Vec<u8>, JsError> {
+        self.compose_into_out(Some(frame), width, height, frame_points)?;
+        Ok(self.out.clone())
+    }
+
+    /// A view of an input buffer for `width` × `height` RGBA in wasm memory (see `Tracker.inputView`).
+    #[wasm_bindgen(js_name = inputView)]
+    pub fn input_view(&mut self, width: u32, height: u32) -> js_sys::Uint8Array {
+        self.input.resize(width as usize * height as usize * 4, 0);
+        // SAFETY: aliases `self.input` until the next call that resizes it or grows memory.
+        unsafe { js_sys::Uint8Array::view_mut_raw(self.input.as_mut_ptr(), self.input.len()) }
+    }
+
+    /// Composes from the frame written into `inputView()`; the result is in `outputView()`.
+    #[wasm_bindgen(js_name = composeInput)]
+    pub fn compose_input(&mut self, width: u32, height: u32, frame_points: &[f32]) -> Result<(), JsError> {
+        self.compose_into_out(None, width, height, frame_points)
+    }
+
+    /// A view of the last composed frame in wasm memory (valid until the next call).
+    #[wasm_bindgen(js_name = outputView)]
+    pub fn output_view(&self) -> js_sys::Uint8Array {
+        // SAFETY: aliases `self.out`, never resized after construction.
+        unsafe { js_sys::Uint8Array::view(&self.out) }
+    }
+}
+
+impl JsCompositor {
+    fn compose_into_out(&mut self, frame: Option<&[u8]>, width: u32, height: u32, frame_points: &[f32]) -> Result<(), JsError> {
+        let pts = MouthPoints::from_flat(frame_points).map_err(js_err)?;
+        let data = frame.unwrap_or(&self.input);
+        let img = RgbaView::new("video frame", data, width as usize, height as usize).map_err(js_err)?;
+        self.inner.compose(img, &pts, &mut self.out).map(|_| ()).map_err(js_err)
+    }
+}
+
+/// Tracking and composition in one: the photo and its points, the reference
+/// frame and its points; then one call per frame returns the tracked points
+/// and leaves the talking frame in `output`.
+#[wasm_bindgen]
+pub struct Session {
+    tracker: JsTracker,
+    compositor: JsCompositor,
+}
+
+#[wasm_bindgen]
+impl Session {
+    #[wasm_bindgen(constructor)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        photo: &[u8],
+        photo_width: u32,
+        photo_height: u32,
+        photo_points: &[f32],
+        frame: &[u8],
+        frame_width: u32,
+        frame_height: u32,
+        frame_points: &[f32],
+        mode: &str,
+        edge_threshold: f32,
+        h_edge: u32,
+    ) -> Result<Session, JsError> {
+        let compositor =
+            JsCompositor::new(photo, photo_width, photo_height, photo_points, frame_points, edge_threshold, h_edge)?;
+        let tracker = JsTracker::new(frame, frame_width, frame_height, frame_points, mode, edge_threshold)?;
+        Ok(Session { tracker, compositor })
+    }
+
+    /// Tracks a frame and composes its talking frame (read it with `output`/`outputView`).
+    pub fn process(&mut self, rgba: &[u8]) -> Result<TrackResult, JsError> {
+        let (w, h) = (self.tracker.width, self.tracker.height);
+        let result = self.tracker.track(rgba)?;
+        self.compositor.compose_into_out(Some(rgba), w, h, &result.points)?;
+        Ok(result)
+    }
+
+    /// The input buffer view (see `Tracker.inputView`); then call `processInput()`.
+    #[wasm_bindgen(js_name = inputView)]
+    pub fn input_view(&mut self) -> js_sys::Uint8Array {
+        self.tracker.input_view()
+    }
+
+    /// Tracks and composes the frame written into `inputView()`.
+    #[wasm_bindgen(js_name = processInput)]
+    pub fn process_input(&mut self) -> Result<TrackResult, JsError> {
+        let (w, h) = (self.tracker.width, self.tracker.height);
+        let result = self.tracker.track_input()?;
+        let pts = MouthPoints::from_flat(&result.points).map_err(js_err)?;
+        let img = view("video frame", &self.tracker.input, w, h)?;
+        self.compositor.inner.compose(img, &pts, &mut self.compositor.out).map_err(js_err)?;
+        Ok(result)
+    }
+
+    /// A copy of the last talking frame (photo-sized RGBA).
+    #[wasm_bindgen(getter)]
+    pub fn output(&self) -> Vec<u8> {
+        self.compositor.out.clone()
+    }
+
+    /// A view of the last talking frame in wasm memory (valid until the next call).
+    #[wasm_bindgen(js_name = outputView)]
+    pub fn output_view(&self) -> js_sys::Uint8Array {
+        self.compositor.output_view()
+    }
 }
