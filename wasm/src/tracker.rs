@@ -1,1 +1,694 @@
-//! (being written)
+//! The feature point tracker (thesis ch. 3, Fig. 3.3): follows the 26 mouth
+//! points from the first frame of a video model through the next frames.
+//!
+//! Per frame, in the order of Alg. 3.1 / Fig. 3.3: the control points 8.4,
+//! 8.9, 8.3 and 8.2 are matched first; MW0 and MH0 give the mouth state
+//! ([`crate::mouth_state`]); the windows are edited for that state
+//! ([`crate::windows`]); all other points are matched, the balanced ones
+//! vertically only at the x of §3.3.4; then closed-mouth shapes are detected
+//! and corrected ([`crate::closed_mouth`]).
+//!
+//! Matching uses γ ([`crate::ncc`]) on the green channel: §3.5.1 notes that
+//! green separates lips from skin and teeth best, and the thesis does not say
+//! which channel its matching used.
+//!
+//! Three modes ([`TrackMode`]): `FixedWindow` (the baseline), `Thesis`
+//! (chapter 3 as written) and `Robust` (the default; its departures from the
+//! thesis, with the reason and the measured effect of each, are listed on
+//! [`TrackMode::Robust`]).
+//!
+//! Buffers (planes, pyramids, integral images, templates, the γ map, the edge
+//! image) are reused: after the first tracked frame, tracking allocates nothing.
+
+use crate::closed_mouth::{detect, ClosedMouth};
+use crate::edges::{Rect, DEFAULT_EDGE_THRESHOLD};
+use crate::error::CoreError;
+use crate::frame::{Plane, RgbaView};
+use crate::mouth_state::{MouthState, StateDetector, DEFAULT_DEAD_BAND};
+use crate::ncc::{Content, Integral, Matcher, Offsets, Template};
+use crate::points::{pixel_scale, MouthPoints, Pt, ALL, N_POINTS, P};
+use crate::windows::{balanced_x, robust_windows, scaled_sizes, PointWindow, WindowSet};
+
+/// Which tracking method to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TrackMode {
+    /// Frame-to-frame NCC of every point with fixed square windows (35×35
+    /// content in a 41×41 search window at the thesis's scale, i.e. ±3 px),
+    /// integer offsets, nothing else: the baseline.
+    FixedWindow,
+    /// Chapter 3 as written: control points first, mouth states (Alg. 3.1),
+    /// window editing (§3.3.1–3.3.3), balancing (§3.3.4), closed-mouth
+    /// detection and correction (Alg. 3.2–3.4); integer offsets as in the thesis.
+    Thesis,
+    /// The default. Chapter 3's order, states and closed-mouth correction,
+    /// with these departures (errors are mean px over the 9 reference points
+    /// on d18 / d10 / d3; the full ablation is in the test's report):
+    ///
+    /// 1. **Head motion first.** A large region (nose base to upper lip,
+    ///    cheek to cheek) is matched coarse-to-fine (quarter resolution over
+    ///    ±0.35 MW0, then ±2 px at half resolution), frame to frame and then
+    ///    against the first frame (drift-free, kept when γ ≥ 0.7). Points
+    ///    search their ±3 px around the moved position. The clips move the
+    ///    head by up to 16 px a frame, far beyond ±3 px.
+    /// 2. **Jaw motion.** The lower lip with the skin below it is matched the
+    ///    same way relative to the head (−0.45…+0.5 MW0 vertically): d10
+    ///    opens by 26 px in one frame. Lower-lip points start from there, the
+    ///    chin 2.1 from 0.6 of it (the chin moves about 0.5–0.8 as much as the
+    ///    lower lip on the clips).
+    /// 3. **Windows that hold what moves with the point**
+    ///    ([`crate::windows::robust_windows`]): upper-lip points see the skin
+    ///    above and the upper lip, lower-lip points the lower lip and the
+    ///    skin below; the cavity and teeth stay out. This generalises the
+    ///    thesis's own T_end = 0 for the inner upper points and replaces its
+    ///    state-dependent editing (5.1 / 8.3 / 6.7 px with the thesis's
+    ///    editing instead, 3.8 / 6.0 / 5.9 with these).
+    /// 4. **Sub-pixel peaks** (quadratic fit of γ): integer offsets cannot
+    ///    follow motion slower than 0.5 px a frame and then lag.
+    /// 5. **Drift control by the first frame.** Each point's first-frame
+    ///    template is also searched ±0.07 MW0 around the frame-to-frame
+    ///    result and wins when γ ≥ 0.8 and within 0.05 of the frame-to-frame
+    ///    γ (without: 4.3 / 8.6 / 6.5 px).
+    /// 6. **Plausibility.** Each point stays in a box around its first-frame
+    ///    position moved with the head ([`limits`]; without: 3.8 / 13.3 /
+    ///    7.7 px), and the corners stay between the upper lip's peaks and the
+    ///    lower lip with a height difference following the peaks' tilt (the
+    ///    corners were the points most often lost).
+    /// 7. **Frame border.** A point whose window is mostly outside the frame
+    ///    (d3's chin leaves it) keeps its predicted position instead of
+    ///    sticking to the border (2.1 on d3: 14 → 11 px).
+    /// 8. **No balancing.** §3.3.4's vertical-only search at fixed x assumes
+    ///    a frontal, symmetric mouth; on d3's turned head it costs accuracy
+    ///    (3.6 / 6.1 / 6.2 px with it). Symmetry for the output is
+    ///    `MouthPoints::symmetrized`'s job.
+    Robust,
+}
+
+/// Tracking parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackerParams {
+    /// Alg. 3.3's edge threshold t for the closed-mouth correction (100 in the thesis).
+    pub edge_threshold: f32,
+    pub mode: TrackMode,
+    /// Alg. 3.1's dead band in pixels (see [`crate::mouth_state`]).
+    pub dead_band: f32,
+}
+
+impl Default for TrackerParams {
+    fn default() -> Self {
+        TrackerParams { edge_threshold: DEFAULT_EDGE_THRESHOLD, mode: TrackMode::Robust, dead_band: DEFAULT_DEAD_BAND }
+    }
+}
+
+/// The result of one tracked frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackedFrame {
+    pub points: MouthPoints,
+    pub state: MouthState,
+    /// A changed frame of §3.2 (the mouth size changed).
+    pub changed: bool,
+    /// [S1, S2, S3] of Alg. 3.2 after Alg. 3.4.
+    pub closed: [bool; 3],
+    pub mw0: f32,
+    pub mh0: f32,
+}
+
+/// Robust mode constants (see [`TrackMode::Robust`]); lengths are in units
+/// of the first frame's MW0.
+mod robust {
+    /// Head search range, frame to frame.
+    pub const HEAD_RANGE: f32 = 0.35;
+    /// Head search range against the first frame, around the frame-to-frame estimate.
+    pub const HEAD_ABS_RANGE: f32 = 0.08;
+    /// γ (half resolution) needed to accept the first-frame head match.
+    pub const HEAD_ABS_GAMMA: f32 = 0.7;
+    /// Jaw region: half width and depth below 8.2.
+    pub const JAW_HALF_WIDTH: f32 = 0.35;
+    pub const JAW_BELOW: f32 = 0.3;
+    /// Jaw search relative to the head: horizontal, up, down.
+    pub const JAW_RANGE: (f32, f32, f32) = (0.1, 0.45, 0.5);
+    /// Share of the jaw's motion the chin 2.1 is predicted to follow.
+    pub const CHIN_SHARE: f32 = 0.6;
+    /// First-frame templates: search radius, minimum γ, allowed γ deficit.
+    pub const REF_RADIUS: f32 = 0.07;
+    pub const REF_MIN_GAMMA: f32 = 0.8;
+    pub const REF_SLACK: f32 = 0.05;
+    /// Below this share of its window inside the frame, a point keeps its prediction.
+    pub const MIN_INSIDE: f32 = 0.7;
+    /// Corners at least this far below the upper lip's peaks …
+    pub const CORNER_BELOW_PEAK: f32 = 0.1;
+    /// … at least this far above the lower lip's 8.8/8.7 …
+    pub const CORNER_ABOVE_LOWER: f32 = 0.04;
+    /// … and their height difference within this of the peaks' tilt.
+    pub const CORNER_ROLL_TOL: f32 = 0.08;
+}
+
+/// Robust mode: how far (first-frame MW0) a point may be from its first-frame
+/// position moved with the head, as (|dx|, up, down). Rigid face points
+/// barely move; the upper lip moves about ±0.15 MW0 relative to the nose on
+/// the clips, the corners ±0.2, the lower lip and chin drop with the jaw.
+fn limits(p: P) -> (f32, f32, f32) {
+    use P::*;
+    match p {
+        P9_15 | P10_8 | P10_7 => (0.06, 0.06, 0.06),
+        P8_9 | P8_1 | P8_10 | P8_6 | P8_5 => (0.12, 0.15, 0.15),
+        P8_4 | P8_3 | P2_4 | P2_5 => (0.2, 0.25, 0.25),
+        P2_7 | P2_2 | P2_6 => (0.12, 0.2, 0.2),
+        P2_1 => (0.2, 0.15, 0.6),
+        _ => (0.2, 0.15, 0.8),
+    }
+}
+
+/// Points that move with the jaw.
+const JAW: [P; 11] = [
+    P::P84_88,
+    P::P8_8,
+    P::P88_82,
+    P::P8_2,
+    P::P82_87,
+    P::P8_7,
+    P::P87_83,
+    P::P2_9,
+    P::P2_3,
+    P::P2_8,
+    P::P2_1,
+];
+
+/// Points matched first (Alg. 3.1 step 1.1).
+const CONTROL: [P; 4] = [P::P8_4, P::P8_9, P::P8_3, P::P8_2];
+
+/// The other points in matching order: 8.1 and 8.10 first (§3.3.4 needs
+/// them for the x rules), then the balanced points, then the rest.
+const OTHERS: [P; 22] = [
+    P::P8_1,
+    P::P8_10,
+    P::P8_6,
+    P::P8_5,
+    P::P84_88,
+    P::P8_8,
+    P::P88_82,
+    P::P82_87,
+    P::P8_7,
+    P::P87_83,
+    P::P2_7,
+    P::P2_2,
+    P::P2_6,
+    P::P2_9,
+    P::P2_3,
+    P::P2_8,
+    P::P2_4,
+    P::P2_5,
+    P::P2_1,
+    P::P10_8,
+    P::P10_7,
+    P::P9_15,
+];
+
+/// Matching scratch: template and γ map.
+#[derive(Clone, Debug, Default)]
+struct Scratch {
+    tpl: Template,
+    matcher: Matcher,
+}
+
+/// Half- and quarter-resolution planes of a frame, for coarse-to-fine search.
+#[derive(Clone, Debug, Default)]
+struct Pyramid {
+    half: Plane,
+    quarter: Plane,
+}
+
+/// The match of one point.
+#[derive(Clone, Copy, Debug)]
+struct PointMatch {
+    pos: Pt,
+    gamma: f32,
+}
+
+fn round_i(v: f32) -> i64 {
+    if v.is_finite() {
+        v.round().clamp(-1e9, 1e9) as i64
+    } else {
+        0
+    }
+}
+
+/// Cuts the template `content` around `from` in `src` and searches it in
+/// `cur` (whose integral images are `integ`) at the offsets `off` moved by
+/// `pred − from` (rounded). The result is `from` plus the best offset.
+#[allow(clippy::too_many_arguments)]
+fn match_point(
+    sc: &mut Scratch,
+    integ: &Integral,
+    src: &Plane,
+    cur: &Plane,
+    from: Pt,
+    content: Content,
+    pred: Pt,
+    off: Offsets,
+    subpixel: bool,
+) -> Option<PointMatch> {
+    if !from.is_finite() || !pred.is_finite() {
+        return None;
+    }
+    if !sc.tpl.extract(src, (round_i(from.x), round_i(from.y)), content) {
+        return None;
+    }
+    let sx = round_i(pred.x - from.x).clamp(-100_000, 100_000) as i32;
+    let sy = round_i(pred.y - from.y).clamp(-100_000, 100_000) as i32;
+    let m = sc.matcher.search(cur, integ, &sc.tpl, off.shifted(sx, sy), subpixel);
+    if !m.valid {
+        return None;
+    }
+    let (dx, dy) = m.offset();
+    Some(PointMatch { pos: Pt::new(from.x + dx, from.y + dy), gamma: m.gamma })
+}
+
+/// 2×2 box downsampling of `src` over `r` into `dst` (sized to half of
+/// `src`); returns the covered rectangle of `dst`.
+fn downsample(src: &Plane, r: Rect, dst: &mut Plane) -> Rect {
+    let (dw, dh) = (src.width / 2, src.height / 2);
+    if dst.width != dw || dst.height != dh {
+        dst.resize(dw, dh);
+    }
+    let d = Rect { x0: r.x0 / 2, y0: r.y0 / 2, x1: (r.x1 / 2).min(dw), y1: (r.y1 / 2).min(dh) };
+    for y in d.y0..d.y1 {
+        let a = &src.data[2 * y * src.width..][..src.width];
+        let b = &src.data[(2 * y + 1) * src.width..][..src.width];
+        let row = &mut dst.data[y * dw..][..dw];
+        for x in d.x0..d.x1 {
+            row[x] = 0.25 * (a[2 * x] + a[2 * x + 1] + b[2 * x] + b[2 * x + 1]);
+        }
+    }
+    d
+}
+
+/// A large region for [`region_shift`]: its centre and the distances to its
+/// left, right, top and bottom borders, in full-resolution pixels.
+#[derive(Clone, Copy, Debug)]
+struct Region {
+    at: Pt,
+    left: f32,
+    right: f32,
+    up: f32,
+    down: f32,
+}
+
+/// Coarse-to-fine search of a region of `prev` in `cur`: at quarter
+/// resolution over `pred` ± `range` (left, right, up, down; full-resolution
+/// pixels), then ±2 at half resolution. Returns the region's displacement in
+/// full-resolution pixels and γ at half resolution.
+#[allow(clippy::too_many_arguments)]
+fn region_shift(
+    sc: &mut Scratch,
+    prev: &Pyramid,
+    cur: &Pyramid,
+    integ_q: &Integral,
+    integ_h: &Integral,
+    reg: Region,
+    pred: (f32, f32),
+    range: (f32, f32, f32, f32),
+) -> Option<((f32, f32), f32)> {
+    let q = |v: f32, k: f32| if v.is_finite() { ((v / k).round() as i32).clamp(1, 100_000) } else { 1 };
+    let content = |k: f32| Content { s_start: q(reg.left, k), s_end: q(reg.right, k), t_start: q(reg.up, k), t_end: q(reg.down, k) };
+    let fq = Pt::new(reg.at.x / 4.0, reg.at.y / 4.0);
+    let pq = Pt::new(fq.x + pred.0 / 4.0, fq.y + pred.1 / 4.0);
+    let (rl, rr, ru, rd) = range;
+    let off_q = Offsets { dx_min: -q(rl, 4.0), dx_max: q(rr, 4.0), dy_min: -q(ru, 4.0), dy_max: q(rd, 4.0) };
+    let mq = match_point(sc, integ_q, &prev.quarter, &cur.quarter, fq, content(4.0), pq, off_q, true)?;
+    let fh = Pt::new(reg.at.x / 2.0, reg.at.y / 2.0);
+    let ph = Pt::new(fh.x + 2.0 * (mq.pos.x - fq.x), fh.y + 2.0 * (mq.pos.y - fq.y));
+    let mh = match_point(sc, integ_h, &prev.half, &cur.half, fh, content(2.0), ph, Offsets::square(2), true)?;
+    Some((((mh.pos.x - fh.x) * 2.0, (mh.pos.y - fh.y) * 2.0), mh.gamma))
+}
+
+/// Green channel of `img` over `r` into `plane` (sized to the image).
+fn fill_green(img: &RgbaView, plane: &mut Plane, r: Rect) {
+    let w = img.width;
+    let (x0, x1) = (r.x0.min(w), r.x1.min(w));
+    for y in r.y0..r.y1.min(img.height) {
+        let src = &img.data[(y * w + x0) * 4..(y * w + x1) * 4];
+        let dst = &mut plane.data[y * w + x0..y * w + x1];
+        for (d, px) in dst.iter_mut().zip(src.chunks_exact(4)) {
+            *d = px[1] as f32;
+        }
+    }
+}
+
+/// Bounding box of the finite points grown by `margin`, clipped to the image.
+fn points_rect(m: &MouthPoints, margin: f32, width: usize, height: usize) -> Rect {
+    let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+    for p in m.0.iter().filter(|p| p.is_finite()) {
+        x0 = x0.min(p.x);
+        y0 = y0.min(p.y);
+        x1 = x1.max(p.x);
+        y1 = y1.max(p.y);
+    }
+    if x0 > x1 {
+        return Rect { x0: 0, y0: 0, x1: width, y1: height };
+    }
+    Rect::from_corners_clipped(x0, y0, x1, y1, margin, width, height)
+}
+
+/// Share of a content window around `at` inside a `width` × `height` frame.
+fn inside_share(at: Pt, c: Content, width: usize, height: usize) -> f32 {
+    let w = ((at.x + c.s_end as f32).min(width as f32 - 1.0) - (at.x - c.s_start as f32).max(0.0)).max(0.0);
+    let h = ((at.y + c.t_end as f32).min(height as f32 - 1.0) - (at.y - c.t_start as f32).max(0.0)).max(0.0);
+    w * h / ((c.width() - 1).max(1) * (c.height() - 1).max(1)) as f32
+}
+
+/// Robust mode: corners between the upper lip's peaks and the lower lip,
+/// their height difference following the peaks' tilt (see [`TrackMode::Robust`] 6).
+fn plausible_corners(m: &mut MouthPoints) {
+    let mw = m.mw0().abs().max(4.0);
+    for (c, peak, lower) in [(P::P8_4, P::P8_9, P::P8_8), (P::P8_3, P::P8_10, P::P8_7)] {
+        let top = m[peak].y + robust::CORNER_BELOW_PEAK * mw;
+        let bottom = (m[lower].y - robust::CORNER_ABOVE_LOWER * mw).max(top);
+        m[c].y = m[c].y.clamp(top, bottom);
+    }
+    let (a, b) = (m[P::P8_9], m[P::P8_10]);
+    if (b.x - a.x).abs() > 1.0 {
+        let expected = (b.y - a.y) / (b.x - a.x) * (m[P::P8_3].x - m[P::P8_4].x);
+        let excess = (m[P::P8_3].y - m[P::P8_4].y) - expected;
+        let tol = robust::CORNER_ROLL_TOL * mw;
+        if excess.abs() > tol {
+            let fix = 0.5 * (excess.abs() - tol) * excess.signum();
+            m[P::P8_3].y -= fix;
+            m[P::P8_4].y += fix;
+        }
+    }
+}
+
+/// Follows the 26 points through a video model. See the module docs.
+#[derive(Clone, Debug)]
+pub struct Tracker {
+    params: TrackerParams,
+    width: usize,
+    height: usize,
+    /// Green planes of the previous and current frames and of the first frame.
+    prev: Plane,
+    cur: Plane,
+    reference: Plane,
+    prev_pts: MouthPoints,
+    ref_pts: MouthPoints,
+    /// Integral images of `cur` (and, in Robust mode, of its pyramid levels).
+    integ: Integral,
+    integ_h: Integral,
+    integ_q: Integral,
+    sc: Scratch,
+    windows: WindowSet,
+    fixed: PointWindow,
+    robust_win: [PointWindow; N_POINTS],
+    detector: StateDetector,
+    closed: ClosedMouth,
+    /// How far beyond the points' bounding box the frame is read.
+    reach: f32,
+    /// Robust mode: pyramids, the head's displacement from the first frame.
+    prev_pyr: Pyramid,
+    cur_pyr: Pyramid,
+    ref_pyr: Pyramid,
+    head_abs: (f32, f32),
+    /// |MW0| of the first frame, and the first-frame template search radius.
+    mw_ref: f32,
+    ref_radius: i32,
+}
+
+impl Tracker {
+    /// Starts tracking from the first frame and its 26 points.
+    pub fn new(first: RgbaView, points: &MouthPoints, params: TrackerParams) -> Result<Tracker, CoreError> {
+        if !points.0.iter().all(|p| p.is_finite()) {
+            return Err(CoreError::Points("a starting point is not a finite number".into()));
+        }
+        if !(params.edge_threshold.is_finite() && params.edge_threshold >= 0.0) {
+            return Err(CoreError::Parameter(format!("edge threshold {} must be a number ≥ 0", params.edge_threshold)));
+        }
+        let (w, h) = (first.width, first.height);
+        let mut reference = Plane::new(w, h);
+        first.channel_into(1, &mut reference);
+        let windows = WindowSet::initial(points);
+        let (half, margin) = scaled_sizes(points);
+        let fixed = PointWindow::with_margin(Content::square(half), margin);
+        let robust_win = robust_windows(points, half, margin);
+        let detector = StateDetector::new(points.mw0(), points.mh0(), params.dead_band);
+        // Alg. 3.2's 1 px at the thesis's scale (see closed_mouth).
+        let closed = ClosedMouth::new(pixel_scale(points).max(1.0), params.edge_threshold);
+        let max_content = windows
+            .windows
+            .iter()
+            .chain(robust_win.iter())
+            .map(|w| w.content.s_start.max(w.content.s_end).max(w.content.t_start).max(w.content.t_end))
+            .max()
+            .unwrap_or(half)
+            .max(2 * half + 1);
+        let mw_ref = points.mw0().abs().max(4.0);
+        let local = (max_content + 2 * margin + 4) as f32;
+        let reach = match params.mode {
+            // Head and jaw regions with their search ranges.
+            TrackMode::Robust => local + 0.9 * mw_ref,
+            _ => local,
+        };
+        let mut ref_pyr = Pyramid::default();
+        let full = Rect { x0: 0, y0: 0, x1: w, y1: h };
+        let hr = downsample(&reference, full, &mut ref_pyr.half);
+        let mut quarter = Plane::default();
+        downsample(&ref_pyr.half, hr, &mut quarter);
+        ref_pyr.quarter = quarter;
+        Ok(Tracker {
+            params,
+            width: w,
+            height: h,
+            prev: reference.clone(),
+            cur: Plane::new(w, h),
+            reference,
+            prev_pts: *points,
+            ref_pts: *points,
+            integ: Integral::new(),
+            integ_h: Integral::new(),
+            integ_q: Integral::new(),
+            sc: Scratch::default(),
+            windows,
+            fixed,
+            robust_win,
+            detector,
+            closed,
+            reach,
+            prev_pyr: ref_pyr.clone(),
+            cur_pyr: Pyramid::default(),
+            ref_pyr,
+            head_abs: (0.0, 0.0),
+            mw_ref,
+            ref_radius: ((robust::REF_RADIUS * mw_ref).round() as i32).max(2),
+        })
+    }
+
+    pub fn params(&self) -> &TrackerParams {
+        &self.params
+    }
+
+    /// Tracks the next frame.
+    pub fn track(&mut self, frame: RgbaView) -> Result<TrackedFrame, CoreError> {
+        if (frame.width, frame.height) != (self.width, self.height) {
+            return Err(CoreError::FrameSizeChanged { expected: (self.width, self.height), actual: (frame.width, frame.height) });
+        }
+        // Only the area the searches can reach is read and summed.
+        let area = points_rect(&self.prev_pts, self.reach, self.width, self.height);
+        fill_green(&frame, &mut self.cur, area);
+        self.integ.build(&self.cur, area);
+        let prev_pts = self.prev_pts;
+        let mut out = match self.params.mode {
+            TrackMode::FixedWindow => self.track_fixed(),
+            TrackMode::Thesis => self.track_chapter3(&frame, false, &prev_pts.0),
+            TrackMode::Robust => {
+                let hr = downsample(&self.cur, area, &mut self.cur_pyr.half);
+                let qr = downsample(&self.cur_pyr.half, hr, &mut self.cur_pyr.quarter);
+                self.integ_h.build(&self.cur_pyr.half, hr);
+                self.integ_q.build(&self.cur_pyr.quarter, qr);
+                let preds = self.predict();
+                self.track_chapter3(&frame, true, &preds)
+            }
+        };
+        // Points that could not be matched keep finite positions.
+        for (p, q) in out.points.0.iter_mut().zip(prev_pts.0.iter()) {
+            if !p.is_finite() {
+                *p = *q;
+            }
+        }
+        self.prev_pts = out.points;
+        std::mem::swap(&mut self.prev, &mut self.cur);
+        std::mem::swap(&mut self.prev_pyr, &mut self.cur_pyr);
+        out.mw0 = out.points.mw0();
+        out.mh0 = out.points.mh0();
+        Ok(out)
+    }
+
+    /// The baseline: every point frame to frame in its fixed window.
+    fn track_fixed(&mut self) -> TrackedFrame {
+        let prev = self.prev_pts;
+        let mut pts = prev;
+        let w = self.fixed;
+        for p in ALL {
+            if let Some(m) = match_point(&mut self.sc, &self.integ, &self.prev, &self.cur, prev[p], w.content, prev[p], w.offsets(), false) {
+                pts[p] = m.pos;
+            }
+        }
+        let upd = self.detector.update(pts.mw0(), pts.mh0());
+        TrackedFrame { points: pts, state: upd.state, changed: upd.changed, closed: [false; 3], mw0: 0.0, mh0: 0.0 }
+    }
+
+    /// Robust mode, steps 1–2: predicted positions from the head's and the
+    /// jaw's motion.
+    fn predict(&mut self) -> [Pt; N_POINTS] {
+        let m = self.prev_pts;
+        let rp = self.ref_pts;
+        let mw = self.mw_ref;
+        // Head: nose base to upper lip, cheek to cheek, placed on the first
+        // frame's points moved by the head's displacement so far.
+        let half_w = ((rp[P::P10_7].x - rp[P::P10_8].x) * 0.5).abs().clamp(0.3 * mw, 1.2 * mw);
+        let head_ref = Pt::new((rp[P::P10_8].x + rp[P::P10_7].x) * 0.5, rp[P::P9_15].y);
+        let (h0x, h0y) = self.head_abs;
+        let head_reg = |at: Pt| Region { at, left: half_w, right: half_w, up: 0.35 * mw, down: 0.12 * mw };
+        let r = robust::HEAD_RANGE * mw;
+        let f2f = region_shift(
+            &mut self.sc,
+            &self.prev_pyr,
+            &self.cur_pyr,
+            &self.integ_q,
+            &self.integ_h,
+            head_reg(Pt::new(head_ref.x + h0x, head_ref.y + h0y)),
+            (0.0, 0.0),
+            (r, r, r, r),
+        )
+        .map(|(s, _)| s)
+        .unwrap_or((0.0, 0.0));
+        let mut abs = (h0x + f2f.0, h0y + f2f.1);
+        let ra = robust::HEAD_ABS_RANGE * mw;
+        if let Some((sa, g)) =
+            region_shift(&mut self.sc, &self.ref_pyr, &self.cur_pyr, &self.integ_q, &self.integ_h, head_reg(head_ref), abs, (ra, ra, ra, ra))
+        {
+            if g >= robust::HEAD_ABS_GAMMA {
+                abs = sa;
+            }
+        }
+        self.head_abs = abs;
+        let head = (abs.0 - h0x, abs.1 - h0y);
+        // Jaw: the lower lip and the skin below it, relative to the head.
+        let (lip, inner) = (m[P::P8_2], m[P::P2_3]);
+        let top = inner.y.min(lip.y - 0.05 * mw);
+        let bottom = lip.y + robust::JAW_BELOW * mw;
+        let hh = (bottom - top) * 0.5;
+        let jw = robust::JAW_HALF_WIDTH * mw;
+        let jaw_reg = Region { at: Pt::new(lip.x, (top + bottom) * 0.5), left: jw, right: jw, up: hh, down: hh };
+        let (jx, ju, jd) = robust::JAW_RANGE;
+        let jaw = region_shift(
+            &mut self.sc,
+            &self.prev_pyr,
+            &self.cur_pyr,
+            &self.integ_q,
+            &self.integ_h,
+            jaw_reg,
+            head,
+            (jx * mw, jx * mw, ju * mw, jd * mw),
+        )
+        .map(|(s, _)| s)
+        .unwrap_or(head);
+        let k = robust::CHIN_SHARE;
+        let chin = (head.0 + k * (jaw.0 - head.0), head.1 + k * (jaw.1 - head.1));
+        let mut preds = m.0;
+        for p in ALL {
+            let s = if p == P::P2_1 {
+                chin
+            } else if JAW.contains(&p) {
+                jaw
+            } else {
+                head
+            };
+            preds[p.index()] = Pt::new(m[p].x + s.0, m[p].y + s.1);
+        }
+        preds
+    }
+
+    /// Matches point `p` of the previous frame around `pred` in window `w`.
+    /// Robust mode adds sub-pixel peaks, the first frame's template and the
+    /// frame-border rule (see [`TrackMode::Robust`] 4, 5, 7).
+    fn match_one(&mut self, p: P, w: PointWindow, pred: Pt, robust: bool) -> Option<Pt> {
+        let from = self.prev_pts[p];
+        if robust && inside_share(from, w.content, self.width, self.height) < robust::MIN_INSIDE {
+            return Some(pred);
+        }
+        let m = match_point(&mut self.sc, &self.integ, &self.prev, &self.cur, from, w.content, pred, w.offsets(), robust)?;
+        if !robust {
+            return Some(m.pos);
+        }
+        let r = self.ref_radius;
+        let (ml, mr, _, _) = w.margins();
+        let near = if ml == 0 && mr == 0 { Offsets { dx_min: 0, dx_max: 0, dy_min: -r, dy_max: r } } else { Offsets::square(r) };
+        let from_ref = self.ref_pts[p];
+        match match_point(&mut self.sc, &self.integ, &self.reference, &self.cur, from_ref, w.content, m.pos, near, true) {
+            Some(mr) if mr.gamma >= robust::REF_MIN_GAMMA && mr.gamma + robust::REF_SLACK >= m.gamma => Some(mr.pos),
+            _ => Some(m.pos),
+        }
+    }
+
+    /// Robust mode, step 6: each point within its box around the first-frame
+    /// position moved with the head.
+    fn clamp_to_head(&self, pts: &mut MouthPoints) {
+        let (hx, hy) = self.head_abs;
+        let mw = self.mw_ref;
+        for p in ALL {
+            let a = Pt::new(self.ref_pts[p].x + hx, self.ref_pts[p].y + hy);
+            let (lx, up, down) = limits(p);
+            let q = &mut pts[p];
+            q.x = q.x.clamp(a.x - lx * mw, a.x + lx * mw);
+            q.y = q.y.clamp(a.y - up * mw, a.y + down * mw);
+        }
+    }
+
+    /// Chapter 3 from predicted positions `pred` (the previous points in
+    /// Thesis mode); `robust` switches on the Robust mode's departures.
+    fn track_chapter3(&mut self, frame: &RgbaView, robust: bool, pred: &[Pt; N_POINTS]) -> TrackedFrame {
+        let prev = self.prev_pts;
+        let mut pts = prev;
+        let win = |t: &Self, p: P| if robust { t.robust_win[p.index()] } else { t.windows.get(p) };
+        // Step 1.1: the control points.
+        for p in CONTROL {
+            let w = win(self, p);
+            if let Some(q) = self.match_one(p, w, pred[p.index()], robust) {
+                pts[p] = q;
+            }
+        }
+        // Steps 1.2–3: MW0, MH0 and the state; window editing for it.
+        let upd = self.detector.update(pts.mw0(), pts.mh0());
+        if upd.state != self.windows.state {
+            self.windows.apply_state(upd.state);
+        }
+        // The other points; in Thesis mode the balanced ones search
+        // vertically at the §3.3.4 x.
+        for p in OTHERS {
+            let w = win(self, p);
+            let column = if robust { None } else { balanced_x(&pts, p).filter(|x| x.is_finite()) };
+            let pp = pred[p.index()];
+            let (w, target) = match column {
+                Some(x) => (w.balanced(), Pt::new(x, pp.y)),
+                None => (w, pp),
+            };
+            if let Some(q) = self.match_one(p, w, target, robust) {
+                pts[p] = q;
+                if let Some(x) = column {
+                    pts[p].x = x;
+                }
+            }
+        }
+        if robust {
+            self.clamp_to_head(&mut pts);
+            plausible_corners(&mut pts);
+        } else if let Some(x) = balanced_x(&pts, P::P8_2).filter(|x| x.is_finite()) {
+            // 8.2 was matched freely for MH0; §3.3.4 puts it at 8.1.x.
+            pts[P::P8_2].x = x;
+        }
+        // Alg. 3.2–3.4, when an inner point moved in this frame: a frame
+        // identical to the previous one changes nothing.
+        let inner = [P::P2_7, P::P2_9, P::P2_6, P::P2_8, P::P2_2, P::P2_3];
+        let moved = inner.iter().any(|&p| pts[p].dist(prev[p]) > 1e-3);
+        let closed = if moved { self.closed.run(frame, &mut pts) } else { detect(&pts, self.closed.max_h) };
+        TrackedFrame { points: pts, state: upd.state, changed: upd.changed, closed, mw0: 0.0, mh0: 0.0 }
+    }
+}
