@@ -26,6 +26,7 @@ export interface EngineTracker {
 }
 
 export interface EngineCompositor {
+  /** Photo-sized RGBA; may be a view into engine memory, valid until the next call: copy or use at once. */
   compose(frame: Uint8Array, fw: number, fh: number, framePoints: Float32Array): Uint8Array;
   free(): void;
 }
@@ -49,6 +50,8 @@ interface WasmTrackResult {
 }
 interface WasmTracker {
   track(rgba: Uint8Array): WasmTrackResult;
+  inputView?(): Uint8Array;
+  trackInput?(): WasmTrackResult;
   free(): void;
 }
 type WasmTrackerCtor = new (
@@ -56,6 +59,9 @@ type WasmTrackerCtor = new (
 ) => WasmTracker;
 interface WasmCompositor {
   compose(frame: Uint8Array, fw: number, fh: number, framePoints: Float32Array): Uint8Array;
+  inputView?(width: number, height: number): Uint8Array;
+  composeInput?(width: number, height: number, framePoints: Float32Array): void;
+  outputView?(): Uint8Array;
   free(): void;
 }
 type WasmCompositorCtor = new (
@@ -103,7 +109,13 @@ export function createTracker(
     const t = new Ctor(rgba, width, height, points, mode, edgeThreshold);
     return {
       track(frame) {
-        const r = t.track(frame);
+        let r: WasmTrackResult;
+        if (t.inputView && t.trackInput) {
+          t.inputView().set(frame); // straight into engine memory, one copy less
+          r = t.trackInput();
+        } else {
+          r = t.track(frame);
+        }
         try {
           return { points: r.points.slice(), state: r.state, changed: r.changed, closed: r.closed, mw0: r.mw0, mh0: r.mh0 };
         } finally {
@@ -128,6 +140,18 @@ export function createCompositor(
   const Ctor = mod.Compositor as WasmCompositorCtor | undefined;
   if (Ctor) {
     const c = new Ctor(photo, pw, ph, photoPoints, firstFramePoints, edgeThreshold, hEdge);
+    if (c.inputView && c.composeInput && c.outputView) {
+      // Fewer copies: the frame goes straight into wasm memory, the result is read from there.
+      // The returned view is valid until the next engine call (callers copy it at once).
+      return {
+        compose: (f, fw, fh, fp) => {
+          c.inputView!(fw, fh).set(f);
+          c.composeInput!(fw, fh, fp);
+          return c.outputView!();
+        },
+        free: () => c.free(),
+      };
+    }
     return { compose: (f, fw, fh, fp) => c.compose(f, fw, fh, fp), free: () => c.free() };
   }
   // Stand-in until the engine's compositor lands: the photo, unchanged.

@@ -189,14 +189,18 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
   const shift = -Math.min(0, ts[0]);
   const t0 = performance.now();
   let i = 0;
+  let composeMs = 0;
 
   const videoLoop = async () => {
     for await (const { index, sample } of frames.frames(0)) {
       try {
         const rgba = reader.rgba(sample);
         const pts = a.tracks.subarray(index * 52, index * 52 + 52);
+        const c0 = performance.now();
         const px = compositor.compose(rgba, info.width, info.height, pts);
+        // putImageData copies synchronously, so a view into engine memory is fine here.
         outCtx.putImageData(new ImageData(new Uint8ClampedArray(px.buffer as ArrayBuffer, px.byteOffset, px.byteLength), pw, ph), 0, 0);
+        composeMs += performance.now() - c0;
       } finally {
         sample.close();
       }
@@ -238,7 +242,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
   const seconds = (performance.now() - t0) / 1000;
   return transferring({
     buffer, mime: 'video/webm', codec: videoCodec, audio: keepAudio, notes, frames: i, seconds,
-    fps: i / seconds, stub: !engineInfo().compositor,
+    fps: i / seconds, composeMsPerFrame: composeMs / Math.max(1, i), stub: !engineInfo().compositor,
   }, [buffer]);
 }
 

@@ -534,14 +534,14 @@ async function exportVideo(): Promise<void> {
   const name = `${baseName(S.photo.name)}-talking.webm`;
   try {
     const photo = { rgba: S.photo.rgba.slice(), width: S.photo.width, height: S.photo.height };
-    const r = await job.call<{ buffer: ArrayBuffer; notes: string[]; codec: string; audio: boolean; fps: number; frames: number; stub: boolean }>('export', {
+    const r = await job.call<{ buffer: ArrayBuffer; notes: string[]; codec: string; audio: boolean; fps: number; frames: number; stub: boolean; composeMsPerFrame: number }>('export', {
       file: S.video.file, photo, photoPoints: photoEditor.points.slice(), refPoints: S.refPoints.slice(),
       tracks: S.tracks.points.slice(), edge: edgeValue(), hEdge: hEdgeValue(),
     }, [photo.rgba.buffer], (p) => showProgress('export', p, 'exporting'));
     download(new Blob([r.buffer], { type: 'video/webm' }), name);
     const notes = [...r.notes];
     if (r.stub) notes.push('This engine build has no compositor yet: the video shows the photo unchanged.');
-    const msg = `Downloaded ${name}: ${r.frames} frames, ${r.codec.toUpperCase()}${r.audio ? ' + Opus' : ', no audio'}, encoded at ${fmt(r.fps)} frames/s.`;
+    const msg = `Downloaded ${name}: ${r.frames} frames, ${r.codec.toUpperCase()}${r.audio ? ' + Opus' : ', no audio'}, encoded at ${fmt(r.fps)} frames/s (compositing ${fmt(r.composeMsPerFrame)} ms a frame).`;
     say(notes.length ? 'warning' : 'info', notes.length ? `${msg} ${notes.join(' ')}` : msg);
   } catch (e) {
     if (e instanceof CancelledError) say('info', 'Export cancelled.');

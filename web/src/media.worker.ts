@@ -55,7 +55,8 @@ async function composeBitmap(rgba: Uint8Array, i: number): Promise<ImageBitmap |
     composeError = e instanceof Error ? e.message : String(e);
     return null;
   }
-  const img = new ImageData(new Uint8ClampedArray(out.buffer as ArrayBuffer, out.byteOffset, out.byteLength), photo.width, photo.height);
+  // Copy out of engine memory before anything else runs.
+  const img = new ImageData(new Uint8ClampedArray(out), photo.width, photo.height);
   return createImageBitmap(img);
 }
 
