@@ -340,6 +340,24 @@ describe('talkface page, the whole user path', { skip: missing ?? false }, () =>
     assert.equal(mb.level, 'warning');
     assert.match(mb.text, /scaled down to 2048×2048/);
 
+    // A photo dropped on the photo zone, and one pasted (Ctrl+V) onto the page.
+    const b64 = readFileSync(good).toString('base64');
+    const dt = await page.evaluateHandle((data) => {
+      const bytes = Uint8Array.from(atob(data), (ch) => ch.charCodeAt(0));
+      const t = new DataTransfer();
+      t.items.add(new File([bytes], 'dropped.png', { type: 'image/png' }));
+      return t;
+    }, b64);
+    await page.dispatchEvent('#photo-drop', 'drop', { dataTransfer: dt });
+    await waitMessage(page, /dropped\.png.* loaded/);
+    await page.evaluate((data) => {
+      const bytes = Uint8Array.from(atob(data), (ch) => ch.charCodeAt(0));
+      const t = new DataTransfer();
+      t.items.add(new File([bytes], 'image.png', { type: 'image/png' }));
+      window.dispatchEvent(new ClipboardEvent('paste', { clipboardData: t, bubbles: true }));
+    }, b64);
+    await waitMessage(page, /pasted\.png.* loaded/);
+
     await page.setInputFiles('#photo-input', good);
     await waitMessage(page, /good\.png.* loaded/);
     await expectError('#photo-points-input', otherPoints, /1024×768.*320×384|another image/);
