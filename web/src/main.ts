@@ -773,7 +773,7 @@ function download(blob: Blob, name: string): void {
 function update(): void {
   const has = !!(S.photo && S.video);
   document.body.dataset.state = S.busy === 'track' ? 'tracking' : S.busy === 'export' ? 'exporting'
-    : has && S.tracks ? 'tracked' : has ? 'ready' : 'empty';
+    : S.video && S.tracks ? 'tracked' : has ? 'ready' : 'empty';
   document.body.classList.toggle('example', S.example);
   $('example-banner').hidden = !S.example;
   const busy = !!S.busy;
