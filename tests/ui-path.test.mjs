@@ -260,6 +260,18 @@ describe('talkface page, the whole user path', { skip: missing ?? false }, () =>
     assert.deepEqual(saved3.points['8.2'], saved1.points['8.2'], 'redo moved it again');
     await page.keyboard.press('Control+z');
 
+    // Points dragged into nonsense: a visible warning, no crash; undo clears it.
+    assert.equal(await page.locator('#photo-problems li').count(), 0);
+    const up = await imageToPage(page, '#photo-canvas', 400, 480, x, saved0.points['8.1'][1] - 15);
+    await page.mouse.move(from.x, from.y);
+    await page.mouse.down();
+    await page.mouse.move(up.x, (from.y + up.y) / 2, { steps: 3 });
+    await page.mouse.move(up.x, up.y, { steps: 3 });
+    await page.mouse.up();
+    await page.waitForFunction(() => /8\.2/.test(document.querySelector('#photo-problems').textContent));
+    await page.keyboard.press('Control+z');
+    await page.waitForFunction(() => document.querySelectorAll('#photo-problems li').length === 0);
+
     await trackAndCheck(page, 75);
     await scrubAndPlay(page, 75);
     assert.ok((await page.evaluate(() => window.__audioStarts)).some((d) => Math.abs(d - 2.5) < 0.2), 'the model audio played');
