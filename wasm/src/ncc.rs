@@ -112,24 +112,31 @@ impl Integral {
         let (w, h) = (a.width(), a.height());
         self.area = a;
         let stride = w + 1;
-        self.sum.clear();
+        // Every entry is written below except the first row and column: set
+        // those to zero, leave the rest (no clearing of the whole buffer).
         self.sum.resize(stride * (h + 1), 0.0);
-        self.sq.clear();
         self.sq.resize(stride * (h + 1), 0.0);
+        self.sum[..stride].fill(0.0);
+        self.sq[..stride].fill(0.0);
+        for j in 1..=h {
+            self.sum[j * stride] = 0.0;
+            self.sq[j * stride] = 0.0;
+        }
         for j in 0..h {
             let src = &plane.data[(a.y0 + j) * plane.width + a.x0..][..w];
             let (prev_s, cur_s) = self.sum.split_at_mut((j + 1) * stride);
             let (prev_q, cur_q) = self.sq.split_at_mut((j + 1) * stride);
-            let prev_s = &prev_s[j * stride..];
-            let prev_q = &prev_q[j * stride..];
+            let prev_s = &prev_s[j * stride + 1..(j + 1) * stride];
+            let prev_q = &prev_q[j * stride + 1..(j + 1) * stride];
             let mut rs = 0.0f64;
             let mut rq = 0.0f64;
-            for i in 0..w {
-                let v = src[i] as f64;
+            let rows = cur_s[1..stride].iter_mut().zip(cur_q[1..stride].iter_mut()).zip(prev_s.iter().zip(prev_q.iter()));
+            for (((cs, cq), (ps, pq)), &v) in rows.zip(src.iter()) {
+                let v = v as f64;
                 rs += v;
                 rq += v * v;
-                cur_s[i + 1] = prev_s[i + 1] + rs;
-                cur_q[i + 1] = prev_q[i + 1] + rq;
+                *cs = ps + rs;
+                *cq = pq + rq;
             }
         }
     }
@@ -261,6 +268,43 @@ const INVALID: f32 = -2.0;
 pub struct Matcher {
     scores: Vec<f32>,
     last: Option<Offsets>,
+    /// Numerators of one row of offsets.
+    num: Vec<f32>,
+}
+
+/// `acc[i] += Σ_k t[k] · data[base + i + k]` for every i: one template row
+/// against one image row at consecutive offsets, eight offsets at a time so
+/// that the compiler vectorises across offsets (no horizontal sums).
+#[inline]
+fn correlate_row(t: &[f32], data: &[f32], base: usize, acc: &mut [f32]) {
+    let n = acc.len();
+    let tw = t.len();
+    let mut i0 = 0;
+    while i0 < n {
+        let start = base + i0;
+        // Lanes past `n` read real pixels and are discarded.
+        if let Some(seg) = data.get(start..start + tw + 7) {
+            let mut lane = [0.0f32; 8];
+            for (k, &tk) in t.iter().enumerate() {
+                let s = &seg[k..k + 8];
+                for c in 0..8 {
+                    lane[c] += tk * s[c];
+                }
+            }
+            for (a, l) in acc[i0..].iter_mut().zip(lane.iter()) {
+                *a += *l;
+            }
+            i0 += 8;
+            continue;
+        }
+        // Near the end of the data: one offset at a time.
+        for (i, a) in acc.iter_mut().enumerate().skip(i0) {
+            if let Some(seg) = data.get(base + i..base + i + tw) {
+                *a += dot(t, seg);
+            }
+        }
+        break;
+    }
 }
 
 /// Σ a·b, with eight accumulators so that the compiler vectorises it.
@@ -323,17 +367,58 @@ impl Matcher {
         self.scores.resize(cols * rows, INVALID);
         self.last = Some(off);
         let mut best = Match::NONE;
+        let Some(c) = tpl.content else { return best };
+        if cols == 0 || rows == 0 {
+            return best;
+        }
+        // Offsets whose window is inside the integral area (itself inside the
+        // image) form a rectangle; the others stay non-candidates.
+        let a = integ.area();
+        let (ax, ay) = tpl.anchor;
+        let (tw, th) = (tpl.w as i64, tpl.h as i64);
+        let x_lo = a.x0 as i64 - ax + c.s_start as i64;
+        let x_hi = a.x1.min(cur.width) as i64 - tw - ax + c.s_start as i64;
+        let y_lo = a.y0 as i64 - ay + c.t_start as i64;
+        let y_hi = a.y1.min(cur.height) as i64 - th - ay + c.t_start as i64;
+        let dx0 = (off.dx_min as i64).max(x_lo);
+        let dx1 = (off.dx_max as i64).min(x_hi);
+        let dy0 = (off.dy_min as i64).max(y_lo);
+        let dy1 = (off.dy_max as i64).min(y_hi);
+        if dx0 > dx1 || dy0 > dy1 || tw == 0 || th == 0 {
+            return best;
+        }
+        let n = (dx1 - dx0 + 1) as usize;
+        self.num.clear();
+        self.num.resize(n, 0.0);
+        let flat = tpl.is_flat();
+        let n_px = (tw * th) as f64;
         let mut best_d2 = i64::MAX;
-        for r in 0..rows {
-            let dy = off.dy_min + r as i32;
-            for c in 0..cols {
-                let dx = off.dx_min + c as i32;
-                let Some(g) = gamma_at(cur, integ, tpl, dx, dy) else { continue };
-                self.scores[r * cols + c] = g;
-                let d2 = dx as i64 * dx as i64 + dy as i64 * dy as i64;
+        for dy in dy0..=dy1 {
+            // Numerators Σ w′·f of this row of offsets, all dx at once.
+            self.num.iter_mut().for_each(|v| *v = 0.0);
+            let y0 = (ay + dy - c.t_start as i64) as usize;
+            let x0 = (ax + dx0 - c.s_start as i64) as usize;
+            if !flat {
+                for j in 0..tpl.h {
+                    let trow = &tpl.data[j * tpl.w..(j + 1) * tpl.w];
+                    let base = (y0 + j) * cur.width + x0;
+                    correlate_row(trow, &cur.data, base, &mut self.num);
+                }
+            }
+            let r = (dy - off.dy_min as i64) as usize;
+            for (i, &numer) in self.num.iter().enumerate() {
+                let dx = dx0 + i as i64;
+                let wx = ax + dx - c.s_start as i64;
+                let wy = ay + dy - c.t_start as i64;
+                let Some((s1, s2)) = integ.rect_sums(wx, wy, wx + tw, wy + th) else { continue };
+                let var = s2 - s1 * s1 / n_px;
+                let g = if flat || var <= 1e-6 * n_px { 0.0 } else { (numer as f64 / (tpl.energy * var).sqrt()).clamp(-1.0, 1.0) as f32 };
+                let col = (dx - off.dx_min as i64) as usize;
+                self.scores[r * cols + col] = g;
+                let d2 = dx * dx + dy * dy;
                 let better = !best.valid || g > best.gamma + 1e-6 || (g >= best.gamma - 1e-6 && d2 < best_d2);
                 if better {
-                    best = Match { dx, dy, sub_x: 0.0, sub_y: 0.0, gamma: g, valid: true };
+                    best = Match { dx: dx as i32, dy: dy as i32, sub_x: 0.0, sub_y: 0.0, gamma: g, valid: true };
                     best_d2 = d2;
                 }
             }

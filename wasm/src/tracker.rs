@@ -400,8 +400,10 @@ pub struct Tracker {
     robust_win: [PointWindow; N_POINTS],
     detector: StateDetector,
     closed: ClosedMouth,
-    /// How far beyond the points' bounding box the frame is read.
+    /// How far beyond the points' bounding box the frame is read, and how
+    /// far their own searches reach.
     reach: f32,
+    local_reach: f32,
     /// Robust mode: pyramids, the head's displacement from the first frame.
     prev_pyr: Pyramid,
     cur_pyr: Pyramid,
@@ -471,6 +473,7 @@ impl Tracker {
             detector,
             closed,
             reach,
+            local_reach: local,
             prev_pyr: ref_pyr.clone(),
             cur_pyr: Pyramid::default(),
             ref_pyr,
@@ -489,20 +492,28 @@ impl Tracker {
         if (frame.width, frame.height) != (self.width, self.height) {
             return Err(CoreError::FrameSizeChanged { expected: (self.width, self.height), actual: (frame.width, frame.height) });
         }
-        // Only the area the searches can reach is read and summed.
+        // Only the area the searches can reach is read; the full-resolution
+        // integral images cover only where the points search.
         let area = points_rect(&self.prev_pts, self.reach, self.width, self.height);
         fill_green(&frame, &mut self.cur, area);
-        self.integ.build(&self.cur, area);
         let prev_pts = self.prev_pts;
         let mut out = match self.params.mode {
-            TrackMode::FixedWindow => self.track_fixed(),
-            TrackMode::Thesis => self.track_chapter3(&frame, false, &prev_pts.0),
+            TrackMode::FixedWindow => {
+                self.integ.build(&self.cur, points_rect(&prev_pts, self.local_reach, self.width, self.height));
+                self.track_fixed()
+            }
+            TrackMode::Thesis => {
+                self.integ.build(&self.cur, points_rect(&prev_pts, self.local_reach, self.width, self.height));
+                self.track_chapter3(&frame, false, &prev_pts.0)
+            }
             TrackMode::Robust => {
                 let hr = downsample(&self.cur, area, &mut self.cur_pyr.half);
                 let qr = downsample(&self.cur_pyr.half, hr, &mut self.cur_pyr.quarter);
                 self.integ_h.build(&self.cur_pyr.half, hr);
                 self.integ_q.build(&self.cur_pyr.quarter, qr);
                 let preds = self.predict();
+                let reach = self.local_reach + self.ref_radius as f32;
+                self.integ.build(&self.cur, points_rect(&MouthPoints(preds), reach, self.width, self.height));
                 self.track_chapter3(&frame, true, &preds)
             }
         };
@@ -618,11 +629,23 @@ impl Tracker {
         if !robust {
             return Some(m.pos);
         }
-        let r = self.ref_radius;
+        // The first frame's template: ±ref_radius at half resolution, then ±1.
         let (ml, mr, _, _) = w.margins();
-        let near = if ml == 0 && mr == 0 { Offsets { dx_min: 0, dx_max: 0, dy_min: -r, dy_max: r } } else { Offsets::square(r) };
+        let vertical = ml == 0 && mr == 0;
+        let rh = (self.ref_radius + 1) / 2;
+        let coarse = if vertical { Offsets { dx_min: 0, dx_max: 0, dy_min: -rh, dy_max: rh } } else { Offsets::square(rh) };
+        let c = w.content;
+        let half = |v: i32| (v + 1) / 2;
+        let ch = Content { s_start: half(c.s_start), s_end: half(c.s_end), t_start: half(c.t_start), t_end: half(c.t_end) };
         let from_ref = self.ref_pts[p];
-        match match_point(&mut self.sc, &self.integ, &self.reference, &self.cur, from_ref, w.content, m.pos, near, true) {
+        let fh = Pt::new(from_ref.x / 2.0, from_ref.y / 2.0);
+        let ph = Pt::new(m.pos.x / 2.0, m.pos.y / 2.0);
+        let Some(mh) = match_point(&mut self.sc, &self.integ_h, &self.ref_pyr.half, &self.cur_pyr.half, fh, ch, ph, coarse, false) else {
+            return Some(m.pos);
+        };
+        let guess = Pt::new(from_ref.x + 2.0 * (mh.pos.x - fh.x), from_ref.y + 2.0 * (mh.pos.y - fh.y));
+        let fine = if vertical { Offsets { dx_min: 0, dx_max: 0, dy_min: -1, dy_max: 1 } } else { Offsets::square(1) };
+        match match_point(&mut self.sc, &self.integ, &self.reference, &self.cur, from_ref, w.content, guess, fine, true) {
             Some(mr) if mr.gamma >= robust::REF_MIN_GAMMA && mr.gamma + robust::REF_SLACK >= m.gamma => Some(mr.pos),
             _ => Some(m.pos),
         }

@@ -204,6 +204,7 @@ impl WindowSet {
 /// - outer lower lip: the lower lip above and the skin below (T_start =
 ///   lower lip height);
 /// - corners, chin, cheeks, nose: the square window.
+///
 /// The cavity and the teeth, which appear and vanish as the mouth moves,
 /// are thus kept out of every template but the corners'.
 pub fn robust_windows(first: &MouthPoints, half: i32, margin: i32) -> [PointWindow; N_POINTS] {

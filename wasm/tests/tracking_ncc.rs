@@ -138,8 +138,19 @@ fn equals_brute_force_on_random_data() {
                 }
             }
         }
-        let m = Matcher::new().search(&b, &integ, &t, off, true);
+        let mut matcher = Matcher::new();
+        let m = matcher.search(&b, &integ, &t, off, true);
         assert_eq!((m.dx, m.dy), (best.1, best.2), "round {round}");
+        // The whole γ map equals γ computed offset by offset.
+        let (scores, _) = matcher.scores();
+        for (k, &sc) in scores.iter().enumerate() {
+            let dx = off.dx_min + (k % off.cols()) as i32;
+            let dy = off.dy_min + (k / off.cols()) as i32;
+            match gamma_at(&b, &integ, &t, dx, dy) {
+                Some(g) => assert!((g - sc).abs() < 1e-4, "round {round} ({dx},{dy}): map {sc} vs {g}"),
+                None => assert!(sc < -1.5),
+            }
+        }
         assert!((m.gamma as f64 - best.0).abs() < 1e-4);
         if area.x0 == 0 {
             assert_eq!((m.dx as i64, m.dy as i64), (sx, sy), "round {round}: true shift");
