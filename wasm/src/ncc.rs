@@ -423,8 +423,9 @@ impl Matcher {
                 }
             }
         }
-        // γ = 1 is an exact match (e.g. the same frame again): nothing to refine.
-        if subpixel && best.valid && best.gamma < 1.0 - 1e-6 {
+        // γ ≈ 1 (to f32 rounding) is an exact match, e.g. the same frame again:
+        // nothing to refine.
+        if subpixel && best.valid && best.gamma < 1.0 - 1e-4 {
             let c = (best.dx - off.dx_min) as i64;
             let r = (best.dy - off.dy_min) as i64;
             let at = |dr: i64, dc: i64| -> f32 {

@@ -601,18 +601,21 @@ impl Tracker {
         )
         .map(|(s, _)| s)
         .unwrap_or(head);
-        let k = robust::CHIN_SHARE;
-        let chin = (head.0 + k * (jaw.0 - head.0), head.1 + k * (jaw.1 - head.1));
+        // The lower lip opens like a lens: a point at t = (x − mid-line) /
+        // half-width drops by (1 − t²) of the jaw's drop; the chin by CHIN_SHARE.
+        let mid = (m[P::P8_4].x + m[P::P8_3].x) * 0.5;
+        let hw = (m.mw0() * 0.5).abs().max(2.0);
         let mut preds = m.0;
         for p in ALL {
-            let s = if p == P::P2_1 {
-                chin
+            let k = if p == P::P2_1 {
+                robust::CHIN_SHARE
             } else if JAW.contains(&p) {
-                jaw
+                let t = ((m[p].x - mid) / hw).clamp(-1.0, 1.0);
+                1.0 - t * t
             } else {
-                head
+                0.0
             };
-            preds[p.index()] = Pt::new(m[p].x + s.0, m[p].y + s.1);
+            preds[p.index()] = Pt::new(m[p].x + head.0 + k * (jaw.0 - head.0), m[p].y + head.1 + k * (jaw.1 - head.1));
         }
         preds
     }
@@ -687,7 +690,9 @@ impl Tracker {
         // vertically at the §3.3.4 x.
         for p in OTHERS {
             let w = win(self, p);
-            let column = if robust { None } else { balanced_x(&pts, p).filter(|x| x.is_finite()) };
+            // Robust mode balances the side points only (see TrackMode::Robust 8).
+            let balanced = !robust || !matches!(p, P::P2_2 | P::P2_3 | P::P8_2);
+            let column = if balanced { balanced_x(&pts, p).filter(|x| x.is_finite()) } else { None };
             let pp = pred[p.index()];
             let (w, target) = match column {
                 Some(x) => (w.balanced(), Pt::new(x, pp.y)),

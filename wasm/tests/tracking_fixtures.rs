@@ -101,4 +101,23 @@ fn tracking_on_video_models() {
             table.push((clip, mode, s));
         }
     }
+    if only.is_some() || std::env::var("TRACK_MODE").is_ok() {
+        return;
+    }
+    println!("clip  mode          mean    p95    max   (px, 9 reference points)");
+    for (clip, mode, s) in &table {
+        println!("{clip:<5} {:<11} {:6.2} {:6.2} {:6.2}", format!("{mode:?}"), s.mean, s.p95, s.max);
+    }
+    for clip in CLIPS {
+        let get = |m: TrackMode| table.iter().find(|(c, mm, _)| *c == clip && *mm == m).map(|x| x.2).unwrap();
+        let (robust, fixed) = (get(TrackMode::Robust), get(TrackMode::FixedWindow));
+        let (mean_bound, p95_bound) = ROBUST_BOUNDS.iter().find(|b| b.0 == clip).map(|b| (b.1, b.2)).unwrap();
+        assert!(robust.mean <= mean_bound, "{clip}: Robust mean {:.2} > {mean_bound}", robust.mean);
+        assert!(robust.p95 <= p95_bound, "{clip}: Robust p95 {:.2} > {p95_bound}", robust.p95);
+        assert!(robust.mean < fixed.mean && robust.p95 < fixed.p95, "{clip}: Robust {robust:?} does not beat FixedWindow {fixed:?}");
+    }
 }
+
+/// Robust's (clip, mean, p95) bounds: measured × 1.5 (measured 3.85 / 8.39,
+/// 5.42 / 13.23, 5.90 / 16.00 px).
+const ROBUST_BOUNDS: [(&str, f32, f32); 3] = [("d18", 5.8, 12.6), ("d10", 8.1, 19.8), ("d3", 8.9, 24.0)];
