@@ -104,6 +104,11 @@ impl ClosedMouth {
         ClosedMouth { max_h, edge_threshold, edges: Vec::new() }
     }
 
+    /// Makes room for edge images of up to `n` pixels.
+    pub fn reserve(&mut self, n: usize) {
+        self.edges.reserve(n.saturating_sub(self.edges.len()));
+    }
+
     /// Detects closed-mouth shapes in `m` and corrects it on `img`; returns [S1, S2, S3].
     pub fn run(&mut self, img: &RgbaView, m: &mut MouthPoints) -> [bool; 3] {
         let flags = detect(m, self.max_h);

@@ -96,6 +96,13 @@ impl Integral {
         Self::default()
     }
 
+    /// Makes room for areas up to `w` × `h` so that building them later does not allocate.
+    pub fn reserve(&mut self, w: usize, h: usize) {
+        let n = (w + 1) * (h + 1);
+        self.sum.reserve(n.saturating_sub(self.sum.len()));
+        self.sq.reserve(n.saturating_sub(self.sq.len()));
+    }
+
     /// The area the sums cover (clipped to the plane by [`Integral::build`]).
     pub fn area(&self) -> Rect {
         self.area
@@ -221,6 +228,11 @@ impl Template {
             t_end: (y1 - py) as i32,
         });
         true
+    }
+
+    /// Makes room for windows of up to `n` pixels.
+    pub fn reserve(&mut self, n: usize) {
+        self.data.reserve(n.saturating_sub(self.data.len()));
     }
 
     /// The window as cut, or `None` when the template is empty.
@@ -441,6 +453,12 @@ impl Matcher {
             best.sub_y = sy;
         }
         best
+    }
+
+    /// Makes room for searches of up to `n` offsets.
+    pub fn reserve(&mut self, n: usize) {
+        self.scores.reserve(n.saturating_sub(self.scores.len()));
+        self.num.reserve(n.saturating_sub(self.num.len()));
     }
 
     /// The γ map of the last search, row-major over its offsets (dy rows, dx

@@ -448,6 +448,35 @@ impl Tracker {
             TrackMode::Robust => local + 0.9 * mw_ref,
             _ => local,
         };
+        // Room for the largest areas, windows and searches the tracking can
+        // use, so that no frame allocates (the mouth may open by about one
+        // MW0 and the points' box grow accordingly).
+        let bbox = points_rect(points, 0.0, w, h);
+        let grow = |extra: f32, cap_w: usize, cap_h: usize, k: usize| {
+            let bw = ((bbox.width() as f32 + 0.5 * mw_ref + 2.0 * extra + 4.0) as usize / k + 2).min(cap_w);
+            let bh = ((bbox.height() as f32 + mw_ref + 2.0 * extra + 4.0) as usize / k + 2).min(cap_h);
+            (bw, bh)
+        };
+        let mut integ = Integral::new();
+        let (lw, lh) = grow(local + 0.07 * mw_ref + 2.0, w, h, 1);
+        integ.reserve(lw, lh);
+        let mut integ_h = Integral::new();
+        let mut integ_q = Integral::new();
+        if params.mode == TrackMode::Robust {
+            let (bw, bh) = grow(reach, w / 2, h / 2, 2);
+            integ_h.reserve(bw, bh);
+            let (qw, qh) = grow(reach, w / 4, h / 4, 4);
+            integ_q.reserve(qw, qh);
+        }
+        let mut sc = Scratch::default();
+        let win_px = ((2 * max_content + 1) * (2 * max_content + 1)) as usize;
+        let region_px = ((1.2 * mw_ref + 2.0) * (0.5 * mw_ref + 2.0)) as usize;
+        sc.tpl.reserve(win_px.max(region_px));
+        let q = (2.0 * robust::HEAD_RANGE * mw_ref / 4.0 + 3.0) as usize;
+        let jq = ((robust::JAW_RANGE.1 + robust::JAW_RANGE.2) * mw_ref / 4.0 + 3.0) as usize;
+        sc.matcher.reserve((q * q).max(jq * q).max(64 * 64));
+        let mut closed = closed;
+        closed.reserve(((1.5 * mw_ref + 10.0) * (1.2 * mw_ref + 10.0)) as usize);
         let mut ref_pyr = Pyramid::default();
         let full = Rect { x0: 0, y0: 0, x1: w, y1: h };
         let hr = downsample(&reference, full, &mut ref_pyr.half);
@@ -463,10 +492,10 @@ impl Tracker {
             reference,
             prev_pts: *points,
             ref_pts: *points,
-            integ: Integral::new(),
-            integ_h: Integral::new(),
-            integ_q: Integral::new(),
-            sc: Scratch::default(),
+            integ,
+            integ_h,
+            integ_q,
+            sc,
             windows,
             fixed,
             robust_win,
