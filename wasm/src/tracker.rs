@@ -400,8 +400,10 @@ pub struct Tracker {
     robust_win: [PointWindow; N_POINTS],
     detector: StateDetector,
     closed: ClosedMouth,
-    /// How far beyond the points' bounding box the frame is read.
+    /// How far beyond the points' bounding box the frame is read, and how
+    /// far their own searches reach.
     reach: f32,
+    local_reach: f32,
     /// Robust mode: pyramids, the head's displacement from the first frame.
     prev_pyr: Pyramid,
     cur_pyr: Pyramid,
@@ -446,6 +448,35 @@ impl Tracker {
             TrackMode::Robust => local + 0.9 * mw_ref,
             _ => local,
         };
+        // Room for the largest areas, windows and searches the tracking can
+        // use, so that no frame allocates (the mouth may open by about one
+        // MW0 and the points' box grow accordingly).
+        let bbox = points_rect(points, 0.0, w, h);
+        let grow = |extra: f32, cap_w: usize, cap_h: usize, k: usize| {
+            let bw = ((bbox.width() as f32 + 0.5 * mw_ref + 2.0 * extra + 4.0) as usize / k + 2).min(cap_w);
+            let bh = ((bbox.height() as f32 + mw_ref + 2.0 * extra + 4.0) as usize / k + 2).min(cap_h);
+            (bw, bh)
+        };
+        let mut integ = Integral::new();
+        let (lw, lh) = grow(local + 0.07 * mw_ref + 2.0, w, h, 1);
+        integ.reserve(lw, lh);
+        let mut integ_h = Integral::new();
+        let mut integ_q = Integral::new();
+        if params.mode == TrackMode::Robust {
+            let (bw, bh) = grow(reach, w / 2, h / 2, 2);
+            integ_h.reserve(bw, bh);
+            let (qw, qh) = grow(reach, w / 4, h / 4, 4);
+            integ_q.reserve(qw, qh);
+        }
+        let mut sc = Scratch::default();
+        let win_px = ((2 * max_content + 1) * (2 * max_content + 1)) as usize;
+        let region_px = ((1.2 * mw_ref + 2.0) * (0.5 * mw_ref + 2.0)) as usize;
+        sc.tpl.reserve(win_px.max(region_px));
+        let q = (2.0 * robust::HEAD_RANGE * mw_ref / 4.0 + 3.0) as usize;
+        let jq = ((robust::JAW_RANGE.1 + robust::JAW_RANGE.2) * mw_ref / 4.0 + 3.0) as usize;
+        sc.matcher.reserve((q * q).max(jq * q).max(64 * 64));
+        let mut closed = closed;
+        closed.reserve(((1.5 * mw_ref + 10.0) * (1.2 * mw_ref + 10.0)) as usize);
         let mut ref_pyr = Pyramid::default();
         let full = Rect { x0: 0, y0: 0, x1: w, y1: h };
         let hr = downsample(&reference, full, &mut ref_pyr.half);
@@ -461,16 +492,17 @@ impl Tracker {
             reference,
             prev_pts: *points,
             ref_pts: *points,
-            integ: Integral::new(),
-            integ_h: Integral::new(),
-            integ_q: Integral::new(),
-            sc: Scratch::default(),
+            integ,
+            integ_h,
+            integ_q,
+            sc,
             windows,
             fixed,
             robust_win,
             detector,
             closed,
             reach,
+            local_reach: local,
             prev_pyr: ref_pyr.clone(),
             cur_pyr: Pyramid::default(),
             ref_pyr,
@@ -489,20 +521,28 @@ impl Tracker {
         if (frame.width, frame.height) != (self.width, self.height) {
             return Err(CoreError::FrameSizeChanged { expected: (self.width, self.height), actual: (frame.width, frame.height) });
         }
-        // Only the area the searches can reach is read and summed.
+        // Only the area the searches can reach is read; the full-resolution
+        // integral images cover only where the points search.
         let area = points_rect(&self.prev_pts, self.reach, self.width, self.height);
         fill_green(&frame, &mut self.cur, area);
-        self.integ.build(&self.cur, area);
         let prev_pts = self.prev_pts;
         let mut out = match self.params.mode {
-            TrackMode::FixedWindow => self.track_fixed(),
-            TrackMode::Thesis => self.track_chapter3(&frame, false, &prev_pts.0),
+            TrackMode::FixedWindow => {
+                self.integ.build(&self.cur, points_rect(&prev_pts, self.local_reach, self.width, self.height));
+                self.track_fixed()
+            }
+            TrackMode::Thesis => {
+                self.integ.build(&self.cur, points_rect(&prev_pts, self.local_reach, self.width, self.height));
+                self.track_chapter3(&frame, false, &prev_pts.0)
+            }
             TrackMode::Robust => {
                 let hr = downsample(&self.cur, area, &mut self.cur_pyr.half);
                 let qr = downsample(&self.cur_pyr.half, hr, &mut self.cur_pyr.quarter);
                 self.integ_h.build(&self.cur_pyr.half, hr);
                 self.integ_q.build(&self.cur_pyr.quarter, qr);
                 let preds = self.predict();
+                let reach = self.local_reach + self.ref_radius as f32;
+                self.integ.build(&self.cur, points_rect(&MouthPoints(preds), reach, self.width, self.height));
                 self.track_chapter3(&frame, true, &preds)
             }
         };
@@ -590,18 +630,21 @@ impl Tracker {
         )
         .map(|(s, _)| s)
         .unwrap_or(head);
-        let k = robust::CHIN_SHARE;
-        let chin = (head.0 + k * (jaw.0 - head.0), head.1 + k * (jaw.1 - head.1));
+        // The lower lip opens like a lens: a point at t = (x − mid-line) /
+        // half-width drops by (1 − t²) of the jaw's drop; the chin by CHIN_SHARE.
+        let mid = (m[P::P8_4].x + m[P::P8_3].x) * 0.5;
+        let hw = (m.mw0() * 0.5).abs().max(2.0);
         let mut preds = m.0;
         for p in ALL {
-            let s = if p == P::P2_1 {
-                chin
+            let k = if p == P::P2_1 {
+                robust::CHIN_SHARE
             } else if JAW.contains(&p) {
-                jaw
+                let t = ((m[p].x - mid) / hw).clamp(-1.0, 1.0);
+                1.0 - t * t
             } else {
-                head
+                0.0
             };
-            preds[p.index()] = Pt::new(m[p].x + s.0, m[p].y + s.1);
+            preds[p.index()] = Pt::new(m[p].x + head.0 + k * (jaw.0 - head.0), m[p].y + head.1 + k * (jaw.1 - head.1));
         }
         preds
     }
@@ -618,11 +661,23 @@ impl Tracker {
         if !robust {
             return Some(m.pos);
         }
-        let r = self.ref_radius;
+        // The first frame's template: ±ref_radius at half resolution, then ±1.
         let (ml, mr, _, _) = w.margins();
-        let near = if ml == 0 && mr == 0 { Offsets { dx_min: 0, dx_max: 0, dy_min: -r, dy_max: r } } else { Offsets::square(r) };
+        let vertical = ml == 0 && mr == 0;
+        let rh = (self.ref_radius + 1) / 2;
+        let coarse = if vertical { Offsets { dx_min: 0, dx_max: 0, dy_min: -rh, dy_max: rh } } else { Offsets::square(rh) };
+        let c = w.content;
+        let half = |v: i32| (v + 1) / 2;
+        let ch = Content { s_start: half(c.s_start), s_end: half(c.s_end), t_start: half(c.t_start), t_end: half(c.t_end) };
         let from_ref = self.ref_pts[p];
-        match match_point(&mut self.sc, &self.integ, &self.reference, &self.cur, from_ref, w.content, m.pos, near, true) {
+        let fh = Pt::new(from_ref.x / 2.0, from_ref.y / 2.0);
+        let ph = Pt::new(m.pos.x / 2.0, m.pos.y / 2.0);
+        let Some(mh) = match_point(&mut self.sc, &self.integ_h, &self.ref_pyr.half, &self.cur_pyr.half, fh, ch, ph, coarse, false) else {
+            return Some(m.pos);
+        };
+        let guess = Pt::new(from_ref.x + 2.0 * (mh.pos.x - fh.x), from_ref.y + 2.0 * (mh.pos.y - fh.y));
+        let fine = if vertical { Offsets { dx_min: 0, dx_max: 0, dy_min: -1, dy_max: 1 } } else { Offsets::square(1) };
+        match match_point(&mut self.sc, &self.integ, &self.reference, &self.cur, from_ref, w.content, guess, fine, true) {
             Some(mr) if mr.gamma >= robust::REF_MIN_GAMMA && mr.gamma + robust::REF_SLACK >= m.gamma => Some(mr.pos),
             _ => Some(m.pos),
         }
@@ -664,7 +719,9 @@ impl Tracker {
         // vertically at the §3.3.4 x.
         for p in OTHERS {
             let w = win(self, p);
-            let column = if robust { None } else { balanced_x(&pts, p).filter(|x| x.is_finite()) };
+            // Robust mode balances the side points only (see TrackMode::Robust 8).
+            let balanced = !robust || !matches!(p, P::P2_2 | P::P2_3 | P::P8_2);
+            let column = if balanced { balanced_x(&pts, p).filter(|x| x.is_finite()) } else { None };
             let pp = pred[p.index()];
             let (w, target) = match column {
                 Some(x) => (w.balanced(), Pt::new(x, pp.y)),
