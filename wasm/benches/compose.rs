@@ -1,2 +1,100 @@
-//! (being written)
-fn main() {}
+//! Compositing benchmarks: `cargo bench -p talkface --bench compose`.
+//! Inputs are made in memory, never read from disk.
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use talkface::bilinear::Quad;
+use talkface::compose::{ComposeParams, Compositor};
+use talkface::points::{fit_to_box, MouthPoints};
+use talkface::warp::{warp_quad, RgbaMut};
+use talkface::{Pt, RgbaView, P};
+
+/// A face-like test image: skin with texture, lips, a dark inner mouth, background below the chin.
+fn face(w: usize, h: usize, m: &MouthPoints, seed: u32) -> Vec<u8> {
+    let mut img = vec![0u8; w * h * 4];
+    let mut s = seed;
+    let cx = m[P::P8_1].x;
+    let hw = m.mw0() * 0.5;
+    let (ry, rx) = (3.2 * hw, 2.4 * hw);
+    let cy = m[P::P2_1].y - ry;
+    for y in 0..h {
+        for x in 0..w {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let n = (s >> 24) as f32 / 25.0;
+            let (fx, fy) = (x as f32, y as f32);
+            let inside = ((fx - cx) / rx).powi(2) + ((fy - cy) / ry).powi(2) <= 1.0;
+            let mut c = if inside { [220.0, 176.0, 150.0] } else { [70.0, 90.0, 60.0] };
+            let lip_top = m[P::P8_1].y;
+            let lip_bot = m[P::P8_2].y;
+            if (fx - cx).abs() < hw * (1.0 - ((fy - (lip_top + lip_bot) * 0.5) / (lip_bot - lip_top)).powi(2) * 2.0).max(0.0) {
+                c = if fy > m[P::P2_2].y && fy < m[P::P2_3].y { [40.0, 12.0, 18.0] } else { [190.0, 80.0, 90.0] };
+            }
+            let i = (y * w + x) * 4;
+            for k in 0..3 {
+                img[i + k] = (c[k] + n).min(255.0) as u8;
+            }
+            img[i + 3] = 255;
+        }
+    }
+    img
+}
+
+fn open(m: &MouthPoints, n: f32) -> MouthPoints {
+    let mut o = *m;
+    for p in [P::P2_9, P::P2_3, P::P2_8, P::P2_1, P::P88_82, P::P8_2, P::P82_87] {
+        o[p].y += n;
+    }
+    for p in [P::P8_8, P::P8_7] {
+        o[p].y += 0.9 * n;
+    }
+    for p in [P::P84_88, P::P87_83] {
+        o[p].y += 0.6 * n;
+    }
+    o
+}
+
+fn bench_compose(c: &mut Criterion) {
+    let (w, h) = (512, 512);
+    let photo_pts = fit_to_box(206.0, 330.0, 306.0, 362.0).unwrap(); // MW0 100
+    let first = fit_to_box(196.0, 320.0, 316.0, 356.0).unwrap(); // MW0 120
+    let photo = face(w, h, &photo_pts, 1);
+    let frame_pts = open(&first, 30.0);
+    let frame = face(w, h, &frame_pts, 2);
+    let view = RgbaView::new("photo", &photo, w, h).unwrap();
+    let mut comp = Compositor::new(view, &photo_pts, &first, ComposeParams::default()).unwrap();
+    let mut out = vec![0u8; w * h * 4];
+    let fview = RgbaView::new("frame", &frame, w, h).unwrap();
+    c.bench_function("compose/512x512 open mouth (MW0 100)", |b| {
+        b.iter(|| comp.compose(black_box(fview), black_box(&frame_pts), &mut out).unwrap())
+    });
+    let mut narrow = first;
+    for p in [P::P8_4, P::P2_4, P::P84_88] {
+        narrow[p].x += 15.0;
+    }
+    for p in [P::P8_3, P::P2_5, P::P87_83] {
+        narrow[p].x -= 15.0;
+    }
+    c.bench_function("compose/512x512 narrow mouth (reduced division)", |b| {
+        b.iter(|| comp.compose(black_box(fview), black_box(&narrow), &mut out).unwrap())
+    });
+    c.bench_function("compose/512x512 still (first frame)", |b| {
+        b.iter(|| comp.compose(black_box(fview), black_box(&first), &mut out).unwrap())
+    });
+}
+
+fn bench_warp(c: &mut Criterion) {
+    let (w, h) = (512, 512);
+    let src = face(w, h, &fit_to_box(206.0, 330.0, 306.0, 362.0).unwrap(), 3);
+    let view = RgbaView::new("src", &src, w, h).unwrap();
+    let mut dst = vec![0u8; w * h * 4];
+    // A lip-sized quad (about 60 × 40 px) onto a moved, skewed one.
+    let sq = Quad::new(Pt::new(200.0, 320.0), Pt::new(262.0, 318.0), Pt::new(258.0, 362.0), Pt::new(204.0, 356.0));
+    let dq = Quad::new(Pt::new(190.0, 315.0), Pt::new(258.0, 322.0), Pt::new(262.0, 372.0), Pt::new(196.0, 360.0));
+    c.bench_function("warp/one 65x55 quad", |b| {
+        b.iter(|| {
+            let mut out = RgbaMut::new("dst", &mut dst, w, h).unwrap();
+            warp_quad(&view, black_box(&sq), &mut out, black_box(&dq), |_, _| 1.0)
+        })
+    });
+}
+
+criterion_group!(benches, bench_compose, bench_warp);
+criterion_main!(benches);

@@ -137,7 +137,7 @@ impl Quad {
 }
 
 /// The eight coefficients of Eq. 4.5–4.12 (in `f64`).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Coeffs {
     pub a: f64,
     pub b: f64,
@@ -196,6 +196,11 @@ impl InverseBilinear {
             g0: c * h - d * g,
             regular,
         }
+    }
+
+    /// The forward coefficients of the quad (Eq. 4.5–4.12).
+    pub fn coeffs(&self) -> &Coeffs {
+        &self.k
     }
 
     /// True for a strictly convex quad with non-negligible area.

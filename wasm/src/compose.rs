@@ -1,1 +1,588 @@
-//! (being written)
+//! Creation of one talking frame (thesis §4.4, Fig. 4.14): the photo with its
+//! mouth re-shaped after one frame of the video model.
+//!
+//! The thesis's chain is: warp the photo's 27 quads to the frame's mouth
+//! shape, giving the virtual-mouth image V (§4.4.1; the teeth quads 5–8
+//! take the frame's pixels); warp V back into the photo with the mouth box
+//! scaled by the video's relative change (Alg. 4.2); extract the mouth
+//! region (Alg. 4.3), fill its gaps and smooth its boundary (Alg. 4.4); paste
+//! it (§4.4.5). We follow it with these choices (see also [`crate::scaling`]):
+//!
+//! * **One resampling.** The two warps are composed per destination pixel:
+//!   a pixel q of the output lies in scaling quad k of the target division
+//!   (Alg. 4.2 step 1.4) at (u, v); the same (u, v) in V's scaling quad k
+//!   gives a point r of V; r lies in V's mouth quad j at (u′, v′); the same
+//!   (u′, v′) in the photo's quad j (or, for teeth, the frame's quad j) is
+//!   sampled bilinearly. V is never stored and the source is sampled once,
+//!   so the result is as sharp as one warp. A label image of V's quads
+//!   (painted each frame) finds j.
+//! * **V in photo coordinates, relative to the first frame**
+//!   ([`crate::scaling::relative_points`]): at the first frame the output is the
+//!   photo, a still video keeps it still, and V outside its 27 quads is
+//!   simply the photo.
+//! * **Teeth.** Quads 5–8 blend the frame's inner mouth over the photo's own
+//!   (stretched) one with a weight that rises from 0 to 1 as the video's inner
+//!   opening 2.3.y − 2.2.y grows past its first-frame value by
+//!   `teeth_ramp` thesis pixels: a mouth at rest keeps the photo's lips, an
+//!   open one shows the video's teeth and tongue.
+//! * **Region.** The target scaling division (reduced by Eq. 4.17 when the
+//!   mouth is narrow) bounds what may be pasted; in the full case Alg. 4.3
+//!   cuts it at the face contour found in the edges (Alg. 3.3, threshold t)
+//!   of the composed image, and Alg. 4.4 smooths that cut.
+//! * **Feathering.** §4.4.4 is about the seam along the region's boundary;
+//!   we paste with an alpha that rises from 0 at the boundary to 1 at
+//!   `feather_px` inside (3 thesis pixels, at least 2 px, by default). In the
+//!   reduced case the skin quads around the box are also faded towards their
+//!   outer edge (Alg. 4.2 step 1.6.2's alpha blending). Everything outside
+//!   [`ComposeInfo::region`] is the photo, bit for bit.
+//!
+//! The compositor works in a window around the photo's mouth fixed at
+//! [`Compositor::new`] (the mouth division's bounding box grown by half a
+//! mouth width, and 1.5 widths below for the moving chin) and allocates only
+//! there, once.
+
+use crate::bilinear::{Coeffs, Quad};
+use crate::edges::{edge_binary, Rect, DEFAULT_EDGE_THRESHOLD};
+use crate::error::CoreError;
+use crate::frame::RgbaView;
+use crate::mouth_region::{self, DEFAULT_H_EDGE};
+use crate::points::{pixel_scale, MouthPoints, Pt, P};
+use crate::quads::{
+    self, mouth_apron, mouth_outline, mouth_quads, mouth_quads_in_outline, well_formed, ScalingPoints, N_MOUTH_APRON,
+    N_MOUTH_QUADS, N_SCALING_QUADS, TEETH,
+};
+use crate::scaling::{clamp_scale, inner_gap, mouth_scale, relative_points, target_points, MouthScale, REDUCE_BELOW};
+use crate::warp::{sample_bilinear, DstQuad};
+
+/// V's quads: the 27 of §4.1.1 and the apron below them.
+const N_V: usize = N_MOUTH_QUADS + N_MOUTH_APRON;
+
+/// Width in photo pixels of the fade between the video's inner mouth and the lips.
+const TEETH_EDGE_PX: f32 = 1.0;
+
+/// Smallest mouth width (8.3.x − 8.4.x) accepted in the photo and the first frame, in pixels.
+pub const MIN_MOUTH_PX: f32 = 8.0;
+
+/// A frame whose mouth is narrower than this fraction of the first frame's is refused.
+pub const MIN_FRAME_MOUTH_FRACTION: f32 = 0.2;
+
+/// Tunable parameters of the composition.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ComposeParams {
+    /// Threshold `t` of Alg. 3.3 for the edge image B of Alg. 4.3 (§3.5.2: 100; §5.1 also 190).
+    pub edge_threshold: f32,
+    /// `H_edge` of Alg. 4.3 (§5.1: 2 and 5).
+    pub h_edge: usize,
+    /// `k` of Alg. 4.4 in pixels; 0 = 3 thesis pixels scaled to the photo.
+    pub smooth_k: usize,
+    /// Width of the feathered boundary in photo pixels; 0 or less = 3 thesis pixels (at least 2).
+    pub feather_px: f32,
+    /// Alg. 4.2 step 1.6: below this ratio of mouth widths the reduced division is used (0.85).
+    pub reduce_below: f32,
+    /// Cut the region at the face contour (Alg. 4.3–4.4) in the full case.
+    pub extract: bool,
+    /// Thesis pixels of extra inner opening over which the teeth fade from the photo's to the video's.
+    pub teeth_ramp: f32,
+}
+
+impl Default for ComposeParams {
+    fn default() -> Self {
+        ComposeParams {
+            edge_threshold: DEFAULT_EDGE_THRESHOLD,
+            h_edge: DEFAULT_H_EDGE,
+            smooth_k: 0,
+            feather_px: 0.0,
+            reduce_below: REDUCE_BELOW,
+            extract: true,
+            teeth_ramp: 3.0,
+        }
+    }
+}
+
+impl ComposeParams {
+    fn check(&self) -> Result<(), CoreError> {
+        let bad = |m: &str| Err(CoreError::Parameter(m.to_string()));
+        if !(self.edge_threshold.is_finite() && self.edge_threshold >= 0.0) {
+            return bad("the edge threshold t must be a number ≥ 0");
+        }
+        if self.h_edge > 1000 || self.smooth_k > 1000 {
+            return bad("H_edge and k must be at most 1000 pixels");
+        }
+        if !self.feather_px.is_finite() || self.feather_px > 1000.0 {
+            return bad("the feather width must be a number of pixels ≤ 1000");
+        }
+        if !(self.reduce_below.is_finite() && (0.0..=2.0).contains(&self.reduce_below)) {
+            return bad("the reduced-division ratio must lie in [0, 2]");
+        }
+        if !(self.teeth_ramp.is_finite() && self.teeth_ramp >= 0.0) {
+            return bad("the teeth ramp must be a number ≥ 0");
+        }
+        Ok(())
+    }
+}
+
+/// What one composition did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ComposeInfo {
+    /// Bounding box (photo pixels, end exclusive) of the pixels that were
+    /// pasted; outside it the output is the photo. Empty when nothing was pasted.
+    pub region: Rect,
+    /// Number of pixels written with a non-zero alpha.
+    pub pasted: usize,
+    /// The scaling of this frame (Eq. 4.18–4.21), clamped, in photo pixels.
+    pub scale: MouthScale,
+    /// Weight of the video's pixels in the teeth quads, 0–1.
+    pub teeth_weight: f32,
+}
+
+/// Composes talking frames for one photo and one video model.
+pub struct Compositor {
+    photo: Vec<u8>,
+    pw: usize,
+    ph: usize,
+    photo_pts: MouthPoints,
+    first_pts: MouthPoints,
+    params: ComposeParams,
+    /// Photo pixels per thesis pixel.
+    ps: f32,
+    /// Sources of the non-teeth quads: the photo's 27 quads.
+    photo_quads: [Coeffs; N_MOUTH_QUADS],
+    photo_sp: ScalingPoints,
+    /// Working window in photo coordinates.
+    win: Rect,
+    /// V″ over the window (RGBA), the photo where nothing was composed.
+    vbuf: Vec<u8>,
+    /// Quad j + 1 of V's division at each window pixel, 0 for none.
+    label: Vec<u8>,
+    /// 1 where a target scaling quad covers the window pixel.
+    inside: Vec<u8>,
+    /// Fade of the reduced division per window pixel.
+    fade: Vec<f32>,
+    edges: Vec<u8>,
+    bprime: Vec<u8>,
+    keep: Vec<u8>,
+    dist: Vec<f32>,
+    alpha: Vec<f32>,
+    /// R1 of the previous frame (window coordinates), to restore `vbuf`.
+    last_r1: Option<Rect>,
+}
+
+fn check_view(what: &'static str, v: &RgbaView) -> Result<(), CoreError> {
+    RgbaView::new(what, v.data, v.width, v.height).map(|_| ())
+}
+
+fn check_points(what: &str, m: &MouthPoints, min_mw0: f32) -> Result<(), CoreError> {
+    if let Some(i) = m.0.iter().position(|p| !p.is_finite()) {
+        return Err(CoreError::Points(format!("{what}: point {} is not a finite number", crate::points::NAMES[i])));
+    }
+    let mw0 = m.mw0();
+    if mw0 < min_mw0 {
+        return Err(CoreError::Points(format!(
+            "{what}: the mouth is {mw0:.1} px wide (8.4 to 8.3); at least {min_mw0:.1} px are needed, with 8.4 left of 8.3"
+        )));
+    }
+    Ok(())
+}
+
+impl Compositor {
+    /// Copies the photo once and sizes every buffer. `photo_points` are the
+    /// photo's 26 points, `first_frame_points` those of the video's first frame.
+    pub fn new(
+        photo: RgbaView,
+        photo_points: &MouthPoints,
+        first_frame_points: &MouthPoints,
+        params: ComposeParams,
+    ) -> Result<Compositor, CoreError> {
+        check_view("photo", &photo)?;
+        params.check()?;
+        check_points("photo", photo_points, MIN_MOUTH_PX)?;
+        check_points("first video frame", first_frame_points, MIN_MOUTH_PX)?;
+        let p = well_formed(photo_points);
+        let f0 = well_formed(first_frame_points);
+        let (pw, ph) = (photo.width, photo.height);
+        let mw = p.mw0();
+        let photo_sp = ScalingPoints::from_points(&p);
+        // The window: the divisions' bounding box, grown for the moving box and chin.
+        let mut b = (f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY);
+        let mut add = |q: Pt| {
+            b = (b.0.min(q.x), b.1.min(q.y), b.2.max(q.x), b.3.max(q.y));
+        };
+        mouth_outline(&p).iter().for_each(|&q| add(q));
+        photo_sp.quads().iter().flat_map(|q| q.0).for_each(&mut add);
+        let clip = |v: f32, hi: usize| if v.is_nan() { 0 } else { v.clamp(0.0, hi as f32) as usize };
+        let win = Rect {
+            x0: clip((b.0 - 0.5 * mw).floor(), pw),
+            y0: clip((b.1 - 0.5 * mw).floor(), ph),
+            x1: clip((b.2 + 0.5 * mw).ceil() + 1.0, pw),
+            y1: clip((b.3 + 1.5 * mw).ceil() + 1.0, ph),
+        };
+        if win.width() < 2 || win.height() < 2 {
+            return Err(CoreError::Points("photo: the mouth points lie outside the photo".into()));
+        }
+        let n = win.width() * win.height();
+        let mut vbuf = vec![0u8; n * 4];
+        for y in 0..win.height() {
+            let src = ((win.y0 + y) * pw + win.x0) * 4;
+            vbuf[y * win.width() * 4..(y + 1) * win.width() * 4].copy_from_slice(&photo.data[src..src + win.width() * 4]);
+        }
+        let pq = mouth_quads(&p);
+        Ok(Compositor {
+            photo: photo.data.to_vec(),
+            pw,
+            ph,
+            photo_pts: p,
+            first_pts: f0,
+            params,
+            ps: pixel_scale(&p),
+            photo_quads: pq.map(|q| q.coeffs()),
+            photo_sp,
+            win,
+            vbuf,
+            label: vec![0; n],
+            inside: vec![0; n],
+            fade: vec![1.0; n],
+            edges: Vec::with_capacity(n),
+            bprime: Vec::with_capacity(n),
+            keep: Vec::with_capacity(n),
+            dist: Vec::with_capacity(n),
+            alpha: Vec::with_capacity(n),
+            last_r1: None,
+        })
+    }
+
+    pub fn photo_size(&self) -> (usize, usize) {
+        (self.pw, self.ph)
+    }
+
+    /// The working window (photo coordinates) outside which nothing is ever pasted.
+    pub fn window(&self) -> Rect {
+        self.win
+    }
+
+    pub fn params(&self) -> &ComposeParams {
+        &self.params
+    }
+
+    /// Writes the talking frame for `frame` (with its 26 points) into `out`,
+    /// a photo-sized RGBA buffer. On `Err` for bad points `out` holds the photo.
+    pub fn compose(&mut self, frame: RgbaView, frame_points: &MouthPoints, out: &mut [u8]) -> Result<ComposeInfo, CoreError> {
+        let expected = self.pw * self.ph * 4;
+        if out.len() != expected {
+            return Err(CoreError::BufferSize { what: "output frame", expected, actual: out.len() });
+        }
+        check_view("video frame", &frame)?;
+        out.copy_from_slice(&self.photo);
+        let min = (MIN_FRAME_MOUTH_FRACTION * self.first_pts.mw0()).max(2.0);
+        check_points("video frame", frame_points, min)?;
+
+        let p = self.photo_pts;
+        let f = well_formed(frame_points);
+        let vt = relative_points(&p, &self.first_pts, &f);
+        let raw = mouth_scale(&p, &self.first_pts, &f, self.params.reduce_below);
+        let photo_sp = if raw.reduced { self.photo_sp.reduced(&p) } else { self.photo_sp };
+        let scale = clamp_scale(raw, &photo_sp);
+        let mut tgt = target_points(&photo_sp, &scale);
+        // V's scaling division: the photo's ring (V keeps the photo's nose
+        // line and cheek lines) around V's mouth box and chin row.
+        let mut src_sp = ScalingPoints::from_points(&vt).with_ring_of(&self.photo_sp);
+        if scale.reduced {
+            src_sp = src_sp.reduced(&vt);
+        }
+        // The aprons' bottom row: one photo position for the target, V and
+        // the photo, below every chin row (see `quads`).
+        let mw = p.mw0();
+        let apron_y = (self.photo_sp.chin_row_bottom() + 0.5 * mw)
+            .max(tgt.chin_row_bottom() + 0.25 * mw)
+            .max(src_sp.chin_row_bottom() + 0.25 * mw)
+            .min(self.win.y1 as f32 - 1.0);
+        if !scale.reduced {
+            tgt.set_apron(apron_y);
+            src_sp.set_apron(apron_y);
+        }
+        // Teeth weight from the growth of the video's inner opening, in photo pixels.
+        let s_photo = p.mw0() / self.first_pts.mw0();
+        let grow = s_photo * (inner_gap(&f) - inner_gap(&self.first_pts));
+        let ramp = self.params.teeth_ramp * self.ps;
+        let teeth_weight = if ramp > 0.0 { (grow / ramp).clamp(0.0, 1.0) } else if grow > 0.0 { 1.0 } else { 0.0 };
+        let teeth_weight = if teeth_weight.is_finite() { teeth_weight } else { 0.0 };
+
+        // V's division (photo coordinates) and its label image.
+        let mut vq = [Quad::default(); N_V];
+        vq[..N_MOUTH_QUADS].copy_from_slice(&mouth_quads_in_outline(&vt, &p));
+        vq[N_MOUTH_QUADS..].copy_from_slice(&mouth_apron(&vt, &p, apron_y));
+        let vdst: [DstQuad; N_V] = vq.map(|q| DstQuad::new(&q));
+        let mut photo_quads = [Coeffs::default(); N_V];
+        photo_quads[..N_MOUTH_QUADS].copy_from_slice(&self.photo_quads);
+        for (c, q) in photo_quads[N_MOUTH_QUADS..].iter_mut().zip(mouth_apron(&p, &p, apron_y).iter()) {
+            *c = q.coeffs();
+        }
+        let mut frame_quads = [Coeffs::default(); N_V];
+        frame_quads[..N_MOUTH_QUADS].copy_from_slice(&mouth_quads(&f).map(|q| q.coeffs()));
+        let (ww, wh) = (self.win.width(), self.win.height());
+        self.label.fill(0);
+        for (j, q) in vq.iter().enumerate() {
+            if let Some(r) = local_rect(q, &self.win) {
+                let d = &vdst[j];
+                for y in r.y0..r.y1 {
+                    let gy = (y + self.win.y0) as f32;
+                    let row = &mut self.label[y * ww..(y + 1) * ww];
+                    for x in r.x0..r.x1 {
+                        if d.covers((x + self.win.x0) as f32, gy) {
+                            row[x] = j as u8 + 1;
+                        }
+                    }
+                }
+            }
+        }
+
+        // The target division and R1 (window coordinates).
+        let tq = tgt.quads();
+        let sq = src_sp.quads();
+        let mut r1: Option<Rect> = None;
+        for (k, q) in tq.iter().enumerate() {
+            if tgt.is_active(k) {
+                if let Some(r) = local_rect(q, &self.win) {
+                    r1 = Some(match r1 {
+                        None => r,
+                        Some(a) => Rect { x0: a.x0.min(r.x0), y0: a.y0.min(r.y0), x1: a.x1.max(r.x1), y1: a.y1.max(r.y1) },
+                    });
+                }
+            }
+        }
+        let info0 = ComposeInfo { region: Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, pasted: 0, scale, teeth_weight };
+        // Restore V″ from the photo where the previous frame wrote.
+        if let Some(last) = self.last_r1.take() {
+            self.restore(last);
+        }
+        let Some(r1) = r1 else { return Ok(info0) };
+        self.last_r1 = Some(r1);
+
+        // Compose V″ over R1, quad by quad of the target division.
+        let photo = RgbaView { data: &self.photo, width: self.pw, height: self.ph };
+        let sources = Sources {
+            photo,
+            frame,
+            label: &self.label,
+            win: self.win,
+            vdst: &vdst,
+            photo_quads: &photo_quads,
+            frame_quads: &frame_quads,
+            teeth_weight,
+        };
+        for y in r1.y0..r1.y1 {
+            self.inside[y * ww + r1.x0..y * ww + r1.x1].fill(0);
+        }
+        for k in 0..N_SCALING_QUADS {
+            if !tgt.is_active(k) {
+                continue;
+            }
+            let Some(r) = local_rect(&tq[k], &self.win) else { continue };
+            let dst = DstQuad::new(&tq[k]);
+            let src = sq[k].coeffs();
+            for y in r.y0..r.y1 {
+                let gy = (y + self.win.y0) as f32;
+                for x in r.x0..r.x1 {
+                    let i = y * ww + x;
+                    if self.inside[i] != 0 {
+                        continue;
+                    }
+                    let Some((u, v)) = dst.hit((x + self.win.x0) as f32, gy) else { continue };
+                    let (rx, ry) = src.eval(u as f64, v as f64);
+                    let c = sources.color(rx as f32, ry as f32);
+                    let o = i * 4;
+                    for (ch, val) in c.iter().enumerate() {
+                        self.vbuf[o + ch] = (val + 0.5).clamp(0.0, 255.0) as u8;
+                    }
+                    self.inside[i] = 1;
+                    self.fade[i] = if scale.reduced { smoothstep(quads::scaling_fade(k, u, v)) } else { 1.0 };
+                }
+            }
+        }
+
+        // The region: Alg. 4.3–4.4 in the full case, the division itself otherwise.
+        let (w1, h1) = (r1.width(), r1.height());
+        let extract = self.params.extract && !scale.reduced;
+        if extract {
+            let view = RgbaView { data: &self.vbuf, width: ww, height: wh };
+            edge_binary(&view, r1, self.params.edge_threshold, &mut self.edges);
+            let margin = 2.0 * self.ps;
+            let (bx0, by0, bx1, by1) = box_bounds(&tq);
+            let ox = (self.win.x0 + r1.x0) as f32;
+            let oy = (self.win.y0 + r1.y0) as f32;
+            let r2 = Rect::from_corners_clipped(bx0 - ox, by0 - oy, bx1 - ox, by1 - oy, margin, w1, h1);
+            let corner_y = (p[P::P8_4].y + p[P::P8_3].y) * 0.5 - oy;
+            let side_start = if corner_y.is_finite() { corner_y.clamp(0.0, h1 as f32) as usize } else { 0 };
+            mouth_region::extract(&mut self.edges, w1, h1, r2, side_start, self.params.h_edge, &mut self.bprime);
+            let k = if self.params.smooth_k > 0 { self.params.smooth_k } else { (3.0 * self.ps).round().max(1.0) as usize };
+            mouth_region::fill_and_smooth(&self.bprime, w1, h1, k, &mut self.keep);
+            for y in 0..h1 {
+                for x in 0..w1 {
+                    let i = y * w1 + x;
+                    self.keep[i] &= self.inside[(y + r1.y0) * ww + x + r1.x0];
+                }
+            }
+        } else {
+            self.keep.clear();
+            for y in 0..h1 {
+                let row = (y + r1.y0) * ww + r1.x0;
+                self.keep.extend_from_slice(&self.inside[row..row + w1]);
+            }
+        }
+        let fw = if self.params.feather_px > 0.0 { self.params.feather_px } else { (3.0 * self.ps).max(2.0) };
+        mouth_region::feather(&self.keep, w1, h1, fw, &mut self.dist, &mut self.alpha);
+
+        // Paste.
+        let mut region = Rect { x0: usize::MAX, y0: usize::MAX, x1: 0, y1: 0 };
+        let mut pasted = 0;
+        for y in 0..h1 {
+            let wy = y + r1.y0;
+            for x in 0..w1 {
+                let wx = x + r1.x0;
+                let a = self.alpha[y * w1 + x] * if scale.reduced { self.fade[wy * ww + wx] } else { 1.0 };
+                if !(a > 0.0) {
+                    continue;
+                }
+                let (gx, gy) = (wx + self.win.x0, wy + self.win.y0);
+                let o = (gy * self.pw + gx) * 4;
+                let v = (wy * ww + wx) * 4;
+                for ch in 0..4 {
+                    let old = out[o + ch] as f32;
+                    let new = self.vbuf[v + ch] as f32;
+                    out[o + ch] = (old + (new - old) * a.min(1.0) + 0.5).clamp(0.0, 255.0) as u8;
+                }
+                pasted += 1;
+                region.x0 = region.x0.min(gx);
+                region.y0 = region.y0.min(gy);
+                region.x1 = region.x1.max(gx + 1);
+                region.y1 = region.y1.max(gy + 1);
+            }
+        }
+        if pasted == 0 {
+            region = info0.region;
+        }
+        Ok(ComposeInfo { region, pasted, ..info0 })
+    }
+
+    /// Copies the photo back into `vbuf` over `r` (window coordinates).
+    fn restore(&mut self, r: Rect) {
+        let ww = self.win.width();
+        for y in r.y0..r.y1 {
+            let src = ((self.win.y0 + y) * self.pw + self.win.x0 + r.x0) * 4;
+            let dst = (y * ww + r.x0) * 4;
+            let n = r.width() * 4;
+            self.vbuf[dst..dst + n].copy_from_slice(&self.photo[src..src + n]);
+        }
+    }
+}
+
+/// Where the colour of a point r of V comes from.
+struct Sources<'a> {
+    photo: RgbaView<'a>,
+    frame: RgbaView<'a>,
+    label: &'a [u8],
+    win: Rect,
+    vdst: &'a [DstQuad; N_V],
+    photo_quads: &'a [Coeffs; N_V],
+    frame_quads: &'a [Coeffs; N_V],
+    teeth_weight: f32,
+}
+
+impl Sources<'_> {
+    #[inline]
+    fn label_at(&self, x: f32, y: f32) -> usize {
+        let (lx, ly) = (x - self.win.x0 as f32, y - self.win.y0 as f32);
+        if !(lx >= 0.0 && ly >= 0.0) {
+            return 0;
+        }
+        let (lx, ly) = (lx as usize, ly as usize);
+        if lx >= self.win.width() || ly >= self.win.height() {
+            return 0;
+        }
+        self.label[ly * self.win.width() + lx] as usize
+    }
+
+    /// The colour of V at (x, y): §4.4.1's warp of the photo's quad j (the
+    /// frame's for teeth) onto V's quad j, or the photo itself outside V's division.
+    #[inline]
+    fn color(&self, x: f32, y: f32) -> [f32; 4] {
+        if !(x.is_finite() && y.is_finite()) {
+            return sample_bilinear(&self.photo, 0.0, 0.0);
+        }
+        let mut found = None;
+        let l = self.label_at(x.round(), y.round());
+        if l > 0 {
+            found = self.vdst[l - 1].hit(x, y).map(|uv| (l - 1, uv));
+        }
+        if found.is_none() {
+            let mut first = if l > 0 { Some(l - 1) } else { None };
+            for (dx, dy) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
+                let m = self.label_at(x.floor() + dx, y.floor() + dy);
+                if m == 0 || m == l {
+                    continue;
+                }
+                first.get_or_insert(m - 1);
+                if let Some(uv) = self.vdst[m - 1].hit(x, y) {
+                    found = Some((m - 1, uv));
+                    break;
+                }
+            }
+            if found.is_none() {
+                if let Some(j) = first {
+                    let (u, v) = self.vdst[j].inv.map(x, y);
+                    found = Some((j, (u.clamp(0.0, 1.0), v.clamp(0.0, 1.0))));
+                }
+            }
+        }
+        let Some((j, (u, v))) = found else { return sample_bilinear(&self.photo, x, y) };
+        let (u, v) = (u as f64, v as f64);
+        let from_photo = || {
+            let (sx, sy) = self.photo_quads[j].eval(u, v);
+            sample_bilinear(&self.photo, sx as f32, sy as f32)
+        };
+        if TEETH.contains(&j) && self.teeth_weight > 0.0 {
+            // Teeth quads run from the upper lip (v = 0) to the lower lip
+            // (v = 1); within a pixel of either the video's inner mouth fades
+            // into the photo's, which anti-aliases the lip edge.
+            let k = self.vdst[j].inv.coeffs();
+            let (tvx, tvy) = (k.a * u + k.c, k.e * u + k.g);
+            let edge_px = v.min(1.0 - v).max(0.0) * (tvx * tvx + tvy * tvy).sqrt();
+            let w = self.teeth_weight * (edge_px as f32 / TEETH_EDGE_PX).clamp(0.0, 1.0);
+            let (fx, fy) = self.frame_quads[j].eval(u, v);
+            let fc = sample_bilinear(&self.frame, fx as f32, fy as f32);
+            if w >= 1.0 {
+                return fc;
+            }
+            let pc = from_photo();
+            return [0, 1, 2, 3].map(|c| pc[c] + (fc[c] - pc[c]) * w);
+        }
+        from_photo()
+    }
+}
+
+#[inline]
+fn smoothstep(t: f32) -> f32 {
+    let t = t.clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// The pixels of `q` within the window, in window coordinates.
+fn local_rect(q: &Quad, win: &Rect) -> Option<Rect> {
+    let (x0, y0, x1, y1) = q.bounds();
+    if !(x0.is_finite() && y0.is_finite() && x1.is_finite() && y1.is_finite()) {
+        return None;
+    }
+    let clip = |v: f32, lo: usize, hi: usize| (v.clamp(lo as f32, hi as f32) as usize).clamp(lo, hi) - lo;
+    let r = Rect {
+        x0: clip((x0 - 1e-3).ceil(), win.x0, win.x1),
+        y0: clip((y0 - 1e-3).ceil(), win.y0, win.y1),
+        x1: clip((x1 + 1e-3).floor() + 1.0, win.x0, win.x1),
+        y1: clip((y1 + 1e-3).floor() + 1.0, win.y0, win.y1),
+    };
+    (r.width() > 0 && r.height() > 0).then_some(r)
+}
+
+/// Bounds of the mouth box DEBA ∪ EFCB of a scaling division.
+fn box_bounds(q: &[Quad; N_SCALING_QUADS]) -> (f32, f32, f32, f32) {
+    let (a, b) = (q[quads::DEBA].bounds(), q[quads::EFCB].bounds());
+    (a.0.min(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3))
+}

@@ -82,6 +82,21 @@
 //! | 11 (DEBA) | A | B | E | D | 1 |
 //! | 12 (EFCB) | B | C | F | E | 1 |
 //!
+//! | 13 (apron) | P108_21′ | P84_21′ | G84 | GL | 1 − v |
+//! | 14 (apron) | P84_21′ | 2.1+5 | Gc | G84 | 1 − v |
+//! | 15 (apron) | 2.1+5 | P83_21′ | G83 | Gc | 1 − v |
+//! | 16 (apron) | P83_21′ | P107_21′ | GR | G83 | 1 − v |
+//!
+//! Quads 13–16 are ours: an *apron* below the chin row, down to a row GL,
+//! G84, Gc, G83, GR (under P108_21′, P84_21′, the chin, P83_21′, P107_21′)
+//! that the compositor places at one photo position for the target and for
+//! V ([`ScalingPoints::set_apron`]). Alg. 4.2 moves the chin row down with the
+//! lower lip; without the apron the edge of the pasted region runs through
+//! the jaw and neck right where they moved, and shows. With it the motion
+//! fades to nothing at the region's edge (the neck under the chin is
+//! compressed, as a dropping chin covers it) and Alg. 4.3 may still cut the
+//! region at the moved face contour. The reduced division does not use it.
+//!
 //! The thesis warps DEBA and EFCB first (Alg. 4.2 step 1.5) and then
 //! "quadrilaterals 1 through 10" (step 1.6); when the mouth is narrow it
 //! resizes "1, 2, 3, 4, 5, 6, 9 and 10" by Eq. 4.17 and drops 7 and 8, which
@@ -294,14 +309,60 @@ pub fn mouth_quads(m: &MouthPoints) -> [Quad; N_MOUTH_QUADS] {
     out
 }
 
+/// The 27 quads with the mouth and chin of `inner` inside the nose line and
+/// cheek lines of `outline`: 10.8, 9.15, 10.7 and the derived points on the
+/// cheek lines (P108_84, P108_82, P108_21 and their mirrors) come from
+/// `outline`; the lips, the teeth and the chin row (P84_21, 2.1+5, P83_21)
+/// from `inner`. With [`mouth_apron`] below, the compositor builds V so
+/// (§4.4.1) with the photo as `outline`: V is then the photo all along its
+/// edge, wherever the video moves the mouth and the chin.
+pub fn mouth_quads_in_outline(inner: &MouthPoints, outline: &MouthPoints) -> [Quad; N_MOUTH_QUADS] {
+    let di = DerivedPoints::from_points(inner);
+    let d_o = DerivedPoints::from_points(outline);
+    let pick = |v: V| match v {
+        M(p) if !matches!(p, P::P10_8 | P::P10_7 | P::P9_15) => inner[p],
+        V::P84_21 | V::P83_21 | V::Chin => vertex(v, inner, &di),
+        _ => vertex(v, outline, &d_o),
+    };
+    let mut out = [Quad::default(); N_MOUTH_QUADS];
+    for (q, spec) in out.iter_mut().zip(MOUTH_QUADS.iter()) {
+        *q = Quad(spec.map(pick));
+    }
+    out
+}
+
+/// Number of quads in [`mouth_apron`].
+pub const N_MOUTH_APRON: usize = 4;
+
+/// An apron of ours below the 27-quad division (see the scaling division's
+/// apron): from its bottom row P108_21 → P84_21 → 2.1+5 → P83_21 → P107_21
+/// (cheek-line corners from `outline`, the rest from `inner`, as in
+/// [`mouth_quads_in_outline`]) down to a row at `y`, straight under those
+/// five points. `y` is kept 1 px below the bottom row.
+pub fn mouth_apron(inner: &MouthPoints, outline: &MouthPoints, y: f32) -> [Quad; N_MOUTH_APRON] {
+    let di = DerivedPoints::from_points(inner);
+    let d_o = DerivedPoints::from_points(outline);
+    let row = [d_o.p108_21, di.p84_21, di.chin, di.p83_21, d_o.p107_21];
+    let y = row.iter().fold(y, |acc, p| acc.max(p.y + 1.0));
+    let g = row.map(|p| Pt::new(p.x, y));
+    [
+        Quad::new(row[0], row[1], g[1], g[0]),
+        Quad::new(row[1], row[2], g[2], g[1]),
+        Quad::new(row[2], row[3], g[3], g[2]),
+        Quad::new(row[3], row[4], g[4], g[3]),
+    ]
+}
+
 /// The outline polygon of the 27-quad division.
 pub fn mouth_outline(m: &MouthPoints) -> [Pt; 12] {
     let d = DerivedPoints::from_points(m);
     MOUTH_OUTLINE.map(|v| vertex(v, m, &d))
 }
 
-/// Number of quads in the scaling division of §4.4.2.
-pub const N_SCALING_QUADS: usize = 12;
+/// Number of quads in the scaling division: the 12 of Fig. 4.9 and our 4-quad apron.
+pub const N_SCALING_QUADS: usize = 16;
+/// Array indices of the apron quads 13–16.
+pub const APRON: std::ops::Range<usize> = 12..16;
 /// Array index of DEBA (quad 11).
 pub const DEBA: usize = 10;
 /// Array index of EFCB (quad 12).
@@ -333,6 +394,13 @@ pub struct ScalingPoints {
     pub p83_21: Pt,
     /// 2.1 moved down 5 thesis pixels (the chin vertex of §4.4.1).
     pub chin: Pt,
+    /// The apron's bottom row (ours, see the module doc): under P108_21′,
+    /// P84_21′, the chin, P83_21′ and P107_21′.
+    pub gl: Pt,
+    pub g84: Pt,
+    pub gc: Pt,
+    pub g83: Pt,
+    pub gr: Pt,
     /// Built by Eq. 4.17 (narrow mouth): the jaw triangles are not used.
     pub reduced: bool,
 }
@@ -363,7 +431,52 @@ impl ScalingPoints {
             p84_21: Pt::new(m[P::P8_8].x - 2.0 * s, dp.p84_21.y),
             p83_21: Pt::new(m[P::P8_7].x + 2.0 * s, dp.p83_21.y),
             chin: dp.chin,
+            gl: Pt::default(),
+            g84: Pt::default(),
+            gc: Pt::default(),
+            g83: Pt::default(),
+            gr: Pt::default(),
             reduced: false,
+        }
+        .with_default_apron(m)
+    }
+
+    /// The apron's bottom row half a mouth width below the chin row.
+    fn with_default_apron(mut self, m: &MouthPoints) -> Self {
+        let y = self.chin_row_bottom() + 0.5 * m.mw0().abs();
+        self.set_apron(y);
+        self
+    }
+
+    /// The lowest point of the chin row.
+    pub fn chin_row_bottom(&self) -> f32 {
+        self.chin.y.max(self.p84_21.y).max(self.p83_21.y)
+    }
+
+    /// Places the apron's bottom row at `y` (at least 1 px below the chin
+    /// row), under the cheek-line, chin-row and chin points.
+    pub fn set_apron(&mut self, y: f32) {
+        let y = y.max(self.chin_row_bottom() + 1.0);
+        self.gl = Pt::new(self.p108_21.x, y);
+        self.g84 = Pt::new(self.p84_21.x, y);
+        self.gc = Pt::new(self.chin.x, y);
+        self.g83 = Pt::new(self.p83_21.x, y);
+        self.gr = Pt::new(self.p107_21.x, y);
+    }
+
+    /// These points with the outer ring (10.8, 9.15, 10.7 and the cheek-line
+    /// points) taken from `other`: the compositor's division of V, which keeps
+    /// the photo's ring around V's mouth box and chin row.
+    pub fn with_ring_of(&self, other: &ScalingPoints) -> Self {
+        ScalingPoints {
+            p10_8: other.p10_8,
+            p9_15: other.p9_15,
+            p10_7: other.p10_7,
+            p108_84: other.p108_84,
+            p107_83: other.p107_83,
+            p108_21: other.p108_21,
+            p107_21: other.p107_21,
+            ..*self
         }
     }
 
@@ -408,16 +521,21 @@ impl ScalingPoints {
             q(self.e, self.f, self.p83_21, self.chin),
             q(self.a, self.b, self.e, self.d),
             q(self.b, self.c, self.f, self.e),
+            q(self.p108_21, self.p84_21, self.g84, self.gl),
+            q(self.p84_21, self.chin, self.gc, self.g84),
+            q(self.chin, self.p83_21, self.g83, self.gc),
+            q(self.p83_21, self.p107_21, self.gr, self.g83),
         ]
     }
 
-    /// Whether quad `i` takes part (the reduced division drops the jaw triangles).
+    /// Whether quad `i` takes part (the reduced division drops the jaw
+    /// triangles and the apron).
     pub fn is_active(&self, i: usize) -> bool {
-        i < N_SCALING_QUADS && !(self.reduced && JAW.contains(&i))
+        i < N_SCALING_QUADS && !(self.reduced && (JAW.contains(&i) || APRON.contains(&i)))
     }
 
-    /// The outline of the active quads, clockwise on screen, and how many of
-    /// the 12 slots are used (10 for the full division, 12 for the reduced one).
+    /// The outline of the active quads (with the apron in the full division),
+    /// clockwise on screen, and how many of the 12 slots are used.
     pub fn outline(&self) -> ([Pt; 12], usize) {
         if self.reduced {
             let o = [
@@ -427,10 +545,10 @@ impl ScalingPoints {
             (o, 12)
         } else {
             let o = [
-                self.p10_8, self.p9_15, self.p10_7, self.p107_83, self.p107_21, self.p83_21, self.chin,
-                self.p84_21, self.p108_21, self.p108_84, self.p108_84, self.p108_84,
+                self.p10_8, self.p9_15, self.p10_7, self.p107_83, self.p107_21, self.gr, self.g83, self.gc,
+                self.g84, self.gl, self.p108_21, self.p108_84,
             ];
-            (o, 10)
+            (o, 12)
         }
     }
 }
@@ -444,6 +562,7 @@ pub fn scaling_fade(i: usize, u: f32, v: f32) -> f32 {
         0 | 3 | 4 | 5 | 6 | 7 => u,
         1 | 2 => v,
         8 | 9 => 1.0 - v,
+        12..=15 => 1.0 - v,
         _ => 1.0,
     };
     w.clamp(0.0, 1.0)

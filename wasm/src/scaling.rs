@@ -9,13 +9,17 @@
 //!
 //! ## What we do, and why
 //! * **V in photo coordinates, relative to the first frame.** We build V's
-//!   shape as the photo's points moved as the frame's points moved since the
-//!   first frame, in the photo's pixels: `Ṽᵢ = Pᵢ + S·(Fᵢ − F0ᵢ)` with
+//!   mouth as the photo's points moved as the frame's points moved since the
+//!   first frame, less the head's translation ([`head_shift`]), in the
+//!   photo's pixels: `Ṽᵢ = Pᵢ + S·(Fᵢ − F0ᵢ − t)` with
 //!   `S = MW0_photo / MW0_first` ([`relative_points`]). At the first frame
 //!   V is then the photo itself, so a video that does not move leaves the
 //!   photo untouched; the thesis's V (the frame's absolute shape) would
-//!   impose the video person's lip shape on the photo even at rest. Head
-//!   translation in the video cancels: V's scaling quads move with it.
+//!   impose the video person's lip shape on the photo even at rest. V keeps
+//!   the photo's outline (the compositor builds its 27 quads with
+//!   `quads::mouth_quads_in_outline`), and the scaling division of V is the
+//!   photo's around V's mouth box, so the composed map is the identity all
+//!   along the pasted region's edge.
 //! * **Eq. 4.18** is kept: `Rx = (MW0_v − dMW0)/dMW0`, `Ry = (MH0_v − dMH0)/dMH0`.
 //! * **Eq. 4.20/4.21 are garbled in the text.** We take `Mx = Rx·MW0` (the
 //!   photo's width changes by the video's ratio; each corner moves `Mx/2`,
@@ -30,7 +34,9 @@
 //!   the paragraph before Eq. 4.17 says. D and F move out with A and C, so
 //!   the mouth corners move by the full `Mx/2`.
 //! * `Mx` and `My` are clamped so the moved box stays inside the division
-//!   (a crossed or absurd frame cannot fold the quads).
+//!   (a crossed or absurd frame cannot fold the quads); when the upper lip
+//!   has no room to rise by `My/3` (the nose base is close), the lower lip
+//!   takes the rest, so the opening is kept.
 
 use crate::points::{MouthPoints, Pt, P};
 use crate::quads::{well_formed, ScalingPoints};
@@ -73,16 +79,15 @@ pub fn mouth_scale(photo: &MouthPoints, first: &MouthPoints, frame: &MouthPoints
 }
 
 /// `Mx`, `My` clamped so that the box of `sp` moved by Alg. 4.2 step 1.4
-/// keeps at least 30 % of its size and its corners do not pass 70 % of the
-/// way to the cheek points or the nose base.
+/// keeps at least 30 % of its size, its corners do not pass 70 % of the way
+/// to the cheek points, and it opens by at most [`MAX_SHIFT_MW0`] widths.
 pub fn clamp_scale(s: MouthScale, sp: &ScalingPoints) -> MouthScale {
     let width = (sp.c.x - sp.a.x).max(0.0);
     let height = (sp.e.y.max(sp.d.y).max(sp.f.y) - sp.b.y.min(sp.a.y).min(sp.c.y)).max(0.0);
     let room_x = ((sp.a.x - sp.p10_8.x).min(sp.p10_7.x - sp.c.x)).max(0.0);
-    let room_up = (sp.a.y.min(sp.b.y).min(sp.c.y) - sp.p9_15.y).max(0.0);
     let mx_hi = 2.0 * 0.7 * room_x;
     let mx_lo = -0.7 * width;
-    let my_hi = (3.0 * 0.7 * room_up).min(MAX_SHIFT_MW0 * width);
+    let my_hi = MAX_SHIFT_MW0 * width;
     let my_lo = -0.7 * height;
     MouthScale { mx: s.mx.clamp(mx_lo.min(0.0), mx_hi.max(0.0)), my: s.my.clamp(my_lo.min(0.0), my_hi.max(0.0)), ..s }
 }
@@ -91,7 +96,11 @@ pub fn clamp_scale(s: MouthScale, sp: &ScalingPoints) -> MouthScale {
 /// (clamp it first with [`clamp_scale`]).
 pub fn target_points(sp: &ScalingPoints, s: &MouthScale) -> ScalingPoints {
     let mut t = *sp;
-    let (hx, up, down) = (s.mx * 0.5, s.my / 3.0, s.my * 2.0 / 3.0);
+    // The upper lip rises a third of My but at most 70 % of the way to the
+    // nose base; the lower lip takes the rest.
+    let room_up = (sp.a.y.min(sp.b.y).min(sp.c.y) - sp.p9_15.y).max(0.0);
+    let up = if s.my > 0.0 { (s.my / 3.0).min(0.7 * room_up) } else { s.my / 3.0 };
+    let (hx, down) = (s.mx * 0.5, s.my - up);
     for p in [&mut t.a, &mut t.b, &mut t.c] {
         p.y -= up;
     }
@@ -114,9 +123,10 @@ pub fn relative_points(photo: &MouthPoints, first: &MouthPoints, frame: &MouthPo
     let mw = photo.mw0().abs();
     let s = if first.mw0().abs() > 1e-3 { mw / first.mw0().abs() } else { 1.0 };
     let lim = MAX_SHIFT_MW0 * mw;
+    let (tx, ty) = head_shift(first, frame);
     let mut out = *photo;
     for (i, o) in out.0.iter_mut().enumerate() {
-        let (dx, dy) = (frame.0[i].x - first.0[i].x, frame.0[i].y - first.0[i].y);
+        let (dx, dy) = (frame.0[i].x - first.0[i].x - tx, frame.0[i].y - first.0[i].y - ty);
         let (mut dx, mut dy) = (s * dx, s * dy);
         if !(dx.is_finite() && dy.is_finite()) {
             dx = 0.0;
@@ -130,6 +140,29 @@ pub fn relative_points(photo: &MouthPoints, first: &MouthPoints, frame: &MouthPo
         *o = Pt::new(o.x + dx, o.y + dy);
     }
     well_formed(&out)
+}
+
+/// The head's translation in the video since the first frame, estimated as
+/// the mean displacement of the points that ride on the upper jaw: the mouth
+/// corners and the outer upper lip (8.4, 8.9, 8.1, 8.10, 8.3). The lower lip
+/// and chin move with the jaw and are left out. Subtracted from the frame's
+/// motion so that a video whose head drifts does not drag the photo's mouth
+/// (the thesis assumes a still head, §1.3.2); the upper lip's own small
+/// rise when the mouth opens goes with it, and Alg. 4.2's `My/3` restores it.
+pub fn head_shift(first: &MouthPoints, frame: &MouthPoints) -> (f32, f32) {
+    let ids = [P::P8_4, P::P8_9, P::P8_1, P::P8_10, P::P8_3];
+    let (mut sx, mut sy) = (0.0, 0.0);
+    for p in ids {
+        sx += frame[p].x - first[p].x;
+        sy += frame[p].y - first[p].y;
+    }
+    let n = ids.len() as f32;
+    let (tx, ty) = (sx / n, sy / n);
+    if tx.is_finite() && ty.is_finite() {
+        (tx, ty)
+    } else {
+        (0.0, 0.0)
+    }
 }
 
 /// The inner opening 2.3.y − 2.2.y (0 or more).
@@ -149,6 +182,11 @@ mod tests {
         let s = mouth_scale(&photo, &first, &first, REDUCE_BELOW);
         assert_eq!(s, MouthScale::IDENTITY);
         assert_eq!(relative_points(&photo, &first, &first), photo);
+        // A head that only moves leaves V's mouth where the photo's is.
+        let moved = relative_points(&photo, &first, &first.translated(13.0, -7.0));
+        for (a, b) in moved.0.iter().zip(photo.0.iter()) {
+            assert!(a.dist(*b) < 1e-3);
+        }
     }
 
     #[test]
@@ -188,6 +226,9 @@ mod tests {
         let sp = ScalingPoints::from_points(&photo);
         let s = clamp_scale(mouth_scale(&photo, &first, &huge, REDUCE_BELOW), &sp);
         assert!(s.my <= MAX_SHIFT_MW0 * (sp.c.x - sp.a.x) + 1e-3);
+        let t = target_points(&sp, &s);
+        assert!(t.b.y > sp.p9_15.y, "the upper lip stays below the nose");
+        assert!(((t.e.y - t.b.y) - (sp.e.y - sp.b.y) - s.my).abs() < 1e-2, "the opening is kept");
         let mut point = first;
         point.0 = [Pt::new(5.0, 5.0); crate::points::N_POINTS];
         let s = clamp_scale(mouth_scale(&photo, &first, &point, REDUCE_BELOW), &sp);

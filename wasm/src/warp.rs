@@ -102,17 +102,53 @@ pub fn quad_rect(q: &Quad, width: usize, height: usize) -> Option<Rect> {
 pub struct DstQuad {
     pub quad: Quad,
     pub inv: InverseBilinear,
+    /// For a regular quad, its edges as `nx·x + ny·y + c` = signed distance
+    /// in pixels, positive inside: a cheap rejection before the inverse map.
+    edges: [[f32; 3]; 4],
 }
+
+/// Pixels farther than this outside an edge of a regular quad are rejected
+/// without solving the inverse map.
+const EDGE_REJECT_PX: f32 = 0.01;
 
 impl DstQuad {
     pub fn new(quad: &Quad) -> Self {
-        DstQuad { quad: *quad, inv: InverseBilinear::new(quad) }
+        let inv = InverseBilinear::new(quad);
+        let mut edges = [[0.0; 3]; 4];
+        if inv.is_regular() {
+            let sign = if quad.signed_area2() > 0.0 { 1.0 } else { -1.0 };
+            for (i, e) in edges.iter_mut().enumerate() {
+                let (a, b) = (quad.0[i], quad.0[(i + 1) % 4]);
+                let (dx, dy) = (b.x - a.x, b.y - a.y);
+                let len = (dx * dx + dy * dy).sqrt().max(1e-12);
+                // Inside is to the right of a→b for clockwise-on-screen order (sign > 0).
+                let (nx, ny) = (-dy / len * sign, dx / len * sign);
+                *e = [nx, ny, -(nx * a.x + ny * a.y)];
+            }
+        }
+        DstQuad { quad: *quad, inv, edges }
+    }
+
+    /// Whether (x, y) is inside, without computing (u, v): the edge test for
+    /// a regular quad, the polygon test otherwise.
+    #[inline]
+    pub fn covers(&self, x: f32, y: f32) -> bool {
+        if self.inv.is_regular() {
+            self.edges.iter().all(|e| e[0] * x + e[1] * y + e[2] >= -EDGE_REJECT_PX)
+        } else {
+            self.quad.polygon_contains(x, y)
+        }
     }
 
     /// `Some((u, v))` when (x, y) is inside (see the type's doc).
     #[inline]
     pub fn hit(&self, x: f32, y: f32) -> Option<(f32, f32)> {
         if self.inv.is_regular() {
+            for e in &self.edges {
+                if e[0] * x + e[1] * y + e[2] < -EDGE_REJECT_PX {
+                    return None;
+                }
+            }
             self.inv.contains(x, y, UV_TOL)
         } else if self.quad.polygon_contains(x, y) {
             Some(self.inv.map(x, y))

@@ -194,7 +194,7 @@ fn the_scaling_division_covers_its_outline_full_and_reduced() {
         for sp in [full, full.reduced(&m)] {
             let q = sp.quads();
             let active: Vec<Quad> = (0..N_SCALING_QUADS).filter(|&i| sp.is_active(i)).map(|i| q[i]).collect();
-            assert_eq!(active.len(), if sp.reduced { 10 } else { 12 });
+            assert_eq!(active.len(), if sp.reduced { 10 } else { 16 });
             let (o, n) = sp.outline();
             let label = format!("{name} (reduced: {})", sp.reduced);
             assert_covered(&label, &o[..n], &active, 0.02);
