@@ -265,6 +265,10 @@ impl InverseBilinear {
         for v in Self::roots(self.hh, ii, jj).into_iter().flatten() {
             let u = self.u_given_v(v, x, y);
             best.consider(u, v, self.residual2(u, v, x, y));
+            if best.exact() && best.outside == 0.0 && !also_u {
+                // The stable root comes first; an exact root inside [0,1]² is the answer.
+                return best;
+            }
         }
         if also_u || !best.exact() {
             let ff = k.e * x - k.a * y + self.f0;
@@ -312,6 +316,34 @@ impl InverseBilinear {
             }
         }
         best
+    }
+
+    /// Up to two Newton steps from a nearby solution `(u0, v0)` (the
+    /// previous pixel's): `Some((u, v))` when they reach an exact preimage.
+    /// Much cheaper than solving the quadratic; for a regular quad the
+    /// preimage near `[0,1]²` is unique, so it is the same answer.
+    #[inline]
+    pub fn refine(&self, u0: f32, v0: f32, x: f32, y: f32) -> Option<(f32, f32)> {
+        let k = &self.k;
+        let (x, y) = (x as f64, y as f64);
+        let (mut u, mut v) = (u0 as f64, v0 as f64);
+        for _ in 0..2 {
+            let (tx, ty) = k.eval(u, v);
+            let (rx, ry) = (tx - x, ty - y);
+            if rx * rx + ry * ry <= RESIDUAL_TOL * RESIDUAL_TOL {
+                return (u.is_finite() && v.is_finite()).then_some((u as f32, v as f32));
+            }
+            let (jux, juy) = (k.a * v + k.b, k.e * v + k.f);
+            let (jvx, jvy) = (k.a * u + k.c, k.e * u + k.g);
+            let det = jux * jvy - jvx * juy;
+            if !(det.abs() > 1e-12) {
+                return None;
+            }
+            u -= (rx * jvy - ry * jvx) / det;
+            v -= (jux * ry - juy * rx) / det;
+        }
+        let r2 = self.residual2(u, v, x, y);
+        (r2 <= RESIDUAL_TOL * RESIDUAL_TOL && u.is_finite() && v.is_finite()).then_some((u as f32, v as f32))
     }
 
     /// `(u, v)` with `T(u, v) = (x, y)`; the root inside `[0,1]²` when there

@@ -326,7 +326,8 @@ impl Compositor {
                 for y in r.y0..r.y1 {
                     let gy = (y + self.win.y0) as f32;
                     let row = &mut self.label[y * ww..(y + 1) * ww];
-                    for x in r.x0..r.x1 {
+                    let (x0, x1) = span_in(d, gy, self.win.x0, r);
+                    for x in x0..x1 {
                         if d.covers((x + self.win.x0) as f32, gy) {
                             row[x] = j as u8 + 1;
                         }
@@ -372,6 +373,7 @@ impl Compositor {
         for y in r1.y0..r1.y1 {
             self.inside[y * ww + r1.x0..y * ww + r1.x1].fill(0);
         }
+        let mut last = LastHit::default();
         for k in 0..N_SCALING_QUADS {
             if !tgt.is_active(k) {
                 continue;
@@ -381,14 +383,19 @@ impl Compositor {
             let src = sq[k].coeffs();
             for y in r.y0..r.y1 {
                 let gy = (y + self.win.y0) as f32;
-                for x in r.x0..r.x1 {
+                let mut prev = None;
+                let (x0, x1) = span_in(&dst, gy, self.win.x0, r);
+                for x in x0..x1 {
                     let i = y * ww + x;
                     if self.inside[i] != 0 {
+                        prev = None;
                         continue;
                     }
-                    let Some((u, v)) = dst.hit((x + self.win.x0) as f32, gy) else { continue };
+                    let hit = dst.hit_near((x + self.win.x0) as f32, gy, prev);
+                    prev = hit;
+                    let Some((u, v)) = hit else { continue };
                     let (rx, ry) = src.eval(u as f64, v as f64);
-                    let c = sources.color(rx as f32, ry as f32);
+                    let c = sources.color(rx as f32, ry as f32, &mut last);
                     let o = i * 4;
                     for (ch, val) in c.iter().enumerate() {
                         self.vbuf[o + ch] = (val + 0.5).clamp(0.0, 255.0) as u8;
@@ -475,6 +482,14 @@ impl Compositor {
     }
 }
 
+/// The quad (+ 1, 0 for none) and (u, v) of the previous lookup in V, the
+/// starting point of the next one's Newton step.
+#[derive(Clone, Copy, Default)]
+struct LastHit {
+    quad: usize,
+    uv: (f32, f32),
+}
+
 /// Where the colour of a point r of V comes from.
 struct Sources<'a> {
     photo: RgbaView<'a>,
@@ -504,14 +519,15 @@ impl Sources<'_> {
     /// The colour of V at (x, y): §4.4.1's warp of the photo's quad j (the
     /// frame's for teeth) onto V's quad j, or the photo itself outside V's division.
     #[inline]
-    fn color(&self, x: f32, y: f32) -> [f32; 4] {
+    fn color(&self, x: f32, y: f32, last: &mut LastHit) -> [f32; 4] {
         if !(x.is_finite() && y.is_finite()) {
             return sample_bilinear(&self.photo, 0.0, 0.0);
         }
         let mut found = None;
         let l = self.label_at(x.round(), y.round());
         if l > 0 {
-            found = self.vdst[l - 1].hit(x, y).map(|uv| (l - 1, uv));
+            let guess = (last.quad == l).then_some(last.uv);
+            found = self.vdst[l - 1].hit_near(x, y, guess).map(|uv| (l - 1, uv));
         }
         if found.is_none() {
             let mut first = if l > 0 { Some(l - 1) } else { None };
@@ -533,7 +549,11 @@ impl Sources<'_> {
                 }
             }
         }
-        let Some((j, (u, v))) = found else { return sample_bilinear(&self.photo, x, y) };
+        let Some((j, (u, v))) = found else {
+            last.quad = 0;
+            return sample_bilinear(&self.photo, x, y);
+        };
+        *last = LastHit { quad: j + 1, uv: (u, v) };
         let (u, v) = (u as f64, v as f64);
         let from_photo = || {
             let (sx, sy) = self.photo_quads[j].eval(u, v);
@@ -579,6 +599,25 @@ fn local_rect(q: &Quad, win: &Rect) -> Option<Rect> {
         y1: clip((y1 + 1e-3).floor() + 1.0, win.y0, win.y1),
     };
     (r.width() > 0 && r.height() > 0).then_some(r)
+}
+
+/// The window columns of `r` on row `gy` (photo y) that may lie in `d`:
+/// the quad's row span (a pixel of margin) for a regular quad, all of `r` otherwise.
+#[inline]
+fn span_in(d: &DstQuad, gy: f32, win_x0: usize, r: Rect) -> (usize, usize) {
+    match d.row_span(gy) {
+        None => (r.x0, r.x1),
+        Some((lo, hi)) => {
+            if !(lo <= hi) {
+                return (r.x0, r.x0);
+            }
+            let lo = (lo - win_x0 as f32 - 1.0).ceil();
+            let hi = (hi - win_x0 as f32 + 1.0).floor() + 1.0;
+            let clip = |v: f32| if v.is_nan() { r.x0 } else { (v.max(r.x0 as f32).min(r.x1 as f32)) as usize };
+            let (a, b) = (clip(lo), clip(hi));
+            (a, b.max(a))
+        }
+    }
 }
 
 /// Bounds of the mouth box DEBA ∪ EFCB of a scaling division.

@@ -128,46 +128,42 @@ pub fn fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut V
 pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<f32>, alpha: &mut Vec<f32>) {
     const D1: f32 = 1.0;
     const D2: f32 = std::f32::consts::SQRT_2;
-    let n = w * h;
+    // A border of zeros around the image stands for "outside R1".
+    let pw = w + 2;
     dist.clear();
-    dist.extend(keep.iter().take(n).map(|&k| if k != 0 { f32::INFINITY } else { 0.0 }));
-    dist.resize(n, 0.0);
-    let at = |d: &[f32], x: isize, y: isize| -> f32 {
-        if x < 0 || y < 0 || x >= w as isize || y >= h as isize {
-            0.0
-        } else {
-            d[y as usize * w + x as usize]
+    dist.resize(pw * (h + 2), 0.0);
+    for y in 0..h {
+        for x in 0..w {
+            if keep.get(y * w + x).is_some_and(|&k| k != 0) {
+                dist[(y + 1) * pw + x + 1] = f32::INFINITY;
+            }
         }
-    };
-    for y in 0..h as isize {
-        for x in 0..w as isize {
-            let i = y as usize * w + x as usize;
+    }
+    for y in 1..=h {
+        for x in 1..=w {
+            let i = y * pw + x;
             if dist[i] == 0.0 {
                 continue;
             }
-            let v = (at(dist, x - 1, y) + D1)
-                .min(at(dist, x, y - 1) + D1)
-                .min(at(dist, x - 1, y - 1) + D2)
-                .min(at(dist, x + 1, y - 1) + D2);
+            let v = (dist[i - 1] + D1).min(dist[i - pw] + D1).min(dist[i - pw - 1] + D2).min(dist[i - pw + 1] + D2);
             dist[i] = dist[i].min(v);
         }
     }
-    for y in (0..h as isize).rev() {
-        for x in (0..w as isize).rev() {
-            let i = y as usize * w + x as usize;
+    for y in (1..=h).rev() {
+        for x in (1..=w).rev() {
+            let i = y * pw + x;
             if dist[i] == 0.0 {
                 continue;
             }
-            let v = (at(dist, x + 1, y) + D1)
-                .min(at(dist, x, y + 1) + D1)
-                .min(at(dist, x + 1, y + 1) + D2)
-                .min(at(dist, x - 1, y + 1) + D2);
+            let v = (dist[i + 1] + D1).min(dist[i + pw] + D1).min(dist[i + pw + 1] + D2).min(dist[i + pw - 1] + D2);
             dist[i] = dist[i].min(v);
         }
     }
     let width = if width.is_finite() && width > 0.0 { width } else { 1.0 };
     alpha.clear();
-    alpha.extend(dist.iter().map(|&d| ((d - 0.5) / width).clamp(0.0, 1.0)));
+    for y in 1..=h {
+        alpha.extend(dist[y * pw + 1..y * pw + 1 + w].iter().map(|&d| ((d - 0.5) / width).clamp(0.0, 1.0)));
+    }
 }
 
 #[cfg(test)]

@@ -129,6 +129,47 @@ impl DstQuad {
         DstQuad { quad: *quad, inv, edges }
     }
 
+    /// [`DstQuad::hit`] helped by the (u, v) of a neighbouring pixel: for a
+    /// regular quad a Newton step from `guess` replaces the quadratic.
+    #[inline]
+    pub fn hit_near(&self, x: f32, y: f32, guess: Option<(f32, f32)>) -> Option<(f32, f32)> {
+        if let (true, Some((u0, v0))) = (self.inv.is_regular(), guess) {
+            for e in &self.edges {
+                if e[0] * x + e[1] * y + e[2] < -EDGE_REJECT_PX {
+                    return None;
+                }
+            }
+            if let Some((u, v)) = self.inv.refine(u0, v0, x, y) {
+                let t = UV_TOL;
+                return (u >= -t && u <= 1.0 + t && v >= -t && v <= 1.0 + t).then_some((u, v));
+            }
+        }
+        self.hit(x, y)
+    }
+
+    /// For a regular quad, the x-interval `[lo, hi]` of row `y` that passes
+    /// the edge test (empty when `lo > hi`); `None` for other quads (test
+    /// each pixel with [`DstQuad::covers`]).
+    #[inline]
+    pub fn row_span(&self, y: f32) -> Option<(f32, f32)> {
+        if !self.inv.is_regular() {
+            return None;
+        }
+        let (mut lo, mut hi) = (f32::NEG_INFINITY, f32::INFINITY);
+        for e in &self.edges {
+            // e0·x + e1·y + e2 ≥ −tol
+            let rhs = -EDGE_REJECT_PX - e[1] * y - e[2];
+            if e[0] > 1e-9 {
+                lo = lo.max(rhs / e[0]);
+            } else if e[0] < -1e-9 {
+                hi = hi.min(rhs / e[0]);
+            } else if rhs > 0.0 {
+                return Some((1.0, 0.0));
+            }
+        }
+        Some((lo, hi))
+    }
+
     /// Whether (x, y) is inside, without computing (u, v): the edge test for
     /// a regular quad, the polygon test otherwise.
     #[inline]
@@ -222,11 +263,15 @@ pub fn warp_quad(
     let map = QuadMap::new(src_quad, dst_quad);
     let w = dst.width;
     for y in r.y0..r.y1 {
+        let mut prev = None;
         for x in r.x0..r.x1 {
-            if let Some((sx, sy, u, v)) = map.source_of(x as f32, y as f32) {
+            let hit = map.dst.hit_near(x as f32, y as f32, prev);
+            prev = hit;
+            if let Some((u, v)) = hit {
+                let (sx, sy) = map.src.eval(u as f64, v as f64);
                 let a = weight(u, v);
                 if a > 0.0 {
-                    blend_pixel(dst.data, (y * w + x) * 4, sample_bilinear(src, sx, sy), a);
+                    blend_pixel(dst.data, (y * w + x) * 4, sample_bilinear(src, sx as f32, sy as f32), a);
                 }
             }
         }
