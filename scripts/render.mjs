@@ -74,7 +74,9 @@ const OPTIONS = {
   '--chrome': 'chrome',
   '--timeout': 'timeout',
 };
-const FLAGS = { '--check': 'check', '--skip-checks': 'skipChecks', '--help': 'help', '-h': 'help' };
+// --skip-checks (tests: hand the files to the page unchecked) and --precheck (render.sh: check
+// quietly before building) are not in the usage.
+const FLAGS = { '--check': 'check', '--precheck': 'precheck', '--skip-checks': 'skipChecks', '--help': 'help', '-h': 'help' };
 
 /** Parses the arguments (`--name value` or `--name=value`). */
 export function parseArgs(argv) {
@@ -93,7 +95,7 @@ export function parseArgs(argv) {
     } else if (a in OPTIONS) {
       if (v === undefined) {
         v = argv[++i];
-        if (v === undefined || (v.startsWith('--') && v in OPTIONS)) throw new UsageError(`${a} needs a value`);
+        if (v === undefined || (v.startsWith('--') && (v in OPTIONS || v in FLAGS))) throw new UsageError(`${a} needs a value`);
       }
       if (o[OPTIONS[a]] !== undefined) throw new UsageError(`${a} is given twice`);
       o[OPTIONS[a]] = v;
@@ -235,6 +237,9 @@ async function startServer() {
   throw new Error(`vite preview did not start: ${lastErr}`);
 }
 
+/** How progress lines name the page's `#progress[data-task]`. */
+const TASK_NAMES = { track: 'tracking', export: 'exporting', probe: 'reading the video', record: 'recording' };
+
 /** An error the page reported in #message (data-level=error). */
 export class PageError extends Error {}
 
@@ -288,15 +293,38 @@ async function drivePage(page, o, info, say, deadline) {
       debug: { frameCount: dbg.frameCount, fps: dbg.fps, hasAudio: dbg.hasAudio },
     };
   });
-  /** New messages since the last call; throws on an error message. */
+  let lastWarning = null;
+  /** New messages since the last call; throws on an error message, prints warnings. */
   const newEntries = (snap) => {
     const fresh = snap.log.slice(cursor);
     cursor = snap.log.length;
     for (const e of fresh) {
       if (e.kind === 'message' && e.level === 'error') throw new PageError(e.text);
-      if (e.kind === 'message' && e.level === 'warning') say(`warning: ${e.text}`);
+      if (e.kind === 'message' && e.level === 'warning') {
+        lastWarning = e.text;
+        say(`warning: ${e.text}`);
+      }
     }
     return fresh;
+  };
+  /** Clicks a button that starts a job; fails with the page's warning when the job does not start. */
+  const start = async (selector, busyState, isDone, what) => {
+    const el = await page.$(selector);
+    if (!el) throw new Error(`the page has no ${selector}: is dist/ an up-to-date build of talkface?`);
+    if (await el.isDisabled()) {
+      throw new PageError(`the page cannot start ${what} yet (${selector} is disabled)${lastWarning ? `: ${lastWarning}` : ''}`);
+    }
+    lastWarning = null;
+    await el.click();
+    const t0 = Date.now();
+    for (;;) {
+      const snap = await snapshot();
+      newEntries(snap);
+      if (snap.state === busyState || isDone(snap)) return;
+      if (lastWarning) throw new PageError(lastWarning);
+      if (Date.now() - t0 > 15000) throw new Error(`the page did not start ${what} (state stays "${snap.state}")`);
+      await sleep(100);
+    }
   };
   const timeLeft = () => {
     const left = deadline - Date.now();
@@ -307,7 +335,7 @@ async function drivePage(page, o, info, say, deadline) {
   const showProgress = (snap) => {
     const p = snap.progress;
     if (!p || p.hidden || !(p.max > 0)) return;
-    const task = p.task || snap.state;
+    const task = TASK_NAMES[p.task] || p.task || snap.state;
     const pct = Math.floor((100 * p.value) / p.max);
     const now = Date.now();
     if (task !== lastLine.task || pct >= lastLine.pct + 10 || (now - lastLine.t > 5000 && pct !== lastLine.pct)) {
@@ -336,29 +364,28 @@ async function drivePage(page, o, info, say, deadline) {
       await sleep(150);
     }
   };
-  /** After giving the page a file: wait until it has settled (nothing new for a while). */
-  const settle = async (what) => {
-    let quietSince = Date.now();
-    let n = -1;
-    let key = '';
+  /** After giving the page a file: wait until it has reacted (a new message or state) and then
+   * been quiet for a moment, or has stayed quiet for 1.5 s. */
+  const setFile = async (selector, path, what) => {
+    const input = await page.$(selector);
+    if (!input) throw new Error(`the page has no ${selector}: is dist/ an up-to-date build of talkface?`);
+    const before = (await snapshot()).log.length;
+    newEntries(await snapshot());
+    await input.setInputFiles(path);
     const t0 = Date.now();
+    let seen = before;
+    let quietSince = Date.now();
     for (;;) {
       timeLeft();
       const snap = await snapshot();
       newEntries(snap);
-      const k = `${snap.log.length}|${snap.state}`;
-      if (k !== key) { key = k; quietSince = Date.now(); n++; }
+      if (snap.log.length !== seen) { seen = snap.log.length; quietSince = Date.now(); }
+      const busy = snap.progress && !snap.progress.hidden;
       const quiet = Date.now() - quietSince;
-      if ((n > 0 && quiet > 400) || quiet > 1500) return snap;
+      if (!busy && ((seen > before && quiet > 250) || quiet > 1500)) return snap;
       if (Date.now() - t0 > 120000) throw new Error(`the page did not finish reading the ${what}`);
-      await sleep(100);
+      await sleep(50);
     }
-  };
-  const setFile = async (selector, path, what) => {
-    const input = await page.$(selector);
-    if (!input) throw new Error(`the page has no ${selector}: is dist/ an up-to-date build of talkface?`);
-    await input.setInputFiles(path);
-    await settle(what);
   };
 
   // 1. The page is up.
@@ -373,10 +400,8 @@ async function drivePage(page, o, info, say, deadline) {
   let snap = await waitFor('reading the inputs', (s) => ['ready', 'tracking', 'tracked'].includes(s.state), { stallMs: 60000 });
   if (snap.debug.frameCount) say(`${snap.debug.frameCount} frames at ${snap.debug.fps} fps`);
   // 3. Tracking.
-  if (snap.state === 'ready') {
-    await page.click('#track-button');
-  }
   const t0 = Date.now();
+  if (snap.state === 'ready') await start('#track-button', 'tracking', (x) => x.state === 'tracked', 'tracking');
   snap = await waitFor('tracking', (s) => s.state === 'tracked');
   say(`tracked in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
   // 4. The tracks.
@@ -391,7 +416,7 @@ async function drivePage(page, o, info, say, deadline) {
   let download = null;
   let downloadErr = null;
   const dlp = page.waitForEvent('download', { timeout: 0 }).then((d) => { download = d; }, (e) => { downloadErr = e; });
-  await page.click('#export-button');
+  await start('#export-button', 'exporting', () => download !== null || downloadErr !== null, 'the export');
   await waitFor('exporting', () => download !== null || downloadErr !== null);
   await dlp;
   if (!download) throw downloadErr || new Error('the export gave no file');
@@ -409,6 +434,7 @@ export async function render(o, say = (l) => console.log(`[render] ${l}`)) {
   const started = Date.now();
   const deadline = started + o.timeout * 1000;
   const info = o.skipChecks ? { photo: null, video: null } : checkInputs(o);
+  if (o.precheck) return null;
   if (o.check) {
     say(`inputs look fine: photo ${info.photo.width}×${info.photo.height} ${info.photo.format}, video ${info.video.width}×${info.video.height} ${info.video.container} ${info.video.videoCodec}${info.video.hasAudio ? ' with audio' : ', no audio'}`);
     return null;
@@ -420,7 +446,16 @@ export async function render(o, say = (l) => console.log(`[render] ${l}`)) {
   } catch {
     throw new Error('playwright-core is not installed: run bash scripts/setup.sh (or use npm run render)');
   }
-  const server = await startServer();
+  // The server and the browser start side by side.
+  const launching = chromium.launch({ executablePath: chrome, headless: true, args: CHROME_ARGS });
+  launching.catch(() => {}); // handled where it is awaited
+  let server;
+  try {
+    server = await startServer();
+  } catch (e) {
+    await launching.then((b) => b.close(), () => {});
+    throw e;
+  }
   let browser = null;
   const cleanup = async () => {
     if (browser) await browser.close().catch(() => {});
@@ -434,19 +469,26 @@ export async function render(o, say = (l) => console.log(`[render] ${l}`)) {
   process.once('SIGINT', onSignal);
   process.once('SIGTERM', onSignal);
   try {
-    browser = await chromium.launch({ executablePath: chrome, headless: true, args: CHROME_ARGS });
+    try {
+      browser = await launching;
+    } catch (e) {
+      throw new Error(`${basename(chrome)} (${chrome}) did not start: ${oneLine(e)}`);
+    }
     const context = await browser.newContext({ acceptDownloads: true, viewport: { width: 1280, height: 900 } });
     // The page must not reach out; keep it to its own origin.
     const origin = new URL(server.url).origin;
+    // The page must not reach out; keep it to its own origin. It must not load its built-in
+    // example either (that would race with our files): without the files it starts empty.
     await context.route('**/*', (route) => {
       const u = route.request().url();
+      if (u.startsWith(`${origin}/example/`)) return route.abort();
       if (u.startsWith(origin) || u.startsWith('data:') || u.startsWith('blob:')) return route.continue();
       return route.abort();
     });
     await context.addInitScript(recorder);
     const page = await context.newPage();
     say(`page ${server.url} in ${basename(chrome)}`);
-    await page.goto(`${server.url}?example=0`, { waitUntil: 'load', timeout: 60000 });
+    await page.goto(server.url, { waitUntil: 'load', timeout: 60000 });
     const debug = await drivePage(page, o, info, say, deadline);
     if (debug && debug.hasAudio === false) say('the video model has no audio: the WebM is silent');
     say(`wrote ${o.out} in ${((Date.now() - started) / 1000).toFixed(1)} s`);

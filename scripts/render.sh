@@ -10,6 +10,9 @@ for a in "$@"; do
   case "$a" in --help|-h|--check) exec node scripts/render.mjs "$@" ;; esac
 done
 
+# Refuse bad inputs at once, before installing or building anything.
+node scripts/render.mjs --precheck "$@"
+
 bash scripts/setup.sh >&2
 
 stale() {
