@@ -364,32 +364,47 @@ async function drivePage(page, o, info, say, deadline) {
       await sleep(150);
     }
   };
-  /** After giving the page a file: wait until it has reacted (a new message or state) and then
-   * been quiet for a moment, or has stayed quiet for 1.5 s. */
+  /** Gives the page a file and waits until it has reacted (a new message or state, or its
+   * progress bar) and then been quiet for a moment. A page that has not wired its inputs yet
+   * drops the file without a word: then the file is given again. */
   const setFile = async (selector, path, what) => {
     const input = await page.$(selector);
     if (!input) throw new Error(`the page has no ${selector}: is dist/ an up-to-date build of talkface?`);
-    const before = (await snapshot()).log.length;
     newEntries(await snapshot());
-    await input.setInputFiles(path);
-    const t0 = Date.now();
-    let seen = before;
-    let quietSince = Date.now();
-    for (;;) {
-      timeLeft();
-      const snap = await snapshot();
-      newEntries(snap);
-      if (snap.log.length !== seen) { seen = snap.log.length; quietSince = Date.now(); }
-      const busy = snap.progress && !snap.progress.hidden;
-      const quiet = Date.now() - quietSince;
-      if (!busy && ((seen > before && quiet > 250) || quiet > 1500)) return snap;
-      if (Date.now() - t0 > 120000) throw new Error(`the page did not finish reading the ${what}`);
-      await sleep(50);
+    for (let attempt = 0; attempt < 6; attempt++) {
+      const before = (await snapshot()).log.length;
+      await input.setInputFiles(path);
+      const t0 = Date.now();
+      let seen = before;
+      let reacted = false;
+      let quietSince = Date.now();
+      for (;;) {
+        timeLeft();
+        const snap = await snapshot();
+        newEntries(snap);
+        const busy = !!(snap.progress && !snap.progress.hidden);
+        if (snap.log.length !== seen || busy) {
+          seen = snap.log.length;
+          reacted = true;
+          quietSince = Date.now();
+        }
+        if (reacted && !busy && Date.now() - quietSince > 250) return snap;
+        if (!reacted && Date.now() - t0 > 2000) break; // dropped: give it again
+        if (Date.now() - t0 > 120000) throw new Error(`the page did not finish reading the ${what}`);
+        await sleep(50);
+      }
     }
+    throw new Error(`the page does not react to the ${what} (${selector})`);
   };
 
-  // 1. The page is up.
+  // 1. The page is up: it has a state and is no longer loading its engine.
+  const loading = async () => page.evaluate(() => /^\s*loading\b/i.test(document.getElementById('message')?.textContent || ''));
   await waitFor('starting', (s) => s.state !== '', { stallMs: 60000 });
+  for (const t0 = Date.now(); await loading(); ) {
+    if (Date.now() - t0 > 60000) throw new Error('the page did not finish loading its engine within 60 s');
+    newEntries(await snapshot());
+    await sleep(50);
+  }
   // 2. The inputs, each after the one it depends on.
   say(`photo ${basename(o.photo)} (${info.photo ? `${info.photo.width}×${info.photo.height}` : '?'})`);
   await setFile('#photo-input', o.photo, 'photo');
