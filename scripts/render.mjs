@@ -483,6 +483,7 @@ export async function render(o, say = (l) => console.log(`[render] ${l}`)) {
   };
   process.once('SIGINT', onSignal);
   process.once('SIGTERM', onSignal);
+  process.once('exit', server.stop); // a backstop: never leave the server running
   try {
     try {
       browser = await launching;
@@ -511,6 +512,7 @@ export async function render(o, say = (l) => console.log(`[render] ${l}`)) {
   } finally {
     process.off('SIGINT', onSignal);
     process.off('SIGTERM', onSignal);
+    process.off('exit', server.stop);
     await cleanup();
   }
 }
