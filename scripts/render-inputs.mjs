@@ -113,9 +113,32 @@ function otherFormat(buf) {
 // ---------------------------------------------------------------------------------------------
 // Photos
 
-/** Width and height from a JPEG's first SOF marker, or null. */
+/** The EXIF orientation (1–8) in an APP1 segment's body, or 1. */
+function exifOrientation(seg) {
+  if (seg.length < 14 || seg.subarray(0, 6).toString('latin1') !== 'Exif\0\0') return 1;
+  const t = seg.subarray(6);
+  const le = t.subarray(0, 2).toString('latin1') === 'II';
+  const u16 = (o) => (le ? t.readUInt16LE(o) : t.readUInt16BE(o));
+  const u32 = (o) => (le ? t.readUInt32LE(o) : t.readUInt32BE(o));
+  const ifd = u32(4);
+  if (ifd + 2 > t.length) return 1;
+  const n = u16(ifd);
+  for (let i = 0; i < n; i++) {
+    const e = ifd + 2 + 12 * i;
+    if (e + 12 > t.length) return 1;
+    if (u16(e) === 0x0112) {
+      const v = u16(e + 8);
+      return v >= 1 && v <= 8 ? v : 1;
+    }
+  }
+  return 1;
+}
+
+/** Width and height of a JPEG as a browser shows it (its first SOF marker, turned by the EXIF
+ * orientation as `createImageBitmap` does), or null. */
 function jpegSize(path) {
   const fd = openSync(path, 'r');
+  let orientation = 1;
   try {
     let pos = 2;
     for (let guard = 0; guard < 10000; guard++) {
@@ -130,10 +153,19 @@ function jpegSize(path) {
       const len = h.readUInt16BE(2);
       if (len < 2) return null;
       const isSof = marker >= 0xc0 && marker <= 0xcf && marker !== 0xc4 && marker !== 0xc8 && marker !== 0xcc;
+      if (marker === 0xe1 && orientation === 1) {
+        try {
+          orientation = exifOrientation(readAt(fd, pos + 4, Math.min(len - 2, 65533)));
+        } catch {
+          orientation = 1; // a broken EXIF block: the browser ignores it too
+        }
+      }
       if (isSof) {
         const s = readAt(fd, pos + 4, 5);
         if (s.length < 5) return null;
-        return { width: s.readUInt16BE(3), height: s.readUInt16BE(1) };
+        const w = s.readUInt16BE(3);
+        const h = s.readUInt16BE(1);
+        return orientation >= 5 ? { width: h, height: w } : { width: w, height: h };
       }
       pos += 2 + len;
     }

@@ -170,6 +170,21 @@ test('bad inputs are refused before any browser starts, with one clear line each
   assert.match(ok.stdout, /inputs look fine: photo 512×512 PNG, video 480×480 MP4 H\.264 with audio/);
 });
 
+test('a JPEG turned by its EXIF orientation is measured as the browser shows it', { skip: !HAVE_FFMPEG && 'ffmpeg is not installed' }, () => {
+  const plain = tmp('wide.jpg');
+  ffmpeg('-f', 'lavfi', '-i', 'color=c=0x8899aa:s=320x200', '-frames:v', '1', plain);
+  // An APP1 Exif block with IFD0 holding only Orientation = 6 (turn 90° clockwise), big-endian.
+  const tiff = Buffer.from('4d4d002a00000008000101120003000000010006000000000000', 'hex');
+  const app1 = Buffer.concat([Buffer.from('Exif\0\0', 'latin1'), tiff]);
+  const len = Buffer.alloc(2);
+  len.writeUInt16BE(app1.length + 2);
+  const jpg = readFileSync(plain);
+  const turned = tmp('turned.jpg');
+  writeFileSync(turned, Buffer.concat([jpg.subarray(0, 2), Buffer.from([0xff, 0xe1]), len, app1, jpg.subarray(2)]));
+  assert.deepEqual([checkPhoto(plain).width, checkPhoto(plain).height], [320, 200]);
+  assert.deepEqual([checkPhoto(turned).width, checkPhoto(turned).height], [200, 320]);
+});
+
 const browserSkip = !HAVE_FFMPEG ? 'ffmpeg is not installed' : !CHROME ? 'no Chromium found' : false;
 
 test('renders a synthetic clip with audio into a VP8/VP9 + Opus WebM of the same length', { skip: browserSkip }, () => {
