@@ -320,7 +320,8 @@ async function loadVideoFile(file: Blob, name: string, quiet = false): Promise<b
   await seek(0, true);
   void loadAudio(media);
   if (!quiet) {
-    if (info.truncatedFrom) say('warning', `“${name}” looks truncated: its header announces ${fmt(info.truncatedFrom)} s but only ${fmt(info.duration)} s (${info.frameCount} frames) can be read. talkface uses what is there.`);
+    if (!info.timestampsValid) say('warning', `The frames of “${name}” carry no usable timestamps (a broken file): talkface spaces its ${info.frameCount} frames at ${fmt(info.fps)} fps; seeking is slower. Re-encoding the file fixes this.`);
+    else if (info.truncatedFrom) say('warning', `“${name}” looks truncated: its header announces ${fmt(info.truncatedFrom)} s but only ${fmt(info.duration)} s (${info.frameCount} frames) can be read. talkface uses what is there.`);
     else if (!info.hasAudio) say('warning', `Video model “${name}” has no audio: the talking photo will be silent. Now place the points on its first frame.`);
     else if (!info.audioDecodable) say('warning', `The audio of “${name}” (${info.audioCodec}) cannot be decoded in this browser: playback and export will be silent.`);
     else say('info', `Video model “${name}” loaded: ${info.frameCount} frames at ${fmt(info.fps)} fps. Now place the points on the reference frame.`);
@@ -485,7 +486,9 @@ async function track(): Promise<void> {
     media?.send('setTracks', { points: out.points.slice() });
     timeline.series = out;
     const secs = (performance.now() - t0) / 1000;
-    say(out.stub ? 'warning' : 'info', out.stub
+    const lost = out.states.length - out.decoded;
+    if (lost > 0) say('warning', `Tracked ${out.states.length} frames, but ${lost} could not be decoded and repeat their neighbour's points.`);
+    else say(out.stub ? 'warning' : 'info', out.stub
       ? `Tracked ${out.states.length} frames, but this engine build has no tracker yet: the points stay where they were placed.`
       : `Tracked ${out.states.length} frames in ${fmt(secs)} s. Scrub the timeline to check the points, then play or download.`);
   } catch (e) {
@@ -734,7 +737,7 @@ function hEdgeValue(): number {
   return Number.isFinite(v) ? Math.max(0, Math.min(20, v)) : 2;
 }
 function fmt(v: number): string {
-  return Number.isInteger(v) ? String(v) : v.toFixed(v < 10 ? 2 : 1);
+  return String(Number(v.toFixed(2)));
 }
 function baseName(name: string): string {
   return name.replace(/\.[^.]*$/, '').replace(/\.face$/, '').replace(/[^\w.-]+/g, '-') || 'talkface';
@@ -777,6 +780,10 @@ function update(): void {
 // ---------------------------------------------------------------- input wiring
 
 function routeFile(file: File, hint?: 'photo' | 'video' | 'photo-points' | 'frame-points'): void {
+  if (!S.model) {
+    void engineReady.then(() => routeFile(file, hint));
+    return;
+  }
   const isJson = /\.json$/i.test(file.name) || file.type === 'application/json';
   if (isJson) {
     void loadPointsFile(hint === 'frame-points' || hint === 'video' ? 'frame' : hint === 'photo' || hint === 'photo-points' ? 'photo' : S.photo && !photoEditor.points ? 'photo' : 'frame', file);
@@ -868,8 +875,9 @@ function wireInputs(): void {
   for (const id of ['edge-input', 'hedge-input']) $(id).addEventListener('change', pushComposer);
   $('mode-select').addEventListener('change', invalidateTracks);
   $('edge-input').addEventListener('change', invalidateTracks);
-  $('own-files-button').addEventListener('click', startOwn);
-  $('record-button').addEventListener('click', () => {
+  $('own-files-button').addEventListener('click', () => void engineReady.then(startOwn));
+  $('record-button').addEventListener('click', async () => {
+    await engineReady;
     player.pause();
     openRecorder((blob, name) => void loadVideoFile(blob, name).then((ok) => ok && leaveExample()), (m) => say('error', m));
   });
@@ -877,6 +885,7 @@ function wireInputs(): void {
   window.addEventListener('keydown', (e) => {
     const t = e.target as HTMLElement;
     if (t && (t.tagName === 'INPUT' && (t as HTMLInputElement).type !== 'range' && (t as HTMLInputElement).type !== 'checkbox' || t.tagName === 'SELECT' || t.tagName === 'TEXTAREA')) return;
+    if (!S.model) return;
     if ((e.ctrlKey || e.metaKey) && (e.key === 'z' || e.key === 'Z' || e.key === 'y')) {
       const ed = activeEditor ?? photoEditor;
       if (!ed) return;
@@ -888,7 +897,7 @@ function wireInputs(): void {
     if (e.ctrlKey || e.metaKey || e.altKey) return;
     if (e.key === ' ') {
       e.preventDefault();
-      player.toggle();
+      if (!e.repeat) player.toggle();
     } else if (e.key === 'ArrowLeft') {
       e.preventDefault();
       step(-1);
@@ -899,6 +908,10 @@ function wireInputs(): void {
       photoEditor?.inBoxMode && photoEditor.startBox();
       frameEditor?.inBoxMode && frameEditor.startBox();
     }
+  });
+  // Space on a focused button would also "click" it on keyup: the page's shortcut wins.
+  window.addEventListener('keyup', (e) => {
+    if (e.key === ' ' && (e.target as HTMLElement)?.tagName === 'BUTTON') e.preventDefault();
   });
   let resizeTimer = 0;
   window.addEventListener('resize', () => {
@@ -991,7 +1004,12 @@ async function loadExample(): Promise<void> {
 
 // ---------------------------------------------------------------- start
 
+let resolveReady: () => void = () => undefined;
+/** Resolves once the point model is loaded and the editors exist. */
+const engineReady = new Promise<void>((r) => (resolveReady = r));
+
 async function main(): Promise<void> {
+  wireInputs();
   update();
   say('info', 'Loading the engine…');
   try {
@@ -1003,7 +1021,7 @@ async function main(): Promise<void> {
     return;
   }
   makeEditors(S.model);
-  wireInputs();
+  resolveReady();
   update();
   clearMessage();
   await loadExample();
