@@ -73,7 +73,7 @@ say "video model: $frames frames at $FPS fps (${total} s), ${SIZE}×${SIZE}"
       -map 0:v -map 1:a -frames:v "$frames" \
       -c:v libvpx-vp9 -pix_fmt yuv420p -crf 36 -b:v 0 -g "$FPS" -deadline good -cpu-used 2 -row-mt 1 \
       -c:a libopus -b:a 40k -ac 1 \
-      -metadata title="talkface example video model (synthetic face, espeak-ng voice)" \
+      -metadata title="talkface example video model (synthetic face, espeak-ng voice)" -fflags +bitexact \
       "$out/model.webm"
 
 got=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$out/model.webm")

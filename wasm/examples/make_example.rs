@@ -109,11 +109,11 @@ fn schedule(db: &[f32], zcr: &[f32], fps: f32, mw: f32, still: bool) -> Vec<Mout
     // Lead by one frame, then attack/release smoothing.
     let mut open = vec![0f32; n];
     let mut o = 0f32;
-    for i in 0..n {
+    for (i, out) in open.iter_mut().enumerate() {
         let target = level.get(i + 1).copied().unwrap_or(0.0);
         let k = if target > o { 0.7 } else { 0.5 };
         o += (target - o) * k;
-        open[i] = if o < 0.03 { 0.0 } else { o };
+        *out = if o < 0.03 { 0.0 } else { o };
     }
     open[0] = 0.0; // frame 0 is the reference: closed mouth
     let voiced: Vec<f32> = zcr.iter().zip(&level).filter(|(_, l)| **l > 0.3).map(|(z, _)| *z).collect();
