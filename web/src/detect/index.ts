@@ -12,8 +12,18 @@
  *
  * Main thread only: the legacy solution runs a WebGL graph on a DOM canvas
  * (it has a worker path, but that needs a classic worker with
- * `importScripts`). Detection of one image takes some tens of milliseconds
- * once the model is loaded; the first call also loads about 10 MB.
+ * `importScripts`). The browser loads about 10.5 MB once (the SIMD wasm,
+ * the model `.data`, the scripts; the non-SIMD wasm only where SIMD is
+ * missing). In headless Chromium with software WebGL (SwiftShader, 2 cores)
+ * one Face Mesh run takes 60–140 ms and one image 5–18 runs (see
+ * `MAX_RUNS`), 0.5–1.3 s; the very first run adds about 2.5 s of warm-up.
+ * A `track`ed video frame is one run.
+ *
+ * Against the fixtures' reference (the same model run by MediaPipe's Python
+ * CPU graph) the settled landmarks here sit about 0.6–0.9 px up and left of
+ * it, by the same amount for every point of a clip (after removing that
+ * offset, 0.15–0.35 px remain). It is not corrected: nothing tells which of
+ * the two implementations is closer to the face.
  *
  * Face Mesh runs with its own thresholds (face detection 0.5, face presence
  * 0.5): in this package version, setting `minDetectionConfidence` or
