@@ -269,8 +269,12 @@ test('tracking consecutive frames (track: true) follows the reference', {
   assert.ok(avg <= TRACK_PX, `tracked mean ${avg.toFixed(2)} px > ${TRACK_PX} px`);
 });
 
-test('every source type gives the same points', { skip: skipAll || (!haveFixtures && 'no ../shared/fixtures') }, async () => {
-  const url = '/fixtures/photos/woman-frontal.jpg';
+test('every source type gives the same points', { skip: skipAll }, async (t) => {
+  const url = haveFixtures ? '/fixtures/photos/woman-frontal.jpg' : '/frames/shippable.png';
+  if (!haveFixtures && !fs.existsSync(path.join(tmp, 'frames', 'shippable.png'))) {
+    t.skip('no picture with a face');
+    return;
+  }
   const base = await detect(url, 'bitmap');
   assert.ok(base.found);
   for (const kind of ['canvas', 'offscreen', 'imagedata']) {
@@ -323,6 +327,49 @@ test('a shippable photo (public/example/photo.png or the astronaut) gets plausib
   });
   assert.equal(sym.seen, 52);
   assert.ok(Math.abs(sym.x0 - 1000 - r.points[0]) < 0.5, 'symmetrize result not returned');
+});
+
+test('the mapping follows §3.3.4 on synthetic landmarks', { skip: skipAll }, async () => {
+  const out = await page.evaluate(() => {
+    const { mapLandmarks, contours } = window.detectTest.module;
+    const l = new Float32Array(468 * 3);
+    const set = (i, x, y) => { l[3 * i] = x; l[3 * i + 1] = y; };
+    // Each contour: a V (lower lips) or a Λ (upper lips) from x = 0 to x = 200,
+    // landmarks evenly spaced in x; the inner contours 10 px inside.
+    // y = yMid · (1 − |x − 100| / half) over x = 100 ± half, landmarks evenly spaced in x.
+    const lay = (ids, half, yMid) => ids.forEach((id, k) => {
+      const x = 100 - half + (2 * half * k) / (ids.length - 1);
+      set(id, x, yMid * (1 - Math.abs(x - 100) / half));
+    });
+    lay(contours.OUTER_UPPER, 100, -40);
+    lay(contours.OUTER_LOWER, 100, 60);
+    lay(contours.INNER_UPPER, 90, -10);
+    lay(contours.INNER_LOWER, 90, 20);
+    set(152, 100, 160); set(207, -60, -30); set(427, 260, -30); set(2, 100, -70);
+    const flat = Array.from(mapLandmarks(l));
+    // 8.1 far right: 8.8's x, avg(8.4.x, 8.1.x) = 150, is not on 61→17, so the
+    // arc-length fallback clamps it to the end of that contour, 17.
+    set(0, 300, -40);
+    const fallback = Array.from(mapLandmarks(l)).slice(16, 18);
+    return { flat, names: window.detectTest.names, fallback };
+  });
+  const p = (n) => [out.flat[2 * out.names.indexOf(n)], out.flat[2 * out.names.indexOf(n) + 1]];
+  const near = (a, b, what) => assert.ok(Math.hypot(a[0] - b[0], a[1] - b[1]) < 1e-3, `${what}: ${a} ≠ ${b}`);
+  near(p('8.4'), [0, 0], '8.4 = 61');
+  near(p('8.3'), [200, 0], '8.3 = 291');
+  near(p('8.1'), [100, -40], '8.1 = 0');
+  near(p('8.2'), [100, 60], '8.2 = 17');
+  near(p('P84_88'), [25, 15], 'P84_88 a quarter of the way 8.4→8.2');
+  near(p('8.8'), [50, 30], '8.8 at avg(8.4.x, 8.1.x)');
+  near(p('P88_82'), [75, 45], 'P88_82 at three quarters');
+  near(p('P87_83'), [175, 15], 'P87_83 mirrored');
+  const x89 = p('8.9')[0];
+  near(p('8.6'), [x89 / 2, -40 * (x89 / 2) / 100], '8.6 at avg(8.4.x, 8.9.x)');
+  assert.ok(Math.abs(p('2.7')[0] - 50) < 1e-3 && Math.abs(p('2.9')[0] - 50) < 1e-3, '2.7 and 2.9 at avg(8.4.x, 8.1.x)');
+  near(p('2.1'), [100, 160], '2.1 = 152');
+  near(p('9.15'), [100, -70], '9.15 = 2');
+  near(p('10.8'), [-60, -30], '10.8 = 207');
+  near(out.fallback, [100, 60], '8.8 falls back to the contour end');
 });
 
 test('a picture without a face gives null', { skip: skipAll }, async () => {

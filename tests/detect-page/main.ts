@@ -1,5 +1,8 @@
 // Test page for web/src/detect: exposes window.detectTest for tests/detect-accuracy.test.mjs.
-import { detectMouthPoints, initDetector, disposeDetector, POINT_NAMES } from '../../web/src/detect/index';
+import {
+  detectMouthPoints, initDetector, disposeDetector, mapLandmarks, POINT_NAMES,
+  OUTER_UPPER, OUTER_LOWER, INNER_UPPER, INNER_LOWER,
+} from '../../web/src/detect/index';
 
 type Kind = 'bitmap' | 'canvas' | 'offscreen' | 'imagedata';
 
@@ -24,7 +27,10 @@ async function load(url: string, kind: Kind): Promise<ImageBitmap | HTMLCanvasEl
 
 const api = {
   names: POINT_NAMES,
-  module: { detectMouthPoints, initDetector },
+  module: {
+    detectMouthPoints, initDetector, mapLandmarks,
+    contours: { OUTER_UPPER, OUTER_LOWER, INNER_UPPER, INNER_LOWER },
+  },
   async init(refineLandmarks = false, maxRuns?: number): Promise<number> {
     const t0 = performance.now();
     await initDetector({ refineLandmarks, maxRuns });
