@@ -386,6 +386,31 @@ test('a picture without a face gives null', { skip: skipAll }, async () => {
   assert.equal(r, true);
 });
 
+test('without WebGL the detector says so (DetectorUnavailableError, no alert)', { skip: skipAll }, async () => {
+  const p2 = await page.context().newPage();
+  let dialogs = 0;
+  p2.on('dialog', (d) => { dialogs++; d.dismiss(); });
+  await p2.addInitScript(() => {
+    const orig = HTMLCanvasElement.prototype.getContext;
+    HTMLCanvasElement.prototype.getContext = function (type, ...rest) {
+      return /webgl/.test(type) ? null : orig.call(this, type, ...rest);
+    };
+  });
+  await p2.goto(`${origin}/`);
+  await p2.waitForFunction(() => window.detectTest !== undefined);
+  const r = await p2.evaluate(async () => {
+    try {
+      await window.detectTest.module.detectMouthPoints(new OffscreenCanvas(64, 64));
+      return 'resolved';
+    } catch (e) {
+      return e.name;
+    }
+  });
+  await p2.close();
+  assert.equal(r, 'DetectorUnavailableError');
+  assert.equal(dialogs, 0);
+});
+
 test('no request leaves the origin', { skip: skipAll }, async () => {
   assert.ok(requests.some((u) => /\.wasm$/.test(u)), 'the detector wasm was not requested at all');
   assert.ok(requests.some((u) => /\.data$/.test(u)), 'the model .data was not requested at all');

@@ -198,7 +198,12 @@ async function create(options: Required<DetectorOptions>): Promise<State> {
     st.pending = null;
     p?.(r);
   });
-  await mesh.initialize();
+  try {
+    await mesh.initialize();
+  } catch (e) {
+    mesh.close().catch(() => undefined);
+    throw new DetectorUnavailableError(`the face detector did not start: ${e instanceof Error ? e.message : String(e)}`);
+  }
   return st;
 }
 
