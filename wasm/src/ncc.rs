@@ -372,7 +372,7 @@ impl Matcher {
     }
 
     /// Tries `tpl` at every offset of `off` in `cur` and returns the best.
-    /// With `subpixel`, the peak is refined by [`refine`]'s quadratic fit.
+    /// With `subpixel`, the peak is refined by a quadratic fit of γ around it.
     pub fn search(&mut self, cur: &Plane, integ: &Integral, tpl: &Template, off: Offsets, subpixel: bool) -> Match {
         let (cols, rows) = (off.cols(), off.rows());
         self.scores.clear();

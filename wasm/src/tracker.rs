@@ -41,46 +41,101 @@ pub enum TrackMode {
     /// detection and correction (Alg. 3.2–3.4); integer offsets as in the thesis.
     Thesis,
     /// The default. Chapter 3's order, states and closed-mouth correction,
-    /// with these departures (errors are mean px over the 9 reference points
-    /// on d18 / d10 / d3; the full ablation is in the test's report):
+    /// with these departures. Each can be switched off ([`RobustOptions`]);
+    /// mean / p95 error in px over the 9 reference points on d18, d10, d3
+    /// (`TRACK_ABLATION=1 cargo test --release --test tracking_fixtures`):
+    ///
+    /// | | d18 | d10 | d3 |
+    /// |---|---|---|---|
+    /// | all on | 3.85 / 8.4 | 5.42 / 13.2 | 5.90 / 16.0 |
+    /// | without 1 | 3.74 / 8.5 | 21.8 / 40.8 | 28.9 / 68.4 |
+    /// | without 2 | 6.00 / 27.5 | 5.61 / 16.0 | 6.19 / 17.3 |
+    /// | without 3 | 4.92 / 11.9 | 10.2 / 22.6 | 6.40 / 17.6 |
+    /// | without 4 | 4.43 / 10.8 | 5.60 / 15.0 | 6.43 / 17.0 |
+    /// | without 5 | 4.49 / 9.5 | 8.96 / 17.9 | 6.42 / 16.8 |
+    /// | without 6 | 4.15 / 9.0 | 6.24 / 16.9 | 7.69 / 36.6 |
+    /// | without 7 | 3.85 / 8.4 | 5.42 / 13.2 | 6.27 / 17.3 |
+    /// | without 8 | 3.62 / 8.2 | 5.44 / 13.4 | 6.25 / 16.8 |
+    /// | (FixedWindow) | 10.2 / 32.9 | 24.6 / 49.0 | 26.7 / 48.0 |
     ///
     /// 1. **Head motion first.** A large region (nose base to upper lip,
     ///    cheek to cheek) is matched coarse-to-fine (quarter resolution over
     ///    ±0.35 MW0, then ±2 px at half resolution), frame to frame and then
     ///    against the first frame (drift-free, kept when γ ≥ 0.7). Points
-    ///    search their ±3 px around the moved position. The clips move the
+    ///    search their ±3 px around the moved position: the clips move the
     ///    head by up to 16 px a frame, far beyond ±3 px.
     /// 2. **Jaw motion.** The lower lip with the skin below it is matched the
-    ///    same way relative to the head (−0.45…+0.5 MW0 vertically): d10
-    ///    opens by 26 px in one frame. Lower-lip points start from there, the
-    ///    chin 2.1 from 0.6 of it (the chin moves about 0.5–0.8 as much as the
-    ///    lower lip on the clips).
+    ///    same way relative to the head (−0.45…+0.5 MW0 vertically; d10
+    ///    opens by 26 px in one frame). Lower-lip points start from there,
+    ///    scaled by 1 − t² across the mouth (the opening is lens-shaped); the
+    ///    chin 2.1 from 0.6 of it (on the clips the chin moves 0.5–0.8 as
+    ///    much as the lower lip).
     /// 3. **Windows that hold what moves with the point**
     ///    ([`crate::windows::robust_windows`]): upper-lip points see the skin
     ///    above and the upper lip, lower-lip points the lower lip and the
     ///    skin below; the cavity and teeth stay out. This generalises the
     ///    thesis's own T_end = 0 for the inner upper points and replaces its
-    ///    state-dependent editing (5.1 / 8.3 / 6.7 px with the thesis's
-    ///    editing instead, 3.8 / 6.0 / 5.9 with these).
+    ///    state-dependent editing (the states are still detected and reported).
     /// 4. **Sub-pixel peaks** (quadratic fit of γ): integer offsets cannot
-    ///    follow motion slower than 0.5 px a frame and then lag.
+    ///    follow motion slower than 0.5 px a frame and lag.
     /// 5. **Drift control by the first frame.** Each point's first-frame
     ///    template is also searched ±0.07 MW0 around the frame-to-frame
-    ///    result and wins when γ ≥ 0.8 and within 0.05 of the frame-to-frame
-    ///    γ (without: 4.3 / 8.6 / 6.5 px).
+    ///    result (half resolution, then ±1 px) and wins when γ ≥ 0.8 and
+    ///    within 0.05 of the frame-to-frame γ.
     /// 6. **Plausibility.** Each point stays in a box around its first-frame
-    ///    position moved with the head ([`limits`]; without: 3.8 / 13.3 /
-    ///    7.7 px), and the corners stay between the upper lip's peaks and the
-    ///    lower lip with a height difference following the peaks' tilt (the
-    ///    corners were the points most often lost).
+    ///    position moved with the head (0.06–0.8 MW0 by point), and the corners stay
+    ///    between the upper lip's peaks and the lower lip with a height
+    ///    difference following the peaks' tilt (the corners were the points
+    ///    most often lost).
     /// 7. **Frame border.** A point whose window is mostly outside the frame
-    ///    (d3's chin leaves it) keeps its predicted position instead of
-    ///    sticking to the border (2.1 on d3: 14 → 11 px).
-    /// 8. **No balancing.** §3.3.4's vertical-only search at fixed x assumes
-    ///    a frontal, symmetric mouth; on d3's turned head it costs accuracy
-    ///    (3.6 / 6.1 / 6.2 px with it). Symmetry for the output is
-    ///    `MouthPoints::symmetrized`'s job.
+    ///    keeps its predicted position instead of sticking to the border
+    ///    (d3's chin leaves the frame).
+    /// 8. **Free mid-line.** §3.3.4 balances 2.2, 2.3 and 8.2 at x = 8.1.x;
+    ///    that assumes a frontal, symmetric mouth and costs accuracy on d3's
+    ///    turned head (it helps d18 a little, the frontal clip), so these
+    ///    three search freely. The side points keep §3.3.4's x rules, which
+    ///    define where along the lips they are (on the synthetic clip
+    ///    without them they slide along the contour: 4.0 px mean vs 2.1).
+    ///    Output symmetry is `MouthPoints::symmetrized`'s job.
     Robust,
+}
+
+/// The departures of [`TrackMode::Robust`], each on by default; switching
+/// one off measures what it brings (numbers 1–8 as on [`TrackMode::Robust`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RobustOptions {
+    /// 1: head motion first.
+    pub head_motion: bool,
+    /// 2: jaw motion for the lower lip and chin.
+    pub jaw_motion: bool,
+    /// 3: windows holding what moves with each point (else the thesis's
+    /// windows with their state editing).
+    pub point_windows: bool,
+    /// 4: sub-pixel peaks.
+    pub subpixel: bool,
+    /// 5: drift control by the first frame's templates.
+    pub first_frame: bool,
+    /// 6: plausibility box and corner rules.
+    pub plausibility: bool,
+    /// 7: points whose window leaves the frame keep their prediction.
+    pub border: bool,
+    /// 8: 2.2, 2.3 and 8.2 searched freely (else balanced at 8.1.x as §3.3.4).
+    pub free_midline: bool,
+}
+
+impl Default for RobustOptions {
+    fn default() -> Self {
+        RobustOptions {
+            head_motion: true,
+            jaw_motion: true,
+            point_windows: true,
+            subpixel: true,
+            first_frame: true,
+            plausibility: true,
+            border: true,
+            free_midline: true,
+        }
+    }
 }
 
 /// Tracking parameters.
@@ -91,11 +146,18 @@ pub struct TrackerParams {
     pub mode: TrackMode,
     /// Alg. 3.1's dead band in pixels (see [`crate::mouth_state`]).
     pub dead_band: f32,
+    /// Robust mode's departures (ignored by the other modes).
+    pub robust: RobustOptions,
 }
 
 impl Default for TrackerParams {
     fn default() -> Self {
-        TrackerParams { edge_threshold: DEFAULT_EDGE_THRESHOLD, mode: TrackMode::Robust, dead_band: DEFAULT_DEAD_BAND }
+        TrackerParams {
+            edge_threshold: DEFAULT_EDGE_THRESHOLD,
+            mode: TrackMode::Robust,
+            dead_band: DEFAULT_DEAD_BAND,
+            robust: RobustOptions::default(),
+        }
     }
 }
 
@@ -599,9 +661,13 @@ impl Tracker {
         )
         .map(|(s, _)| s)
         .unwrap_or((0.0, 0.0));
+        let opts = self.params.robust;
+        let f2f = if opts.head_motion { f2f } else { (0.0, 0.0) };
         let mut abs = (h0x + f2f.0, h0y + f2f.1);
         let ra = robust::HEAD_ABS_RANGE * mw;
-        if let Some((sa, g)) =
+        if !opts.head_motion {
+            // Ablation only: no head estimate.
+        } else if let Some((sa, g)) =
             region_shift(&mut self.sc, &self.ref_pyr, &self.cur_pyr, &self.integ_q, &self.integ_h, head_reg(head_ref), abs, (ra, ra, ra, ra))
         {
             if g >= robust::HEAD_ABS_GAMMA {
@@ -630,6 +696,7 @@ impl Tracker {
         )
         .map(|(s, _)| s)
         .unwrap_or(head);
+        let jaw = if opts.jaw_motion { jaw } else { head };
         // The lower lip opens like a lens: a point at t = (x − mid-line) /
         // half-width drops by (1 − t²) of the jaw's drop; the chin by CHIN_SHARE.
         let mid = (m[P::P8_4].x + m[P::P8_3].x) * 0.5;
@@ -654,11 +721,13 @@ impl Tracker {
     /// frame-border rule (see [`TrackMode::Robust`] 4, 5, 7).
     fn match_one(&mut self, p: P, w: PointWindow, pred: Pt, robust: bool) -> Option<Pt> {
         let from = self.prev_pts[p];
-        if robust && inside_share(from, w.content, self.width, self.height) < robust::MIN_INSIDE {
+        let opts = self.params.robust;
+        if robust && opts.border && inside_share(from, w.content, self.width, self.height) < robust::MIN_INSIDE {
             return Some(pred);
         }
-        let m = match_point(&mut self.sc, &self.integ, &self.prev, &self.cur, from, w.content, pred, w.offsets(), robust)?;
-        if !robust {
+        let sub = robust && opts.subpixel;
+        let m = match_point(&mut self.sc, &self.integ, &self.prev, &self.cur, from, w.content, pred, w.offsets(), sub)?;
+        if !robust || !opts.first_frame {
             return Some(m.pos);
         }
         // The first frame's template: ±ref_radius at half resolution, then ±1.
@@ -677,7 +746,7 @@ impl Tracker {
         };
         let guess = Pt::new(from_ref.x + 2.0 * (mh.pos.x - fh.x), from_ref.y + 2.0 * (mh.pos.y - fh.y));
         let fine = if vertical { Offsets { dx_min: 0, dx_max: 0, dy_min: -1, dy_max: 1 } } else { Offsets::square(1) };
-        match match_point(&mut self.sc, &self.integ, &self.reference, &self.cur, from_ref, w.content, guess, fine, true) {
+        match match_point(&mut self.sc, &self.integ, &self.reference, &self.cur, from_ref, w.content, guess, fine, sub) {
             Some(mr) if mr.gamma >= robust::REF_MIN_GAMMA && mr.gamma + robust::REF_SLACK >= m.gamma => Some(mr.pos),
             _ => Some(m.pos),
         }
@@ -702,7 +771,8 @@ impl Tracker {
     fn track_chapter3(&mut self, frame: &RgbaView, robust: bool, pred: &[Pt; N_POINTS]) -> TrackedFrame {
         let prev = self.prev_pts;
         let mut pts = prev;
-        let win = |t: &Self, p: P| if robust { t.robust_win[p.index()] } else { t.windows.get(p) };
+        let opts = self.params.robust;
+        let win = |t: &Self, p: P| if robust && opts.point_windows { t.robust_win[p.index()] } else { t.windows.get(p) };
         // Step 1.1: the control points.
         for p in CONTROL {
             let w = win(self, p);
@@ -720,7 +790,7 @@ impl Tracker {
         for p in OTHERS {
             let w = win(self, p);
             // Robust mode balances the side points only (see TrackMode::Robust 8).
-            let balanced = !robust || !matches!(p, P::P2_2 | P::P2_3 | P::P8_2);
+            let balanced = !robust || !opts.free_midline || !matches!(p, P::P2_2 | P::P2_3 | P::P8_2);
             let column = if balanced { balanced_x(&pts, p).filter(|x| x.is_finite()) } else { None };
             let pp = pred[p.index()];
             let (w, target) = match column {
@@ -734,9 +804,12 @@ impl Tracker {
                 }
             }
         }
-        if robust {
+        if robust && opts.plausibility {
             self.clamp_to_head(&mut pts);
             plausible_corners(&mut pts);
+        }
+        if robust && opts.free_midline {
+            // 8.2 keeps its own x.
         } else if let Some(x) = balanced_x(&pts, P::P8_2).filter(|x| x.is_finite()) {
             // 8.2 was matched freely for MH0; §3.3.4 puts it at 8.1.x.
             pts[P::P8_2].x = x;

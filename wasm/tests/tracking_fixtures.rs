@@ -5,19 +5,23 @@ mod common;
 
 use common::{fixtures, have_ffmpeg, load_reference, stats, Frames, Stats};
 use talkface::frame::RgbaView;
-use talkface::tracker::{TrackMode, Tracker, TrackerParams};
+use talkface::tracker::{RobustOptions, TrackMode, Tracker, TrackerParams};
 
 const CLIPS: [&str; 3] = ["d18", "d10", "d3"];
 const MODES: [(TrackMode, &str); 3] = [(TrackMode::FixedWindow, "fixed"), (TrackMode::Thesis, "thesis"), (TrackMode::Robust, "robust")];
 
 /// Tracks a clip in one mode; errors over the reference's named points.
 fn run(dir: &std::path::Path, clip: &str, mode: TrackMode) -> Stats {
+    run_with(dir, clip, TrackerParams { mode, ..TrackerParams::default() })
+}
+
+fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
+    let mode = params.mode;
     let reference = load_reference(&dir.join(format!("reference/{clip}.json")));
     let (w, h) = (reference.width, reference.height);
     let mut frames = Frames::open(&dir.join(format!("video-models/{clip}.mp4")), w, h).expect("ffmpeg starts");
     let first = frames.next_frame().expect("a first frame").to_vec();
     let start = reference.filled(0).expect("frame 0 has a face");
-    let params = TrackerParams { mode, ..TrackerParams::default() };
     let mut tracker = Tracker::new(RgbaView::new("frame", &first, w, h).unwrap(), &start, params).unwrap();
     let mut errs = Vec::new();
     let mut per_point = vec![0.0f32; reference.names.len()];
@@ -115,6 +119,38 @@ fn tracking_on_video_models() {
         assert!(robust.mean <= mean_bound, "{clip}: Robust mean {:.2} > {mean_bound}", robust.mean);
         assert!(robust.p95 <= p95_bound, "{clip}: Robust p95 {:.2} > {p95_bound}", robust.p95);
         assert!(robust.mean < fixed.mean && robust.p95 < fixed.p95, "{clip}: Robust {robust:?} does not beat FixedWindow {fixed:?}");
+    }
+}
+
+/// With TRACK_ABLATION set: Robust with each departure switched off in turn.
+#[test]
+fn robust_ablation() {
+    if std::env::var("TRACK_ABLATION").is_err() {
+        return;
+    }
+    let Some(dir) = fixtures() else { return };
+    if !have_ffmpeg() {
+        return;
+    }
+    let all = RobustOptions::default();
+    let variants: [(&str, RobustOptions); 9] = [
+        ("all on", all),
+        ("1 no head motion", RobustOptions { head_motion: false, ..all }),
+        ("2 no jaw motion", RobustOptions { jaw_motion: false, ..all }),
+        ("3 thesis windows", RobustOptions { point_windows: false, ..all }),
+        ("4 integer peaks", RobustOptions { subpixel: false, ..all }),
+        ("5 no first frame", RobustOptions { first_frame: false, ..all }),
+        ("6 no plausibility", RobustOptions { plausibility: false, ..all }),
+        ("7 no border rule", RobustOptions { border: false, ..all }),
+        ("8 midline balanced", RobustOptions { free_midline: false, ..all }),
+    ];
+    for (name, robust) in variants {
+        let mut row = format!("{name:<20}");
+        for clip in CLIPS {
+            let s = run_with(&dir, clip, TrackerParams { mode: TrackMode::Robust, robust, ..TrackerParams::default() });
+            row += &format!("  {clip} {:5.2}/{:5.2}", s.mean, s.p95);
+        }
+        println!("{row}");
     }
 }
 
