@@ -108,7 +108,7 @@ fn ffloor(x: f32) -> f32 {
 
 #[inline]
 fn smooth(x: f32) -> f32 {
-    x.clamp(0.0, 1.0)
+    x.max(0.0).min(1.0)
 }
 
 /// Coverage of a pixel whose centre is `d` pixels inside an edge.
@@ -169,11 +169,11 @@ impl SynthFace {
         schedule_scaled(kind, n_frames, self.mouth_width())
     }
 
-    /// Bilinear value noise with period NT·scale.
+    /// Bilinear value noise with lattice spacing 1 / `inv_scale` pixels (period NT / inv_scale).
     #[inline]
-    fn noise(table: &[f32], x: f32, y: f32, scale: f32) -> f32 {
-        let fx = x / scale;
-        let fy = y / scale;
+    fn noise(table: &[f32], x: f32, y: f32, inv_scale: f32) -> f32 {
+        let fx = x * inv_scale;
+        let fy = y * inv_scale;
         let x0 = ffloor(fx);
         let y0 = ffloor(fy);
         let ax = fx - x0;
@@ -331,11 +331,13 @@ impl SynthFace {
         let near_nose = v > nb - 0.75 * s && v < -0.2 * s;
         let near_eyes = v > -3.4 * s && v < -2.5 * s;
         let rv = ((v - fcy) / fry).powi(2);
+        let inv_frx = 1.0 / frx;
+        let inv_3s = 1.0 / (3.0 * s);
         for (xi, px) in row.chunks_exact_mut(4).enumerate() {
             let u = xi as f32 - ox;
-            let n_coarse = Self::noise(&self.coarse, u, v, 11.0);
+            let n_coarse = Self::noise(&self.coarse, u, v, 1.0 / 11.0);
             // Jaw line: lower half of the face ellipse, the chin dropping with the jaw.
-            let q = (u / frx) * (u / frx);
+            let q = (u * inv_frx) * (u * inv_frx);
             let mut inside_face = 0.0f32;
             let mut edge_shade = 0.0f32;
             if q < 1.0 {
@@ -348,11 +350,12 @@ impl SynthFace {
                 let r = (q + rv).min(1.5);
                 edge_shade = 0.22 * r * r;
             }
+            // (Float-to-u8 casts saturate, so colours need no clamping.)
             let mut c = [0.0f32; 3];
             if inside_face > 0.0 {
                 // Skin with lighting from the upper left.
-                let n_fine = Self::noise(&self.fine, u, v, 1.6);
-                let light = 1.0 - 0.06 * (u / (3.0 * s)) - 0.04 * (v / (3.0 * s)) - edge_shade;
+                let n_fine = Self::noise(&self.fine, u, v, 1.0 / 1.6);
+                let light = 1.0 - 0.06 * u * inv_3s - 0.04 * v * inv_3s - edge_shade;
                 let tex = (1.0 + 0.035 * n_coarse + 0.03 * n_fine) * light;
                 c = [self.skin[0] * tex, self.skin[1] * tex, self.skin[2] * tex];
                 if near_nose && u.abs() < 0.6 * s {
@@ -374,9 +377,9 @@ impl SynthFace {
                 };
                 c = lerp3(out_c, c, inside_face);
             }
-            px[0] = c[0].clamp(0.0, 255.0) as u8;
-            px[1] = c[1].clamp(0.0, 255.0) as u8;
-            px[2] = c[2].clamp(0.0, 255.0) as u8;
+            px[0] = c[0] as u8;
+            px[1] = c[1] as u8;
+            px[2] = c[2] as u8;
             px[3] = 255;
         }
     }
@@ -493,7 +496,7 @@ impl SynthFace {
                         lc = lerp3(lc, lip_light, 0.35);
                     }
                     let stria = Self::noise(&self.fine, u * 1.8, v * 0.3, 1.0);
-                    let n_fine = Self::noise(&self.fine, u, v, 1.6);
+                    let n_fine = Self::noise(&self.fine, u, v, 1.0 / 1.6);
                     // A closed mouth shows a thin dark seam between the lips.
                     let seam = if gap < 2.0 { 0.12 * (-(v - mid_seam) * (v - mid_seam)).exp() } else { 0.0 };
                     let lk = 1.0 + 0.05 * stria + 0.02 * n_fine - seam;
@@ -522,9 +525,9 @@ impl SynthFace {
                     let kk = 1.0 - 0.12 * (1.0 - fd) * (1.0 - in_lips);
                     c = [c[0] * kk, c[1] * kk, c[2] * kk];
                 }
-                px[0] = c[0].clamp(0.0, 255.0) as u8;
-                px[1] = c[1].clamp(0.0, 255.0) as u8;
-                px[2] = c[2].clamp(0.0, 255.0) as u8;
+                px[0] = c[0] as u8;
+                px[1] = c[1] as u8;
+                px[2] = c[2] as u8;
             }
         }
     }
