@@ -411,6 +411,15 @@ fn points_rect(m: &MouthPoints, margin: f32, width: usize, height: usize) -> Rec
     Rect::from_corners_clipped(x0, y0, x1, y1, margin, width, height)
 }
 
+/// True when `a` and `b` hold the same values over `r`.
+fn same_area(a: &Plane, b: &Plane, r: Rect) -> bool {
+    if a.width != b.width || a.height != b.height {
+        return false;
+    }
+    let (x0, x1) = (r.x0.min(a.width), r.x1.min(a.width));
+    (r.y0..r.y1.min(a.height)).all(|y| a.data[y * a.width + x0..y * a.width + x1] == b.data[y * b.width + x0..y * b.width + x1])
+}
+
 /// Share of a content window around `at` inside a `width` × `height` frame.
 fn inside_share(at: Pt, c: Content, width: usize, height: usize) -> f32 {
     let w = ((at.x + c.s_end as f32).min(width as f32 - 1.0) - (at.x - c.s_start as f32).max(0.0)).max(0.0);
@@ -588,6 +597,16 @@ impl Tracker {
         let area = points_rect(&self.prev_pts, self.reach, self.width, self.height);
         fill_green(&frame, &mut self.cur, area);
         let prev_pts = self.prev_pts;
+        // A frame identical to the previous one around the mouth changes
+        // nothing. (Balancing and the closed-mouth correction act on motion;
+        // applied to the points the user placed on the first frame, they
+        // would move them without any motion.)
+        let local = points_rect(&prev_pts, self.local_reach, self.width, self.height);
+        if same_area(&self.cur, &self.prev, local) {
+            let upd = self.detector.update(prev_pts.mw0(), prev_pts.mh0());
+            let closed = if self.params.mode == TrackMode::FixedWindow { [false; 3] } else { detect(&prev_pts, self.closed.max_h) };
+            return Ok(TrackedFrame { points: prev_pts, state: upd.state, changed: upd.changed, closed, mw0: prev_pts.mw0(), mh0: prev_pts.mh0() });
+        }
         let mut out = match self.params.mode {
             TrackMode::FixedWindow => {
                 self.integ.build(&self.cur, points_rect(&prev_pts, self.local_reach, self.width, self.height));
@@ -814,11 +833,8 @@ impl Tracker {
             // 8.2 was matched freely for MH0; §3.3.4 puts it at 8.1.x.
             pts[P::P8_2].x = x;
         }
-        // Alg. 3.2–3.4, when an inner point moved in this frame: a frame
-        // identical to the previous one changes nothing.
-        let inner = [P::P2_7, P::P2_9, P::P2_6, P::P2_8, P::P2_2, P::P2_3];
-        let moved = inner.iter().any(|&p| pts[p].dist(prev[p]) > 1e-3);
-        let closed = if moved { self.closed.run(frame, &mut pts) } else { detect(&pts, self.closed.max_h) };
+        // Alg. 3.2–3.4.
+        let closed = self.closed.run(frame, &mut pts);
         TrackedFrame { points: pts, state: upd.state, changed: upd.changed, closed, mw0: 0.0, mh0: 0.0 }
     }
 }

@@ -122,6 +122,35 @@ fn tracking_on_video_models() {
     }
 }
 
+/// The first frame tracked again gives its points back, in every mode.
+#[test]
+fn first_frame_again_is_unchanged() {
+    let Some(dir) = fixtures() else { return };
+    if !have_ffmpeg() {
+        return;
+    }
+    for clip in CLIPS {
+        let reference = load_reference(&dir.join(format!("reference/{clip}.json")));
+        let (w, h) = (reference.width, reference.height);
+        let mut frames = Frames::open(&dir.join(format!("video-models/{clip}.mp4")), w, h).expect("ffmpeg starts");
+        let first = frames.next_frame().expect("a first frame").to_vec();
+        drop(frames);
+        let start = reference.filled(0).expect("frame 0 has a face");
+        for (mode, _) in MODES {
+            let params = TrackerParams { mode, ..TrackerParams::default() };
+            let view = RgbaView::new("frame", &first, w, h).unwrap();
+            let mut t = Tracker::new(view, &start, params).unwrap();
+            for _ in 0..2 {
+                let r = t.track(view).unwrap();
+                for p in talkface::points::ALL {
+                    let d = r.points[p].dist(start[p]);
+                    assert!(d <= 0.01, "{clip} {mode:?} {}: moved by {d}", p.name());
+                }
+            }
+        }
+    }
+}
+
 /// With TRACK_ABLATION set: Robust with each departure switched off in turn.
 #[test]
 fn robust_ablation() {
