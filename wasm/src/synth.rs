@@ -107,6 +107,7 @@ fn ffloor(x: f32) -> f32 {
 }
 
 #[inline]
+#[allow(clippy::manual_clamp)] // max/min: no panic check, and NaN maps to 0
 fn smooth(x: f32) -> f32 {
     x.max(0.0).min(1.0)
 }

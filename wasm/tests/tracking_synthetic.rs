@@ -63,7 +63,8 @@ fn implied_states(poses: &[MouthPose]) -> Vec<MouthState> {
 #[test]
 fn synthetic_accuracy_per_mode() {
     // Bounds: measured × ~1.5 (numbers printed below), for the modes that follow the clip.
-    let cases: [(ScheduleKind, TrackMode, Option<(f32, f32)>); 6] = [
+    type Case = (ScheduleKind, TrackMode, Option<(f32, f32)>);
+    let cases: [Case; 6] = [
         (ScheduleKind::OpenClose, TrackMode::Robust, Some((BOUND_STILL_MEAN, BOUND_STILL_MAX))),
         (ScheduleKind::OpenCloseMoving, TrackMode::Robust, Some((BOUND_MOVING_MEAN, BOUND_MOVING_MAX))),
         (ScheduleKind::OpenClose, TrackMode::Thesis, None),
