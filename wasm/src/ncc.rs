@@ -212,13 +212,15 @@ impl Template {
         for y in y0..=y1 {
             let row = &plane.data[y as usize * plane.width + x0 as usize..][..w];
             self.data.extend_from_slice(row);
-            sum += row.iter().map(|&v| v as f64).sum::<f64>();
+            sum += lanes_sum(row, |v| v) as f64;
         }
         let mean = (sum / (w * h) as f64) as f32;
         let mut energy = 0.0f64;
-        for v in self.data.iter_mut() {
-            *v -= mean;
-            energy += (*v as f64) * (*v as f64);
+        for row in self.data.chunks_mut(w) {
+            for v in row.iter_mut() {
+                *v -= mean;
+            }
+            energy += lanes_sum(row, |v| v * v) as f64;
         }
         self.energy = energy;
         self.content = Some(Content {
@@ -297,11 +299,25 @@ fn correlate_row(t: &[f32], data: &[f32], base: usize, acc: &mut [f32]) {
         // Lanes past `n` read real pixels and are discarded.
         if let Some(seg) = data.get(start..start + tw + 7) {
             let mut lane = [0.0f32; 8];
-            for (k, &tk) in t.iter().enumerate() {
-                let s = &seg[k..k + 8];
+            let mut lane2 = [0.0f32; 8];
+            // Two template pixels per step (two independent accumulators).
+            let pairs = t.chunks_exact(2);
+            let odd = pairs.remainder();
+            for (k2, tk) in pairs.enumerate() {
+                let k = 2 * k2;
+                let (Some(s0), Some(s1)) = (seg[k..].first_chunk::<8>(), seg[k + 1..].first_chunk::<8>()) else { break };
                 for c in 0..8 {
-                    lane[c] += tk * s[c];
+                    lane[c] += tk[0] * s0[c];
+                    lane2[c] += tk[1] * s1[c];
                 }
+            }
+            if let (Some(&tk), Some(s0)) = (odd.first(), seg[tw - 1..].first_chunk::<8>()) {
+                for c in 0..8 {
+                    lane[c] += tk * s0[c];
+                }
+            }
+            for c in 0..8 {
+                lane[c] += lane2[c];
             }
             for (a, l) in acc[i0..].iter_mut().zip(lane.iter()) {
                 *a += *l;
@@ -317,6 +333,26 @@ fn correlate_row(t: &[f32], data: &[f32], base: usize, acc: &mut [f32]) {
         }
         break;
     }
+}
+
+/// Σ f(v) over a row, with eight accumulators so that the compiler
+/// vectorises it (rows are short: f32 partial sums are exact enough, the
+/// caller adds rows in f64).
+#[inline]
+fn lanes_sum(row: &[f32], f: impl Fn(f32) -> f32) -> f32 {
+    let mut acc = [0.0f32; 8];
+    let chunks = row.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..8 {
+            acc[k] += f(c[k]);
+        }
+    }
+    let mut s = (acc[0] + acc[4]) + (acc[1] + acc[5]) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
+    for &v in rest {
+        s += f(v);
+    }
+    s
 }
 
 /// Σ a·b, with eight accumulators so that the compiler vectorises it.

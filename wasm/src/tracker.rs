@@ -471,9 +471,7 @@ pub struct Tracker {
     robust_win: [PointWindow; N_POINTS],
     detector: StateDetector,
     closed: ClosedMouth,
-    /// How far beyond the points' bounding box the frame is read, and how
-    /// far their own searches reach.
-    reach: f32,
+    /// How far beyond the points' bounding box their own searches reach.
     local_reach: f32,
     /// Robust mode: pyramids, the head's displacement from the first frame.
     prev_pyr: Pyramid,
@@ -513,11 +511,13 @@ impl Tracker {
             .unwrap_or(half)
             .max(2 * half + 1);
         let mw_ref = points.mw0().abs().max(4.0);
-        let local = (max_content + 2 * margin + 4) as f32;
-        let reach = match params.mode {
-            // Head and jaw regions with their search ranges.
-            TrackMode::Robust => local + 0.9 * mw_ref,
-            _ => local,
+        // The points' own searches reach their window plus the search range.
+        let extent = |ws: &mut dyn Iterator<Item = &PointWindow>| {
+            ws.map(|w| w.content.s_start.max(w.content.s_end).max(w.content.t_start).max(w.content.t_end)).max().unwrap_or(half)
+        };
+        let local = match params.mode {
+            TrackMode::Robust => (extent(&mut robust_win.iter()).max(half) + margin) as f32 + (robust::REF_RADIUS * mw_ref).max(2.0) + 3.0,
+            _ => (max_content + 2 * margin + 4) as f32,
         };
         // Room for the largest areas, windows and searches the tracking can
         // use, so that no frame allocates (the mouth may open by about one
@@ -529,14 +529,15 @@ impl Tracker {
             (bw, bh)
         };
         let mut integ = Integral::new();
-        let (lw, lh) = grow(local + 0.07 * mw_ref + 2.0, w, h, 1);
+        let (lw, lh) = grow(local + 2.0, w, h, 1);
         integ.reserve(lw, lh);
         let mut integ_h = Integral::new();
         let mut integ_q = Integral::new();
         if params.mode == TrackMode::Robust {
-            let (bw, bh) = grow(reach, w / 2, h / 2, 2);
+            let big = local + 0.75 * mw_ref;
+            let (bw, bh) = grow(big, w / 2, h / 2, 2);
             integ_h.reserve(bw, bh);
-            let (qw, qh) = grow(reach, w / 4, h / 4, 4);
+            let (qw, qh) = grow(big, w / 4, h / 4, 4);
             integ_q.reserve(qw, qh);
         }
         let mut sc = Scratch::default();
@@ -572,7 +573,6 @@ impl Tracker {
             robust_win,
             detector,
             closed,
-            reach,
             local_reach: local,
             prev_pyr: ref_pyr.clone(),
             cur_pyr: Pyramid::default(),
@@ -594,7 +594,23 @@ impl Tracker {
         }
         // Only the area the searches can reach is read; the full-resolution
         // integral images cover only where the points search.
-        let area = points_rect(&self.prev_pts, self.reach, self.width, self.height);
+        let area = if self.params.mode == TrackMode::Robust {
+            // The head region (nose base to upper lip, cheek to cheek) and the
+            // jaw region with their search ranges, and the points' own searches
+            // around positions that may have moved with them.
+            let mw = self.mw_ref;
+            let b = points_rect(&self.prev_pts, 0.0, self.width, self.height);
+            let side = self.local_reach + 0.4 * mw;
+            let clip = |v: f32, hi: usize| v.clamp(0.0, hi as f32) as usize;
+            Rect {
+                x0: clip(b.x0 as f32 - side, self.width),
+                y0: clip(b.y0 as f32 - self.local_reach - 0.75 * mw, self.height),
+                x1: clip(b.x1 as f32 + side, self.width),
+                y1: clip(b.y1 as f32 + self.local_reach + 0.4 * mw, self.height),
+            }
+        } else {
+            points_rect(&self.prev_pts, self.local_reach, self.width, self.height)
+        };
         fill_green(&frame, &mut self.cur, area);
         let prev_pts = self.prev_pts;
         // A frame identical to the previous one around the mouth changes
@@ -622,8 +638,7 @@ impl Tracker {
                 self.integ_h.build(&self.cur_pyr.half, hr);
                 self.integ_q.build(&self.cur_pyr.quarter, qr);
                 let preds = self.predict();
-                let reach = self.local_reach + self.ref_radius as f32;
-                self.integ.build(&self.cur, points_rect(&MouthPoints(preds), reach, self.width, self.height));
+                self.integ.build(&self.cur, points_rect(&MouthPoints(preds), self.local_reach, self.width, self.height));
                 self.track_chapter3(&frame, true, &preds)
             }
         };
