@@ -66,7 +66,12 @@ impl Offsets {
     }
     /// The same range moved by (sx, sy).
     pub fn shifted(self, sx: i32, sy: i32) -> Self {
-        Offsets { dx_min: self.dx_min + sx, dx_max: self.dx_max + sx, dy_min: self.dy_min + sy, dy_max: self.dy_max + sy }
+        Offsets {
+            dx_min: self.dx_min + sx,
+            dx_max: self.dx_max + sx,
+            dy_min: self.dy_min + sy,
+            dy_max: self.dy_max + sy,
+        }
     }
     pub fn cols(&self) -> usize {
         (self.dx_max - self.dx_min + 1).max(0) as usize
@@ -137,7 +142,8 @@ impl Integral {
             let prev_q = &prev_q[j * stride + 1..(j + 1) * stride];
             let mut rs = 0.0f64;
             let mut rq = 0.0f64;
-            let rows = cur_s[1..stride].iter_mut().zip(cur_q[1..stride].iter_mut()).zip(prev_s.iter().zip(prev_q.iter()));
+            let rows =
+                cur_s[1..stride].iter_mut().zip(cur_q[1..stride].iter_mut()).zip(prev_s.iter().zip(prev_q.iter()));
             for (((cs, cq), (ps, pq)), &v) in rows.zip(src.iter()) {
                 let v = v as f64;
                 rs += v;
@@ -161,7 +167,8 @@ impl Integral {
         let (j0, j1) = ((y0 - a.y0 as i64) as usize, (y1 - a.y0 as i64) as usize);
         let s = self.sum[j1 * stride + i1] - self.sum[j0 * stride + i1] - self.sum[j1 * stride + i0]
             + self.sum[j0 * stride + i0];
-        let q = self.sq[j1 * stride + i1] - self.sq[j0 * stride + i1] - self.sq[j1 * stride + i0] + self.sq[j0 * stride + i0];
+        let q = self.sq[j1 * stride + i1] - self.sq[j0 * stride + i1] - self.sq[j1 * stride + i0]
+            + self.sq[j0 * stride + i0];
         Some((s, q))
     }
 }
@@ -305,7 +312,9 @@ fn correlate_row(t: &[f32], data: &[f32], base: usize, acc: &mut [f32]) {
             let odd = pairs.remainder();
             for (k2, tk) in pairs.enumerate() {
                 let k = 2 * k2;
-                let (Some(s0), Some(s1)) = (seg[k..].first_chunk::<8>(), seg[k + 1..].first_chunk::<8>()) else { break };
+                let (Some(s0), Some(s1)) = (seg[k..].first_chunk::<8>(), seg[k + 1..].first_chunk::<8>()) else {
+                    break;
+                };
                 for c in 0..8 {
                     lane[c] += tk[0] * s0[c];
                     lane2[c] += tk[1] * s1[c];
@@ -460,7 +469,11 @@ impl Matcher {
                 let wy = ay + dy - c.t_start as i64;
                 let Some((s1, s2)) = integ.rect_sums(wx, wy, wx + tw, wy + th) else { continue };
                 let var = s2 - s1 * s1 / n_px;
-                let g = if flat || var <= 1e-6 * n_px { 0.0 } else { (numer as f64 / (tpl.energy * var).sqrt()).clamp(-1.0, 1.0) as f32 };
+                let g = if flat || var <= 1e-6 * n_px {
+                    0.0
+                } else {
+                    (numer as f64 / (tpl.energy * var).sqrt()).clamp(-1.0, 1.0) as f32
+                };
                 let col = (dx - off.dx_min as i64) as usize;
                 self.scores[r * cols + col] = g;
                 let d2 = dx * dx + dy * dy;

@@ -571,7 +571,10 @@ fn schedule_scaled(kind: ScheduleKind, n_frames: usize, mw: f32) -> Vec<MouthPos
                     MouthPose {
                         open: open_close(i, mw),
                         width_scale: 1.0,
-                        offset: (6.0 * sc * (tau * f / 64.0).sin(), 4.0 * sc * (tau * f / 45.0 + 1.0).sin() - 4.0 * sc * 1f32.sin()),
+                        offset: (
+                            6.0 * sc * (tau * f / 64.0).sin(),
+                            4.0 * sc * (tau * f / 45.0 + 1.0).sin() - 4.0 * sc * 1f32.sin(),
+                        ),
                     }
                 }
                 ScheduleKind::Talking => {

@@ -221,19 +221,8 @@ fn limits(p: P) -> (f32, f32, f32) {
 }
 
 /// Points that move with the jaw.
-const JAW: [P; 11] = [
-    P::P84_88,
-    P::P8_8,
-    P::P88_82,
-    P::P8_2,
-    P::P82_87,
-    P::P8_7,
-    P::P87_83,
-    P::P2_9,
-    P::P2_3,
-    P::P2_8,
-    P::P2_1,
-];
+const JAW: [P; 11] =
+    [P::P84_88, P::P8_8, P::P88_82, P::P8_2, P::P82_87, P::P8_7, P::P87_83, P::P2_9, P::P2_3, P::P2_8, P::P2_1];
 
 /// Points matched first (Alg. 3.1 step 1.1).
 const CONTROL: [P; 4] = [P::P8_4, P::P8_9, P::P8_3, P::P8_2];
@@ -371,7 +360,12 @@ fn region_shift(
     range: (f32, f32, f32, f32),
 ) -> Option<((f32, f32), f32)> {
     let q = |v: f32, k: f32| if v.is_finite() { ((v / k).round() as i32).clamp(1, 100_000) } else { 1 };
-    let content = |k: f32| Content { s_start: q(reg.left, k), s_end: q(reg.right, k), t_start: q(reg.up, k), t_end: q(reg.down, k) };
+    let content = |k: f32| Content {
+        s_start: q(reg.left, k),
+        s_end: q(reg.right, k),
+        t_start: q(reg.up, k),
+        t_end: q(reg.down, k),
+    };
     let fq = Pt::new(reg.at.x / 4.0, reg.at.y / 4.0);
     let pq = Pt::new(fq.x + pred.0 / 4.0, fq.y + pred.1 / 4.0);
     let (rl, rr, ru, rd) = range;
@@ -417,7 +411,8 @@ fn same_area(a: &Plane, b: &Plane, r: Rect) -> bool {
         return false;
     }
     let (x0, x1) = (r.x0.min(a.width), r.x1.min(a.width));
-    (r.y0..r.y1.min(a.height)).all(|y| a.data[y * a.width + x0..y * a.width + x1] == b.data[y * b.width + x0..y * b.width + x1])
+    (r.y0..r.y1.min(a.height))
+        .all(|y| a.data[y * a.width + x0..y * a.width + x1] == b.data[y * b.width + x0..y * b.width + x1])
 }
 
 /// Share of a content window around `at` inside a `width` × `height` frame.
@@ -513,10 +508,16 @@ impl Tracker {
         let mw_ref = points.mw0().abs().max(4.0);
         // The points' own searches reach their window plus the search range.
         let extent = |ws: &mut dyn Iterator<Item = &PointWindow>| {
-            ws.map(|w| w.content.s_start.max(w.content.s_end).max(w.content.t_start).max(w.content.t_end)).max().unwrap_or(half)
+            ws.map(|w| w.content.s_start.max(w.content.s_end).max(w.content.t_start).max(w.content.t_end))
+                .max()
+                .unwrap_or(half)
         };
         let local = match params.mode {
-            TrackMode::Robust => (extent(&mut robust_win.iter()).max(half) + margin) as f32 + (robust::REF_RADIUS * mw_ref).max(2.0) + 3.0,
+            TrackMode::Robust => {
+                (extent(&mut robust_win.iter()).max(half) + margin) as f32
+                    + (robust::REF_RADIUS * mw_ref).max(2.0)
+                    + 3.0
+            }
             _ => (max_content + 2 * margin + 4) as f32,
         };
         // Room for the largest areas, windows and searches the tracking can
@@ -590,7 +591,10 @@ impl Tracker {
     /// Tracks the next frame.
     pub fn track(&mut self, frame: RgbaView) -> Result<TrackedFrame, CoreError> {
         if (frame.width, frame.height) != (self.width, self.height) {
-            return Err(CoreError::FrameSizeChanged { expected: (self.width, self.height), actual: (frame.width, frame.height) });
+            return Err(CoreError::FrameSizeChanged {
+                expected: (self.width, self.height),
+                actual: (frame.width, frame.height),
+            });
         }
         // Only the area the searches can reach is read; the full-resolution
         // integral images cover only where the points search.
@@ -620,8 +624,19 @@ impl Tracker {
         let local = points_rect(&prev_pts, self.local_reach, self.width, self.height);
         if same_area(&self.cur, &self.prev, local) {
             let upd = self.detector.update(prev_pts.mw0(), prev_pts.mh0());
-            let closed = if self.params.mode == TrackMode::FixedWindow { [false; 3] } else { detect(&prev_pts, self.closed.max_h) };
-            return Ok(TrackedFrame { points: prev_pts, state: upd.state, changed: upd.changed, closed, mw0: prev_pts.mw0(), mh0: prev_pts.mh0() });
+            let closed = if self.params.mode == TrackMode::FixedWindow {
+                [false; 3]
+            } else {
+                detect(&prev_pts, self.closed.max_h)
+            };
+            return Ok(TrackedFrame {
+                points: prev_pts,
+                state: upd.state,
+                changed: upd.changed,
+                closed,
+                mw0: prev_pts.mw0(),
+                mh0: prev_pts.mh0(),
+            });
         }
         let mut out = match self.params.mode {
             TrackMode::FixedWindow => {
@@ -638,7 +653,8 @@ impl Tracker {
                 self.integ_h.build(&self.cur_pyr.half, hr);
                 self.integ_q.build(&self.cur_pyr.quarter, qr);
                 let preds = self.predict();
-                self.integ.build(&self.cur, points_rect(&MouthPoints(preds), self.local_reach, self.width, self.height));
+                self.integ
+                    .build(&self.cur, points_rect(&MouthPoints(preds), self.local_reach, self.width, self.height));
                 self.track_chapter3(&frame, true, &preds)
             }
         };
@@ -662,7 +678,17 @@ impl Tracker {
         let mut pts = prev;
         let w = self.fixed;
         for p in ALL {
-            if let Some(m) = match_point(&mut self.sc, &self.integ, &self.prev, &self.cur, prev[p], w.content, prev[p], w.offsets(), false) {
+            if let Some(m) = match_point(
+                &mut self.sc,
+                &self.integ,
+                &self.prev,
+                &self.cur,
+                prev[p],
+                w.content,
+                prev[p],
+                w.offsets(),
+                false,
+            ) {
                 pts[p] = m.pos;
             }
         }
@@ -701,9 +727,16 @@ impl Tracker {
         let ra = robust::HEAD_ABS_RANGE * mw;
         if !opts.head_motion {
             // Ablation only: no head estimate.
-        } else if let Some((sa, g)) =
-            region_shift(&mut self.sc, &self.ref_pyr, &self.cur_pyr, &self.integ_q, &self.integ_h, head_reg(head_ref), abs, (ra, ra, ra, ra))
-        {
+        } else if let Some((sa, g)) = region_shift(
+            &mut self.sc,
+            &self.ref_pyr,
+            &self.cur_pyr,
+            &self.integ_q,
+            &self.integ_h,
+            head_reg(head_ref),
+            abs,
+            (ra, ra, ra, ra),
+        ) {
             if g >= robust::HEAD_ABS_GAMMA {
                 abs = sa;
             }
@@ -768,19 +801,24 @@ impl Tracker {
         let (ml, mr, _, _) = w.margins();
         let vertical = ml == 0 && mr == 0;
         let rh = (self.ref_radius + 1) / 2;
-        let coarse = if vertical { Offsets { dx_min: 0, dx_max: 0, dy_min: -rh, dy_max: rh } } else { Offsets::square(rh) };
+        let coarse =
+            if vertical { Offsets { dx_min: 0, dx_max: 0, dy_min: -rh, dy_max: rh } } else { Offsets::square(rh) };
         let c = w.content;
         let half = |v: i32| (v + 1) / 2;
-        let ch = Content { s_start: half(c.s_start), s_end: half(c.s_end), t_start: half(c.t_start), t_end: half(c.t_end) };
+        let ch =
+            Content { s_start: half(c.s_start), s_end: half(c.s_end), t_start: half(c.t_start), t_end: half(c.t_end) };
         let from_ref = self.ref_pts[p];
         let fh = Pt::new(from_ref.x / 2.0, from_ref.y / 2.0);
         let ph = Pt::new(m.pos.x / 2.0, m.pos.y / 2.0);
-        let Some(mh) = match_point(&mut self.sc, &self.integ_h, &self.ref_pyr.half, &self.cur_pyr.half, fh, ch, ph, coarse, false) else {
+        let Some(mh) =
+            match_point(&mut self.sc, &self.integ_h, &self.ref_pyr.half, &self.cur_pyr.half, fh, ch, ph, coarse, false)
+        else {
             return Some(m.pos);
         };
         let guess = Pt::new(from_ref.x + 2.0 * (mh.pos.x - fh.x), from_ref.y + 2.0 * (mh.pos.y - fh.y));
         let fine = if vertical { Offsets { dx_min: 0, dx_max: 0, dy_min: -1, dy_max: 1 } } else { Offsets::square(1) };
-        match match_point(&mut self.sc, &self.integ, &self.reference, &self.cur, from_ref, w.content, guess, fine, sub) {
+        match match_point(&mut self.sc, &self.integ, &self.reference, &self.cur, from_ref, w.content, guess, fine, sub)
+        {
             Some(mr) if mr.gamma >= robust::REF_MIN_GAMMA && mr.gamma + robust::REF_SLACK >= m.gamma => Some(mr.pos),
             _ => Some(m.pos),
         }
@@ -806,7 +844,8 @@ impl Tracker {
         let prev = self.prev_pts;
         let mut pts = prev;
         let opts = self.params.robust;
-        let win = |t: &Self, p: P| if robust && opts.point_windows { t.robust_win[p.index()] } else { t.windows.get(p) };
+        let win =
+            |t: &Self, p: P| if robust && opts.point_windows { t.robust_win[p.index()] } else { t.windows.get(p) };
         // Step 1.1: the control points.
         for p in CONTROL {
             let w = win(self, p);

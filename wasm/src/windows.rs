@@ -66,7 +66,12 @@ impl PointWindow {
 
     fn set_margins(&mut self, left: i32, right: i32, up: i32, down: i32) {
         let c = self.content;
-        self.search = Search { x_start: c.s_start + left, x_end: c.s_end + right, y_start: c.t_start + up, y_end: c.t_end + down };
+        self.search = Search {
+            x_start: c.s_start + left,
+            x_end: c.s_end + right,
+            y_start: c.t_start + up,
+            y_end: c.t_end + down,
+        };
     }
 
     /// Search margins (left, right, up, down): how far the content window can move.

@@ -8,7 +8,8 @@ use talkface::frame::RgbaView;
 use talkface::tracker::{RobustOptions, TrackMode, Tracker, TrackerParams};
 
 const CLIPS: [&str; 3] = ["d18", "d10", "d3"];
-const MODES: [(TrackMode, &str); 3] = [(TrackMode::FixedWindow, "fixed"), (TrackMode::Thesis, "thesis"), (TrackMode::Robust, "robust")];
+const MODES: [(TrackMode, &str); 3] =
+    [(TrackMode::FixedWindow, "fixed"), (TrackMode::Thesis, "thesis"), (TrackMode::Robust, "robust")];
 
 /// Tracks a clip in one mode; errors over the reference's named points.
 fn run(dir: &std::path::Path, clip: &str, mode: TrackMode) -> Stats {
@@ -44,15 +45,26 @@ fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
                 }
             }
             if per_frame {
-                let errs_s: Vec<String> = reference.names.iter().enumerate().map(|(k, &p)| format!("{}:{:.0}", p.name(), t.points[p].dist(truth[k]))).collect();
-                eprintln!("{clip} {i} mean {:.1} {:?} {}", fe / reference.names.len() as f32, t.state, errs_s.join(" "));
+                let errs_s: Vec<String> = reference
+                    .names
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &p)| format!("{}:{:.0}", p.name(), t.points[p].dist(truth[k])))
+                    .collect();
+                eprintln!(
+                    "{clip} {i} mean {:.1} {:?} {}",
+                    fe / reference.names.len() as f32,
+                    t.state,
+                    errs_s.join(" ")
+                );
             }
         }
         i += 1;
     }
     if std::env::var("TRACK_POINTS").is_ok() {
         let n = (errs.len() / reference.names.len()).max(1) as f32;
-        let s: Vec<String> = reference.names.iter().zip(&per_point).map(|(p, e)| format!("{}:{:.1}", p.name(), e / n)).collect();
+        let s: Vec<String> =
+            reference.names.iter().zip(&per_point).map(|(p, e)| format!("{}:{:.1}", p.name(), e / n)).collect();
         println!("{clip} {mode:?} per point: {}", s.join(" "));
     }
     stats(&mut errs)
@@ -118,7 +130,10 @@ fn tracking_on_video_models() {
         let (mean_bound, p95_bound) = ROBUST_BOUNDS.iter().find(|b| b.0 == clip).map(|b| (b.1, b.2)).unwrap();
         assert!(robust.mean <= mean_bound, "{clip}: Robust mean {:.2} > {mean_bound}", robust.mean);
         assert!(robust.p95 <= p95_bound, "{clip}: Robust p95 {:.2} > {p95_bound}", robust.p95);
-        assert!(robust.mean < fixed.mean && robust.p95 < fixed.p95, "{clip}: Robust {robust:?} does not beat FixedWindow {fixed:?}");
+        assert!(
+            robust.mean < fixed.mean && robust.p95 < fixed.p95,
+            "{clip}: Robust {robust:?} does not beat FixedWindow {fixed:?}"
+        );
     }
 }
 

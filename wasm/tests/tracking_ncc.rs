@@ -104,7 +104,11 @@ fn equals_brute_force_on_random_data() {
         }
         let mut integ = Integral::new();
         // Partial area in some rounds: the search must respect it.
-        let area = if round % 2 == 0 { Rect { x0: 0, y0: 0, x1: w, y1: h } } else { Rect { x0: 3, y0: 2, x1: w - 1, y1: h - 4 } };
+        let area = if round % 2 == 0 {
+            Rect { x0: 0, y0: 0, x1: w, y1: h }
+        } else {
+            Rect { x0: 3, y0: 2, x1: w - 1, y1: h - 4 }
+        };
         integ.build(&b, area);
         let c = Content {
             s_start: rng.range(1, 9) as i32,
@@ -161,7 +165,9 @@ fn equals_brute_force_on_random_data() {
 #[test]
 fn subpixel_peak_of_a_shifted_smooth_image() {
     let blob = |x: f64, y: f64| {
-        100.0 + 80.0 * (-((x - 30.0).powi(2) + (y - 28.0).powi(2)) / 60.0).exp() + 30.0 * (x * 0.21).sin() * (y * 0.17).cos()
+        100.0
+            + 80.0 * (-((x - 30.0).powi(2) + (y - 28.0).powi(2)) / 60.0).exp()
+            + 30.0 * (x * 0.21).sin() * (y * 0.17).cos()
     };
     let a = plane(64, 64, |x, y| blob(x as f64, y as f64) as f32);
     let b = plane(64, 64, |x, y| blob(x as f64 - 1.3, y as f64 + 0.6) as f32);

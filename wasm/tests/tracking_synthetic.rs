@@ -78,7 +78,11 @@ fn synthetic_accuracy_per_mode() {
         means.push((kind, mode, r.err.mean));
         println!(
             "synthetic {kind:?} {mode:?}: mean {:.2} p95 {:.2} max {:.2} px over 26 points × {} frames (MW0 {:.0})",
-            r.err.mean, r.err.p95, r.err.max, N - 1, r.mw0
+            r.err.mean,
+            r.err.p95,
+            r.err.max,
+            N - 1,
+            r.mw0
         );
         if std::env::var("TRACK_POINTS").is_ok() {
             let mut per = vec![(0.0f32, 0.0f32); 26];
@@ -86,12 +90,19 @@ fn synthetic_accuracy_per_mode() {
                 for p in ALL {
                     let d = t.points[p];
                     let g = r.truth[k + 1][p];
-                    let e = if std::env::var("TRACK_AXIS").as_deref() == Ok("x") { (d.x - g.x).abs() } else if std::env::var("TRACK_AXIS").as_deref() == Ok("y") { (d.y - g.y).abs() } else { d.dist(g) };
+                    let e = if std::env::var("TRACK_AXIS").as_deref() == Ok("x") {
+                        (d.x - g.x).abs()
+                    } else if std::env::var("TRACK_AXIS").as_deref() == Ok("y") {
+                        (d.y - g.y).abs()
+                    } else {
+                        d.dist(g)
+                    };
                     per[p.index()].0 += e / (N - 1) as f32;
                     per[p.index()].1 = per[p.index()].1.max(e);
                 }
             }
-            let s: Vec<String> = ALL.iter().map(|p| format!("{}:{:.1}/{:.0}", p.name(), per[p.index()].0, per[p.index()].1)).collect();
+            let s: Vec<String> =
+                ALL.iter().map(|p| format!("{}:{:.1}/{:.0}", p.name(), per[p.index()].0, per[p.index()].1)).collect();
             println!("  per point mean/max: {}", s.join(" "));
         }
         if let Some((mean, max)) = bound {
@@ -102,7 +113,10 @@ fn synthetic_accuracy_per_mode() {
     // Robust must beat the thesis and the baseline on both clips.
     for kind in [ScheduleKind::OpenClose, ScheduleKind::OpenCloseMoving] {
         let of = |m: TrackMode| means.iter().find(|(k, mm, _)| *k == kind && *mm == m).map(|x| x.2).unwrap();
-        assert!(of(TrackMode::Robust) < of(TrackMode::Thesis) && of(TrackMode::Robust) < of(TrackMode::FixedWindow), "{kind:?}: {means:?}");
+        assert!(
+            of(TrackMode::Robust) < of(TrackMode::Thesis) && of(TrackMode::Robust) < of(TrackMode::FixedWindow),
+            "{kind:?}: {means:?}"
+        );
     }
 }
 
@@ -148,7 +162,8 @@ fn synthetic_states_and_closed_flags() {
             }
         }
         let closed_frames = r.poses.iter().filter(|p| p.open == 0.0).count();
-        let with_all = r.tracked.iter().zip(&r.poses[1..]).filter(|(t, p)| p.open == 0.0 && t.closed == [true; 3]).count();
+        let with_all =
+            r.tracked.iter().zip(&r.poses[1..]).filter(|(t, p)| p.open == 0.0 && t.closed == [true; 3]).count();
         println!("{kind:?}: {closed_frames} closed frames, {with_all} of them with S1, S2 and S3");
     }
 }

@@ -20,7 +20,13 @@ pub fn fixtures() -> Option<PathBuf> {
 }
 
 pub fn have_ffmpeg() -> bool {
-    let ok = Command::new("ffmpeg").arg("-version").stdout(Stdio::null()).stderr(Stdio::null()).status().map(|s| s.success()).unwrap_or(false);
+    let ok = Command::new("ffmpeg")
+        .arg("-version")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
     if !ok {
         println!("skipped: ffmpeg is not installed");
     }
@@ -95,7 +101,9 @@ pub fn load_reference(path: &std::path::Path) -> Reference {
             let pts = f.as_array()?;
             Some(
                 pts.iter()
-                    .map(|p| Pt::new(p[0].as_f64().unwrap_or(f64::NAN) as f32, p[1].as_f64().unwrap_or(f64::NAN) as f32))
+                    .map(|p| {
+                        Pt::new(p[0].as_f64().unwrap_or(f64::NAN) as f32, p[1].as_f64().unwrap_or(f64::NAN) as f32)
+                    })
                     .collect(),
             )
         })
