@@ -66,7 +66,12 @@ impl Offsets {
     }
     /// The same range moved by (sx, sy).
     pub fn shifted(self, sx: i32, sy: i32) -> Self {
-        Offsets { dx_min: self.dx_min + sx, dx_max: self.dx_max + sx, dy_min: self.dy_min + sy, dy_max: self.dy_max + sy }
+        Offsets {
+            dx_min: self.dx_min + sx,
+            dx_max: self.dx_max + sx,
+            dy_min: self.dy_min + sy,
+            dy_max: self.dy_max + sy,
+        }
     }
     pub fn cols(&self) -> usize {
         (self.dx_max - self.dx_min + 1).max(0) as usize
@@ -137,7 +142,8 @@ impl Integral {
             let prev_q = &prev_q[j * stride + 1..(j + 1) * stride];
             let mut rs = 0.0f64;
             let mut rq = 0.0f64;
-            let rows = cur_s[1..stride].iter_mut().zip(cur_q[1..stride].iter_mut()).zip(prev_s.iter().zip(prev_q.iter()));
+            let rows =
+                cur_s[1..stride].iter_mut().zip(cur_q[1..stride].iter_mut()).zip(prev_s.iter().zip(prev_q.iter()));
             for (((cs, cq), (ps, pq)), &v) in rows.zip(src.iter()) {
                 let v = v as f64;
                 rs += v;
@@ -161,7 +167,8 @@ impl Integral {
         let (j0, j1) = ((y0 - a.y0 as i64) as usize, (y1 - a.y0 as i64) as usize);
         let s = self.sum[j1 * stride + i1] - self.sum[j0 * stride + i1] - self.sum[j1 * stride + i0]
             + self.sum[j0 * stride + i0];
-        let q = self.sq[j1 * stride + i1] - self.sq[j0 * stride + i1] - self.sq[j1 * stride + i0] + self.sq[j0 * stride + i0];
+        let q = self.sq[j1 * stride + i1] - self.sq[j0 * stride + i1] - self.sq[j1 * stride + i0]
+            + self.sq[j0 * stride + i0];
         Some((s, q))
     }
 }
@@ -212,13 +219,15 @@ impl Template {
         for y in y0..=y1 {
             let row = &plane.data[y as usize * plane.width + x0 as usize..][..w];
             self.data.extend_from_slice(row);
-            sum += row.iter().map(|&v| v as f64).sum::<f64>();
+            sum += lanes_sum(row, |v| v) as f64;
         }
         let mean = (sum / (w * h) as f64) as f32;
         let mut energy = 0.0f64;
-        for v in self.data.iter_mut() {
-            *v -= mean;
-            energy += (*v as f64) * (*v as f64);
+        for row in self.data.chunks_mut(w) {
+            for v in row.iter_mut() {
+                *v -= mean;
+            }
+            energy += lanes_sum(row, |v| v * v) as f64;
         }
         self.energy = energy;
         self.content = Some(Content {
@@ -297,11 +306,27 @@ fn correlate_row(t: &[f32], data: &[f32], base: usize, acc: &mut [f32]) {
         // Lanes past `n` read real pixels and are discarded.
         if let Some(seg) = data.get(start..start + tw + 7) {
             let mut lane = [0.0f32; 8];
-            for (k, &tk) in t.iter().enumerate() {
-                let s = &seg[k..k + 8];
+            let mut lane2 = [0.0f32; 8];
+            // Two template pixels per step (two independent accumulators).
+            let pairs = t.chunks_exact(2);
+            let odd = pairs.remainder();
+            for (k2, tk) in pairs.enumerate() {
+                let k = 2 * k2;
+                let (Some(s0), Some(s1)) = (seg[k..].first_chunk::<8>(), seg[k + 1..].first_chunk::<8>()) else {
+                    break;
+                };
                 for c in 0..8 {
-                    lane[c] += tk * s[c];
+                    lane[c] += tk[0] * s0[c];
+                    lane2[c] += tk[1] * s1[c];
                 }
+            }
+            if let (Some(&tk), Some(s0)) = (odd.first(), seg[tw - 1..].first_chunk::<8>()) {
+                for c in 0..8 {
+                    lane[c] += tk * s0[c];
+                }
+            }
+            for c in 0..8 {
+                lane[c] += lane2[c];
             }
             for (a, l) in acc[i0..].iter_mut().zip(lane.iter()) {
                 *a += *l;
@@ -317,6 +342,26 @@ fn correlate_row(t: &[f32], data: &[f32], base: usize, acc: &mut [f32]) {
         }
         break;
     }
+}
+
+/// Σ f(v) over a row, with eight accumulators so that the compiler
+/// vectorises it (rows are short: f32 partial sums are exact enough, the
+/// caller adds rows in f64).
+#[inline]
+fn lanes_sum(row: &[f32], f: impl Fn(f32) -> f32) -> f32 {
+    let mut acc = [0.0f32; 8];
+    let chunks = row.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..8 {
+            acc[k] += f(c[k]);
+        }
+    }
+    let mut s = (acc[0] + acc[4]) + (acc[1] + acc[5]) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
+    for &v in rest {
+        s += f(v);
+    }
+    s
 }
 
 /// Σ a·b, with eight accumulators so that the compiler vectorises it.
@@ -372,7 +417,7 @@ impl Matcher {
     }
 
     /// Tries `tpl` at every offset of `off` in `cur` and returns the best.
-    /// With `subpixel`, the peak is refined by [`refine`]'s quadratic fit.
+    /// With `subpixel`, the peak is refined by a quadratic fit of γ around it.
     pub fn search(&mut self, cur: &Plane, integ: &Integral, tpl: &Template, off: Offsets, subpixel: bool) -> Match {
         let (cols, rows) = (off.cols(), off.rows());
         self.scores.clear();
@@ -424,7 +469,11 @@ impl Matcher {
                 let wy = ay + dy - c.t_start as i64;
                 let Some((s1, s2)) = integ.rect_sums(wx, wy, wx + tw, wy + th) else { continue };
                 let var = s2 - s1 * s1 / n_px;
-                let g = if flat || var <= 1e-6 * n_px { 0.0 } else { (numer as f64 / (tpl.energy * var).sqrt()).clamp(-1.0, 1.0) as f32 };
+                let g = if flat || var <= 1e-6 * n_px {
+                    0.0
+                } else {
+                    (numer as f64 / (tpl.energy * var).sqrt()).clamp(-1.0, 1.0) as f32
+                };
                 let col = (dx - off.dx_min as i64) as usize;
                 self.scores[r * cols + col] = g;
                 let d2 = dx * dx + dy * dy;

@@ -41,46 +41,101 @@ pub enum TrackMode {
     /// detection and correction (Alg. 3.2–3.4); integer offsets as in the thesis.
     Thesis,
     /// The default. Chapter 3's order, states and closed-mouth correction,
-    /// with these departures (errors are mean px over the 9 reference points
-    /// on d18 / d10 / d3; the full ablation is in the test's report):
+    /// with these departures. Each can be switched off ([`RobustOptions`]);
+    /// mean / p95 error in px over the 9 reference points on d18, d10, d3
+    /// (`TRACK_ABLATION=1 cargo test --release --test tracking_fixtures`):
+    ///
+    /// | | d18 | d10 | d3 |
+    /// |---|---|---|---|
+    /// | all on | 3.85 / 8.4 | 5.42 / 13.2 | 5.90 / 16.0 |
+    /// | without 1 | 3.74 / 8.5 | 21.8 / 40.8 | 28.9 / 68.4 |
+    /// | without 2 | 6.00 / 27.5 | 5.61 / 16.0 | 6.19 / 17.3 |
+    /// | without 3 | 4.92 / 11.9 | 10.2 / 22.6 | 6.40 / 17.6 |
+    /// | without 4 | 4.43 / 10.8 | 5.60 / 15.0 | 6.43 / 17.0 |
+    /// | without 5 | 4.49 / 9.5 | 8.96 / 17.9 | 6.42 / 16.8 |
+    /// | without 6 | 4.15 / 9.0 | 6.24 / 16.9 | 7.69 / 36.6 |
+    /// | without 7 | 3.85 / 8.4 | 5.42 / 13.2 | 6.27 / 17.3 |
+    /// | without 8 | 3.62 / 8.2 | 5.44 / 13.4 | 6.25 / 16.8 |
+    /// | (FixedWindow) | 10.2 / 32.9 | 24.6 / 49.0 | 26.7 / 48.0 |
     ///
     /// 1. **Head motion first.** A large region (nose base to upper lip,
     ///    cheek to cheek) is matched coarse-to-fine (quarter resolution over
     ///    ±0.35 MW0, then ±2 px at half resolution), frame to frame and then
     ///    against the first frame (drift-free, kept when γ ≥ 0.7). Points
-    ///    search their ±3 px around the moved position. The clips move the
+    ///    search their ±3 px around the moved position: the clips move the
     ///    head by up to 16 px a frame, far beyond ±3 px.
     /// 2. **Jaw motion.** The lower lip with the skin below it is matched the
-    ///    same way relative to the head (−0.45…+0.5 MW0 vertically): d10
-    ///    opens by 26 px in one frame. Lower-lip points start from there, the
-    ///    chin 2.1 from 0.6 of it (the chin moves about 0.5–0.8 as much as the
-    ///    lower lip on the clips).
+    ///    same way relative to the head (−0.45…+0.5 MW0 vertically; d10
+    ///    opens by 26 px in one frame). Lower-lip points start from there,
+    ///    scaled by 1 − t² across the mouth (the opening is lens-shaped); the
+    ///    chin 2.1 from 0.6 of it (on the clips the chin moves 0.5–0.8 as
+    ///    much as the lower lip).
     /// 3. **Windows that hold what moves with the point**
     ///    ([`crate::windows::robust_windows`]): upper-lip points see the skin
     ///    above and the upper lip, lower-lip points the lower lip and the
     ///    skin below; the cavity and teeth stay out. This generalises the
     ///    thesis's own T_end = 0 for the inner upper points and replaces its
-    ///    state-dependent editing (5.1 / 8.3 / 6.7 px with the thesis's
-    ///    editing instead, 3.8 / 6.0 / 5.9 with these).
+    ///    state-dependent editing (the states are still detected and reported).
     /// 4. **Sub-pixel peaks** (quadratic fit of γ): integer offsets cannot
-    ///    follow motion slower than 0.5 px a frame and then lag.
+    ///    follow motion slower than 0.5 px a frame and lag.
     /// 5. **Drift control by the first frame.** Each point's first-frame
     ///    template is also searched ±0.07 MW0 around the frame-to-frame
-    ///    result and wins when γ ≥ 0.8 and within 0.05 of the frame-to-frame
-    ///    γ (without: 4.3 / 8.6 / 6.5 px).
+    ///    result (half resolution, then ±1 px) and wins when γ ≥ 0.8 and
+    ///    within 0.05 of the frame-to-frame γ.
     /// 6. **Plausibility.** Each point stays in a box around its first-frame
-    ///    position moved with the head ([`limits`]; without: 3.8 / 13.3 /
-    ///    7.7 px), and the corners stay between the upper lip's peaks and the
-    ///    lower lip with a height difference following the peaks' tilt (the
-    ///    corners were the points most often lost).
+    ///    position moved with the head (0.06–0.8 MW0 by point), and the corners stay
+    ///    between the upper lip's peaks and the lower lip with a height
+    ///    difference following the peaks' tilt (the corners were the points
+    ///    most often lost).
     /// 7. **Frame border.** A point whose window is mostly outside the frame
-    ///    (d3's chin leaves it) keeps its predicted position instead of
-    ///    sticking to the border (2.1 on d3: 14 → 11 px).
-    /// 8. **No balancing.** §3.3.4's vertical-only search at fixed x assumes
-    ///    a frontal, symmetric mouth; on d3's turned head it costs accuracy
-    ///    (3.6 / 6.1 / 6.2 px with it). Symmetry for the output is
-    ///    `MouthPoints::symmetrized`'s job.
+    ///    keeps its predicted position instead of sticking to the border
+    ///    (d3's chin leaves the frame).
+    /// 8. **Free mid-line.** §3.3.4 balances 2.2, 2.3 and 8.2 at x = 8.1.x;
+    ///    that assumes a frontal, symmetric mouth and costs accuracy on d3's
+    ///    turned head (it helps d18 a little, the frontal clip), so these
+    ///    three search freely. The side points keep §3.3.4's x rules, which
+    ///    define where along the lips they are (on the synthetic clip
+    ///    without them they slide along the contour: 4.0 px mean vs 2.1).
+    ///    Output symmetry is `MouthPoints::symmetrized`'s job.
     Robust,
+}
+
+/// The departures of [`TrackMode::Robust`], each on by default; switching
+/// one off measures what it brings (numbers 1–8 as on [`TrackMode::Robust`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RobustOptions {
+    /// 1: head motion first.
+    pub head_motion: bool,
+    /// 2: jaw motion for the lower lip and chin.
+    pub jaw_motion: bool,
+    /// 3: windows holding what moves with each point (else the thesis's
+    /// windows with their state editing).
+    pub point_windows: bool,
+    /// 4: sub-pixel peaks.
+    pub subpixel: bool,
+    /// 5: drift control by the first frame's templates.
+    pub first_frame: bool,
+    /// 6: plausibility box and corner rules.
+    pub plausibility: bool,
+    /// 7: points whose window leaves the frame keep their prediction.
+    pub border: bool,
+    /// 8: 2.2, 2.3 and 8.2 searched freely (else balanced at 8.1.x as §3.3.4).
+    pub free_midline: bool,
+}
+
+impl Default for RobustOptions {
+    fn default() -> Self {
+        RobustOptions {
+            head_motion: true,
+            jaw_motion: true,
+            point_windows: true,
+            subpixel: true,
+            first_frame: true,
+            plausibility: true,
+            border: true,
+            free_midline: true,
+        }
+    }
 }
 
 /// Tracking parameters.
@@ -91,11 +146,18 @@ pub struct TrackerParams {
     pub mode: TrackMode,
     /// Alg. 3.1's dead band in pixels (see [`crate::mouth_state`]).
     pub dead_band: f32,
+    /// Robust mode's departures (ignored by the other modes).
+    pub robust: RobustOptions,
 }
 
 impl Default for TrackerParams {
     fn default() -> Self {
-        TrackerParams { edge_threshold: DEFAULT_EDGE_THRESHOLD, mode: TrackMode::Robust, dead_band: DEFAULT_DEAD_BAND }
+        TrackerParams {
+            edge_threshold: DEFAULT_EDGE_THRESHOLD,
+            mode: TrackMode::Robust,
+            dead_band: DEFAULT_DEAD_BAND,
+            robust: RobustOptions::default(),
+        }
     }
 }
 
@@ -159,19 +221,8 @@ fn limits(p: P) -> (f32, f32, f32) {
 }
 
 /// Points that move with the jaw.
-const JAW: [P; 11] = [
-    P::P84_88,
-    P::P8_8,
-    P::P88_82,
-    P::P8_2,
-    P::P82_87,
-    P::P8_7,
-    P::P87_83,
-    P::P2_9,
-    P::P2_3,
-    P::P2_8,
-    P::P2_1,
-];
+const JAW: [P; 11] =
+    [P::P84_88, P::P8_8, P::P88_82, P::P8_2, P::P82_87, P::P8_7, P::P87_83, P::P2_9, P::P2_3, P::P2_8, P::P2_1];
 
 /// Points matched first (Alg. 3.1 step 1.1).
 const CONTROL: [P; 4] = [P::P8_4, P::P8_9, P::P8_3, P::P8_2];
@@ -309,7 +360,12 @@ fn region_shift(
     range: (f32, f32, f32, f32),
 ) -> Option<((f32, f32), f32)> {
     let q = |v: f32, k: f32| if v.is_finite() { ((v / k).round() as i32).clamp(1, 100_000) } else { 1 };
-    let content = |k: f32| Content { s_start: q(reg.left, k), s_end: q(reg.right, k), t_start: q(reg.up, k), t_end: q(reg.down, k) };
+    let content = |k: f32| Content {
+        s_start: q(reg.left, k),
+        s_end: q(reg.right, k),
+        t_start: q(reg.up, k),
+        t_end: q(reg.down, k),
+    };
     let fq = Pt::new(reg.at.x / 4.0, reg.at.y / 4.0);
     let pq = Pt::new(fq.x + pred.0 / 4.0, fq.y + pred.1 / 4.0);
     let (rl, rr, ru, rd) = range;
@@ -347,6 +403,16 @@ fn points_rect(m: &MouthPoints, margin: f32, width: usize, height: usize) -> Rec
         return Rect { x0: 0, y0: 0, x1: width, y1: height };
     }
     Rect::from_corners_clipped(x0, y0, x1, y1, margin, width, height)
+}
+
+/// True when `a` and `b` hold the same values over `r`.
+fn same_area(a: &Plane, b: &Plane, r: Rect) -> bool {
+    if a.width != b.width || a.height != b.height {
+        return false;
+    }
+    let (x0, x1) = (r.x0.min(a.width), r.x1.min(a.width));
+    (r.y0..r.y1.min(a.height))
+        .all(|y| a.data[y * a.width + x0..y * a.width + x1] == b.data[y * b.width + x0..y * b.width + x1])
 }
 
 /// Share of a content window around `at` inside a `width` × `height` frame.
@@ -400,9 +466,7 @@ pub struct Tracker {
     robust_win: [PointWindow; N_POINTS],
     detector: StateDetector,
     closed: ClosedMouth,
-    /// How far beyond the points' bounding box the frame is read, and how
-    /// far their own searches reach.
-    reach: f32,
+    /// How far beyond the points' bounding box their own searches reach.
     local_reach: f32,
     /// Robust mode: pyramids, the head's displacement from the first frame.
     prev_pyr: Pyramid,
@@ -442,11 +506,19 @@ impl Tracker {
             .unwrap_or(half)
             .max(2 * half + 1);
         let mw_ref = points.mw0().abs().max(4.0);
-        let local = (max_content + 2 * margin + 4) as f32;
-        let reach = match params.mode {
-            // Head and jaw regions with their search ranges.
-            TrackMode::Robust => local + 0.9 * mw_ref,
-            _ => local,
+        // The points' own searches reach their window plus the search range.
+        let extent = |ws: &mut dyn Iterator<Item = &PointWindow>| {
+            ws.map(|w| w.content.s_start.max(w.content.s_end).max(w.content.t_start).max(w.content.t_end))
+                .max()
+                .unwrap_or(half)
+        };
+        let local = match params.mode {
+            TrackMode::Robust => {
+                (extent(&mut robust_win.iter()).max(half) + margin) as f32
+                    + (robust::REF_RADIUS * mw_ref).max(2.0)
+                    + 3.0
+            }
+            _ => (max_content + 2 * margin + 4) as f32,
         };
         // Room for the largest areas, windows and searches the tracking can
         // use, so that no frame allocates (the mouth may open by about one
@@ -458,14 +530,15 @@ impl Tracker {
             (bw, bh)
         };
         let mut integ = Integral::new();
-        let (lw, lh) = grow(local + 0.07 * mw_ref + 2.0, w, h, 1);
+        let (lw, lh) = grow(local + 2.0, w, h, 1);
         integ.reserve(lw, lh);
         let mut integ_h = Integral::new();
         let mut integ_q = Integral::new();
         if params.mode == TrackMode::Robust {
-            let (bw, bh) = grow(reach, w / 2, h / 2, 2);
+            let big = local + 0.75 * mw_ref;
+            let (bw, bh) = grow(big, w / 2, h / 2, 2);
             integ_h.reserve(bw, bh);
-            let (qw, qh) = grow(reach, w / 4, h / 4, 4);
+            let (qw, qh) = grow(big, w / 4, h / 4, 4);
             integ_q.reserve(qw, qh);
         }
         let mut sc = Scratch::default();
@@ -501,7 +574,6 @@ impl Tracker {
             robust_win,
             detector,
             closed,
-            reach,
             local_reach: local,
             prev_pyr: ref_pyr.clone(),
             cur_pyr: Pyramid::default(),
@@ -519,13 +591,53 @@ impl Tracker {
     /// Tracks the next frame.
     pub fn track(&mut self, frame: RgbaView) -> Result<TrackedFrame, CoreError> {
         if (frame.width, frame.height) != (self.width, self.height) {
-            return Err(CoreError::FrameSizeChanged { expected: (self.width, self.height), actual: (frame.width, frame.height) });
+            return Err(CoreError::FrameSizeChanged {
+                expected: (self.width, self.height),
+                actual: (frame.width, frame.height),
+            });
         }
         // Only the area the searches can reach is read; the full-resolution
         // integral images cover only where the points search.
-        let area = points_rect(&self.prev_pts, self.reach, self.width, self.height);
+        let area = if self.params.mode == TrackMode::Robust {
+            // The head region (nose base to upper lip, cheek to cheek) and the
+            // jaw region with their search ranges, and the points' own searches
+            // around positions that may have moved with them.
+            let mw = self.mw_ref;
+            let b = points_rect(&self.prev_pts, 0.0, self.width, self.height);
+            let side = self.local_reach + 0.4 * mw;
+            let clip = |v: f32, hi: usize| v.clamp(0.0, hi as f32) as usize;
+            Rect {
+                x0: clip(b.x0 as f32 - side, self.width),
+                y0: clip(b.y0 as f32 - self.local_reach - 0.75 * mw, self.height),
+                x1: clip(b.x1 as f32 + side, self.width),
+                y1: clip(b.y1 as f32 + self.local_reach + 0.4 * mw, self.height),
+            }
+        } else {
+            points_rect(&self.prev_pts, self.local_reach, self.width, self.height)
+        };
         fill_green(&frame, &mut self.cur, area);
         let prev_pts = self.prev_pts;
+        // A frame identical to the previous one around the mouth changes
+        // nothing. (Balancing and the closed-mouth correction act on motion;
+        // applied to the points the user placed on the first frame, they
+        // would move them without any motion.)
+        let local = points_rect(&prev_pts, self.local_reach, self.width, self.height);
+        if same_area(&self.cur, &self.prev, local) {
+            let upd = self.detector.update(prev_pts.mw0(), prev_pts.mh0());
+            let closed = if self.params.mode == TrackMode::FixedWindow {
+                [false; 3]
+            } else {
+                detect(&prev_pts, self.closed.max_h)
+            };
+            return Ok(TrackedFrame {
+                points: prev_pts,
+                state: upd.state,
+                changed: upd.changed,
+                closed,
+                mw0: prev_pts.mw0(),
+                mh0: prev_pts.mh0(),
+            });
+        }
         let mut out = match self.params.mode {
             TrackMode::FixedWindow => {
                 self.integ.build(&self.cur, points_rect(&prev_pts, self.local_reach, self.width, self.height));
@@ -541,8 +653,8 @@ impl Tracker {
                 self.integ_h.build(&self.cur_pyr.half, hr);
                 self.integ_q.build(&self.cur_pyr.quarter, qr);
                 let preds = self.predict();
-                let reach = self.local_reach + self.ref_radius as f32;
-                self.integ.build(&self.cur, points_rect(&MouthPoints(preds), reach, self.width, self.height));
+                self.integ
+                    .build(&self.cur, points_rect(&MouthPoints(preds), self.local_reach, self.width, self.height));
                 self.track_chapter3(&frame, true, &preds)
             }
         };
@@ -566,7 +678,17 @@ impl Tracker {
         let mut pts = prev;
         let w = self.fixed;
         for p in ALL {
-            if let Some(m) = match_point(&mut self.sc, &self.integ, &self.prev, &self.cur, prev[p], w.content, prev[p], w.offsets(), false) {
+            if let Some(m) = match_point(
+                &mut self.sc,
+                &self.integ,
+                &self.prev,
+                &self.cur,
+                prev[p],
+                w.content,
+                prev[p],
+                w.offsets(),
+                false,
+            ) {
                 pts[p] = m.pos;
             }
         }
@@ -599,11 +721,22 @@ impl Tracker {
         )
         .map(|(s, _)| s)
         .unwrap_or((0.0, 0.0));
+        let opts = self.params.robust;
+        let f2f = if opts.head_motion { f2f } else { (0.0, 0.0) };
         let mut abs = (h0x + f2f.0, h0y + f2f.1);
         let ra = robust::HEAD_ABS_RANGE * mw;
-        if let Some((sa, g)) =
-            region_shift(&mut self.sc, &self.ref_pyr, &self.cur_pyr, &self.integ_q, &self.integ_h, head_reg(head_ref), abs, (ra, ra, ra, ra))
-        {
+        if !opts.head_motion {
+            // Ablation only: no head estimate.
+        } else if let Some((sa, g)) = region_shift(
+            &mut self.sc,
+            &self.ref_pyr,
+            &self.cur_pyr,
+            &self.integ_q,
+            &self.integ_h,
+            head_reg(head_ref),
+            abs,
+            (ra, ra, ra, ra),
+        ) {
             if g >= robust::HEAD_ABS_GAMMA {
                 abs = sa;
             }
@@ -630,6 +763,7 @@ impl Tracker {
         )
         .map(|(s, _)| s)
         .unwrap_or(head);
+        let jaw = if opts.jaw_motion { jaw } else { head };
         // The lower lip opens like a lens: a point at t = (x − mid-line) /
         // half-width drops by (1 − t²) of the jaw's drop; the chin by CHIN_SHARE.
         let mid = (m[P::P8_4].x + m[P::P8_3].x) * 0.5;
@@ -654,30 +788,37 @@ impl Tracker {
     /// frame-border rule (see [`TrackMode::Robust`] 4, 5, 7).
     fn match_one(&mut self, p: P, w: PointWindow, pred: Pt, robust: bool) -> Option<Pt> {
         let from = self.prev_pts[p];
-        if robust && inside_share(from, w.content, self.width, self.height) < robust::MIN_INSIDE {
+        let opts = self.params.robust;
+        if robust && opts.border && inside_share(from, w.content, self.width, self.height) < robust::MIN_INSIDE {
             return Some(pred);
         }
-        let m = match_point(&mut self.sc, &self.integ, &self.prev, &self.cur, from, w.content, pred, w.offsets(), robust)?;
-        if !robust {
+        let sub = robust && opts.subpixel;
+        let m = match_point(&mut self.sc, &self.integ, &self.prev, &self.cur, from, w.content, pred, w.offsets(), sub)?;
+        if !robust || !opts.first_frame {
             return Some(m.pos);
         }
         // The first frame's template: ±ref_radius at half resolution, then ±1.
         let (ml, mr, _, _) = w.margins();
         let vertical = ml == 0 && mr == 0;
         let rh = (self.ref_radius + 1) / 2;
-        let coarse = if vertical { Offsets { dx_min: 0, dx_max: 0, dy_min: -rh, dy_max: rh } } else { Offsets::square(rh) };
+        let coarse =
+            if vertical { Offsets { dx_min: 0, dx_max: 0, dy_min: -rh, dy_max: rh } } else { Offsets::square(rh) };
         let c = w.content;
         let half = |v: i32| (v + 1) / 2;
-        let ch = Content { s_start: half(c.s_start), s_end: half(c.s_end), t_start: half(c.t_start), t_end: half(c.t_end) };
+        let ch =
+            Content { s_start: half(c.s_start), s_end: half(c.s_end), t_start: half(c.t_start), t_end: half(c.t_end) };
         let from_ref = self.ref_pts[p];
         let fh = Pt::new(from_ref.x / 2.0, from_ref.y / 2.0);
         let ph = Pt::new(m.pos.x / 2.0, m.pos.y / 2.0);
-        let Some(mh) = match_point(&mut self.sc, &self.integ_h, &self.ref_pyr.half, &self.cur_pyr.half, fh, ch, ph, coarse, false) else {
+        let Some(mh) =
+            match_point(&mut self.sc, &self.integ_h, &self.ref_pyr.half, &self.cur_pyr.half, fh, ch, ph, coarse, false)
+        else {
             return Some(m.pos);
         };
         let guess = Pt::new(from_ref.x + 2.0 * (mh.pos.x - fh.x), from_ref.y + 2.0 * (mh.pos.y - fh.y));
         let fine = if vertical { Offsets { dx_min: 0, dx_max: 0, dy_min: -1, dy_max: 1 } } else { Offsets::square(1) };
-        match match_point(&mut self.sc, &self.integ, &self.reference, &self.cur, from_ref, w.content, guess, fine, true) {
+        match match_point(&mut self.sc, &self.integ, &self.reference, &self.cur, from_ref, w.content, guess, fine, sub)
+        {
             Some(mr) if mr.gamma >= robust::REF_MIN_GAMMA && mr.gamma + robust::REF_SLACK >= m.gamma => Some(mr.pos),
             _ => Some(m.pos),
         }
@@ -702,7 +843,9 @@ impl Tracker {
     fn track_chapter3(&mut self, frame: &RgbaView, robust: bool, pred: &[Pt; N_POINTS]) -> TrackedFrame {
         let prev = self.prev_pts;
         let mut pts = prev;
-        let win = |t: &Self, p: P| if robust { t.robust_win[p.index()] } else { t.windows.get(p) };
+        let opts = self.params.robust;
+        let win =
+            |t: &Self, p: P| if robust && opts.point_windows { t.robust_win[p.index()] } else { t.windows.get(p) };
         // Step 1.1: the control points.
         for p in CONTROL {
             let w = win(self, p);
@@ -720,7 +863,7 @@ impl Tracker {
         for p in OTHERS {
             let w = win(self, p);
             // Robust mode balances the side points only (see TrackMode::Robust 8).
-            let balanced = !robust || !matches!(p, P::P2_2 | P::P2_3 | P::P8_2);
+            let balanced = !robust || !opts.free_midline || !matches!(p, P::P2_2 | P::P2_3 | P::P8_2);
             let column = if balanced { balanced_x(&pts, p).filter(|x| x.is_finite()) } else { None };
             let pp = pred[p.index()];
             let (w, target) = match column {
@@ -734,18 +877,18 @@ impl Tracker {
                 }
             }
         }
-        if robust {
+        if robust && opts.plausibility {
             self.clamp_to_head(&mut pts);
             plausible_corners(&mut pts);
+        }
+        if robust && opts.free_midline {
+            // 8.2 keeps its own x.
         } else if let Some(x) = balanced_x(&pts, P::P8_2).filter(|x| x.is_finite()) {
             // 8.2 was matched freely for MH0; §3.3.4 puts it at 8.1.x.
             pts[P::P8_2].x = x;
         }
-        // Alg. 3.2–3.4, when an inner point moved in this frame: a frame
-        // identical to the previous one changes nothing.
-        let inner = [P::P2_7, P::P2_9, P::P2_6, P::P2_8, P::P2_2, P::P2_3];
-        let moved = inner.iter().any(|&p| pts[p].dist(prev[p]) > 1e-3);
-        let closed = if moved { self.closed.run(frame, &mut pts) } else { detect(&pts, self.closed.max_h) };
+        // Alg. 3.2–3.4.
+        let closed = self.closed.run(frame, &mut pts);
         TrackedFrame { points: pts, state: upd.state, changed: upd.changed, closed, mw0: 0.0, mh0: 0.0 }
     }
 }
