@@ -1,11 +1,29 @@
 #!/usr/bin/env bash
-# Builds the engine to WebAssembly and writes the JS bindings into web/src/wasm-pkg/.
+# Builds the engine to WebAssembly and writes the JS bindings into web/src/wasm-pkg/:
+#   talkface.js + talkface_bg.wasm   the plain build (runs everywhere)
+#   talkface_simd_bg.wasm            the same engine built with +simd128
+# Both builds share one JS glue (checked below): the page picks the .wasm at run time
+# (WebAssembly.validate of a tiny SIMD module) and hands it to the glue's init().
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=web/src/wasm-pkg
+tmp=target/wasm-bindgen-simd
 cargo build -q -p talkface --target wasm32-unknown-unknown --release
+# A separate target dir: the other RUSTFLAGS would otherwise rebuild everything each time.
+RUSTFLAGS="-C target-feature=+simd128" cargo build -q -p talkface --target wasm32-unknown-unknown --release \
+  --target-dir target/simd
 wasm-bindgen --target web --out-dir "$out" --out-name talkface \
   target/wasm32-unknown-unknown/release/talkface.wasm
+rm -rf "$tmp"
+wasm-bindgen --target web --out-dir "$tmp" --out-name talkface \
+  target/simd/wasm32-unknown-unknown/release/talkface.wasm
+if ! cmp -s "$out/talkface.js" "$tmp/talkface.js"; then
+  echo "build-wasm: the SIMD build's JS glue differs from the plain one's; one glue cannot load both" >&2
+  diff "$out/talkface.js" "$tmp/talkface.js" | head -20 >&2
+  exit 1
+fi
 # Debian's binaryen 108 breaks wasm-bindgen output; the npm build (binaryen 132) works.
-node_modules/.bin/wasm-opt -O3 --enable-bulk-memory --enable-nontrapping-float-to-int \
-  --enable-sign-ext --enable-mutable-globals "$out/talkface_bg.wasm" -o "$out/talkface_bg.wasm"
+features=(--enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext --enable-mutable-globals)
+node_modules/.bin/wasm-opt -O3 "${features[@]}" "$out/talkface_bg.wasm" -o "$out/talkface_bg.wasm"
+node_modules/.bin/wasm-opt -O3 "${features[@]}" --enable-simd "$tmp/talkface_bg.wasm" -o "$out/talkface_simd_bg.wasm"
+rm -rf "$tmp"

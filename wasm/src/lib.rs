@@ -28,6 +28,8 @@ pub mod warp;
 
 #[cfg(target_arch = "wasm32")]
 mod wasm_api;
+#[cfg(target_arch = "wasm32")]
+mod wasm_bench;
 
 pub use error::CoreError;
 pub use frame::{Plane, RgbaView};

@@ -1,0 +1,479 @@
+#!/usr/bin/env node
+// `npm run bench` (through scripts/bench.sh, which builds what is stale first): talkface beside
+// OpenCV.js and a bare WebCodecs transcode, in one run of headless Chromium, plus the native
+// criterion benches. Prints ONE table and writes it as JSON and markdown.
+//
+//   node bench/run.mjs [--smoke] [--rounds N] [--frames N] [--export-rounds N]
+//        [--long-seconds S] [--short-seconds S] [--no-native] [--no-memory] [--out DIR]
+//
+// --smoke: a tiny synthetic clip, 1 round, tiny memory models, no native benches; results go to
+// .cache/bench/smoke.{json,md} (the full run writes bench/results/latest.{json,md}).
+import { spawn, spawnSync } from 'node:child_process';
+import { existsSync, mkdirSync, readFileSync, statSync, writeFileSync } from 'node:fs';
+import { createServer } from 'node:net';
+import os from 'node:os';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { gzipSync } from 'node:zlib';
+import { chromium } from 'playwright-core';
+import { mainCase, syntheticModel } from './media.mjs';
+import { MemorySampler } from './memory.mjs';
+
+const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
+const CACHE = join(ROOT, '.cache', 'bench');
+const CHROME_FLAGS = [
+  '--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+  '--disable-background-networking', '--disable-component-update', '--disable-sync',
+  '--autoplay-policy=no-user-gesture-required',
+];
+
+// ------------------------------------------------------------------------------------------
+// Arguments
+
+function parseArgs(argv) {
+  const o = { smoke: false, native: true, memory: true, exportRun: true };
+  const num = (a, v) => {
+    const n = Number(v);
+    if (!(n > 0)) throw new Error(`${a} needs a positive number`);
+    return n;
+  };
+  for (let i = 0; i < argv.length; i++) {
+    const a = argv[i];
+    if (a === '--smoke') o.smoke = true;
+    else if (a === '--no-native') o.native = false;
+    else if (a === '--no-memory') o.memory = false;
+    else if (a === '--no-export') o.exportRun = false;
+    else if (a === '--rounds') o.rounds = num(a, argv[++i]);
+    else if (a === '--frames') o.frames = num(a, argv[++i]);
+    else if (a === '--export-rounds') o.exportRounds = num(a, argv[++i]);
+    else if (a === '--long-seconds') o.longSeconds = num(a, argv[++i]);
+    else if (a === '--short-seconds') o.shortSeconds = num(a, argv[++i]);
+    else if (a === '--out') o.out = resolve(argv[++i]);
+    else if (a === '--help' || a === '-h') o.help = true;
+    else throw new Error(`unknown argument ${a}`);
+  }
+  const d = o.smoke
+    ? { rounds: 1, frames: 8, exportRounds: 1, shortSeconds: 1, longSeconds: 2, native: false, memW: 320, memH: 240, out: CACHE, base: 'smoke' }
+    : { rounds: 7, frames: 60, exportRounds: 3, shortSeconds: 10, longSeconds: 300, native: o.native, memW: 1280, memH: 720, out: join(ROOT, 'bench', 'results'), base: 'latest' };
+  return {
+    ...o, rounds: o.rounds ?? d.rounds, frames: o.frames ?? d.frames, exportRounds: o.exportRounds ?? d.exportRounds,
+    shortSeconds: o.shortSeconds ?? d.shortSeconds, longSeconds: o.longSeconds ?? d.longSeconds,
+    native: o.smoke ? false : o.native, memW: d.memW, memH: d.memH, out: o.out ?? d.out, base: d.base,
+  };
+}
+
+const say = (s) => console.error(`[bench] ${s}`);
+const median = (xs) => {
+  const v = xs.filter(Number.isFinite).sort((a, b) => a - b);
+  if (!v.length) return NaN;
+  const m = v.length >> 1;
+  return v.length % 2 ? v[m] : (v[m - 1] + v[m]) / 2;
+};
+
+// ------------------------------------------------------------------------------------------
+// Servers: the built page (dist/) and the built bench page (.cache/bench-dist), vite preview
+
+function freePort() {
+  return new Promise((res, rej) => {
+    const s = createServer();
+    s.unref();
+    s.on('error', rej);
+    s.listen(0, '127.0.0.1', () => {
+      const { port } = s.address();
+      s.close(() => res(port));
+    });
+  });
+}
+
+async function preview(extra, env = {}) {
+  const port = await freePort();
+  const child = spawn(process.execPath, [join(ROOT, 'node_modules/vite/bin/vite.js'), 'preview', ...extra, '--host', '127.0.0.1', '--port', String(port), '--strictPort'], {
+    cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'], env: { ...process.env, ...env },
+  });
+  let log = '';
+  child.stdout.on('data', (d) => (log += d));
+  child.stderr.on('data', (d) => (log += d));
+  const kill = () => child.exitCode === null && child.kill('SIGKILL');
+  process.once('exit', kill);
+  const url = `http://127.0.0.1:${port}/`;
+  for (const t0 = Date.now(); ;) {
+    if (child.exitCode !== null) throw new Error(`vite preview exited: ${log}`);
+    try {
+      if ((await fetch(url)).ok) break;
+    } catch {
+      // not yet
+    }
+    if (Date.now() - t0 > 30000) throw new Error(`vite preview did not start: ${log}`);
+    await new Promise((r) => setTimeout(r, 100));
+  }
+  return { url, origin: new URL(url).origin, stop: () => { kill(); process.off('exit', kill); } };
+}
+
+const launch = () => chromium.launch({ executablePath: process.env.CHROME || '/usr/bin/chromium', args: CHROME_FLAGS });
+
+// ------------------------------------------------------------------------------------------
+// The bench page: NCC, tracking, compositing (talkface plain / SIMD vs OpenCV.js)
+
+async function openBench(browser, url) {
+  const page = await browser.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e.message || e)));
+  page.on('console', (m) => m.type() === 'error' && errors.push(m.text()));
+  await page.goto(url);
+  await page.waitForFunction(() => window.bench, null, { timeout: 60000 }).catch((e) => {
+    throw new Error(`the bench page did not start: ${errors.join('; ') || e.message}`);
+  });
+  return page;
+}
+
+async function micro(page, c, o) {
+  say(`bench page: decoding ${o.frames} frames of ${c.clip.label}, tracking them, loading OpenCV.js`);
+  const info = await page.evaluate((a) => window.bench.setup(a), {
+    clip: c.clip.name, photo: c.photo.name, frames: o.frames, refPoints: c.clip.named, photoPoints: c.photo.named,
+  });
+  say(`setup ${info.setupSeconds.toFixed(1)} s: ${info.frames} frames ${info.width}×${info.height}, photo ${info.photo.width}×${info.photo.height}, SIMD ${info.simd}, isolated ${info.crossOriginIsolated}, OpenCV ${info.opencv.version}`);
+  const tests = ['ncc-thesis', 'ncc-robust', 'track', 'compose'];
+  const runs = Object.fromEntries(tests.map((t) => [t, {}]));
+  // An untimed round first: V8 compiles wasm with its baseline compiler and optimises hot
+  // functions later; the rounds should see the optimised code of every engine.
+  for (const test of tests) await page.evaluate((a) => window.bench.round(a), { test, order: 0 });
+  for (let r = 0; r < o.rounds; r++) {
+    for (const test of tests) {
+      const res = await page.evaluate((a) => window.bench.round(a), { test, order: r });
+      for (const [k, v] of Object.entries(res)) (runs[test][k] ??= []).push(v);
+    }
+    say(`round ${r + 1}/${o.rounds}: ${tests.map((t) => `${t} ${Object.entries(runs[t]).map(([k, v]) => `${k} ${v[v.length - 1].toFixed(3)}`).join(' ')}`).join(' | ')}`);
+  }
+  const med = Object.fromEntries(tests.map((t) => [t, Object.fromEntries(Object.entries(runs[t]).map(([k, v]) => [k, median(v)]))]));
+  return { info, runs, med };
+}
+
+// ------------------------------------------------------------------------------------------
+// The talkface page (dist/), driven through its selector contract (web/README.md)
+
+/**
+ * Prepended to the page's worker scripts in the memory runs only: keeps every wasm memory the
+ * worker instantiates in `self.__benchWasm`, so that its size can be read over CDP at any time.
+ * (Runtime.queryObjects finds them too, but walking a worker's heap during an export crashed
+ * the renderer.)
+ */
+const WASM_HOOK = `(() => { const keep = (self.__benchWasm ||= []); for (const name of ['instantiateStreaming', 'instantiate']) {
+  const f = WebAssembly[name]; if (!f) continue;
+  WebAssembly[name] = async function (...a) { const r = await f.apply(this, a); const inst = r instanceof WebAssembly.Instance ? r : r && r.instance;
+    if (inst) for (const v of Object.values(inst.exports)) if (v instanceof WebAssembly.Memory) keep.push(v); return r; };
+} })();
+`;
+
+async function openTalkface(browser, server, { hookWasm = false } = {}) {
+  const context = await browser.newContext({ acceptDownloads: true, viewport: { width: 1280, height: 900 } });
+  const wasm = new Set();
+  const errors = [];
+  // The page must not reach out, nor load its built-in example (it would track it meanwhile).
+  await context.route('**/*', async (route) => {
+    const u = route.request().url();
+    if (u.startsWith(`${server.origin}/example/`)) return route.abort();
+    if (hookWasm && u.startsWith(server.origin) && /\/assets\/[^/]*worker[^/]*\.js$/.test(u)) {
+      const r = await route.fetch();
+      return route.fulfill({ response: r, body: WASM_HOOK + (await r.text()) });
+    }
+    if (u.startsWith(server.origin) || u.startsWith('data:') || u.startsWith('blob:')) return route.continue();
+    return route.abort();
+  });
+  context.on('request', (r) => {
+    const m = /\/(talkface(_simd)?_bg)[^/]*\.wasm/.exec(r.url());
+    if (m) wasm.add(m[2] ? 'simd' : 'plain');
+  });
+  const page = await context.newPage();
+  page.on('pageerror', (e) => errors.push(String(e.message || e)));
+  await page.goto(server.url, { waitUntil: 'load' });
+  await page.waitForFunction(() => document.body.dataset.state && !/^\s*loading\b/i.test(document.getElementById('message')?.textContent || ''), null, { timeout: 60000 });
+  return { context, page, wasm, errors };
+}
+
+async function waitMessage(page, re, timeout = 120000) {
+  await page.waitForFunction((src) => {
+    const m = document.getElementById('message');
+    if (m.dataset.level === 'error') return true;
+    return new RegExp(src).test(m.textContent || '');
+  }, re.source, { timeout });
+  const m = await page.evaluate(() => ({ level: document.getElementById('message').dataset.level, text: document.getElementById('message').textContent }));
+  if (m.level === 'error') throw new Error(`the page says: ${m.text}`);
+  return m.text;
+}
+
+/** The text of #message now. */
+const messageText = (page) => page.evaluate(() => document.getElementById('message').textContent || '');
+
+/**
+ * Gives the page a file and waits until it has taken it: #message changed (or matches `re`), no
+ * job or automatic point placement runs, and nothing changed for a moment.
+ */
+async function giveFile(page, selector, file, re) {
+  const before = await messageText(page);
+  await page.setInputFiles(selector, file);
+  await page.waitForFunction(([prev, src]) => {
+    const m = document.getElementById('message');
+    const t = m.textContent || '';
+    if (m.dataset.level === 'error') return true;
+    const busy = !document.getElementById('progress').hidden || document.querySelector('[data-detect="running"]');
+    return !busy && (src ? new RegExp(src).test(t) : t !== prev);
+  }, [before, re ? re.source : ''], { timeout: 300000 });
+  const m = await page.evaluate(() => ({ level: document.getElementById('message').dataset.level, text: document.getElementById('message').textContent }));
+  if (m.level === 'error') throw new Error(`the page refused ${file}: ${m.text}`);
+}
+
+async function loadAndTrack(tp, { photo, photoPoints, video, videoPoints }) {
+  const { page } = tp;
+  if (await page.locator('#own-files-button').isVisible()) await page.click('#own-files-button');
+  await giveFile(page, '#photo-input', photo);
+  await giveFile(page, '#video-input', video);
+  await page.waitForFunction(() => window.talkfaceDebug, null, { timeout: 300000 });
+  await giveFile(page, '#photo-points-input', photoPoints, /Loaded photo points/);
+  await giveFile(page, '#video-points-input', videoPoints, /Loaded reference-frame points/);
+  const t0 = Date.now();
+  await page.click('#track-button');
+  await page.waitForFunction(() => document.body.dataset.state === 'tracked', null, { timeout: 1800000 });
+  const text = await waitMessage(page, /Tracked \d+ frames/);
+  return { seconds: (Date.now() - t0) / 1000, text };
+}
+
+/** One export through #export-button; the page's own report: fps and compositing ms a frame. */
+async function exportOnce(tp, onStart) {
+  const { page } = tp;
+  const dl = page.waitForEvent('download', { timeout: 3600000 });
+  const t0 = Date.now();
+  await page.click('#export-button');
+  if (onStart) await onStart();
+  const d = await dl;
+  await d.path(); // fully received
+  const text = await waitMessage(page, /Downloaded .* encoded at/);
+  await page.waitForFunction(() => document.body.dataset.state === 'tracked', null, { timeout: 60000 });
+  const m = /(\d+) frames, (\w+).*encoded at ([\d.]+) frames\/s \(compositing ([\d.]+) ms/.exec(text);
+  if (!m) throw new Error(`cannot read the export report: ${text}`);
+  await d.delete().catch(() => {});
+  return { frames: Number(m[1]), codec: m[2].toLowerCase(), fps: Number(m[3]), composeMs: Number(m[4]), wall: (Date.now() - t0) / 1000 };
+}
+
+async function exportBench(browser, servers, c, o, benchPage) {
+  const tp = await openTalkface(browser, servers.web);
+  say(`talkface page: loading ${c.clip.label} and ${c.photo.label}, tracking`);
+  const tr = await loadAndTrack(tp, { photo: c.photo.file, photoPoints: c.photo.pointsFile, video: c.clip.file, videoPoints: c.clip.pointsFile });
+  say(`tracked in ${tr.seconds.toFixed(1)} s`);
+  const page = [];
+  const bare = [];
+  for (let r = 0; r < o.exportRounds; r++) {
+    const runPage = async () => page.push(await exportOnce(tp));
+    const runBare = async () => bare.push(await benchPage.evaluate((a) => window.bench.transcode(a), { url: `/media/${c.clip.name}` }));
+    if (r % 2 === 0) {
+      await runPage();
+      await runBare();
+    } else {
+      await runBare();
+      await runPage();
+    }
+    say(`export round ${r + 1}/${o.exportRounds}: talkface ${page[page.length - 1].fps} fps (${page[page.length - 1].codec}), bare ${bare[bare.length - 1].fps.toFixed(1)} fps (${bare[bare.length - 1].codec})`);
+  }
+  const wasm = [...tp.wasm];
+  await tp.context.close();
+  return { page, bare, track: tr, wasm, codec: page[0]?.codec, bareCodec: bare[0]?.codec };
+}
+
+// ------------------------------------------------------------------------------------------
+// Memory: a fresh browser per model, sampled while the page exports it
+
+async function memoryRun(servers, c, model) {
+  const browser = await launch();
+  try {
+    const tp = await openTalkface(browser, servers.web, { hookWasm: true });
+    await loadAndTrack(tp, { photo: c.photo.file, photoPoints: c.photo.pointsFile, video: model.file, videoPoints: model.pointsFile });
+    const sampler = new MemorySampler(browser, servers.web.origin);
+    await sampler.open();
+    await sampler.sample();
+    const before = { ...sampler.peak };
+    sampler.peak = { js: 0, wasm: 0, total: 0, pss: 0 };
+    const ex = await exportOnce(tp, async () => sampler.start(300));
+    const peak = await sampler.stop();
+    await sampler.close();
+    await tp.context.close();
+    return { before, peak, export: ex };
+  } finally {
+    await browser.close().catch(() => {});
+  }
+}
+
+// ------------------------------------------------------------------------------------------
+// Native criterion benches (cargo bench -p talkface), short
+
+function nativeBench() {
+  const filter = 'ncc/one point 35 in 41|track/one frame 512x512, 26 points, robust|compose/512x512 open mouth';
+  say('native: cargo bench -p talkface --bench tracking --bench compose (short)');
+  const r = spawnSync('cargo', ['bench', '-q', '-p', 'talkface', '--bench', 'tracking', '--bench', 'compose', '--', filter,
+    '--warm-up-time', '1', '--measurement-time', '3'], { cwd: ROOT, encoding: 'utf8', maxBuffer: 64 << 20 });
+  if (r.status !== 0) throw new Error(`cargo bench failed: ${(r.stderr || '').slice(-2000)}`);
+  const unit = { ns: 1e-6, 'µs': 1e-3, us: 1e-3, ms: 1, s: 1000 };
+  const out = {};
+  const re = /^(\S[^\n]*?)\s*\n?\s+time:\s+\[([\d.]+) (\S+) ([\d.]+) (\S+) ([\d.]+) (\S+)\]/gm;
+  for (const m of r.stdout.matchAll(re)) out[m[1].trim()] = Number(m[4]) * unit[m[5]];
+  return out;
+}
+
+// ------------------------------------------------------------------------------------------
+// The table
+
+const fmt = (v, d = 3) => (Number.isFinite(v) ? (Math.abs(v) >= 100 ? v.toFixed(0) : Math.abs(v) >= 10 ? v.toFixed(1) : v.toFixed(d)) : '—');
+const MB = 1 << 20;
+
+function buildRows(R, o) {
+  const rows = [];
+  const row = (r) => rows.push(r);
+  const m = R.micro?.med;
+  // The build the page runs: SIMD where the browser validates it (it does in Chromium), else plain.
+  const used = (x) => (Number.isFinite(x.simd) ? x.simd : x.plain);
+  const usedName = (x) => (Number.isFinite(x.simd) ? 'talkface SIMD' : 'talkface');
+  if (m) {
+    const i = R.micro.info;
+    const win = i.robustWindows;
+    const sizes = new Set();
+    for (let k = 0; k < 26; k++) sizes.add(`${win[8 * k] + win[8 * k + 1] + 1}×${win[8 * k + 2] + win[8 * k + 3] + 1}`);
+    for (const [id, label, agree] of [
+      ['ncc-thesis', 'NCC, 26 points, 35² in 41² (thesis)', i.agreement.thesis],
+      ['ncc-robust', `NCC, 26 points, the tracker's windows (${[...sizes].slice(0, 4).join(', ')}${sizes.size > 4 ? ', …' : ''}; ±${win[5]} px, sub-pixel)`, i.agreement.robust],
+    ]) {
+      const x = m[id];
+      const ratio = x.opencv / used(x);
+      row({ id, label, unit: 'ms/frame', talkface: x.plain, simd: x.simd, peer: x.opencv, peerName: 'OpenCV.js matchTemplate(TM_CCOEFF_NORMED) + minMaxLoc',
+        ratio, ratioName: `OpenCV / ${usedName(x)}`, target: '≥ 3.5×', met: ratio >= 3.5,
+        note: `plain build ${fmt(x.opencv / x.plain, 2)}×; same best offset as OpenCV for ${fmt(100 * agree, 1)} % of points` });
+    }
+    row({ id: 'track', label: 'Tracker.track, one whole frame (Robust mode, frame copied in)', unit: 'ms/frame', talkface: m.track.plain, simd: m.track.simd, note: 'head, jaw, 26 points × 3 searches, closed-mouth check' });
+    const c = m.compose;
+    const [x0, y0, x1, y1] = i.mouth;
+    row({ id: 'compose', label: `Compositing one frame, ${i.photo.width}×${i.photo.height} photo (copy in, composeInput, output view)`, unit: 'ms/frame',
+      talkface: c.plain, simd: c.simd, peer: c['opencv-remap-mouth'], peerName: `OpenCV.js remap of the mouth window ${x1 - x0}×${y1 - y0} (copy in + remap)`,
+      ratio: used(c) / c['opencv-remap-mouth'], ratioName: `${usedName(c)} / remap floor`, target: '≤ 1 ms', met: used(c) <= 1 });
+    row({ id: 'remap-full', label: `OpenCV.js remap of the full ${i.photo.width}×${i.photo.height} frame (copy in + remap): floor for a whole-frame warp`, unit: 'ms/frame', peer: c['opencv-remap-full'], peerName: 'OpenCV.js remap' });
+  }
+  if (R.export) {
+    const e = R.export;
+    const tf = median(e.page.map((x) => x.fps));
+    const bare = median(e.bare.map((x) => x.fps));
+    row({ id: 'export', label: `Export of ${R.case.clip.label} with ${R.case.photo.label} (${e.codec} + Opus), the page's reported rate`, unit: 'frames/s',
+      talkface: tf, peer: bare, peerName: `bare mediabunny decode → draw → encode (${e.bareCodec} + Opus)`, ratio: tf / bare, ratioName: 'talkface / bare',
+      target: '≥ 90 %', met: tf / bare >= 0.9, note: `page engine: ${e.wasm.join('+') || '?'}; page compositing ${fmt(median(e.page.map((x) => x.composeMs)))} ms a frame` });
+  }
+  if (R.memory) {
+    const [s, l] = [R.memory.short, R.memory.long];
+    for (const [id, x] of [['memory-short', s], ['memory-long', l]]) {
+      const p = x.peak;
+      const r = { id, label: `Peak memory exporting a ${x.model.seconds} s ${x.model.width}×${x.model.height} synthetic model (${x.model.frames} frames) with ${R.case.photo.label}`, unit: 'MB',
+        talkface: p.total / MB, peer: p.pss / MB, peerName: 'PSS of the renderer processes (page, workers, decoders)',
+        note: `JS heap incl. ArrayBuffers ${fmt(p.js / MB, 1)} MB + wasm ${fmt(p.wasm / MB, 1)} MB; export ${x.export.fps} fps; ${p.samples} samples` };
+      if (id === 'memory-long') {
+        r.ratio = l.peak.total / s.peak.total;
+        r.ratioName = 'long / short';
+        r.target = '≤ 1.2× and < 500 MB';
+        r.met = r.ratio <= 1.2 && l.peak.total < 500 * MB;
+      }
+      row(r);
+    }
+  }
+  const w = R.wasm;
+  row({ id: 'wasm-size', label: 'wasm size, gzipped (raw)', unit: 'KB', talkface: w.plain.gz / 1024, simd: w.simd.gz / 1024, note: `raw ${fmt(w.plain.raw / 1024, 1)} KB plain, ${fmt(w.simd.raw / 1024, 1)} KB SIMD` });
+  if (R.native) {
+    const n = R.native;
+    const one = n['ncc/one point 35 in 41 (template + 49 offsets)'];
+    row({ id: 'native-ncc', label: 'native: NCC 35² in 41², one point × 26 (criterion, synthetic frame)', unit: 'ms/frame', talkface: one * 26 });
+    row({ id: 'native-track', label: 'native: Tracker.track 512² synthetic, Robust (criterion)', unit: 'ms/frame', talkface: n['track/one frame 512x512, 26 points, robust'] });
+    row({ id: 'native-compose', label: 'native: compose 512², open mouth (criterion)', unit: 'ms/frame', talkface: n['compose/512x512 open mouth (MW0 100)'] });
+  }
+  return rows;
+}
+
+function markdown(rows, meta) {
+  const lines = [
+    `# talkface bench (${meta.smoke ? 'smoke' : 'full'} run, ${meta.date})`,
+    '',
+    `Machine: ${meta.cpus} × ${meta.cpu}, load average ${meta.loadBefore.map((v) => v.toFixed(2)).join(' / ')} before, ${meta.loadAfter.map((v) => v.toFixed(2)).join(' / ')} after; ${meta.browser}. Inputs: ${meta.source}. Medians of ${meta.rounds} rounds (micro, ${meta.frames} frames each) and ${meta.exportRounds} export rounds, engines interleaved.`,
+    '',
+    '| measure | unit | talkface | talkface SIMD | peer / reference | ratio | target | met |',
+    '|---|---|---|---|---|---|---|---|',
+  ];
+  for (const r of rows) {
+    const peer = r.peer !== undefined ? `${fmt(r.peer)} — ${r.peerName}` : '';
+    const ratio = r.ratio !== undefined ? `${fmt(r.ratio, 2)}${r.unit === 'MB' || r.id === 'export' ? '' : '×'} (${r.ratioName})` : '';
+    const label = r.note ? `${r.label}; ${r.note}` : r.label;
+    lines.push(`| ${label} | ${r.unit} | ${r.talkface !== undefined ? fmt(r.talkface) : ''} | ${r.simd !== undefined ? fmt(r.simd) : ''} | ${peer} | ${ratio} | ${r.target || ''} | ${r.met === undefined ? '' : r.met ? 'yes' : 'NO'} |`);
+  }
+  return `${lines.join('\n')}\n`;
+}
+
+// ------------------------------------------------------------------------------------------
+
+async function main() {
+  const o = parseArgs(process.argv.slice(2));
+  if (o.help) {
+    console.log(readFileSync(fileURLToPath(import.meta.url), 'utf8').split('\n').slice(1, 10).map((l) => l.replace(/^\/\/ ?/, '')).join('\n'));
+    return;
+  }
+  const t0 = Date.now();
+  const loadBefore = os.loadavg();
+  mkdirSync(CACHE, { recursive: true });
+  const c = mainCase(ROOT, CACHE, o);
+  say(`inputs: ${c.source}`);
+  const R = { case: { source: c.source, clip: { label: c.clip.label }, photo: { label: c.photo.label } } };
+  const pkg = join(ROOT, 'web/src/wasm-pkg');
+  R.wasm = {};
+  for (const [k, f] of [['plain', 'talkface_bg.wasm'], ['simd', 'talkface_simd_bg.wasm']]) {
+    const buf = readFileSync(join(pkg, f));
+    R.wasm[k] = { raw: buf.length, gz: gzipSync(buf, { level: 9 }).length };
+  }
+  const web = await preview([]);
+  const bench = await preview(['--config', 'bench/vite.config.mjs'], { BENCH_MEDIA_DIR: join(CACHE, 'media') });
+  const servers = { web, bench };
+  let browser;
+  try {
+    browser = await launch();
+    R.browser = `Chromium ${browser.version()}`;
+    const bp = await openBench(browser, bench.url);
+    R.micro = await micro(bp, c, o);
+    if (o.exportRun) R.export = await exportBench(browser, servers, c, o, bp);
+    await browser.close();
+    browser = null;
+    if (o.memory) {
+      const models = {};
+      for (const [k, s] of [['short', o.shortSeconds], ['long', o.longSeconds]]) {
+        say(`memory: making/using a ${s} s ${o.memW}×${o.memH} synthetic model`);
+        models[k] = syntheticModel(join(CACHE, 'models'), { w: o.memW, h: o.memH, seconds: s });
+      }
+      R.memory = {};
+      for (const k of ['short', 'long']) {
+        say(`memory: exporting the ${models[k].seconds} s model`);
+        const r = await memoryRun(servers, c, models[k]);
+        R.memory[k] = { ...r, model: { seconds: models[k].seconds, width: models[k].width, height: models[k].height, frames: models[k].frames } };
+        say(`memory ${k}: peak JS ${(r.peak.js / MB).toFixed(1)} MB + wasm ${(r.peak.wasm / MB).toFixed(1)} MB, renderers PSS ${(r.peak.pss / MB).toFixed(0)} MB`);
+      }
+    }
+  } finally {
+    if (browser) await browser.close().catch(() => {});
+    web.stop();
+    bench.stop();
+  }
+  if (o.native) R.native = nativeBench();
+  const meta = {
+    smoke: o.smoke, date: new Date().toISOString(), cpus: os.cpus().length, cpu: os.cpus()[0]?.model || '?',
+    loadBefore, loadAfter: os.loadavg(), browser: R.browser, source: c.source, rounds: o.rounds, frames: o.frames,
+    exportRounds: o.exportRounds, seconds: (Date.now() - t0) / 1000,
+  };
+  const rows = buildRows(R, o);
+  const md = markdown(rows, meta);
+  mkdirSync(o.out, { recursive: true });
+  writeFileSync(join(o.out, `${o.base}.json`), `${JSON.stringify({ meta, rows, raw: R }, null, 1)}\n`);
+  writeFileSync(join(o.out, `${o.base}.md`), md);
+  console.log(md);
+  say(`wrote ${join(o.out, `${o.base}.json`)} and .md in ${meta.seconds.toFixed(0)} s`);
+}
+
+main().catch((e) => {
+  console.error(`bench: error: ${e && e.stack ? e.stack : e}`);
+  process.exit(1);
+});
