@@ -174,7 +174,12 @@ pub struct InverseBilinear {
     /// Convex with a clear area: the analytic solution is trusted and no
     /// Newton fallback is needed to decide that a point is outside.
     regular: bool,
+    /// a, b, c, e, f, g in f32 for [`InverseBilinear::refine`].
+    k32: [f32; 6],
 }
+
+/// Residual accepted by [`InverseBilinear::refine`], in pixels.
+const REFINE_TOL: f32 = 1e-4;
 
 impl InverseBilinear {
     pub fn new(q: &Quad) -> Self {
@@ -195,6 +200,7 @@ impl InverseBilinear {
             f0: a * h - d * e + c * f - b * g,
             g0: c * h - d * g,
             regular,
+            k32: [a as f32, b as f32, c as f32, e as f32, f as f32, g as f32],
         }
     }
 
@@ -318,32 +324,34 @@ impl InverseBilinear {
         best
     }
 
-    /// Up to two Newton steps from a nearby solution `(u0, v0)` (the
-    /// previous pixel's): `Some((u, v))` when they reach an exact preimage.
+    /// Up to three Newton steps (in `f32`) from a nearby solution `(u0, v0)`
+    /// (the previous pixel's): `Some((u, v))` when they reach a preimage
+    /// within 0.0001 px.
     /// Much cheaper than solving the quadratic; for a regular quad the
     /// preimage near `[0,1]²` is unique, so it is the same answer.
     #[inline]
     pub fn refine(&self, u0: f32, v0: f32, x: f32, y: f32) -> Option<(f32, f32)> {
-        let k = &self.k;
-        let (x, y) = (x as f64, y as f64);
-        let (mut u, mut v) = (u0 as f64, v0 as f64);
-        for _ in 0..2 {
-            let (tx, ty) = k.eval(u, v);
-            let (rx, ry) = (tx - x, ty - y);
-            if rx * rx + ry * ry <= RESIDUAL_TOL * RESIDUAL_TOL {
-                return (u.is_finite() && v.is_finite()).then_some((u as f32, v as f32));
+        // In f32, relative to vertex A so that the numbers stay small.
+        let [a, b, c, e, f, g] = self.k32;
+        let (x, y) = ((x as f64 - self.k.d) as f32, (y as f64 - self.k.h) as f32);
+        let (mut u, mut v) = (u0, v0);
+        for _ in 0..3 {
+            let uv = u * v;
+            let (rx, ry) = (a * uv + b * u + c * v - x, e * uv + f * u + g * v - y);
+            if rx * rx + ry * ry <= REFINE_TOL * REFINE_TOL {
+                return (u.is_finite() && v.is_finite()).then_some((u, v));
             }
-            let (jux, juy) = (k.a * v + k.b, k.e * v + k.f);
-            let (jvx, jvy) = (k.a * u + k.c, k.e * u + k.g);
+            let (jux, juy) = (a * v + b, e * v + f);
+            let (jvx, jvy) = (a * u + c, e * u + g);
             let det = jux * jvy - jvx * juy;
-            if !(det.abs() > 1e-12) {
+            if !(det.abs() > 1e-6) {
                 return None;
             }
-            u -= (rx * jvy - ry * jvx) / det;
-            v -= (jux * ry - juy * rx) / det;
+            let inv = 1.0 / det;
+            u -= (rx * jvy - ry * jvx) * inv;
+            v -= (jux * ry - juy * rx) * inv;
         }
-        let r2 = self.residual2(u, v, x, y);
-        (r2 <= RESIDUAL_TOL * RESIDUAL_TOL && u.is_finite() && v.is_finite()).then_some((u as f32, v as f32))
+        None
     }
 
     /// `(u, v)` with `T(u, v) = (x, y)`; the root inside `[0,1]²` when there

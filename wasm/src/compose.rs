@@ -154,8 +154,12 @@ pub struct Compositor {
     vbuf: Vec<u8>,
     /// Quad j + 1 of V's division at each window pixel, 0 for none.
     label: Vec<u8>,
-    /// 1 where a target scaling quad covers the window pixel.
+    /// The target scaling quad k + 1 that covers the window pixel (0: none).
     inside: Vec<u8>,
+    /// Its (u, v) there.
+    tuv: Vec<(f32, f32)>,
+    /// V's quad and (u, v) the pixel's colour came from.
+    vhit: Vec<LastHit>,
     /// Fade of the reduced division per window pixel.
     fade: Vec<f32>,
     edges: Vec<u8>,
@@ -240,6 +244,8 @@ impl Compositor {
             vbuf,
             label: vec![0; n],
             inside: vec![0; n],
+            tuv: vec![(0.0, 0.0); n],
+            vhit: vec![LastHit::default(); n],
             fade: vec![1.0; n],
             edges: Vec::with_capacity(n),
             bprime: Vec::with_capacity(n),
@@ -372,8 +378,11 @@ impl Compositor {
         };
         for y in r1.y0..r1.y1 {
             self.inside[y * ww + r1.x0..y * ww + r1.x1].fill(0);
+            self.vhit[y * ww + r1.x0..y * ww + r1.x1].fill(LastHit::default());
         }
-        let mut last = LastHit::default();
+        // Each pixel's inverse maps start from the solution of the pixel above
+        // (or to the left), so a Newton step replaces the quadratic and rows
+        // do not wait on each other's results.
         for k in 0..N_SCALING_QUADS {
             if !tgt.is_active(k) {
                 continue;
@@ -381,26 +390,39 @@ impl Compositor {
             let Some(r) = local_rect(&tq[k], &self.win) else { continue };
             let dst = DstQuad::new(&tq[k]);
             let src = sq[k].coeffs();
+            let tag = k as u8 + 1;
             for y in r.y0..r.y1 {
                 let gy = (y + self.win.y0) as f32;
                 let mut prev = None;
+                let mut prev_v = LastHit::default();
                 let (x0, x1) = span_in(&dst, gy, self.win.x0, r);
                 for x in x0..x1 {
                     let i = y * ww + x;
                     if self.inside[i] != 0 {
-                        prev = None;
                         continue;
                     }
-                    let hit = dst.hit_near((x + self.win.x0) as f32, gy, prev);
+                    let above = (y > r1.y0).then(|| i - ww);
+                    let guess = match above {
+                        Some(a) if self.inside[a] == tag => Some(self.tuv[a]),
+                        _ => prev,
+                    };
+                    let hit = dst.hit_near((x + self.win.x0) as f32, gy, guess);
                     prev = hit;
                     let Some((u, v)) = hit else { continue };
                     let (rx, ry) = src.eval(u as f64, v as f64);
-                    let c = sources.color(rx as f32, ry as f32, &mut last);
+                    let vguess = match above {
+                        Some(a) if self.vhit[a].quad != 0 => self.vhit[a],
+                        _ => prev_v,
+                    };
+                    let (c, h) = sources.color(rx as f32, ry as f32, vguess);
+                    prev_v = h;
+                    self.vhit[i] = h;
                     let o = i * 4;
                     for (ch, val) in c.iter().enumerate() {
                         self.vbuf[o + ch] = (val + 0.5).clamp(0.0, 255.0) as u8;
                     }
-                    self.inside[i] = 1;
+                    self.inside[i] = tag;
+                    self.tuv[i] = (u, v);
                     self.fade[i] = if scale.reduced { smoothstep(quads::scaling_fade(k, u, v)) } else { 1.0 };
                 }
             }
@@ -425,14 +447,14 @@ impl Compositor {
             for y in 0..h1 {
                 for x in 0..w1 {
                     let i = y * w1 + x;
-                    self.keep[i] &= self.inside[(y + r1.y0) * ww + x + r1.x0];
+                    self.keep[i] &= (self.inside[(y + r1.y0) * ww + x + r1.x0] != 0) as u8;
                 }
             }
         } else {
             self.keep.clear();
             for y in 0..h1 {
                 let row = (y + r1.y0) * ww + r1.x0;
-                self.keep.extend_from_slice(&self.inside[row..row + w1]);
+                self.keep.extend(self.inside[row..row + w1].iter().map(|&t| (t != 0) as u8));
             }
         }
         let fw = if self.params.feather_px > 0.0 { self.params.feather_px } else { (3.0 * self.ps).max(2.0) };
@@ -486,7 +508,7 @@ impl Compositor {
 /// starting point of the next one's Newton step.
 #[derive(Clone, Copy, Default)]
 struct LastHit {
-    quad: usize,
+    quad: u8,
     uv: (f32, f32),
 }
 
@@ -518,15 +540,17 @@ impl Sources<'_> {
 
     /// The colour of V at (x, y): §4.4.1's warp of the photo's quad j (the
     /// frame's for teeth) onto V's quad j, or the photo itself outside V's division.
+    /// `guess` is a nearby lookup's result (the start of the Newton step);
+    /// returns the colour and this lookup's result.
     #[inline]
-    fn color(&self, x: f32, y: f32, last: &mut LastHit) -> [f32; 4] {
+    fn color(&self, x: f32, y: f32, guess: LastHit) -> ([f32; 4], LastHit) {
         if !(x.is_finite() && y.is_finite()) {
-            return sample_bilinear(&self.photo, 0.0, 0.0);
+            return (sample_bilinear(&self.photo, 0.0, 0.0), LastHit::default());
         }
         let mut found = None;
         let l = self.label_at(x.round(), y.round());
         if l > 0 {
-            let guess = (last.quad == l).then_some(last.uv);
+            let guess = (guess.quad as usize == l).then_some(guess.uv);
             found = self.vdst[l - 1].hit_near(x, y, guess).map(|uv| (l - 1, uv));
         }
         if found.is_none() {
@@ -550,10 +574,15 @@ impl Sources<'_> {
             }
         }
         let Some((j, (u, v))) = found else {
-            last.quad = 0;
-            return sample_bilinear(&self.photo, x, y);
+            return (sample_bilinear(&self.photo, x, y), LastHit::default());
         };
-        *last = LastHit { quad: j + 1, uv: (u, v) };
+        let hit = LastHit { quad: j as u8 + 1, uv: (u, v) };
+        (self.color_in(j, u, v), hit)
+    }
+
+    /// The colour at (u, v) of V's quad j.
+    #[inline]
+    fn color_in(&self, j: usize, u: f32, v: f32) -> [f32; 4] {
         let (u, v) = (u as f64, v as f64);
         let from_photo = || {
             let (sx, sy) = self.photo_quads[j].eval(u, v);

@@ -33,8 +33,8 @@
 //!
 //! ## Feathering (§4.4.4's seams)
 //! [`feather`] turns the kept mask into an alpha that rises from 0 at the
-//! region's boundary to 1 a few pixels inside, by a chamfer distance
-//! transform, so that the pasted region blends into the photo without a seam.
+//! region's boundary to 1 a few pixels inside (by the Euclidean distance to
+//! the boundary), so that the pasted region blends into the photo without a seam.
 
 use crate::edges::Rect;
 
@@ -122,47 +122,63 @@ pub fn fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut V
 }
 
 /// Alpha for pasting: 0 outside the mask, rising linearly over `width`
-/// pixels inside it (distance to the nearest pixel outside the mask or
-/// outside R1, by a 1/√2 chamfer transform), 1 deeper in. `dist` and
+/// pixels inside it, 1 deeper in. The distance of a kept pixel to the
+/// nearest pixel outside the mask (or outside R1) is Euclidean, computed
+/// exactly up to `width + 1` px by a row pass and a column pass; farther
+/// pixels only need to know they are far. `dist` (row distances) and
 /// `alpha` are resized and reused.
 pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<f32>, alpha: &mut Vec<f32>) {
-    const D1: f32 = 1.0;
-    const D2: f32 = std::f32::consts::SQRT_2;
-    // A border of zeros around the image stands for "outside R1".
-    let pw = w + 2;
+    let width = if width.is_finite() && width > 0.0 { width.min(64.0) } else { 1.0 };
+    let cap = width.ceil() as usize + 1;
+    let capf = cap as f32;
+    // Row pass: horizontal distance to the nearest removed pixel, capped.
     dist.clear();
-    dist.resize(pw * (h + 2), 0.0);
+    dist.resize(w * h, 0.0);
     for y in 0..h {
+        let row = &mut dist[y * w..(y + 1) * w];
+        let k = &keep[y * w..((y + 1) * w).min(keep.len())];
+        let mut d = 0.0f32;
         for x in 0..w {
-            if keep.get(y * w + x).is_some_and(|&k| k != 0) {
-                dist[(y + 1) * pw + x + 1] = f32::INFINITY;
-            }
+            d = if k.get(x).is_some_and(|&v| v != 0) { (d + 1.0).min(capf) } else { 0.0 };
+            row[x] = d;
+        }
+        let mut d = 0.0f32;
+        for x in (0..w).rev() {
+            d = if row[x] > 0.0 { (d + 1.0).min(capf) } else { 0.0 };
+            row[x] = row[x].min(d);
         }
     }
-    for y in 1..=h {
-        for x in 1..=w {
-            let i = y * pw + x;
-            if dist[i] == 0.0 {
-                continue;
-            }
-            let v = (dist[i - 1] + D1).min(dist[i - pw] + D1).min(dist[i - pw - 1] + D2).min(dist[i - pw + 1] + D2);
-            dist[i] = dist[i].min(v);
-        }
-    }
-    for y in (1..=h).rev() {
-        for x in (1..=w).rev() {
-            let i = y * pw + x;
-            if dist[i] == 0.0 {
-                continue;
-            }
-            let v = (dist[i + 1] + D1).min(dist[i + pw] + D1).min(dist[i + pw + 1] + D2).min(dist[i + pw - 1] + D2);
-            dist[i] = dist[i].min(v);
-        }
-    }
-    let width = if width.is_finite() && width > 0.0 { width } else { 1.0 };
+    // Column pass: d(x, y) = min over |dy| < cap of √(dy² + row(x, y+dy)²);
+    // rows beyond R1 count as removed (row distance 0).
     alpha.clear();
-    for y in 1..=h {
-        alpha.extend(dist[y * pw + 1..y * pw + 1 + w].iter().map(|&d| ((d - 0.5) / width).clamp(0.0, 1.0)));
+    alpha.resize(w * h, 0.0);
+    for y in 0..h {
+        let out = &mut alpha[y * w..(y + 1) * w];
+        out.copy_from_slice(&dist[y * w..(y + 1) * w]);
+        for o in out.iter_mut() {
+            *o *= *o;
+        }
+        for dy in 1..cap {
+            let dy2 = (dy * dy) as f32;
+            for yy in [y.checked_sub(dy), (y + dy < h).then_some(y + dy)] {
+                match yy {
+                    Some(yy) => {
+                        let src = &dist[yy * w..(yy + 1) * w];
+                        for (o, &r) in out.iter_mut().zip(src) {
+                            *o = o.min(dy2 + r * r);
+                        }
+                    }
+                    None => {
+                        for o in out.iter_mut() {
+                            *o = o.min(dy2);
+                        }
+                    }
+                }
+            }
+        }
+        for o in out.iter_mut() {
+            *o = ((o.sqrt() - 0.5) / width).clamp(0.0, 1.0);
+        }
     }
 }
 
