@@ -324,9 +324,9 @@ impl InverseBilinear {
         best
     }
 
-    /// Up to three Newton steps (in `f32`) from a nearby solution `(u0, v0)`
-    /// (the previous pixel's): `Some((u, v))` when they reach a preimage
-    /// within 0.0001 px.
+    /// Two Newton steps (in `f32`) from a nearby solution `(u0, v0)` (a
+    /// neighbouring pixel's): `Some((u, v))` when they reach a preimage within
+    /// 0.0001 px.
     /// Much cheaper than solving the quadratic; for a regular quad the
     /// preimage near `[0,1]²` is unique, so it is the same answer.
     #[inline]
@@ -335,23 +335,21 @@ impl InverseBilinear {
         let [a, b, c, e, f, g] = self.k32;
         let (x, y) = ((x as f64 - self.k.d) as f32, (y as f64 - self.k.h) as f32);
         let (mut u, mut v) = (u0, v0);
-        for _ in 0..3 {
+        // Two steps without branching (a guess a pixel away converges to
+        // float precision in two), then one check.
+        for _ in 0..2 {
             let uv = u * v;
             let (rx, ry) = (a * uv + b * u + c * v - x, e * uv + f * u + g * v - y);
-            if rx * rx + ry * ry <= REFINE_TOL * REFINE_TOL {
-                return (u.is_finite() && v.is_finite()).then_some((u, v));
-            }
             let (jux, juy) = (a * v + b, e * v + f);
             let (jvx, jvy) = (a * u + c, e * u + g);
-            let det = jux * jvy - jvx * juy;
-            if !(det.abs() > 1e-6) {
-                return None;
-            }
-            let inv = 1.0 / det;
+            let inv = 1.0 / (jux * jvy - jvx * juy);
             u -= (rx * jvy - ry * jvx) * inv;
             v -= (jux * ry - juy * rx) * inv;
         }
-        None
+        let uv = u * v;
+        let (rx, ry) = (a * uv + b * u + c * v - x, e * uv + f * u + g * v - y);
+        // NaN (a singular step) fails the comparison.
+        (rx * rx + ry * ry <= REFINE_TOL * REFINE_TOL).then_some((u, v))
     }
 
     /// `(u, v)` with `T(u, v) = (x, y)`; the root inside `[0,1]²` when there
@@ -364,7 +362,7 @@ impl InverseBilinear {
             return (0.5, 0.5);
         }
         let mut best = self.analytic(x, y, !self.regular);
-        if !best.exact() || (!self.regular && best.outside > 0.0) {
+        if !best.exact() || (!self.regular && best.outside > UV_TOL as f64) {
             let start = if best.u.is_finite() { (best.u.clamp(-1.0, 2.0), best.v.clamp(-1.0, 2.0)) } else { (0.5, 0.5) };
             let n = self.newton(start.0, start.1, x, y);
             best.merge(n);

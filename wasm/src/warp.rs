@@ -61,12 +61,16 @@ pub fn sample_bilinear(src: &RgbaView, x: f32, y: f32) -> [f32; 4] {
     let fy = y - y0 as f32;
     let d = src.data;
     let (r0, r1) = (y0 * w, y1 * w);
-    let (i00, i10, i01, i11) = ((r0 + x0) * 4, (r0 + x1) * 4, (r1 + x0) * 4, (r1 + x1) * 4);
+    let px = |i: usize| -> [f32; 4] {
+        let p = &d[i * 4..i * 4 + 4];
+        [p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32]
+    };
+    let (p00, p10, p01, p11) = (px(r0 + x0), px(r0 + x1), px(r1 + x0), px(r1 + x1));
+    let (w11, w10) = (fx * fy, fx * (1.0 - fy));
+    let (w01, w00) = ((1.0 - fx) * fy, (1.0 - fx) * (1.0 - fy));
     let mut out = [0f32; 4];
-    for (c, o) in out.iter_mut().enumerate() {
-        let top = d[i00 + c] as f32 + (d[i10 + c] as f32 - d[i00 + c] as f32) * fx;
-        let bot = d[i01 + c] as f32 + (d[i11 + c] as f32 - d[i01 + c] as f32) * fx;
-        *o = top + (bot - top) * fy;
+    for c in 0..4 {
+        out[c] = p00[c] * w00 + p10[c] * w10 + p01[c] * w01 + p11[c] * w11;
     }
     out
 }
@@ -129,19 +133,22 @@ impl DstQuad {
         DstQuad { quad: *quad, inv, edges }
     }
 
-    /// [`DstQuad::hit`] helped by the (u, v) of a neighbouring pixel: for a
-    /// regular quad a Newton step from `guess` replaces the quadratic.
+    /// [`DstQuad::hit`] helped by the (u, v) of a neighbouring pixel: a
+    /// Newton step from `guess` replaces the quadratic (for a quad that is not
+    /// convex, only when it lands in `[0,1]²`; otherwise the full solve decides).
     #[inline]
     pub fn hit_near(&self, x: f32, y: f32, guess: Option<(f32, f32)>) -> Option<(f32, f32)> {
-        if let (true, Some((u0, v0))) = (self.inv.is_regular(), guess) {
-            for e in &self.edges {
-                if e[0] * x + e[1] * y + e[2] < -EDGE_REJECT_PX {
-                    return None;
-                }
+        let Some((u0, v0)) = guess else { return self.hit(x, y) };
+        if !self.covers(x, y) {
+            return None;
+        }
+        if let Some((u, v)) = self.inv.refine(u0, v0, x, y) {
+            let t = UV_TOL;
+            if u >= -t && u <= 1.0 + t && v >= -t && v <= 1.0 + t {
+                return Some((u, v));
             }
-            if let Some((u, v)) = self.inv.refine(u0, v0, x, y) {
-                let t = UV_TOL;
-                return (u >= -t && u <= 1.0 + t && v >= -t && v <= 1.0 + t).then_some((u, v));
+            if self.inv.is_regular() {
+                return None;
             }
         }
         self.hit(x, y)
@@ -175,7 +182,9 @@ impl DstQuad {
     #[inline]
     pub fn covers(&self, x: f32, y: f32) -> bool {
         if self.inv.is_regular() {
-            self.edges.iter().all(|e| e[0] * x + e[1] * y + e[2] >= -EDGE_REJECT_PX)
+            let d = |e: &[f32; 3]| e[0] * x + e[1] * y + e[2];
+            let [e0, e1, e2, e3] = &self.edges;
+            d(e0).min(d(e1)).min(d(e2).min(d(e3))) >= -EDGE_REJECT_PX
         } else {
             self.quad.polygon_contains(x, y)
         }
