@@ -6,7 +6,8 @@
 //! take the frame's pixels); warp V back into the photo with the mouth box
 //! scaled by the video's relative change (Alg. 4.2); extract the mouth
 //! region (Alg. 4.3), fill its gaps and smooth its boundary (Alg. 4.4); paste
-//! it (§4.4.5). We follow it with these choices (see also [`crate::scaling`]):
+//! it (§4.4.5). We follow it with these choices (see also [`crate::scaling`]
+//! and [`crate::quads`]):
 //!
 //! * **One resampling.** The two warps are composed per destination pixel:
 //!   a pixel q of the output lies in scaling quad k of the target division
@@ -15,31 +16,44 @@
 //!   (u′, v′) in the photo's quad j (or, for teeth, the frame's quad j) is
 //!   sampled bilinearly. V is never stored and the source is sampled once,
 //!   so the result is as sharp as one warp. A label image of V's quads
-//!   (painted each frame) finds j.
+//!   (painted each frame) finds j; each inverse map starts a Newton step
+//!   from the solution of the pixel above.
 //! * **V in photo coordinates, relative to the first frame**
-//!   ([`crate::scaling::relative_points`]): at the first frame the output is the
-//!   photo, a still video keeps it still, and V outside its 27 quads is
-//!   simply the photo.
+//!   ([`crate::scaling::relative_points`]): V's mouth is the photo's moved as
+//!   the video's moved since its first frame (head drift removed), so at the
+//!   first frame the output is the photo and a still video keeps it still.
+//! * **No seam by construction.** V keeps the photo's nose line and cheek
+//!   lines ([`crate::quads::mouth_quads_in_outline`]) and, like the scaling
+//!   division, has an apron below the chin row down to a row of points that
+//!   the photo, V and the target share ([`crate::quads::mouth_apron`],
+//!   [`crate::quads::ScalingPoints::set_apron`]). The composed map is then
+//!   the identity all along the edge of the pasted region, however far the
+//!   mouth opens and the chin drops.
 //! * **Teeth.** Quads 5–8 blend the frame's inner mouth over the photo's own
 //!   (stretched) one with a weight that rises from 0 to 1 as the video's inner
 //!   opening 2.3.y − 2.2.y grows past its first-frame value by
 //!   `teeth_ramp` thesis pixels: a mouth at rest keeps the photo's lips, an
-//!   open one shows the video's teeth and tongue.
+//!   open one shows the video's teeth and tongue. Within a pixel of the lips
+//!   the video's pixels fade out, which anti-aliases the lip edge.
 //! * **Region.** The target scaling division (reduced by Eq. 4.17 when the
 //!   mouth is narrow) bounds what may be pasted; in the full case Alg. 4.3
 //!   cuts it at the face contour found in the edges (Alg. 3.3, threshold t)
-//!   of the composed image, and Alg. 4.4 smooths that cut.
+//!   of the composed image, and Alg. 4.4 smooths that cut: below the moved
+//!   jaw the photo's own neck and hair show, not a stretched copy.
 //! * **Feathering.** §4.4.4 is about the seam along the region's boundary;
 //!   we paste with an alpha that rises from 0 at the boundary to 1 at
-//!   `feather_px` inside (3 thesis pixels, at least 2 px, by default). In the
-//!   reduced case the skin quads around the box are also faded towards their
-//!   outer edge (Alg. 4.2 step 1.6.2's alpha blending). Everything outside
-//!   [`ComposeInfo::region`] is the photo, bit for bit.
+//!   `feather_px` inside (6 thesis pixels, at least 3 px, by default). The
+//!   division's own edge is seamless, so the feather only matters where
+//!   Alg. 4.3 cut the region: it softens the cut at the contour and the
+//!   steps between columns where the contour was and was not found. In the reduced case the skin quads
+//!   around the box are also faded towards their outer edge (Alg. 4.2 step
+//!   1.6.2's alpha blending). Everything outside [`ComposeInfo::region`] is
+//!   the photo, bit for bit.
 //!
 //! The compositor works in a window around the photo's mouth fixed at
 //! [`Compositor::new`] (the mouth division's bounding box grown by half a
 //! mouth width, and 1.5 widths below for the moving chin) and allocates only
-//! there, once.
+//! there, once; `compose` allocates nothing.
 
 use crate::bilinear::{Coeffs, Quad};
 use crate::edges::{edge_binary, Rect, DEFAULT_EDGE_THRESHOLD};
@@ -60,6 +74,10 @@ const N_V: usize = N_MOUTH_QUADS + N_MOUTH_APRON;
 /// Width in photo pixels of the fade between the video's inner mouth and the lips.
 const TEETH_EDGE_PX: f32 = 1.0;
 
+/// How far below 2.1 (in photo mouth widths) the divisions' chin row is moved,
+/// on top of §4.4.1's 5 px.
+pub const CHIN_MARGIN: f32 = 0.1;
+
 /// Smallest mouth width (8.3.x − 8.4.x) accepted in the photo and the first frame, in pixels.
 pub const MIN_MOUTH_PX: f32 = 8.0;
 
@@ -75,7 +93,7 @@ pub struct ComposeParams {
     pub h_edge: usize,
     /// `k` of Alg. 4.4 in pixels; 0 = 3 thesis pixels scaled to the photo.
     pub smooth_k: usize,
-    /// Width of the feathered boundary in photo pixels; 0 or less = 3 thesis pixels (at least 2).
+    /// Width of the feathered boundary in photo pixels; 0 or less = 6 thesis pixels (at least 3).
     pub feather_px: f32,
     /// Alg. 4.2 step 1.6: below this ratio of mouth widths the reduced division is used (0.85).
     pub reduce_below: f32,
@@ -169,6 +187,8 @@ pub struct Compositor {
     alpha: Vec<f32>,
     /// R1 of the previous frame (window coordinates), to restore `vbuf`.
     last_r1: Option<Rect>,
+    /// Whether `bprime` holds the last frame's Alg. 4.3 result.
+    extracted: bool,
 }
 
 fn check_view(what: &'static str, v: &RgbaView) -> Result<(), CoreError> {
@@ -201,7 +221,11 @@ impl Compositor {
         params.check()?;
         check_points("photo", photo_points, MIN_MOUTH_PX)?;
         check_points("first video frame", first_frame_points, MIN_MOUTH_PX)?;
-        let p = well_formed(photo_points);
+        let mut p = well_formed(photo_points);
+        // The divisions' chin row sits below the chin's contour and the shadow
+        // under it, so that they move down together with the chin (Alg. 4.2);
+        // the apron below absorbs the motion. 2.1 is only used for that row.
+        p[P::P2_1].y += CHIN_MARGIN * p.mw0();
         let f0 = well_formed(first_frame_points);
         let (pw, ph) = (photo.width, photo.height);
         let mw = p.mw0();
@@ -253,6 +277,7 @@ impl Compositor {
             dist: Vec::with_capacity(n),
             alpha: Vec::with_capacity(n),
             last_r1: None,
+            extracted: false,
         })
     }
 
@@ -267,6 +292,25 @@ impl Compositor {
 
     pub fn params(&self) -> &ComposeParams {
         &self.params
+    }
+
+    /// R1 of the last composed frame in photo coordinates.
+    fn last_rect(&self) -> Option<Rect> {
+        self.last_r1.map(|r| Rect { x0: r.x0 + self.win.x0, y0: r.y0 + self.win.y0, x1: r.x1 + self.win.x0, y1: r.y1 + self.win.y0 })
+    }
+
+    /// The last frame's pasting alpha over R1 (photo coordinates, row-major
+    /// over the returned rectangle), for display and tests.
+    pub fn last_alpha(&self) -> Option<(Rect, &[f32])> {
+        let r = self.last_rect()?;
+        (self.alpha.len() == r.width() * r.height()).then_some((r, &self.alpha[..]))
+    }
+
+    /// The last frame's B′ of Alg. 4.3 ([`mouth_region::BLACK`], `WHITE`,
+    /// `BLUE`) over R1, when the extraction ran (full division only).
+    pub fn last_extraction(&self) -> Option<(Rect, &[u8])> {
+        let r = self.last_rect()?;
+        (self.extracted && self.bprime.len() == r.width() * r.height()).then_some((r, &self.bprime[..]))
     }
 
     /// Writes the talking frame for `frame` (with its 26 points) into `out`,
@@ -361,7 +405,10 @@ impl Compositor {
         if let Some(last) = self.last_r1.take() {
             self.restore(last);
         }
-        let Some(r1) = r1 else { return Ok(info0) };
+        let Some(r1) = r1 else {
+            self.extracted = false;
+            return Ok(info0);
+        };
         self.last_r1 = Some(r1);
 
         // Compose V″ over R1, quad by quad of the target division.
@@ -431,6 +478,7 @@ impl Compositor {
         // The region: Alg. 4.3–4.4 in the full case, the division itself otherwise.
         let (w1, h1) = (r1.width(), r1.height());
         let extract = self.params.extract && !scale.reduced;
+        self.extracted = extract;
         if extract {
             let view = RgbaView { data: &self.vbuf, width: ww, height: wh };
             edge_binary(&view, r1, self.params.edge_threshold, &mut self.edges);
@@ -457,7 +505,7 @@ impl Compositor {
                 self.keep.extend(self.inside[row..row + w1].iter().map(|&t| (t != 0) as u8));
             }
         }
-        let fw = if self.params.feather_px > 0.0 { self.params.feather_px } else { (3.0 * self.ps).max(2.0) };
+        let fw = if self.params.feather_px > 0.0 { self.params.feather_px } else { (6.0 * self.ps).max(3.0) };
         mouth_region::feather(&self.keep, w1, h1, fw, &mut self.dist, &mut self.alpha);
 
         // Paste.

@@ -65,7 +65,11 @@
 //! (P108_84, A, B, C, P107_83), the box bottom (P108_21′, D, E, F, P107_21′)
 //! and the chin row (P84_21′, 2.1+5, P83_21′). Primes mark Eq. 4.16's moved
 //! points: P108_21′ = (10.8.x, P88_82.y), P107_21′ = (10.7.x, P82_87.y),
-//! P84_21′ = (8.8.x − 2, P84_21.y), P83_21′ = (8.7.x + 2, P83_21.y).
+//! P84_21′ = (8.8.x − 2, P84_21.y), P83_21′ = (8.7.x + 2, P83_21.y) — except
+//! that we keep P84_21′/P83_21′ at the x of P84_21/P83_21, under the mouth
+//! corners ([`CHIN_WIDEN`]): the chin quads 9–10 move down rigidly with the
+//! lower lip (Alg. 4.2), and a chin only half a mouth wide made the dropped
+//! chin look like a narrow tab under the mouth.
 //!
 //! | # | A | B | C | D | fade (1 at the box, 0 outside) |
 //! |---|---|---|---|---|---|
@@ -388,9 +392,9 @@ pub struct ScalingPoints {
     pub p108_21: Pt,
     /// P107_21 with y = P82_87.y (Eq. 4.16 (8)).
     pub p107_21: Pt,
-    /// P84_21 with x = 8.8.x − 2 (Eq. 4.16 (9)).
+    /// P84_21 with x = 8.8.x − 2 (Eq. 4.16 (9)), moved out by [`CHIN_WIDEN`].
     pub p84_21: Pt,
-    /// P83_21 with x = 8.7.x + 2 (Eq. 4.16 (10)).
+    /// P83_21 with x = 8.7.x + 2 (Eq. 4.16 (10)), moved out by [`CHIN_WIDEN`].
     pub p83_21: Pt,
     /// 2.1 moved down 5 thesis pixels (the chin vertex of §4.4.1).
     pub chin: Pt,
@@ -428,8 +432,8 @@ impl ScalingPoints {
             p107_83: dp.p107_83,
             p108_21: Pt::new(dp.p108_21.x, m[P::P88_82].y),
             p107_21: Pt::new(dp.p107_21.x, m[P::P82_87].y),
-            p84_21: Pt::new(m[P::P8_8].x - 2.0 * s, dp.p84_21.y),
-            p83_21: Pt::new(m[P::P8_7].x + 2.0 * s, dp.p83_21.y),
+            p84_21: Pt::new(lerp(m[P::P8_8].x - 2.0 * s, dp.p84_21.x, CHIN_WIDEN), dp.p84_21.y),
+            p83_21: Pt::new(lerp(m[P::P8_7].x + 2.0 * s, dp.p83_21.x, CHIN_WIDEN), dp.p83_21.y),
             chin: dp.chin,
             gl: Pt::default(),
             g84: Pt::default(),
@@ -566,4 +570,12 @@ pub fn scaling_fade(i: usize, u: f32, v: f32) -> f32 {
         _ => 1.0,
     };
     w.clamp(0.0, 1.0)
+}
+
+/// How far P84_21′/P83_21′ are moved from Eq. 4.16's 8.8.x − 2 / 8.7.x + 2
+/// towards the mouth corners' P84_21/P83_21 (0 = the thesis's, 1 = the corners').
+pub const CHIN_WIDEN: f32 = 1.0;
+
+fn lerp(a: f32, b: f32, t: f32) -> f32 {
+    a + (b - a) * t
 }

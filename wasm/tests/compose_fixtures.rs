@@ -109,6 +109,7 @@ fn woman_frontal_driven_by_d18() {
     let mut out = vec![0u8; pw * ph * 4];
     let dir = dump_dir();
     let keep = [0usize, 20, 45, 75, 120, 134, 150, 185];
+    let every: usize = std::env::var("TALKFACE_DUMP_EVERY").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
     let mut n = 0;
     let mut worst_still = f64::INFINITY;
     let (mut composed, mut refused) = (0, 0);
@@ -133,10 +134,25 @@ fn woman_frontal_driven_by_d18() {
                 if i == 0 {
                     worst_still = psnr(&out, &photo, pw, Some(r));
                 }
-                if keep.contains(&i) {
+                if keep.contains(&i) || (every > 0 && i % every == 0) {
                     eprintln!("frame {i}: {info:?}");
                     save(&dir, &format!("d18_{i:03}.png"), &out, pw, ph);
                     save(&dir, &format!("d18_{i:03}_video.png"), &frame, vw, vh);
+                    if let Some((r, bp)) = comp.last_extraction() {
+                        let (w, h) = (r.width(), r.height());
+                        let mut img = vec![0u8; w * h * 4];
+                        let alpha = comp.last_alpha().map(|(_, a)| a);
+                        for k in 0..w * h {
+                            let c = match bp[k] {
+                                0 => [0, 0, 0],
+                                1 => [255, 255, 255],
+                                _ => [0, 0, 255],
+                            };
+                            let a = alpha.map_or(0.0, |a| a[k]);
+                            img[k * 4..k * 4 + 4].copy_from_slice(&[c[0].max((a * 120.0) as u8), c[1], c[2], 255]);
+                        }
+                        save(&dir, &format!("d18_{i:03}_bprime.png"), &img, w, h);
+                    }
                 }
             }
             Err(e) => {
