@@ -377,9 +377,9 @@ impl Compositor {
                     let gy = (y + self.win.y0) as f32;
                     let row = &mut self.label[y * ww..(y + 1) * ww];
                     let (x0, x1) = span_in(d, gy, self.win.x0, r);
-                    for x in x0..x1 {
+                    for (x, l) in (x0..x1).zip(row[x0..x1].iter_mut()) {
                         if d.covers((x + self.win.x0) as f32, gy) {
-                            row[x] = j as u8 + 1;
+                            *l = j as u8 + 1;
                         }
                     }
                 }
@@ -516,7 +516,7 @@ impl Compositor {
             for x in 0..w1 {
                 let wx = x + r1.x0;
                 let a = self.alpha[y * w1 + x] * if scale.reduced { self.fade[wy * ww + wx] } else { 1.0 };
-                if !(a > 0.0) {
+                if a.is_nan() || a <= 0.0 {
                     continue;
                 }
                 let (gx, gy) = (wx + self.win.x0, wy + self.win.y0);
@@ -685,7 +685,7 @@ fn span_in(d: &DstQuad, gy: f32, win_x0: usize, r: Rect) -> (usize, usize) {
     match d.row_span(gy) {
         None => (r.x0, r.x1),
         Some((lo, hi)) => {
-            if !(lo <= hi) {
+            if lo.is_nan() || hi.is_nan() || lo > hi {
                 return (r.x0, r.x0);
             }
             let lo = (lo - win_x0 as f32 - 1.0).ceil();

@@ -114,7 +114,7 @@ pub fn fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut V
             let right = &row[x + 1..(x + 1 + k).min(w)];
             if row[x] == 0 && row[x - 1] != 0 && right.iter().any(|&c| c != 0) {
                 row[x] = 1; // red: fill the gap
-            } else if row[x] != 0 && row[x - 1] == 0 && right.iter().any(|&c| c == 0) {
+            } else if row[x] != 0 && row[x - 1] == 0 && right.contains(&0) {
                 row[x] = 0; // green: remove the spike
             }
         }
@@ -136,11 +136,10 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<f32>,
     dist.resize(w * h, 0.0);
     for y in 0..h {
         let row = &mut dist[y * w..(y + 1) * w];
-        let k = &keep[y * w..((y + 1) * w).min(keep.len())];
         let mut d = 0.0f32;
-        for x in 0..w {
-            d = if k.get(x).is_some_and(|&v| v != 0) { (d + 1.0).min(capf) } else { 0.0 };
-            row[x] = d;
+        for (x, r) in row.iter_mut().enumerate() {
+            d = if keep.get(y * w + x).is_some_and(|&v| v != 0) { (d + 1.0).min(capf) } else { 0.0 };
+            *r = d;
         }
         let mut d = 0.0f32;
         for x in (0..w).rev() {

@@ -199,5 +199,5 @@ fn non_finite_vertices_do_not_poison_the_result() {
     let q = Quad::new(Pt::new(f32::NAN, 0.0), Pt::new(1.0, f32::INFINITY), Pt::new(1.0, 1.0), Pt::new(0.0, 1.0));
     let inv = InverseBilinear::new(&q);
     assert!(finite_in_range(inv.map(0.5, 0.5)));
-    assert!(inv.contains(0.5, 0.5, UV_TOL).map_or(true, finite_in_range));
+    assert!(inv.contains(0.5, 0.5, UV_TOL).is_none_or(finite_in_range));
 }

@@ -154,7 +154,7 @@ fn weight_blends_and_zero_weight_leaves_pixels() {
     warp_quad(&view, &q, &mut out, &q, |u, _| if u < 0.5 { 0.5 } else { 0.0 }).unwrap();
     assert_eq!(dst[(10 * w + 4) * 4], 150);
     assert_eq!(dst[(10 * w + 15) * 4], 100);
-    assert_eq!(dst[(0 * w + 0) * 4], 100);
+    assert_eq!(dst[0], 100);
 }
 
 #[test]

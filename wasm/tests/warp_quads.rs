@@ -224,11 +224,11 @@ fn fade_is_one_on_the_box_and_zero_outside() {
     let m = template();
     let sp = ScalingPoints::from_points(&m);
     let q = sp.quads();
-    for i in 0..10 {
-        // Find the (u, v) of the box-side and outer-side points through the map.
-        let inv = InverseBilinear::new(&q[i]);
+    for (i, qi) in q.iter().enumerate().take(10) {
+        // The centre of each ring quad fades half way.
+        let inv = InverseBilinear::new(qi);
         let (cx, cy) = {
-            let c = q[i].forward(0.5, 0.5);
+            let c = qi.forward(0.5, 0.5);
             (c.x, c.y)
         };
         let (u, v) = inv.map(cx, cy);
