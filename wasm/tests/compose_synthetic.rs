@@ -119,6 +119,21 @@ fn dark_gap(out: &[u8]) -> usize {
     best
 }
 
+/// The outer height of the mouth (lips and inner mouth) on the photo's mid-line.
+fn mouth_height(out: &[u8]) -> f32 {
+    let p = photo_points();
+    let x = p[P::P8_1].x.round() as usize;
+    let is_mouth = |y: usize| {
+        let i = (y * PW + x) * 4;
+        out[i] as i32 - out[i + 1] as i32 > 60 || luma(out, PW, x, y) < 80.0
+    };
+    let y0 = (p[P::P8_1].y - 15.0) as usize;
+    let y1 = ((p[P::P8_2].y + 45.0) as usize).min(PH);
+    let top = (y0..y1).find(|&y| is_mouth(y)).unwrap_or(y0);
+    let bottom = (y0..y1).rev().find(|&y| is_mouth(y)).unwrap_or(y0);
+    (bottom - top) as f32
+}
+
 #[test]
 fn c_opening_the_video_mouth_opens_the_photos_mouth_in_proportion() {
     let photo = draw_face(PW, PH, &photo_points(), &PHOTO_STYLE);
@@ -126,6 +141,7 @@ fn c_opening_the_video_mouth_opens_the_photos_mouth_in_proportion() {
     let mut c = compositor(&photo, ComposeParams::default());
     let ratio = photo_points().mw0() / video_first().mw0();
     let rest = dark_gap(&photo) as f32;
+    let rest_height = mouth_height(&photo);
     let mut last = -1.0f32;
     for n in [0.0f32, 6.0, 12.0, 18.0, 24.0, 30.0, 36.0] {
         let pts = jaw_drop(&video_first(), n);
@@ -138,6 +154,10 @@ fn c_opening_the_video_mouth_opens_the_photos_mouth_in_proportion() {
         eprintln!("video opens {n} px: photo gap {gap} px (expected about {want:.1}); {:?}", info.scale);
         assert!(gap > last || n == 0.0, "the gap must grow: {gap} after {last}");
         assert!((gap - want).abs() <= 2.0_f32.max(0.15 * want), "n {n}: gap {gap}, expected {want}");
+        // The whole mouth (Alg. 4.2's box) opens by the same amount.
+        let grow = mouth_height(&out) - rest_height;
+        eprintln!("   mouth height grew {grow} px (expected about {:.1})", n * ratio);
+        assert!((grow - n * ratio).abs() <= 2.0_f32.max(0.1 * n * ratio), "n {n}: mouth grew {grow}");
         last = gap;
     }
 }
