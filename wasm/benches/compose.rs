@@ -78,6 +78,14 @@ fn bench_compose(c: &mut Criterion) {
     c.bench_function("compose/512x512 still (first frame)", |b| {
         b.iter(|| comp.compose(black_box(fview), black_box(&first), &mut out).unwrap())
     });
+    // A mouth 70 px wide, as in the woman-frontal fixture.
+    let small = fit_to_box(221.0, 360.0, 291.0, 386.0).unwrap();
+    let photo2 = face(w, h, &small, 4);
+    let view2 = RgbaView::new("photo", &photo2, w, h).unwrap();
+    let mut comp2 = Compositor::new(view2, &small, &first, ComposeParams::default()).unwrap();
+    c.bench_function("compose/512x512 open mouth (MW0 70)", |b| {
+        b.iter(|| comp2.compose(black_box(fview), black_box(&frame_pts), &mut out).unwrap())
+    });
 }
 
 fn bench_warp(c: &mut Criterion) {
