@@ -21,11 +21,21 @@ fn face(w: usize, h: usize, m: &MouthPoints, seed: u32) -> Vec<u8> {
             let n = (s >> 24) as f32 / 25.0;
             let (fx, fy) = (x as f32, y as f32);
             let inside = ((fx - cx) / rx).powi(2) + ((fy - cy) / ry).powi(2) <= 1.0;
-            let mut c = if inside { [220.0, 176.0, 150.0] } else { [70.0, 90.0, 60.0] };
+            let mut c = if inside {
+                [220.0, 176.0, 150.0]
+            } else {
+                [70.0, 90.0, 60.0]
+            };
             let lip_top = m[P::P8_1].y;
             let lip_bot = m[P::P8_2].y;
-            if (fx - cx).abs() < hw * (1.0 - ((fy - (lip_top + lip_bot) * 0.5) / (lip_bot - lip_top)).powi(2) * 2.0).max(0.0) {
-                c = if fy > m[P::P2_2].y && fy < m[P::P2_3].y { [40.0, 12.0, 18.0] } else { [190.0, 80.0, 90.0] };
+            if (fx - cx).abs()
+                < hw * (1.0 - ((fy - (lip_top + lip_bot) * 0.5) / (lip_bot - lip_top)).powi(2) * 2.0).max(0.0)
+            {
+                c = if fy > m[P::P2_2].y && fy < m[P::P2_3].y {
+                    [40.0, 12.0, 18.0]
+                } else {
+                    [190.0, 80.0, 90.0]
+                };
             }
             let i = (y * w + x) * 4;
             for k in 0..3 {
@@ -84,7 +94,11 @@ fn bench_compose(c: &mut Criterion) {
     let view2 = RgbaView::new("photo", &photo2, w, h).unwrap();
     let mut comp2 = Compositor::new(view2, &small, &first, ComposeParams::default()).unwrap();
     c.bench_function("compose/512x512 open mouth (MW0 70)", |b| {
-        b.iter(|| comp2.compose(black_box(fview), black_box(&frame_pts), &mut out).unwrap())
+        b.iter(|| {
+            comp2
+                .compose(black_box(fview), black_box(&frame_pts), &mut out)
+                .unwrap()
+        })
     });
 }
 
@@ -94,8 +108,18 @@ fn bench_warp(c: &mut Criterion) {
     let view = RgbaView::new("src", &src, w, h).unwrap();
     let mut dst = vec![0u8; w * h * 4];
     // A lip-sized quad (about 60 × 40 px) onto a moved, skewed one.
-    let sq = Quad::new(Pt::new(200.0, 320.0), Pt::new(262.0, 318.0), Pt::new(258.0, 362.0), Pt::new(204.0, 356.0));
-    let dq = Quad::new(Pt::new(190.0, 315.0), Pt::new(258.0, 322.0), Pt::new(262.0, 372.0), Pt::new(196.0, 360.0));
+    let sq = Quad::new(
+        Pt::new(200.0, 320.0),
+        Pt::new(262.0, 318.0),
+        Pt::new(258.0, 362.0),
+        Pt::new(204.0, 356.0),
+    );
+    let dq = Quad::new(
+        Pt::new(190.0, 315.0),
+        Pt::new(258.0, 322.0),
+        Pt::new(262.0, 372.0),
+        Pt::new(196.0, 360.0),
+    );
     c.bench_function("warp/one 65x55 quad", |b| {
         b.iter(|| {
             let mut out = RgbaMut::new("dst", &mut dst, w, h).unwrap();

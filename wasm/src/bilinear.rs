@@ -154,7 +154,10 @@ impl Coeffs {
     #[inline]
     pub fn eval(&self, u: f64, v: f64) -> (f64, f64) {
         let uv = u * v;
-        (self.a * uv + self.b * u + self.c * v + self.d, self.e * uv + self.f * u + self.g * v + self.h)
+        (
+            self.a * uv + self.b * u + self.c * v + self.d,
+            self.e * uv + self.f * u + self.g * v + self.h,
+        )
     }
 }
 
@@ -186,7 +189,20 @@ impl InverseBilinear {
         let k = q.coeffs();
         let Coeffs { a, b, c, d, e, f, g, h } = k;
         let finite = [a, b, c, d, e, f, g, h].iter().all(|v| v.is_finite());
-        let k = if finite { k } else { Coeffs { a: 0.0, b: 0.0, c: 0.0, d: 0.0, e: 0.0, f: 0.0, g: 0.0, h: 0.0 } };
+        let k = if finite {
+            k
+        } else {
+            Coeffs {
+                a: 0.0,
+                b: 0.0,
+                c: 0.0,
+                d: 0.0,
+                e: 0.0,
+                f: 0.0,
+                g: 0.0,
+                h: 0.0,
+            }
+        };
         let Coeffs { a, b, c, d, e, f, g, h } = k;
         let area = (b * g - c * f).abs().max((b * (g + e) - (c + a) * f).abs());
         let size2 = b * b + c * c + f * f + g * g;
@@ -255,7 +271,13 @@ impl InverseBilinear {
         let disc = (q * q - 4.0 * p * r).max(0.0);
         let s = disc.sqrt();
         let big = -0.5 * (q + if q >= 0.0 { s } else { -s });
-        let r1 = if big != 0.0 { Some(r / big) } else if p != 0.0 { Some(0.0) } else { None };
+        let r1 = if big != 0.0 {
+            Some(r / big)
+        } else if p != 0.0 {
+            Some(0.0)
+        } else {
+            None
+        };
         let r2 = if p != 0.0 { Some(big / p) } else { None };
         [r1, r2]
     }
@@ -363,7 +385,11 @@ impl InverseBilinear {
         }
         let mut best = self.analytic(x, y, !self.regular);
         if !best.exact() || (!self.regular && best.outside > UV_TOL as f64) {
-            let start = if best.u.is_finite() { (best.u.clamp(-1.0, 2.0), best.v.clamp(-1.0, 2.0)) } else { (0.5, 0.5) };
+            let start = if best.u.is_finite() {
+                (best.u.clamp(-1.0, 2.0), best.v.clamp(-1.0, 2.0))
+            } else {
+                (0.5, 0.5)
+            };
             let n = self.newton(start.0, start.1, x, y);
             best.merge(n);
             if !self.regular && !best.inside() {
@@ -390,7 +416,11 @@ impl InverseBilinear {
             return None;
         }
         let mut b = best;
-        let start = if best.u.is_finite() { (best.u.clamp(-0.5, 1.5), best.v.clamp(-0.5, 1.5)) } else { (0.5, 0.5) };
+        let start = if best.u.is_finite() {
+            (best.u.clamp(-0.5, 1.5), best.v.clamp(-0.5, 1.5))
+        } else {
+            (0.5, 0.5)
+        };
         b.merge(self.newton(start.0, start.1, xd, yd));
         if !(b.exact() && b.outside <= tol) {
             b.merge(self.newton(0.5, 0.5, xd, yd));
@@ -409,7 +439,12 @@ struct Candidate {
 }
 
 impl Candidate {
-    const NONE: Candidate = Candidate { u: f64::NAN, v: f64::NAN, r2: f64::INFINITY, outside: f64::INFINITY };
+    const NONE: Candidate = Candidate {
+        u: f64::NAN,
+        v: f64::NAN,
+        r2: f64::INFINITY,
+        outside: f64::INFINITY,
+    };
 
     #[inline]
     fn exact(&self) -> bool {
@@ -436,8 +471,21 @@ impl Candidate {
         if !(u.is_finite() && v.is_finite() && r2.is_finite()) {
             return;
         }
-        let out = |t: f64| if t < 0.0 { -t } else if t > 1.0 { t - 1.0 } else { 0.0 };
-        let c = Candidate { u, v, r2, outside: out(u).max(out(v)) };
+        let out = |t: f64| {
+            if t < 0.0 {
+                -t
+            } else if t > 1.0 {
+                t - 1.0
+            } else {
+                0.0
+            }
+        };
+        let c = Candidate {
+            u,
+            v,
+            r2,
+            outside: out(u).max(out(v)),
+        };
         if c.better_than(self) {
             *self = c;
         }
@@ -450,7 +498,13 @@ impl Candidate {
     }
 
     fn clamped(&self) -> (f32, f32) {
-        let c = |t: f64| if t.is_finite() { (t as f32).clamp(UV_CLAMP.0, UV_CLAMP.1) } else { 0.5 };
+        let c = |t: f64| {
+            if t.is_finite() {
+                (t as f32).clamp(UV_CLAMP.0, UV_CLAMP.1)
+            } else {
+                0.5
+            }
+        };
         (c(self.u), c(self.v))
     }
 }
@@ -461,7 +515,12 @@ mod tests {
 
     #[test]
     fn unit_square_is_identity() {
-        let q = Quad::new(Pt::new(0.0, 0.0), Pt::new(1.0, 0.0), Pt::new(1.0, 1.0), Pt::new(0.0, 1.0));
+        let q = Quad::new(
+            Pt::new(0.0, 0.0),
+            Pt::new(1.0, 0.0),
+            Pt::new(1.0, 1.0),
+            Pt::new(0.0, 1.0),
+        );
         let (u, v) = q.inverse(Pt::new(0.25, 0.75));
         assert!((u - 0.25).abs() < 1e-6 && (v - 0.75).abs() < 1e-6);
     }

@@ -197,7 +197,10 @@ fn check_view(what: &'static str, v: &RgbaView) -> Result<(), CoreError> {
 
 fn check_points(what: &str, m: &MouthPoints, min_mw0: f32) -> Result<(), CoreError> {
     if let Some(i) = m.0.iter().position(|p| !p.is_finite()) {
-        return Err(CoreError::Points(format!("{what}: point {} is not a finite number", crate::points::NAMES[i])));
+        return Err(CoreError::Points(format!(
+            "{what}: point {} is not a finite number",
+            crate::points::NAMES[i]
+        )));
     }
     let mw0 = m.mw0();
     if mw0 < min_mw0 {
@@ -237,7 +240,13 @@ impl Compositor {
         };
         mouth_outline(&p).iter().for_each(|&q| add(q));
         photo_sp.quads().iter().flat_map(|q| q.0).for_each(&mut add);
-        let clip = |v: f32, hi: usize| if v.is_nan() { 0 } else { v.clamp(0.0, hi as f32) as usize };
+        let clip = |v: f32, hi: usize| {
+            if v.is_nan() {
+                0
+            } else {
+                v.clamp(0.0, hi as f32) as usize
+            }
+        };
         let win = Rect {
             x0: clip((b.0 - 0.5 * mw).floor(), pw),
             y0: clip((b.1 - 0.5 * mw).floor(), ph),
@@ -245,13 +254,16 @@ impl Compositor {
             y1: clip((b.3 + 1.5 * mw).ceil() + 1.0, ph),
         };
         if win.width() < 2 || win.height() < 2 {
-            return Err(CoreError::Points("photo: the mouth points lie outside the photo".into()));
+            return Err(CoreError::Points(
+                "photo: the mouth points lie outside the photo".into(),
+            ));
         }
         let n = win.width() * win.height();
         let mut vbuf = vec![0u8; n * 4];
         for y in 0..win.height() {
             let src = ((win.y0 + y) * pw + win.x0) * 4;
-            vbuf[y * win.width() * 4..(y + 1) * win.width() * 4].copy_from_slice(&photo.data[src..src + win.width() * 4]);
+            vbuf[y * win.width() * 4..(y + 1) * win.width() * 4]
+                .copy_from_slice(&photo.data[src..src + win.width() * 4]);
         }
         let pq = mouth_quads(&p);
         Ok(Compositor {
@@ -296,7 +308,12 @@ impl Compositor {
 
     /// R1 of the last composed frame in photo coordinates.
     fn last_rect(&self) -> Option<Rect> {
-        self.last_r1.map(|r| Rect { x0: r.x0 + self.win.x0, y0: r.y0 + self.win.y0, x1: r.x1 + self.win.x0, y1: r.y1 + self.win.y0 })
+        self.last_r1.map(|r| Rect {
+            x0: r.x0 + self.win.x0,
+            y0: r.y0 + self.win.y0,
+            x1: r.x1 + self.win.x0,
+            y1: r.y1 + self.win.y0,
+        })
     }
 
     /// The last frame's pasting alpha over R1 (photo coordinates, row-major
@@ -315,10 +332,19 @@ impl Compositor {
 
     /// Writes the talking frame for `frame` (with its 26 points) into `out`,
     /// a photo-sized RGBA buffer. On `Err` for bad points `out` holds the photo.
-    pub fn compose(&mut self, frame: RgbaView, frame_points: &MouthPoints, out: &mut [u8]) -> Result<ComposeInfo, CoreError> {
+    pub fn compose(
+        &mut self,
+        frame: RgbaView,
+        frame_points: &MouthPoints,
+        out: &mut [u8],
+    ) -> Result<ComposeInfo, CoreError> {
         let expected = self.pw * self.ph * 4;
         if out.len() != expected {
-            return Err(CoreError::BufferSize { what: "output frame", expected, actual: out.len() });
+            return Err(CoreError::BufferSize {
+                what: "output frame",
+                expected,
+                actual: out.len(),
+            });
         }
         check_view("video frame", &frame)?;
         out.copy_from_slice(&self.photo);
@@ -329,7 +355,11 @@ impl Compositor {
         let f = well_formed(frame_points);
         let vt = relative_points(&p, &self.first_pts, &f);
         let raw = mouth_scale(&p, &self.first_pts, &f, self.params.reduce_below);
-        let photo_sp = if raw.reduced { self.photo_sp.reduced(&p) } else { self.photo_sp };
+        let photo_sp = if raw.reduced {
+            self.photo_sp.reduced(&p)
+        } else {
+            self.photo_sp
+        };
         let scale = clamp_scale(raw, &photo_sp);
         let mut tgt = target_points(&photo_sp, &scale);
         // V's scaling division: the photo's ring (V keeps the photo's nose
@@ -353,7 +383,13 @@ impl Compositor {
         let s_photo = p.mw0() / self.first_pts.mw0();
         let grow = s_photo * (inner_gap(&f) - inner_gap(&self.first_pts));
         let ramp = self.params.teeth_ramp * self.ps;
-        let teeth_weight = if ramp > 0.0 { (grow / ramp).clamp(0.0, 1.0) } else if grow > 0.0 { 1.0 } else { 0.0 };
+        let teeth_weight = if ramp > 0.0 {
+            (grow / ramp).clamp(0.0, 1.0)
+        } else if grow > 0.0 {
+            1.0
+        } else {
+            0.0
+        };
         let teeth_weight = if teeth_weight.is_finite() { teeth_weight } else { 0.0 };
 
         // V's division (photo coordinates) and its label image.
@@ -363,7 +399,10 @@ impl Compositor {
         let vdst: [DstQuad; N_V] = vq.map(|q| DstQuad::new(&q));
         let mut photo_quads = [Coeffs::default(); N_V];
         photo_quads[..N_MOUTH_QUADS].copy_from_slice(&self.photo_quads);
-        for (c, q) in photo_quads[N_MOUTH_QUADS..].iter_mut().zip(mouth_apron(&p, &p, apron_y).iter()) {
+        for (c, q) in photo_quads[N_MOUTH_QUADS..]
+            .iter_mut()
+            .zip(mouth_apron(&p, &p, apron_y).iter())
+        {
             *c = q.coeffs();
         }
         let mut frame_quads = [Coeffs::default(); N_V];
@@ -395,12 +434,27 @@ impl Compositor {
                 if let Some(r) = local_rect(q, &self.win) {
                     r1 = Some(match r1 {
                         None => r,
-                        Some(a) => Rect { x0: a.x0.min(r.x0), y0: a.y0.min(r.y0), x1: a.x1.max(r.x1), y1: a.y1.max(r.y1) },
+                        Some(a) => Rect {
+                            x0: a.x0.min(r.x0),
+                            y0: a.y0.min(r.y0),
+                            x1: a.x1.max(r.x1),
+                            y1: a.y1.max(r.y1),
+                        },
                     });
                 }
             }
         }
-        let info0 = ComposeInfo { region: Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, pasted: 0, scale, teeth_weight };
+        let info0 = ComposeInfo {
+            region: Rect {
+                x0: 0,
+                y0: 0,
+                x1: 0,
+                y1: 0,
+            },
+            pasted: 0,
+            scale,
+            teeth_weight,
+        };
         // Restore V″ from the photo where the previous frame wrote.
         if let Some(last) = self.last_r1.take() {
             self.restore(last);
@@ -412,7 +466,11 @@ impl Compositor {
         self.last_r1 = Some(r1);
 
         // Compose V″ over R1, quad by quad of the target division.
-        let photo = RgbaView { data: &self.photo, width: self.pw, height: self.ph };
+        let photo = RgbaView {
+            data: &self.photo,
+            width: self.pw,
+            height: self.ph,
+        };
         let sources = Sources {
             photo,
             frame,
@@ -434,7 +492,9 @@ impl Compositor {
             if !tgt.is_active(k) {
                 continue;
             }
-            let Some(r) = local_rect(&tq[k], &self.win) else { continue };
+            let Some(r) = local_rect(&tq[k], &self.win) else {
+                continue;
+            };
             let dst = DstQuad::new(&tq[k]);
             let src = sq[k].coeffs();
             let tag = k as u8 + 1;
@@ -470,7 +530,11 @@ impl Compositor {
                     }
                     self.inside[i] = tag;
                     self.tuv[i] = (u, v);
-                    self.fade[i] = if scale.reduced { smoothstep(quads::scaling_fade(k, u, v)) } else { 1.0 };
+                    self.fade[i] = if scale.reduced {
+                        smoothstep(quads::scaling_fade(k, u, v))
+                    } else {
+                        1.0
+                    };
                 }
             }
         }
@@ -480,7 +544,11 @@ impl Compositor {
         let extract = self.params.extract && !scale.reduced;
         self.extracted = extract;
         if extract {
-            let view = RgbaView { data: &self.vbuf, width: ww, height: wh };
+            let view = RgbaView {
+                data: &self.vbuf,
+                width: ww,
+                height: wh,
+            };
             edge_binary(&view, r1, self.params.edge_threshold, &mut self.edges);
             let margin = 2.0 * self.ps;
             let (bx0, by0, bx1, by1) = box_bounds(&tq);
@@ -488,9 +556,25 @@ impl Compositor {
             let oy = (self.win.y0 + r1.y0) as f32;
             let r2 = Rect::from_corners_clipped(bx0 - ox, by0 - oy, bx1 - ox, by1 - oy, margin, w1, h1);
             let corner_y = (p[P::P8_4].y + p[P::P8_3].y) * 0.5 - oy;
-            let side_start = if corner_y.is_finite() { corner_y.clamp(0.0, h1 as f32) as usize } else { 0 };
-            mouth_region::extract(&mut self.edges, w1, h1, r2, side_start, self.params.h_edge, &mut self.bprime);
-            let k = if self.params.smooth_k > 0 { self.params.smooth_k } else { (3.0 * self.ps).round().max(1.0) as usize };
+            let side_start = if corner_y.is_finite() {
+                corner_y.clamp(0.0, h1 as f32) as usize
+            } else {
+                0
+            };
+            mouth_region::extract(
+                &mut self.edges,
+                w1,
+                h1,
+                r2,
+                side_start,
+                self.params.h_edge,
+                &mut self.bprime,
+            );
+            let k = if self.params.smooth_k > 0 {
+                self.params.smooth_k
+            } else {
+                (3.0 * self.ps).round().max(1.0) as usize
+            };
             mouth_region::fill_and_smooth(&self.bprime, w1, h1, k, &mut self.keep);
             for y in 0..h1 {
                 for x in 0..w1 {
@@ -502,14 +586,24 @@ impl Compositor {
             self.keep.clear();
             for y in 0..h1 {
                 let row = (y + r1.y0) * ww + r1.x0;
-                self.keep.extend(self.inside[row..row + w1].iter().map(|&t| (t != 0) as u8));
+                self.keep
+                    .extend(self.inside[row..row + w1].iter().map(|&t| (t != 0) as u8));
             }
         }
-        let fw = if self.params.feather_px > 0.0 { self.params.feather_px } else { (6.0 * self.ps).max(3.0) };
+        let fw = if self.params.feather_px > 0.0 {
+            self.params.feather_px
+        } else {
+            (6.0 * self.ps).max(3.0)
+        };
         mouth_region::feather(&self.keep, w1, h1, fw, &mut self.dist, &mut self.alpha);
 
         // Paste.
-        let mut region = Rect { x0: usize::MAX, y0: usize::MAX, x1: 0, y1: 0 };
+        let mut region = Rect {
+            x0: usize::MAX,
+            y0: usize::MAX,
+            x1: 0,
+            y1: 0,
+        };
         let mut pasted = 0;
         for y in 0..h1 {
             let wy = y + r1.y0;
@@ -537,7 +631,11 @@ impl Compositor {
         if pasted == 0 {
             region = info0.region;
         }
-        Ok(ComposeInfo { region, pasted, ..info0 })
+        Ok(ComposeInfo {
+            region,
+            pasted,
+            ..info0
+        })
     }
 
     /// Copies the photo back into `vbuf` over `r` (window coordinates).
@@ -624,7 +722,10 @@ impl Sources<'_> {
         let Some((j, (u, v))) = found else {
             return (sample_bilinear(&self.photo, x, y), LastHit::default());
         };
-        let hit = LastHit { quad: j as u8 + 1, uv: (u, v) };
+        let hit = LastHit {
+            quad: j as u8 + 1,
+            uv: (u, v),
+        };
         (self.color_in(j, u, v), hit)
     }
 
@@ -690,7 +791,13 @@ fn span_in(d: &DstQuad, gy: f32, win_x0: usize, r: Rect) -> (usize, usize) {
             }
             let lo = (lo - win_x0 as f32 - 1.0).ceil();
             let hi = (hi - win_x0 as f32 + 1.0).floor() + 1.0;
-            let clip = |v: f32| if v.is_nan() { r.x0 } else { (v.max(r.x0 as f32).min(r.x1 as f32)) as usize };
+            let clip = |v: f32| {
+                if v.is_nan() {
+                    r.x0
+                } else {
+                    (v.max(r.x0 as f32).min(r.x1 as f32)) as usize
+                }
+            };
             let (a, b) = (clip(lo), clip(hi));
             (a, b.max(a))
         }

@@ -57,20 +57,29 @@ pub fn extract(b: &mut [u8], w: usize, h: usize, r2: Rect, side_start: usize, h_
         return;
     }
     // Step 2: blank R2.
-    let r2 = Rect { x0: r2.x0.min(w), y0: r2.y0.min(h), x1: r2.x1.min(w), y1: r2.y1.min(h) };
+    let r2 = Rect {
+        x0: r2.x0.min(w),
+        y0: r2.y0.min(h),
+        x1: r2.x1.min(w),
+        y1: r2.y1.min(h),
+    };
     for y in r2.y0..r2.y1 {
         b[y * w + r2.x0..y * w + r2.x1].fill(0);
     }
     // Step 3: the vertical scans.
     for x in 0..w {
-        let start = if x >= r2.x0 && x < r2.x1 && r2.height() > 0 { r2.y1 } else { side_start.min(h) };
+        let start = if x >= r2.x0 && x < r2.x1 && r2.height() > 0 {
+            r2.y1
+        } else {
+            side_start.min(h)
+        };
         let mut pre = BLACK;
         let mut run = 0usize;
         for y in start..h {
             let i = y * w + x;
             let c = if b[i] != 0 { WHITE } else { BLACK };
             bprime[i] = match (pre, c) {
-                (BLUE, _) => WHITE, // 3.3.6: below the contour
+                (BLUE, _) => WHITE,      // 3.3.6: below the contour
                 (BLACK, BLACK) => BLACK, // 3.3.1
                 (BLACK, _) => {
                     // 3.3.2
@@ -128,7 +137,11 @@ pub fn fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut V
 /// pixels only need to know they are far. `dist` (row distances) and
 /// `alpha` are resized and reused.
 pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<f32>, alpha: &mut Vec<f32>) {
-    let width = if width.is_finite() && width > 0.0 { width.min(64.0) } else { 1.0 };
+    let width = if width.is_finite() && width > 0.0 {
+        width.min(64.0)
+    } else {
+        1.0
+    };
     let cap = width.ceil() as usize + 1;
     let capf = cap as f32;
     // Row pass: horizontal distance to the nearest removed pixel, capped.
@@ -138,7 +151,11 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<f32>,
         let row = &mut dist[y * w..(y + 1) * w];
         let mut d = 0.0f32;
         for (x, r) in row.iter_mut().enumerate() {
-            d = if keep.get(y * w + x).is_some_and(|&v| v != 0) { (d + 1.0).min(capf) } else { 0.0 };
+            d = if keep.get(y * w + x).is_some_and(|&v| v != 0) {
+                (d + 1.0).min(capf)
+            } else {
+                0.0
+            };
             *r = d;
         }
         let mut d = 0.0f32;
@@ -198,7 +215,20 @@ mod tests {
             b[y * w + 1] = 1;
         }
         let mut bp = Vec::new();
-        extract(&mut b, w, h, Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, 0, 2, &mut bp);
+        extract(
+            &mut b,
+            w,
+            h,
+            Rect {
+                x0: 0,
+                y0: 0,
+                x1: 0,
+                y1: 0,
+            },
+            0,
+            2,
+            &mut bp,
+        );
         let col = |x: usize| (0..h).map(|y| bp[y * w + x]).collect::<Vec<_>>();
         assert_eq!(col(0), vec![0, 0, 0, 0, 2, 2, 2, 0, 1, 1, 1, 1]);
         assert_eq!(col(1), vec![0, 0, 0, 0, 0, 2, 2, 0, 0, 0, 0, 0]);
@@ -208,7 +238,20 @@ mod tests {
         for y in 4..7 {
             b2[y * w] = 1;
         }
-        extract(&mut b2, w, h, Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, 0, 3, &mut bp);
+        extract(
+            &mut b2,
+            w,
+            h,
+            Rect {
+                x0: 0,
+                y0: 0,
+                x1: 0,
+                y1: 0,
+            },
+            0,
+            3,
+            &mut bp,
+        );
         assert!(bp.iter().all(|&c| c != WHITE));
     }
 
@@ -218,7 +261,20 @@ mod tests {
         let mut b = vec![1u8; w * h]; // all edges
         let mut bp = Vec::new();
         // R2 covers columns 1–2, rows 0–4; sides start at row 6.
-        extract(&mut b, w, h, Rect { x0: 1, y0: 0, x1: 3, y1: 5 }, 6, 2, &mut bp);
+        extract(
+            &mut b,
+            w,
+            h,
+            Rect {
+                x0: 1,
+                y0: 0,
+                x1: 3,
+                y1: 5,
+            },
+            6,
+            2,
+            &mut bp,
+        );
         assert!((0..5).all(|y| b[y * w + 1] == 0 && b[y * w + 2] == 0));
         // Side columns: rows < 6 kept black, rows 6.. are one long white run: blue (never confirmed).
         assert_eq!(bp[0], BLACK);
@@ -229,14 +285,23 @@ mod tests {
     #[test]
     fn gaps_are_filled_and_spikes_removed() {
         let w = 12;
-        let b: Vec<u8> = [0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0, 0].iter().map(|&c| if c == 1 { WHITE } else { BLACK }).collect();
+        let b: Vec<u8> = [0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0, 0]
+            .iter()
+            .map(|&c| if c == 1 { WHITE } else { BLACK })
+            .collect();
         let mut keep = Vec::new();
         fill_and_smooth(&b, w, 1, 2, &mut keep);
         assert_eq!(keep, vec![1; 12], "gaps of 1 and 2 px are filled");
-        let b: Vec<u8> = [1, 1, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1].iter().map(|&c| if c == 1 { WHITE } else { BLACK }).collect();
+        let b: Vec<u8> = [1, 1, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1]
+            .iter()
+            .map(|&c| if c == 1 { WHITE } else { BLACK })
+            .collect();
         fill_and_smooth(&b, w, 1, 2, &mut keep);
         assert_eq!(keep, vec![0; 12], "spikes of 1 and 2 px are removed");
-        let b: Vec<u8> = [0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 0].iter().map(|&c| if c == 1 { WHITE } else { BLACK }).collect();
+        let b: Vec<u8> = [0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 0]
+            .iter()
+            .map(|&c| if c == 1 { WHITE } else { BLACK })
+            .collect();
         fill_and_smooth(&b, w, 1, 2, &mut keep);
         assert_eq!(keep, vec![1, 1, 1, 0, 0, 0, 0, 1, 1, 1, 1, 1], "a 4 px gap stays");
     }

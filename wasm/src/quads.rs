@@ -260,7 +260,15 @@ pub fn well_formed(m: &MouthPoints) -> MouthPoints {
     let mut o = *m;
     let upper = [m[P::P8_4], m[P::P8_9], m[P::P8_1], m[P::P8_10], m[P::P8_3]];
     let lower = [
-        m[P::P8_4], m[P::P84_88], m[P::P8_8], m[P::P88_82], m[P::P8_2], m[P::P82_87], m[P::P8_7], m[P::P87_83], m[P::P8_3],
+        m[P::P8_4],
+        m[P::P84_88],
+        m[P::P8_8],
+        m[P::P88_82],
+        m[P::P8_2],
+        m[P::P82_87],
+        m[P::P8_7],
+        m[P::P87_83],
+        m[P::P8_3],
     ];
     for p in [P::P2_7, P::P2_2, P::P2_6] {
         if let Some(y) = polyline_y(&upper, o[p].x) {
@@ -495,10 +503,16 @@ impl ScalingPoints {
         let s = pixel_scale(m);
         let mut r = *self;
         let (c4, c3) = (m[P::P8_4], m[P::P8_3]);
-        r.p10_8 = Pt::new(c4.x - (c4.x - self.p10_8.x) / 3.0, (self.p108_84.y - 5.0 * s).min(self.a.y - 2.0 * s));
+        r.p10_8 = Pt::new(
+            c4.x - (c4.x - self.p10_8.x) / 3.0,
+            (self.p108_84.y - 5.0 * s).min(self.a.y - 2.0 * s),
+        );
         r.p108_84.x = r.p10_8.x;
         r.p108_21.x = r.p10_8.x;
-        r.p10_7 = Pt::new(c3.x + (self.p10_7.x - c3.x) / 3.0, (self.p107_83.y - 5.0 * s).min(self.c.y - 2.0 * s));
+        r.p10_7 = Pt::new(
+            c3.x + (self.p10_7.x - c3.x) / 3.0,
+            (self.p107_83.y - 5.0 * s).min(self.c.y - 2.0 * s),
+        );
         r.p107_83.x = r.p10_7.x;
         r.p107_21.x = r.p10_7.x;
         let y = m[P::P8_2].y + (m[P::P2_1].y - m[P::P8_2].y) / 4.0;
@@ -543,14 +557,34 @@ impl ScalingPoints {
     pub fn outline(&self) -> ([Pt; 12], usize) {
         if self.reduced {
             let o = [
-                self.p10_8, self.p9_15, self.p10_7, self.p107_83, self.p107_21, self.f, self.p83_21, self.chin,
-                self.p84_21, self.d, self.p108_21, self.p108_84,
+                self.p10_8,
+                self.p9_15,
+                self.p10_7,
+                self.p107_83,
+                self.p107_21,
+                self.f,
+                self.p83_21,
+                self.chin,
+                self.p84_21,
+                self.d,
+                self.p108_21,
+                self.p108_84,
             ];
             (o, 12)
         } else {
             let o = [
-                self.p10_8, self.p9_15, self.p10_7, self.p107_83, self.p107_21, self.gr, self.g83, self.gc,
-                self.g84, self.gl, self.p108_21, self.p108_84,
+                self.p10_8,
+                self.p9_15,
+                self.p10_7,
+                self.p107_83,
+                self.p107_21,
+                self.gr,
+                self.g83,
+                self.gc,
+                self.g84,
+                self.gl,
+                self.p108_21,
+                self.p108_84,
             ];
             (o, 12)
         }
