@@ -154,7 +154,10 @@ impl Coeffs {
     #[inline]
     pub fn eval(&self, u: f64, v: f64) -> (f64, f64) {
         let uv = u * v;
-        (self.a * uv + self.b * u + self.c * v + self.d, self.e * uv + self.f * u + self.g * v + self.h)
+        (
+            self.a * uv + self.b * u + self.c * v + self.d,
+            self.e * uv + self.f * u + self.g * v + self.h,
+        )
     }
 }
 
@@ -174,14 +177,32 @@ pub struct InverseBilinear {
     /// Convex with a clear area: the analytic solution is trusted and no
     /// Newton fallback is needed to decide that a point is outside.
     regular: bool,
+    /// a, b, c, e, f, g in f32 for [`InverseBilinear::refine`].
+    k32: [f32; 6],
 }
+
+/// Residual accepted by [`InverseBilinear::refine`], in pixels.
+const REFINE_TOL: f32 = 1e-4;
 
 impl InverseBilinear {
     pub fn new(q: &Quad) -> Self {
         let k = q.coeffs();
         let Coeffs { a, b, c, d, e, f, g, h } = k;
         let finite = [a, b, c, d, e, f, g, h].iter().all(|v| v.is_finite());
-        let k = if finite { k } else { Coeffs { a: 0.0, b: 0.0, c: 0.0, d: 0.0, e: 0.0, f: 0.0, g: 0.0, h: 0.0 } };
+        let k = if finite {
+            k
+        } else {
+            Coeffs {
+                a: 0.0,
+                b: 0.0,
+                c: 0.0,
+                d: 0.0,
+                e: 0.0,
+                f: 0.0,
+                g: 0.0,
+                h: 0.0,
+            }
+        };
         let Coeffs { a, b, c, d, e, f, g, h } = k;
         let area = (b * g - c * f).abs().max((b * (g + e) - (c + a) * f).abs());
         let size2 = b * b + c * c + f * f + g * g;
@@ -195,6 +216,7 @@ impl InverseBilinear {
             f0: a * h - d * e + c * f - b * g,
             g0: c * h - d * g,
             regular,
+            k32: [a as f32, b as f32, c as f32, e as f32, f as f32, g as f32],
         }
     }
 
@@ -249,7 +271,13 @@ impl InverseBilinear {
         let disc = (q * q - 4.0 * p * r).max(0.0);
         let s = disc.sqrt();
         let big = -0.5 * (q + if q >= 0.0 { s } else { -s });
-        let r1 = if big != 0.0 { Some(r / big) } else if p != 0.0 { Some(0.0) } else { None };
+        let r1 = if big != 0.0 {
+            Some(r / big)
+        } else if p != 0.0 {
+            Some(0.0)
+        } else {
+            None
+        };
         let r2 = if p != 0.0 { Some(big / p) } else { None };
         [r1, r2]
     }
@@ -318,32 +346,32 @@ impl InverseBilinear {
         best
     }
 
-    /// Up to two Newton steps from a nearby solution `(u0, v0)` (the
-    /// previous pixel's): `Some((u, v))` when they reach an exact preimage.
+    /// Two Newton steps (in `f32`) from a nearby solution `(u0, v0)` (a
+    /// neighbouring pixel's): `Some((u, v))` when they reach a preimage within
+    /// 0.0001 px.
     /// Much cheaper than solving the quadratic; for a regular quad the
     /// preimage near `[0,1]²` is unique, so it is the same answer.
     #[inline]
     pub fn refine(&self, u0: f32, v0: f32, x: f32, y: f32) -> Option<(f32, f32)> {
-        let k = &self.k;
-        let (x, y) = (x as f64, y as f64);
-        let (mut u, mut v) = (u0 as f64, v0 as f64);
+        // In f32, relative to vertex A so that the numbers stay small.
+        let [a, b, c, e, f, g] = self.k32;
+        let (x, y) = ((x as f64 - self.k.d) as f32, (y as f64 - self.k.h) as f32);
+        let (mut u, mut v) = (u0, v0);
+        // Two steps without branching (a guess a pixel away converges to
+        // float precision in two), then one check.
         for _ in 0..2 {
-            let (tx, ty) = k.eval(u, v);
-            let (rx, ry) = (tx - x, ty - y);
-            if rx * rx + ry * ry <= RESIDUAL_TOL * RESIDUAL_TOL {
-                return (u.is_finite() && v.is_finite()).then_some((u as f32, v as f32));
-            }
-            let (jux, juy) = (k.a * v + k.b, k.e * v + k.f);
-            let (jvx, jvy) = (k.a * u + k.c, k.e * u + k.g);
-            let det = jux * jvy - jvx * juy;
-            if !(det.abs() > 1e-12) {
-                return None;
-            }
-            u -= (rx * jvy - ry * jvx) / det;
-            v -= (jux * ry - juy * rx) / det;
+            let uv = u * v;
+            let (rx, ry) = (a * uv + b * u + c * v - x, e * uv + f * u + g * v - y);
+            let (jux, juy) = (a * v + b, e * v + f);
+            let (jvx, jvy) = (a * u + c, e * u + g);
+            let inv = 1.0 / (jux * jvy - jvx * juy);
+            u -= (rx * jvy - ry * jvx) * inv;
+            v -= (jux * ry - juy * rx) * inv;
         }
-        let r2 = self.residual2(u, v, x, y);
-        (r2 <= RESIDUAL_TOL * RESIDUAL_TOL && u.is_finite() && v.is_finite()).then_some((u as f32, v as f32))
+        let uv = u * v;
+        let (rx, ry) = (a * uv + b * u + c * v - x, e * uv + f * u + g * v - y);
+        // NaN (a singular step) fails the comparison.
+        (rx * rx + ry * ry <= REFINE_TOL * REFINE_TOL).then_some((u, v))
     }
 
     /// `(u, v)` with `T(u, v) = (x, y)`; the root inside `[0,1]²` when there
@@ -356,8 +384,12 @@ impl InverseBilinear {
             return (0.5, 0.5);
         }
         let mut best = self.analytic(x, y, !self.regular);
-        if !best.exact() || (!self.regular && best.outside > 0.0) {
-            let start = if best.u.is_finite() { (best.u.clamp(-1.0, 2.0), best.v.clamp(-1.0, 2.0)) } else { (0.5, 0.5) };
+        if !best.exact() || (!self.regular && best.outside > UV_TOL as f64) {
+            let start = if best.u.is_finite() {
+                (best.u.clamp(-1.0, 2.0), best.v.clamp(-1.0, 2.0))
+            } else {
+                (0.5, 0.5)
+            };
             let n = self.newton(start.0, start.1, x, y);
             best.merge(n);
             if !self.regular && !best.inside() {
@@ -384,7 +416,11 @@ impl InverseBilinear {
             return None;
         }
         let mut b = best;
-        let start = if best.u.is_finite() { (best.u.clamp(-0.5, 1.5), best.v.clamp(-0.5, 1.5)) } else { (0.5, 0.5) };
+        let start = if best.u.is_finite() {
+            (best.u.clamp(-0.5, 1.5), best.v.clamp(-0.5, 1.5))
+        } else {
+            (0.5, 0.5)
+        };
         b.merge(self.newton(start.0, start.1, xd, yd));
         if !(b.exact() && b.outside <= tol) {
             b.merge(self.newton(0.5, 0.5, xd, yd));
@@ -403,7 +439,12 @@ struct Candidate {
 }
 
 impl Candidate {
-    const NONE: Candidate = Candidate { u: f64::NAN, v: f64::NAN, r2: f64::INFINITY, outside: f64::INFINITY };
+    const NONE: Candidate = Candidate {
+        u: f64::NAN,
+        v: f64::NAN,
+        r2: f64::INFINITY,
+        outside: f64::INFINITY,
+    };
 
     #[inline]
     fn exact(&self) -> bool {
@@ -430,8 +471,21 @@ impl Candidate {
         if !(u.is_finite() && v.is_finite() && r2.is_finite()) {
             return;
         }
-        let out = |t: f64| if t < 0.0 { -t } else if t > 1.0 { t - 1.0 } else { 0.0 };
-        let c = Candidate { u, v, r2, outside: out(u).max(out(v)) };
+        let out = |t: f64| {
+            if t < 0.0 {
+                -t
+            } else if t > 1.0 {
+                t - 1.0
+            } else {
+                0.0
+            }
+        };
+        let c = Candidate {
+            u,
+            v,
+            r2,
+            outside: out(u).max(out(v)),
+        };
         if c.better_than(self) {
             *self = c;
         }
@@ -444,7 +498,13 @@ impl Candidate {
     }
 
     fn clamped(&self) -> (f32, f32) {
-        let c = |t: f64| if t.is_finite() { (t as f32).clamp(UV_CLAMP.0, UV_CLAMP.1) } else { 0.5 };
+        let c = |t: f64| {
+            if t.is_finite() {
+                (t as f32).clamp(UV_CLAMP.0, UV_CLAMP.1)
+            } else {
+                0.5
+            }
+        };
         (c(self.u), c(self.v))
     }
 }
@@ -455,7 +515,12 @@ mod tests {
 
     #[test]
     fn unit_square_is_identity() {
-        let q = Quad::new(Pt::new(0.0, 0.0), Pt::new(1.0, 0.0), Pt::new(1.0, 1.0), Pt::new(0.0, 1.0));
+        let q = Quad::new(
+            Pt::new(0.0, 0.0),
+            Pt::new(1.0, 0.0),
+            Pt::new(1.0, 1.0),
+            Pt::new(0.0, 1.0),
+        );
         let (u, v) = q.inverse(Pt::new(0.25, 0.75));
         assert!((u - 0.25).abs() < 1e-6 && (v - 0.75).abs() < 1e-6);
     }

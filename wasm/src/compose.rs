@@ -6,7 +6,8 @@
 //! take the frame's pixels); warp V back into the photo with the mouth box
 //! scaled by the video's relative change (Alg. 4.2); extract the mouth
 //! region (Alg. 4.3), fill its gaps and smooth its boundary (Alg. 4.4); paste
-//! it (§4.4.5). We follow it with these choices (see also [`crate::scaling`]):
+//! it (§4.4.5). We follow it with these choices (see also [`crate::scaling`]
+//! and [`crate::quads`]):
 //!
 //! * **One resampling.** The two warps are composed per destination pixel:
 //!   a pixel q of the output lies in scaling quad k of the target division
@@ -15,31 +16,44 @@
 //!   (u′, v′) in the photo's quad j (or, for teeth, the frame's quad j) is
 //!   sampled bilinearly. V is never stored and the source is sampled once,
 //!   so the result is as sharp as one warp. A label image of V's quads
-//!   (painted each frame) finds j.
+//!   (painted each frame) finds j; each inverse map starts a Newton step
+//!   from the solution of the pixel above.
 //! * **V in photo coordinates, relative to the first frame**
-//!   ([`crate::scaling::relative_points`]): at the first frame the output is the
-//!   photo, a still video keeps it still, and V outside its 27 quads is
-//!   simply the photo.
+//!   ([`crate::scaling::relative_points`]): V's mouth is the photo's moved as
+//!   the video's moved since its first frame (head drift removed), so at the
+//!   first frame the output is the photo and a still video keeps it still.
+//! * **No seam by construction.** V keeps the photo's nose line and cheek
+//!   lines ([`crate::quads::mouth_quads_in_outline`]) and, like the scaling
+//!   division, has an apron below the chin row down to a row of points that
+//!   the photo, V and the target share ([`crate::quads::mouth_apron`],
+//!   [`crate::quads::ScalingPoints::set_apron`]). The composed map is then
+//!   the identity all along the edge of the pasted region, however far the
+//!   mouth opens and the chin drops.
 //! * **Teeth.** Quads 5–8 blend the frame's inner mouth over the photo's own
 //!   (stretched) one with a weight that rises from 0 to 1 as the video's inner
 //!   opening 2.3.y − 2.2.y grows past its first-frame value by
 //!   `teeth_ramp` thesis pixels: a mouth at rest keeps the photo's lips, an
-//!   open one shows the video's teeth and tongue.
+//!   open one shows the video's teeth and tongue. Within a pixel of the lips
+//!   the video's pixels fade out, which anti-aliases the lip edge.
 //! * **Region.** The target scaling division (reduced by Eq. 4.17 when the
 //!   mouth is narrow) bounds what may be pasted; in the full case Alg. 4.3
 //!   cuts it at the face contour found in the edges (Alg. 3.3, threshold t)
-//!   of the composed image, and Alg. 4.4 smooths that cut.
+//!   of the composed image, and Alg. 4.4 smooths that cut: below the moved
+//!   jaw the photo's own neck and hair show, not a stretched copy.
 //! * **Feathering.** §4.4.4 is about the seam along the region's boundary;
 //!   we paste with an alpha that rises from 0 at the boundary to 1 at
-//!   `feather_px` inside (3 thesis pixels, at least 2 px, by default). In the
-//!   reduced case the skin quads around the box are also faded towards their
-//!   outer edge (Alg. 4.2 step 1.6.2's alpha blending). Everything outside
-//!   [`ComposeInfo::region`] is the photo, bit for bit.
+//!   `feather_px` inside (6 thesis pixels, at least 3 px, by default). The
+//!   division's own edge is seamless, so the feather only matters where
+//!   Alg. 4.3 cut the region: it softens the cut at the contour and the
+//!   steps between columns where the contour was and was not found. In the reduced case the skin quads
+//!   around the box are also faded towards their outer edge (Alg. 4.2 step
+//!   1.6.2's alpha blending). Everything outside [`ComposeInfo::region`] is
+//!   the photo, bit for bit.
 //!
 //! The compositor works in a window around the photo's mouth fixed at
 //! [`Compositor::new`] (the mouth division's bounding box grown by half a
 //! mouth width, and 1.5 widths below for the moving chin) and allocates only
-//! there, once.
+//! there, once; `compose` allocates nothing.
 
 use crate::bilinear::{Coeffs, Quad};
 use crate::edges::{edge_binary, Rect, DEFAULT_EDGE_THRESHOLD};
@@ -60,6 +74,10 @@ const N_V: usize = N_MOUTH_QUADS + N_MOUTH_APRON;
 /// Width in photo pixels of the fade between the video's inner mouth and the lips.
 const TEETH_EDGE_PX: f32 = 1.0;
 
+/// How far below 2.1 (in photo mouth widths) the divisions' chin row is moved,
+/// on top of §4.4.1's 5 px.
+pub const CHIN_MARGIN: f32 = 0.1;
+
 /// Smallest mouth width (8.3.x − 8.4.x) accepted in the photo and the first frame, in pixels.
 pub const MIN_MOUTH_PX: f32 = 8.0;
 
@@ -75,7 +93,7 @@ pub struct ComposeParams {
     pub h_edge: usize,
     /// `k` of Alg. 4.4 in pixels; 0 = 3 thesis pixels scaled to the photo.
     pub smooth_k: usize,
-    /// Width of the feathered boundary in photo pixels; 0 or less = 3 thesis pixels (at least 2).
+    /// Width of the feathered boundary in photo pixels; 0 or less = 6 thesis pixels (at least 3).
     pub feather_px: f32,
     /// Alg. 4.2 step 1.6: below this ratio of mouth widths the reduced division is used (0.85).
     pub reduce_below: f32,
@@ -154,8 +172,12 @@ pub struct Compositor {
     vbuf: Vec<u8>,
     /// Quad j + 1 of V's division at each window pixel, 0 for none.
     label: Vec<u8>,
-    /// 1 where a target scaling quad covers the window pixel.
+    /// The target scaling quad k + 1 that covers the window pixel (0: none).
     inside: Vec<u8>,
+    /// Its (u, v) there.
+    tuv: Vec<(f32, f32)>,
+    /// V's quad and (u, v) the pixel's colour came from.
+    vhit: Vec<LastHit>,
     /// Fade of the reduced division per window pixel.
     fade: Vec<f32>,
     edges: Vec<u8>,
@@ -165,6 +187,8 @@ pub struct Compositor {
     alpha: Vec<f32>,
     /// R1 of the previous frame (window coordinates), to restore `vbuf`.
     last_r1: Option<Rect>,
+    /// Whether `bprime` holds the last frame's Alg. 4.3 result.
+    extracted: bool,
 }
 
 fn check_view(what: &'static str, v: &RgbaView) -> Result<(), CoreError> {
@@ -173,7 +197,10 @@ fn check_view(what: &'static str, v: &RgbaView) -> Result<(), CoreError> {
 
 fn check_points(what: &str, m: &MouthPoints, min_mw0: f32) -> Result<(), CoreError> {
     if let Some(i) = m.0.iter().position(|p| !p.is_finite()) {
-        return Err(CoreError::Points(format!("{what}: point {} is not a finite number", crate::points::NAMES[i])));
+        return Err(CoreError::Points(format!(
+            "{what}: point {} is not a finite number",
+            crate::points::NAMES[i]
+        )));
     }
     let mw0 = m.mw0();
     if mw0 < min_mw0 {
@@ -197,7 +224,11 @@ impl Compositor {
         params.check()?;
         check_points("photo", photo_points, MIN_MOUTH_PX)?;
         check_points("first video frame", first_frame_points, MIN_MOUTH_PX)?;
-        let p = well_formed(photo_points);
+        let mut p = well_formed(photo_points);
+        // The divisions' chin row sits below the chin's contour and the shadow
+        // under it, so that they move down together with the chin (Alg. 4.2);
+        // the apron below absorbs the motion. 2.1 is only used for that row.
+        p[P::P2_1].y += CHIN_MARGIN * p.mw0();
         let f0 = well_formed(first_frame_points);
         let (pw, ph) = (photo.width, photo.height);
         let mw = p.mw0();
@@ -209,7 +240,13 @@ impl Compositor {
         };
         mouth_outline(&p).iter().for_each(|&q| add(q));
         photo_sp.quads().iter().flat_map(|q| q.0).for_each(&mut add);
-        let clip = |v: f32, hi: usize| if v.is_nan() { 0 } else { v.clamp(0.0, hi as f32) as usize };
+        let clip = |v: f32, hi: usize| {
+            if v.is_nan() {
+                0
+            } else {
+                v.clamp(0.0, hi as f32) as usize
+            }
+        };
         let win = Rect {
             x0: clip((b.0 - 0.5 * mw).floor(), pw),
             y0: clip((b.1 - 0.5 * mw).floor(), ph),
@@ -217,13 +254,16 @@ impl Compositor {
             y1: clip((b.3 + 1.5 * mw).ceil() + 1.0, ph),
         };
         if win.width() < 2 || win.height() < 2 {
-            return Err(CoreError::Points("photo: the mouth points lie outside the photo".into()));
+            return Err(CoreError::Points(
+                "photo: the mouth points lie outside the photo".into(),
+            ));
         }
         let n = win.width() * win.height();
         let mut vbuf = vec![0u8; n * 4];
         for y in 0..win.height() {
             let src = ((win.y0 + y) * pw + win.x0) * 4;
-            vbuf[y * win.width() * 4..(y + 1) * win.width() * 4].copy_from_slice(&photo.data[src..src + win.width() * 4]);
+            vbuf[y * win.width() * 4..(y + 1) * win.width() * 4]
+                .copy_from_slice(&photo.data[src..src + win.width() * 4]);
         }
         let pq = mouth_quads(&p);
         Ok(Compositor {
@@ -240,6 +280,8 @@ impl Compositor {
             vbuf,
             label: vec![0; n],
             inside: vec![0; n],
+            tuv: vec![(0.0, 0.0); n],
+            vhit: vec![LastHit::default(); n],
             fade: vec![1.0; n],
             edges: Vec::with_capacity(n),
             bprime: Vec::with_capacity(n),
@@ -247,6 +289,7 @@ impl Compositor {
             dist: Vec::with_capacity(n),
             alpha: Vec::with_capacity(n),
             last_r1: None,
+            extracted: false,
         })
     }
 
@@ -263,12 +306,45 @@ impl Compositor {
         &self.params
     }
 
+    /// R1 of the last composed frame in photo coordinates.
+    fn last_rect(&self) -> Option<Rect> {
+        self.last_r1.map(|r| Rect {
+            x0: r.x0 + self.win.x0,
+            y0: r.y0 + self.win.y0,
+            x1: r.x1 + self.win.x0,
+            y1: r.y1 + self.win.y0,
+        })
+    }
+
+    /// The last frame's pasting alpha over R1 (photo coordinates, row-major
+    /// over the returned rectangle), for display and tests.
+    pub fn last_alpha(&self) -> Option<(Rect, &[f32])> {
+        let r = self.last_rect()?;
+        (self.alpha.len() == r.width() * r.height()).then_some((r, &self.alpha[..]))
+    }
+
+    /// The last frame's B′ of Alg. 4.3 ([`mouth_region::BLACK`], `WHITE`,
+    /// `BLUE`) over R1, when the extraction ran (full division only).
+    pub fn last_extraction(&self) -> Option<(Rect, &[u8])> {
+        let r = self.last_rect()?;
+        (self.extracted && self.bprime.len() == r.width() * r.height()).then_some((r, &self.bprime[..]))
+    }
+
     /// Writes the talking frame for `frame` (with its 26 points) into `out`,
     /// a photo-sized RGBA buffer. On `Err` for bad points `out` holds the photo.
-    pub fn compose(&mut self, frame: RgbaView, frame_points: &MouthPoints, out: &mut [u8]) -> Result<ComposeInfo, CoreError> {
+    pub fn compose(
+        &mut self,
+        frame: RgbaView,
+        frame_points: &MouthPoints,
+        out: &mut [u8],
+    ) -> Result<ComposeInfo, CoreError> {
         let expected = self.pw * self.ph * 4;
         if out.len() != expected {
-            return Err(CoreError::BufferSize { what: "output frame", expected, actual: out.len() });
+            return Err(CoreError::BufferSize {
+                what: "output frame",
+                expected,
+                actual: out.len(),
+            });
         }
         check_view("video frame", &frame)?;
         out.copy_from_slice(&self.photo);
@@ -279,7 +355,11 @@ impl Compositor {
         let f = well_formed(frame_points);
         let vt = relative_points(&p, &self.first_pts, &f);
         let raw = mouth_scale(&p, &self.first_pts, &f, self.params.reduce_below);
-        let photo_sp = if raw.reduced { self.photo_sp.reduced(&p) } else { self.photo_sp };
+        let photo_sp = if raw.reduced {
+            self.photo_sp.reduced(&p)
+        } else {
+            self.photo_sp
+        };
         let scale = clamp_scale(raw, &photo_sp);
         let mut tgt = target_points(&photo_sp, &scale);
         // V's scaling division: the photo's ring (V keeps the photo's nose
@@ -303,7 +383,13 @@ impl Compositor {
         let s_photo = p.mw0() / self.first_pts.mw0();
         let grow = s_photo * (inner_gap(&f) - inner_gap(&self.first_pts));
         let ramp = self.params.teeth_ramp * self.ps;
-        let teeth_weight = if ramp > 0.0 { (grow / ramp).clamp(0.0, 1.0) } else if grow > 0.0 { 1.0 } else { 0.0 };
+        let teeth_weight = if ramp > 0.0 {
+            (grow / ramp).clamp(0.0, 1.0)
+        } else if grow > 0.0 {
+            1.0
+        } else {
+            0.0
+        };
         let teeth_weight = if teeth_weight.is_finite() { teeth_weight } else { 0.0 };
 
         // V's division (photo coordinates) and its label image.
@@ -313,7 +399,10 @@ impl Compositor {
         let vdst: [DstQuad; N_V] = vq.map(|q| DstQuad::new(&q));
         let mut photo_quads = [Coeffs::default(); N_V];
         photo_quads[..N_MOUTH_QUADS].copy_from_slice(&self.photo_quads);
-        for (c, q) in photo_quads[N_MOUTH_QUADS..].iter_mut().zip(mouth_apron(&p, &p, apron_y).iter()) {
+        for (c, q) in photo_quads[N_MOUTH_QUADS..]
+            .iter_mut()
+            .zip(mouth_apron(&p, &p, apron_y).iter())
+        {
             *c = q.coeffs();
         }
         let mut frame_quads = [Coeffs::default(); N_V];
@@ -327,9 +416,9 @@ impl Compositor {
                     let gy = (y + self.win.y0) as f32;
                     let row = &mut self.label[y * ww..(y + 1) * ww];
                     let (x0, x1) = span_in(d, gy, self.win.x0, r);
-                    for x in x0..x1 {
+                    for (x, l) in (x0..x1).zip(row[x0..x1].iter_mut()) {
                         if d.covers((x + self.win.x0) as f32, gy) {
-                            row[x] = j as u8 + 1;
+                            *l = j as u8 + 1;
                         }
                     }
                 }
@@ -345,21 +434,43 @@ impl Compositor {
                 if let Some(r) = local_rect(q, &self.win) {
                     r1 = Some(match r1 {
                         None => r,
-                        Some(a) => Rect { x0: a.x0.min(r.x0), y0: a.y0.min(r.y0), x1: a.x1.max(r.x1), y1: a.y1.max(r.y1) },
+                        Some(a) => Rect {
+                            x0: a.x0.min(r.x0),
+                            y0: a.y0.min(r.y0),
+                            x1: a.x1.max(r.x1),
+                            y1: a.y1.max(r.y1),
+                        },
                     });
                 }
             }
         }
-        let info0 = ComposeInfo { region: Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, pasted: 0, scale, teeth_weight };
+        let info0 = ComposeInfo {
+            region: Rect {
+                x0: 0,
+                y0: 0,
+                x1: 0,
+                y1: 0,
+            },
+            pasted: 0,
+            scale,
+            teeth_weight,
+        };
         // Restore V″ from the photo where the previous frame wrote.
         if let Some(last) = self.last_r1.take() {
             self.restore(last);
         }
-        let Some(r1) = r1 else { return Ok(info0) };
+        let Some(r1) = r1 else {
+            self.extracted = false;
+            return Ok(info0);
+        };
         self.last_r1 = Some(r1);
 
         // Compose V″ over R1, quad by quad of the target division.
-        let photo = RgbaView { data: &self.photo, width: self.pw, height: self.ph };
+        let photo = RgbaView {
+            data: &self.photo,
+            width: self.pw,
+            height: self.ph,
+        };
         let sources = Sources {
             photo,
             frame,
@@ -372,36 +483,58 @@ impl Compositor {
         };
         for y in r1.y0..r1.y1 {
             self.inside[y * ww + r1.x0..y * ww + r1.x1].fill(0);
+            self.vhit[y * ww + r1.x0..y * ww + r1.x1].fill(LastHit::default());
         }
-        let mut last = LastHit::default();
+        // Each pixel's inverse maps start from the solution of the pixel above
+        // (or to the left), so a Newton step replaces the quadratic and rows
+        // do not wait on each other's results.
         for k in 0..N_SCALING_QUADS {
             if !tgt.is_active(k) {
                 continue;
             }
-            let Some(r) = local_rect(&tq[k], &self.win) else { continue };
+            let Some(r) = local_rect(&tq[k], &self.win) else {
+                continue;
+            };
             let dst = DstQuad::new(&tq[k]);
             let src = sq[k].coeffs();
+            let tag = k as u8 + 1;
             for y in r.y0..r.y1 {
                 let gy = (y + self.win.y0) as f32;
                 let mut prev = None;
+                let mut prev_v = LastHit::default();
                 let (x0, x1) = span_in(&dst, gy, self.win.x0, r);
                 for x in x0..x1 {
                     let i = y * ww + x;
                     if self.inside[i] != 0 {
-                        prev = None;
                         continue;
                     }
-                    let hit = dst.hit_near((x + self.win.x0) as f32, gy, prev);
+                    let above = (y > r1.y0).then(|| i - ww);
+                    let guess = match above {
+                        Some(a) if self.inside[a] == tag => Some(self.tuv[a]),
+                        _ => prev,
+                    };
+                    let hit = dst.hit_near((x + self.win.x0) as f32, gy, guess);
                     prev = hit;
                     let Some((u, v)) = hit else { continue };
                     let (rx, ry) = src.eval(u as f64, v as f64);
-                    let c = sources.color(rx as f32, ry as f32, &mut last);
+                    let vguess = match above {
+                        Some(a) if self.vhit[a].quad != 0 => self.vhit[a],
+                        _ => prev_v,
+                    };
+                    let (c, h) = sources.color(rx as f32, ry as f32, vguess);
+                    prev_v = h;
+                    self.vhit[i] = h;
                     let o = i * 4;
                     for (ch, val) in c.iter().enumerate() {
                         self.vbuf[o + ch] = (val + 0.5).clamp(0.0, 255.0) as u8;
                     }
-                    self.inside[i] = 1;
-                    self.fade[i] = if scale.reduced { smoothstep(quads::scaling_fade(k, u, v)) } else { 1.0 };
+                    self.inside[i] = tag;
+                    self.tuv[i] = (u, v);
+                    self.fade[i] = if scale.reduced {
+                        smoothstep(quads::scaling_fade(k, u, v))
+                    } else {
+                        1.0
+                    };
                 }
             }
         }
@@ -409,8 +542,13 @@ impl Compositor {
         // The region: Alg. 4.3–4.4 in the full case, the division itself otherwise.
         let (w1, h1) = (r1.width(), r1.height());
         let extract = self.params.extract && !scale.reduced;
+        self.extracted = extract;
         if extract {
-            let view = RgbaView { data: &self.vbuf, width: ww, height: wh };
+            let view = RgbaView {
+                data: &self.vbuf,
+                width: ww,
+                height: wh,
+            };
             edge_binary(&view, r1, self.params.edge_threshold, &mut self.edges);
             let margin = 2.0 * self.ps;
             let (bx0, by0, bx1, by1) = box_bounds(&tq);
@@ -418,35 +556,61 @@ impl Compositor {
             let oy = (self.win.y0 + r1.y0) as f32;
             let r2 = Rect::from_corners_clipped(bx0 - ox, by0 - oy, bx1 - ox, by1 - oy, margin, w1, h1);
             let corner_y = (p[P::P8_4].y + p[P::P8_3].y) * 0.5 - oy;
-            let side_start = if corner_y.is_finite() { corner_y.clamp(0.0, h1 as f32) as usize } else { 0 };
-            mouth_region::extract(&mut self.edges, w1, h1, r2, side_start, self.params.h_edge, &mut self.bprime);
-            let k = if self.params.smooth_k > 0 { self.params.smooth_k } else { (3.0 * self.ps).round().max(1.0) as usize };
+            let side_start = if corner_y.is_finite() {
+                corner_y.clamp(0.0, h1 as f32) as usize
+            } else {
+                0
+            };
+            mouth_region::extract(
+                &mut self.edges,
+                w1,
+                h1,
+                r2,
+                side_start,
+                self.params.h_edge,
+                &mut self.bprime,
+            );
+            let k = if self.params.smooth_k > 0 {
+                self.params.smooth_k
+            } else {
+                (3.0 * self.ps).round().max(1.0) as usize
+            };
             mouth_region::fill_and_smooth(&self.bprime, w1, h1, k, &mut self.keep);
             for y in 0..h1 {
                 for x in 0..w1 {
                     let i = y * w1 + x;
-                    self.keep[i] &= self.inside[(y + r1.y0) * ww + x + r1.x0];
+                    self.keep[i] &= (self.inside[(y + r1.y0) * ww + x + r1.x0] != 0) as u8;
                 }
             }
         } else {
             self.keep.clear();
             for y in 0..h1 {
                 let row = (y + r1.y0) * ww + r1.x0;
-                self.keep.extend_from_slice(&self.inside[row..row + w1]);
+                self.keep
+                    .extend(self.inside[row..row + w1].iter().map(|&t| (t != 0) as u8));
             }
         }
-        let fw = if self.params.feather_px > 0.0 { self.params.feather_px } else { (3.0 * self.ps).max(2.0) };
+        let fw = if self.params.feather_px > 0.0 {
+            self.params.feather_px
+        } else {
+            (6.0 * self.ps).max(3.0)
+        };
         mouth_region::feather(&self.keep, w1, h1, fw, &mut self.dist, &mut self.alpha);
 
         // Paste.
-        let mut region = Rect { x0: usize::MAX, y0: usize::MAX, x1: 0, y1: 0 };
+        let mut region = Rect {
+            x0: usize::MAX,
+            y0: usize::MAX,
+            x1: 0,
+            y1: 0,
+        };
         let mut pasted = 0;
         for y in 0..h1 {
             let wy = y + r1.y0;
             for x in 0..w1 {
                 let wx = x + r1.x0;
                 let a = self.alpha[y * w1 + x] * if scale.reduced { self.fade[wy * ww + wx] } else { 1.0 };
-                if !(a > 0.0) {
+                if a.is_nan() || a <= 0.0 {
                     continue;
                 }
                 let (gx, gy) = (wx + self.win.x0, wy + self.win.y0);
@@ -467,7 +631,11 @@ impl Compositor {
         if pasted == 0 {
             region = info0.region;
         }
-        Ok(ComposeInfo { region, pasted, ..info0 })
+        Ok(ComposeInfo {
+            region,
+            pasted,
+            ..info0
+        })
     }
 
     /// Copies the photo back into `vbuf` over `r` (window coordinates).
@@ -486,7 +654,7 @@ impl Compositor {
 /// starting point of the next one's Newton step.
 #[derive(Clone, Copy, Default)]
 struct LastHit {
-    quad: usize,
+    quad: u8,
     uv: (f32, f32),
 }
 
@@ -518,15 +686,17 @@ impl Sources<'_> {
 
     /// The colour of V at (x, y): §4.4.1's warp of the photo's quad j (the
     /// frame's for teeth) onto V's quad j, or the photo itself outside V's division.
+    /// `guess` is a nearby lookup's result (the start of the Newton step);
+    /// returns the colour and this lookup's result.
     #[inline]
-    fn color(&self, x: f32, y: f32, last: &mut LastHit) -> [f32; 4] {
+    fn color(&self, x: f32, y: f32, guess: LastHit) -> ([f32; 4], LastHit) {
         if !(x.is_finite() && y.is_finite()) {
-            return sample_bilinear(&self.photo, 0.0, 0.0);
+            return (sample_bilinear(&self.photo, 0.0, 0.0), LastHit::default());
         }
         let mut found = None;
         let l = self.label_at(x.round(), y.round());
         if l > 0 {
-            let guess = (last.quad == l).then_some(last.uv);
+            let guess = (guess.quad as usize == l).then_some(guess.uv);
             found = self.vdst[l - 1].hit_near(x, y, guess).map(|uv| (l - 1, uv));
         }
         if found.is_none() {
@@ -550,10 +720,18 @@ impl Sources<'_> {
             }
         }
         let Some((j, (u, v))) = found else {
-            last.quad = 0;
-            return sample_bilinear(&self.photo, x, y);
+            return (sample_bilinear(&self.photo, x, y), LastHit::default());
         };
-        *last = LastHit { quad: j + 1, uv: (u, v) };
+        let hit = LastHit {
+            quad: j as u8 + 1,
+            uv: (u, v),
+        };
+        (self.color_in(j, u, v), hit)
+    }
+
+    /// The colour at (u, v) of V's quad j.
+    #[inline]
+    fn color_in(&self, j: usize, u: f32, v: f32) -> [f32; 4] {
         let (u, v) = (u as f64, v as f64);
         let from_photo = || {
             let (sx, sy) = self.photo_quads[j].eval(u, v);
@@ -608,12 +786,18 @@ fn span_in(d: &DstQuad, gy: f32, win_x0: usize, r: Rect) -> (usize, usize) {
     match d.row_span(gy) {
         None => (r.x0, r.x1),
         Some((lo, hi)) => {
-            if !(lo <= hi) {
+            if lo.is_nan() || hi.is_nan() || lo > hi {
                 return (r.x0, r.x0);
             }
             let lo = (lo - win_x0 as f32 - 1.0).ceil();
             let hi = (hi - win_x0 as f32 + 1.0).floor() + 1.0;
-            let clip = |v: f32| if v.is_nan() { r.x0 } else { (v.max(r.x0 as f32).min(r.x1 as f32)) as usize };
+            let clip = |v: f32| {
+                if v.is_nan() {
+                    r.x0
+                } else {
+                    (v.max(r.x0 as f32).min(r.x1 as f32)) as usize
+                }
+            };
             let (a, b) = (clip(lo), clip(hi));
             (a, b.max(a))
         }
