@@ -33,8 +33,8 @@
 //!
 //! ## Feathering (§4.4.4's seams)
 //! [`feather`] turns the kept mask into an alpha that rises from 0 at the
-//! region's boundary to 1 a few pixels inside, by a chamfer distance
-//! transform, so that the pasted region blends into the photo without a seam.
+//! region's boundary to 1 a few pixels inside (by the Euclidean distance to
+//! the boundary), so that the pasted region blends into the photo without a seam.
 
 use crate::edges::Rect;
 
@@ -57,20 +57,29 @@ pub fn extract(b: &mut [u8], w: usize, h: usize, r2: Rect, side_start: usize, h_
         return;
     }
     // Step 2: blank R2.
-    let r2 = Rect { x0: r2.x0.min(w), y0: r2.y0.min(h), x1: r2.x1.min(w), y1: r2.y1.min(h) };
+    let r2 = Rect {
+        x0: r2.x0.min(w),
+        y0: r2.y0.min(h),
+        x1: r2.x1.min(w),
+        y1: r2.y1.min(h),
+    };
     for y in r2.y0..r2.y1 {
         b[y * w + r2.x0..y * w + r2.x1].fill(0);
     }
     // Step 3: the vertical scans.
     for x in 0..w {
-        let start = if x >= r2.x0 && x < r2.x1 && r2.height() > 0 { r2.y1 } else { side_start.min(h) };
+        let start = if x >= r2.x0 && x < r2.x1 && r2.height() > 0 {
+            r2.y1
+        } else {
+            side_start.min(h)
+        };
         let mut pre = BLACK;
         let mut run = 0usize;
         for y in start..h {
             let i = y * w + x;
             let c = if b[i] != 0 { WHITE } else { BLACK };
             bprime[i] = match (pre, c) {
-                (BLUE, _) => WHITE, // 3.3.6: below the contour
+                (BLUE, _) => WHITE,      // 3.3.6: below the contour
                 (BLACK, BLACK) => BLACK, // 3.3.1
                 (BLACK, _) => {
                     // 3.3.2
@@ -114,7 +123,7 @@ pub fn fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut V
             let right = &row[x + 1..(x + 1 + k).min(w)];
             if row[x] == 0 && row[x - 1] != 0 && right.iter().any(|&c| c != 0) {
                 row[x] = 1; // red: fill the gap
-            } else if row[x] != 0 && row[x - 1] == 0 && right.iter().any(|&c| c == 0) {
+            } else if row[x] != 0 && row[x - 1] == 0 && right.contains(&0) {
                 row[x] = 0; // green: remove the spike
             }
         }
@@ -122,47 +131,70 @@ pub fn fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut V
 }
 
 /// Alpha for pasting: 0 outside the mask, rising linearly over `width`
-/// pixels inside it (distance to the nearest pixel outside the mask or
-/// outside R1, by a 1/√2 chamfer transform), 1 deeper in. `dist` and
+/// pixels inside it, 1 deeper in. The distance of a kept pixel to the
+/// nearest pixel outside the mask (or outside R1) is Euclidean, computed
+/// exactly up to `width + 1` px by a row pass and a column pass; farther
+/// pixels only need to know they are far. `dist` (row distances) and
 /// `alpha` are resized and reused.
 pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<f32>, alpha: &mut Vec<f32>) {
-    const D1: f32 = 1.0;
-    const D2: f32 = std::f32::consts::SQRT_2;
-    // A border of zeros around the image stands for "outside R1".
-    let pw = w + 2;
+    let width = if width.is_finite() && width > 0.0 {
+        width.min(64.0)
+    } else {
+        1.0
+    };
+    let cap = width.ceil() as usize + 1;
+    let capf = cap as f32;
+    // Row pass: horizontal distance to the nearest removed pixel, capped.
     dist.clear();
-    dist.resize(pw * (h + 2), 0.0);
+    dist.resize(w * h, 0.0);
     for y in 0..h {
-        for x in 0..w {
-            if keep.get(y * w + x).is_some_and(|&k| k != 0) {
-                dist[(y + 1) * pw + x + 1] = f32::INFINITY;
-            }
+        let row = &mut dist[y * w..(y + 1) * w];
+        let mut d = 0.0f32;
+        for (x, r) in row.iter_mut().enumerate() {
+            d = if keep.get(y * w + x).is_some_and(|&v| v != 0) {
+                (d + 1.0).min(capf)
+            } else {
+                0.0
+            };
+            *r = d;
+        }
+        let mut d = 0.0f32;
+        for x in (0..w).rev() {
+            d = if row[x] > 0.0 { (d + 1.0).min(capf) } else { 0.0 };
+            row[x] = row[x].min(d);
         }
     }
-    for y in 1..=h {
-        for x in 1..=w {
-            let i = y * pw + x;
-            if dist[i] == 0.0 {
-                continue;
-            }
-            let v = (dist[i - 1] + D1).min(dist[i - pw] + D1).min(dist[i - pw - 1] + D2).min(dist[i - pw + 1] + D2);
-            dist[i] = dist[i].min(v);
-        }
-    }
-    for y in (1..=h).rev() {
-        for x in (1..=w).rev() {
-            let i = y * pw + x;
-            if dist[i] == 0.0 {
-                continue;
-            }
-            let v = (dist[i + 1] + D1).min(dist[i + pw] + D1).min(dist[i + pw + 1] + D2).min(dist[i + pw - 1] + D2);
-            dist[i] = dist[i].min(v);
-        }
-    }
-    let width = if width.is_finite() && width > 0.0 { width } else { 1.0 };
+    // Column pass: d(x, y) = min over |dy| < cap of √(dy² + row(x, y+dy)²);
+    // rows beyond R1 count as removed (row distance 0).
     alpha.clear();
-    for y in 1..=h {
-        alpha.extend(dist[y * pw + 1..y * pw + 1 + w].iter().map(|&d| ((d - 0.5) / width).clamp(0.0, 1.0)));
+    alpha.resize(w * h, 0.0);
+    for y in 0..h {
+        let out = &mut alpha[y * w..(y + 1) * w];
+        out.copy_from_slice(&dist[y * w..(y + 1) * w]);
+        for o in out.iter_mut() {
+            *o *= *o;
+        }
+        for dy in 1..cap {
+            let dy2 = (dy * dy) as f32;
+            for yy in [y.checked_sub(dy), (y + dy < h).then_some(y + dy)] {
+                match yy {
+                    Some(yy) => {
+                        let src = &dist[yy * w..(yy + 1) * w];
+                        for (o, &r) in out.iter_mut().zip(src) {
+                            *o = o.min(dy2 + r * r);
+                        }
+                    }
+                    None => {
+                        for o in out.iter_mut() {
+                            *o = o.min(dy2);
+                        }
+                    }
+                }
+            }
+        }
+        for o in out.iter_mut() {
+            *o = ((o.sqrt() - 0.5) / width).clamp(0.0, 1.0);
+        }
     }
 }
 
@@ -183,7 +215,20 @@ mod tests {
             b[y * w + 1] = 1;
         }
         let mut bp = Vec::new();
-        extract(&mut b, w, h, Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, 0, 2, &mut bp);
+        extract(
+            &mut b,
+            w,
+            h,
+            Rect {
+                x0: 0,
+                y0: 0,
+                x1: 0,
+                y1: 0,
+            },
+            0,
+            2,
+            &mut bp,
+        );
         let col = |x: usize| (0..h).map(|y| bp[y * w + x]).collect::<Vec<_>>();
         assert_eq!(col(0), vec![0, 0, 0, 0, 2, 2, 2, 0, 1, 1, 1, 1]);
         assert_eq!(col(1), vec![0, 0, 0, 0, 0, 2, 2, 0, 0, 0, 0, 0]);
@@ -193,7 +238,20 @@ mod tests {
         for y in 4..7 {
             b2[y * w] = 1;
         }
-        extract(&mut b2, w, h, Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, 0, 3, &mut bp);
+        extract(
+            &mut b2,
+            w,
+            h,
+            Rect {
+                x0: 0,
+                y0: 0,
+                x1: 0,
+                y1: 0,
+            },
+            0,
+            3,
+            &mut bp,
+        );
         assert!(bp.iter().all(|&c| c != WHITE));
     }
 
@@ -203,7 +261,20 @@ mod tests {
         let mut b = vec![1u8; w * h]; // all edges
         let mut bp = Vec::new();
         // R2 covers columns 1–2, rows 0–4; sides start at row 6.
-        extract(&mut b, w, h, Rect { x0: 1, y0: 0, x1: 3, y1: 5 }, 6, 2, &mut bp);
+        extract(
+            &mut b,
+            w,
+            h,
+            Rect {
+                x0: 1,
+                y0: 0,
+                x1: 3,
+                y1: 5,
+            },
+            6,
+            2,
+            &mut bp,
+        );
         assert!((0..5).all(|y| b[y * w + 1] == 0 && b[y * w + 2] == 0));
         // Side columns: rows < 6 kept black, rows 6.. are one long white run: blue (never confirmed).
         assert_eq!(bp[0], BLACK);
@@ -214,14 +285,23 @@ mod tests {
     #[test]
     fn gaps_are_filled_and_spikes_removed() {
         let w = 12;
-        let b: Vec<u8> = [0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0, 0].iter().map(|&c| if c == 1 { WHITE } else { BLACK }).collect();
+        let b: Vec<u8> = [0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0, 0]
+            .iter()
+            .map(|&c| if c == 1 { WHITE } else { BLACK })
+            .collect();
         let mut keep = Vec::new();
         fill_and_smooth(&b, w, 1, 2, &mut keep);
         assert_eq!(keep, vec![1; 12], "gaps of 1 and 2 px are filled");
-        let b: Vec<u8> = [1, 1, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1].iter().map(|&c| if c == 1 { WHITE } else { BLACK }).collect();
+        let b: Vec<u8> = [1, 1, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1]
+            .iter()
+            .map(|&c| if c == 1 { WHITE } else { BLACK })
+            .collect();
         fill_and_smooth(&b, w, 1, 2, &mut keep);
         assert_eq!(keep, vec![0; 12], "spikes of 1 and 2 px are removed");
-        let b: Vec<u8> = [0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 0].iter().map(|&c| if c == 1 { WHITE } else { BLACK }).collect();
+        let b: Vec<u8> = [0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 0]
+            .iter()
+            .map(|&c| if c == 1 { WHITE } else { BLACK })
+            .collect();
         fill_and_smooth(&b, w, 1, 2, &mut keep);
         assert_eq!(keep, vec![1, 1, 1, 0, 0, 0, 0, 1, 1, 1, 1, 1], "a 4 px gap stays");
     }

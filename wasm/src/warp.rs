@@ -31,13 +31,21 @@ impl<'a> RgbaMut<'a> {
         }
         let expected = width * height * 4;
         if data.len() != expected {
-            return Err(CoreError::BufferSize { what, expected, actual: data.len() });
+            return Err(CoreError::BufferSize {
+                what,
+                expected,
+                actual: data.len(),
+            });
         }
         Ok(RgbaMut { data, width, height })
     }
 
     pub fn view(&self) -> RgbaView<'_> {
-        RgbaView { data: self.data, width: self.width, height: self.height }
+        RgbaView {
+            data: self.data,
+            width: self.width,
+            height: self.height,
+        }
     }
 }
 
@@ -61,12 +69,16 @@ pub fn sample_bilinear(src: &RgbaView, x: f32, y: f32) -> [f32; 4] {
     let fy = y - y0 as f32;
     let d = src.data;
     let (r0, r1) = (y0 * w, y1 * w);
-    let (i00, i10, i01, i11) = ((r0 + x0) * 4, (r0 + x1) * 4, (r1 + x0) * 4, (r1 + x1) * 4);
+    let px = |i: usize| -> [f32; 4] {
+        let p = &d[i * 4..i * 4 + 4];
+        [p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32]
+    };
+    let (p00, p10, p01, p11) = (px(r0 + x0), px(r0 + x1), px(r1 + x0), px(r1 + x1));
+    let (w11, w10) = (fx * fy, fx * (1.0 - fy));
+    let (w01, w00) = ((1.0 - fx) * fy, (1.0 - fx) * (1.0 - fy));
     let mut out = [0f32; 4];
-    for (c, o) in out.iter_mut().enumerate() {
-        let top = d[i00 + c] as f32 + (d[i10 + c] as f32 - d[i00 + c] as f32) * fx;
-        let bot = d[i01 + c] as f32 + (d[i11 + c] as f32 - d[i01 + c] as f32) * fx;
-        *o = top + (bot - top) * fy;
+    for c in 0..4 {
+        out[c] = p00[c] * w00 + p10[c] * w10 + p01[c] * w01 + p11[c] * w11;
     }
     out
 }
@@ -87,7 +99,12 @@ pub fn quad_rect(q: &Quad, width: usize, height: usize) -> Option<Rect> {
             (e as usize).min(n)
         }
     };
-    let r = Rect { x0: lo(x0, width), y0: lo(y0, height), x1: hi(x1, width), y1: hi(y1, height) };
+    let r = Rect {
+        x0: lo(x0, width),
+        y0: lo(y0, height),
+        x1: hi(x1, width),
+        y1: hi(y1, height),
+    };
     (r.width() > 0 && r.height() > 0).then_some(r)
 }
 
@@ -126,22 +143,29 @@ impl DstQuad {
                 *e = [nx, ny, -(nx * a.x + ny * a.y)];
             }
         }
-        DstQuad { quad: *quad, inv, edges }
+        DstQuad {
+            quad: *quad,
+            inv,
+            edges,
+        }
     }
 
-    /// [`DstQuad::hit`] helped by the (u, v) of a neighbouring pixel: for a
-    /// regular quad a Newton step from `guess` replaces the quadratic.
+    /// [`DstQuad::hit`] helped by the (u, v) of a neighbouring pixel: a
+    /// Newton step from `guess` replaces the quadratic (for a quad that is not
+    /// convex, only when it lands in `[0,1]²`; otherwise the full solve decides).
     #[inline]
     pub fn hit_near(&self, x: f32, y: f32, guess: Option<(f32, f32)>) -> Option<(f32, f32)> {
-        if let (true, Some((u0, v0))) = (self.inv.is_regular(), guess) {
-            for e in &self.edges {
-                if e[0] * x + e[1] * y + e[2] < -EDGE_REJECT_PX {
-                    return None;
-                }
+        let Some((u0, v0)) = guess else { return self.hit(x, y) };
+        if !self.covers(x, y) {
+            return None;
+        }
+        if let Some((u, v)) = self.inv.refine(u0, v0, x, y) {
+            let t = UV_TOL;
+            if u >= -t && u <= 1.0 + t && v >= -t && v <= 1.0 + t {
+                return Some((u, v));
             }
-            if let Some((u, v)) = self.inv.refine(u0, v0, x, y) {
-                let t = UV_TOL;
-                return (u >= -t && u <= 1.0 + t && v >= -t && v <= 1.0 + t).then_some((u, v));
+            if self.inv.is_regular() {
+                return None;
             }
         }
         self.hit(x, y)
@@ -175,7 +199,9 @@ impl DstQuad {
     #[inline]
     pub fn covers(&self, x: f32, y: f32) -> bool {
         if self.inv.is_regular() {
-            self.edges.iter().all(|e| e[0] * x + e[1] * y + e[2] >= -EDGE_REJECT_PX)
+            let d = |e: &[f32; 3]| e[0] * x + e[1] * y + e[2];
+            let [e0, e1, e2, e3] = &self.edges;
+            d(e0).min(d(e1)).min(d(e2).min(d(e3))) >= -EDGE_REJECT_PX
         } else {
             self.quad.polygon_contains(x, y)
         }
@@ -209,7 +235,10 @@ pub struct QuadMap {
 impl QuadMap {
     /// Steps 1–2 of Alg. 4.1: coefficients of both quads.
     pub fn new(src: &Quad, dst: &Quad) -> Self {
-        QuadMap { dst: DstQuad::new(dst), src: src.coeffs() }
+        QuadMap {
+            dst: DstQuad::new(dst),
+            src: src.coeffs(),
+        }
     }
 
     /// Step 3 for one pixel: `Some((sx, sy, u, v))` when (x, y) lies in the
@@ -296,7 +325,12 @@ mod tests {
 
     #[test]
     fn rect_of_a_far_quad_is_none() {
-        let q = Quad::new(Pt::new(-50.0, -50.0), Pt::new(-40.0, -50.0), Pt::new(-40.0, -40.0), Pt::new(-50.0, -40.0));
+        let q = Quad::new(
+            Pt::new(-50.0, -50.0),
+            Pt::new(-40.0, -50.0),
+            Pt::new(-40.0, -40.0),
+            Pt::new(-50.0, -40.0),
+        );
         assert!(quad_rect(&q, 10, 10).is_none());
     }
 }
