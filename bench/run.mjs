@@ -164,7 +164,13 @@ const WASM_HOOK = `(() => { const keep = (self.__benchWasm ||= []); for (const n
 } })();
 `;
 
-async function openTalkface(browser, server, { hookWasm = false } = {}) {
+/**
+ * `engine`: 'plain' or 'simd' serves that build of web/src/wasm-pkg for any engine .wasm the page
+ * asks for (both builds share one JS glue), so that the export can be timed with each whatever
+ * build the page picks by itself; null leaves the page alone.
+ */
+async function openTalkface(browser, server, { hookWasm = false, engine = null } = {}) {
+  const engineBody = engine && readFileSync(join(ROOT, 'web/src/wasm-pkg', engine === 'simd' ? 'talkface_simd_bg.wasm' : 'talkface_bg.wasm'));
   const context = await browser.newContext({ acceptDownloads: true, viewport: { width: 1280, height: 900 } });
   const wasm = new Set();
   const errors = [];
@@ -172,6 +178,9 @@ async function openTalkface(browser, server, { hookWasm = false } = {}) {
   await context.route('**/*', async (route) => {
     const u = route.request().url();
     if (u.startsWith(`${server.origin}/example/`)) return route.abort();
+    if (engineBody && u.startsWith(server.origin) && /\/talkface(_simd)?_bg[^/]*\.wasm$/.test(u)) {
+      return route.fulfill({ status: 200, contentType: 'application/wasm', body: engineBody });
+    }
     if (hookWasm && u.startsWith(server.origin) && /\/assets\/[^/]*worker[^/]*\.js$/.test(u)) {
       const r = await route.fetch();
       return route.fulfill({ response: r, body: WASM_HOOK + (await r.text()) });
@@ -245,37 +254,44 @@ async function exportOnce(tp, onStart) {
   await page.click('#export-button');
   if (onStart) await onStart();
   const d = await dl;
-  await d.path(); // fully received
+  const bytes = statSync(await d.path()).size; // fully received
   const text = await waitMessage(page, /Downloaded .* encoded at/);
   await page.waitForFunction(() => document.body.dataset.state === 'tracked', null, { timeout: 60000 });
   const m = /(\d+) frames, (\w+).*encoded at ([\d.]+) frames\/s \(compositing ([\d.]+) ms/.exec(text);
   if (!m) throw new Error(`cannot read the export report: ${text}`);
   await d.delete().catch(() => {});
-  return { frames: Number(m[1]), codec: m[2].toLowerCase(), fps: Number(m[3]), composeMs: Number(m[4]), wall: (Date.now() - t0) / 1000 };
+  return { frames: Number(m[1]), codec: m[2].toLowerCase(), fps: Number(m[3]), composeMs: Number(m[4]), wall: (Date.now() - t0) / 1000, bytes };
 }
 
-async function exportBench(browser, servers, c, o, benchPage) {
-  const tp = await openTalkface(browser, servers.web);
-  say(`talkface page: loading ${c.clip.label} and ${c.photo.label}, tracking`);
-  const tr = await loadAndTrack(tp, { photo: c.photo.file, photoPoints: c.photo.pointsFile, video: c.clip.file, videoPoints: c.clip.pointsFile });
-  say(`tracked in ${tr.seconds.toFixed(1)} s`);
-  const page = [];
-  const bare = [];
-  for (let r = 0; r < o.exportRounds; r++) {
-    const runPage = async () => page.push(await exportOnce(tp));
-    const runBare = async () => bare.push(await benchPage.evaluate((a) => window.bench.transcode(a), { url: `/media/${c.clip.name}` }));
-    if (r % 2 === 0) {
-      await runPage();
-      await runBare();
-    } else {
-      await runBare();
-      await runPage();
-    }
-    say(`export round ${r + 1}/${o.exportRounds}: talkface ${page[page.length - 1].fps} fps (${page[page.length - 1].codec}), bare ${bare[bare.length - 1].fps.toFixed(1)} fps (${bare[bare.length - 1].codec})`);
+async function exportBench(browser, servers, c, o, benchPage, simd) {
+  // The page as it is (it picks its engine build itself), then with each build served to it.
+  const variants = simd ? ['plain', 'simd'] : ['plain'];
+  const pages = {};
+  for (const v of variants) {
+    pages[v] = await openTalkface(browser, servers.web, { engine: v });
+    say(`talkface page (${v} engine): loading ${c.clip.label} and ${c.photo.label}, tracking`);
+    const tr = await loadAndTrack(pages[v], { photo: c.photo.file, photoPoints: c.photo.pointsFile, video: c.clip.file, videoPoints: c.clip.pointsFile });
+    say(`tracked in ${tr.seconds.toFixed(1)} s`);
+    pages[v].track = tr;
   }
-  const wasm = [...tp.wasm];
-  await tp.context.close();
-  return { page, bare, track: tr, wasm, codec: page[0]?.codec, bareCodec: bare[0]?.codec };
+  const own = await openTalkface(browser, servers.web);
+  for (const t0 = Date.now(); own.wasm.size === 0 && Date.now() - t0 < 20000; ) await new Promise((r) => setTimeout(r, 100));
+  const ownEngine = [...own.wasm];
+  await own.context.close();
+  const runs = Object.fromEntries([...variants, 'bare'].map((k) => [k, []]));
+  const jobs = [
+    ...variants.map((v) => [v, async () => exportOnce(pages[v])]),
+    ['bare', async () => benchPage.evaluate((a) => window.bench.transcode(a), { url: `/media/${c.clip.name}` })],
+  ];
+  for (let r = 0; r < o.exportRounds; r++) {
+    const k = r % jobs.length;
+    for (const [name, run] of [...jobs.slice(k), ...jobs.slice(0, k)]) runs[name].push(await run());
+    say(`export round ${r + 1}/${o.exportRounds}: ${Object.entries(runs).map(([n, x]) => `${n} ${x[x.length - 1].fps.toFixed(1)} fps (${x[x.length - 1].codec})`).join(', ')}`);
+  }
+  for (const v of variants) {
+    await pages[v].context.close();
+  }
+  return { runs, ownEngine, variants, track: Object.fromEntries(variants.map((v) => [v, pages[v].track.seconds])) };
 }
 
 // ------------------------------------------------------------------------------------------
@@ -355,11 +371,16 @@ function buildRows(R, o) {
   }
   if (R.export) {
     const e = R.export;
-    const tf = median(e.page.map((x) => x.fps));
-    const bare = median(e.bare.map((x) => x.fps));
-    row({ id: 'export', label: `Export of ${R.case.clip.label} with ${R.case.photo.label} (${e.codec} + Opus), the page's reported rate`, unit: 'frames/s',
-      talkface: tf, peer: bare, peerName: `bare mediabunny decode → draw → encode (${e.bareCodec} + Opus)`, ratio: tf / bare, ratioName: 'talkface / bare',
-      target: '≥ 90 %', met: tf / bare >= 0.9, note: `page engine: ${e.wasm.join('+') || '?'}; page compositing ${fmt(median(e.page.map((x) => x.composeMs)))} ms a frame` });
+    const bare = median(e.runs.bare.map((x) => x.fps));
+    const codec = e.runs.bare[0]?.codec;
+    for (const v of e.variants) {
+      const tf = median(e.runs[v].map((x) => x.fps));
+      const mine = e.ownEngine.length === 1 && e.ownEngine[0] === v;
+      row({ id: v === 'plain' ? 'export' : `export-${v}`, label: `Export of ${R.case.clip.label} with ${R.case.photo.label}, the page's reported rate, ${v === 'simd' ? 'SIMD' : 'plain'} engine${mine ? ' (the one the page picks)' : ' (served to the page by the bench)'}`,
+        unit: 'frames/s', talkface: tf, peer: bare, peerName: `bare mediabunny decode → draw → encode (${codec} + Opus)`, ratio: tf / bare, ratioName: 'talkface / bare',
+        target: '≥ 90 %', met: tf / bare >= 0.9,
+        note: `${e.runs[v][0]?.codec} + Opus; the page composites in ${fmt(median(e.runs[v].map((x) => x.composeMs)))} ms a frame; the page by itself loads the ${e.ownEngine.join('+') || '?'} engine` });
+    }
   }
   if (R.memory) {
     const [s, l] = [R.memory.short, R.memory.long];
@@ -367,12 +388,13 @@ function buildRows(R, o) {
       const p = x.peak;
       const r = { id, label: `Peak memory exporting a ${x.model.seconds} s ${x.model.width}×${x.model.height} synthetic model (${x.model.frames} frames) with ${R.case.photo.label}`, unit: 'MB',
         talkface: p.total / MB, peer: p.pss / MB, peerName: 'PSS of the renderer processes (page, workers, decoders)',
-        note: `JS heap incl. ArrayBuffers ${fmt(p.js / MB, 1)} MB + wasm ${fmt(p.wasm / MB, 1)} MB; export ${x.export.fps} fps; ${p.samples} samples` };
+        note: `JS heap incl. ArrayBuffers ${fmt(p.js / MB, 1)} MB + wasm ${fmt(p.wasm / MB, 1)} MB, of which the exported WebM itself (${fmt(x.export.bytes / MB, 1)} MB) is held in memory until the download; export ${x.export.fps} fps; ${p.samples} samples` };
       if (id === 'memory-long') {
         r.ratio = l.peak.total / s.peak.total;
         r.ratioName = 'long / short';
         r.target = '≤ 1.2× and < 500 MB';
         r.met = r.ratio <= 1.2 && l.peak.total < 500 * MB;
+        r.note += `; without the WebM: ${fmt((l.peak.total - l.export.bytes) / MB, 1)} vs ${fmt((s.peak.total - s.export.bytes) / MB, 1)} MB, ${fmt((l.peak.total - l.export.bytes) / (s.peak.total - s.export.bytes), 2)}×`;
       }
       row(r);
     }
@@ -400,7 +422,8 @@ function markdown(rows, meta) {
   ];
   for (const r of rows) {
     const peer = r.peer !== undefined ? `${fmt(r.peer)} — ${r.peerName}` : '';
-    const ratio = r.ratio !== undefined ? `${fmt(r.ratio, 2)}${r.unit === 'MB' || r.id === 'export' ? '' : '×'} (${r.ratioName})` : '';
+    const shown = r.id.startsWith('export') ? `${fmt(100 * r.ratio, 1)} %` : `${fmt(r.ratio, 2)}${r.unit === 'MB' ? '' : '×'}`;
+    const ratio = r.ratio !== undefined ? `${shown} (${r.ratioName})` : '';
     const label = r.note ? `${r.label}; ${r.note}` : r.label;
     lines.push(`| ${label} | ${r.unit} | ${r.talkface !== undefined ? fmt(r.talkface) : ''} | ${r.simd !== undefined ? fmt(r.simd) : ''} | ${peer} | ${ratio} | ${r.target || ''} | ${r.met === undefined ? '' : r.met ? 'yes' : 'NO'} |`);
   }
@@ -436,7 +459,7 @@ async function main() {
     R.browser = `Chromium ${browser.version()}`;
     const bp = await openBench(browser, bench.url);
     R.micro = await micro(bp, c, o);
-    if (o.exportRun) R.export = await exportBench(browser, servers, c, o, bp);
+    if (o.exportRun) R.export = await exportBench(browser, servers, c, o, bp, R.micro.info.simd);
     await browser.close();
     browser = null;
     if (o.memory) {

@@ -41,8 +41,10 @@ test('npm run bench -- --smoke gives the whole table', { skip: missing || false,
   const { meta, rows } = JSON.parse(readFileSync(json, 'utf8'));
   assert.equal(meta.smoke, true);
   const byId = Object.fromEntries(rows.map((x) => [x.id, x]));
-  assert.deepEqual(Object.keys(byId).sort(), Object.keys(ROWS).sort(), 'every row, and no other');
-  for (const [id, cols] of Object.entries(ROWS)) {
+  // Where the browser runs wasm SIMD (Chromium does), the export is also timed with that build.
+  const want = { ...ROWS, ...(Number.isFinite(byId['wasm-size']?.simd) && Number.isFinite(byId['ncc-thesis']?.simd) ? { 'export-simd': ['talkface', 'peer', 'ratio'] } : {}) };
+  assert.deepEqual(Object.keys(byId).sort(), Object.keys(want).sort(), 'every row, and no other');
+  for (const [id, cols] of Object.entries(want)) {
     for (const c of cols) assert.ok(Number.isFinite(byId[id][c]), `${id}.${c} = ${byId[id][c]} is a finite number`);
     // Optional columns, when present, are numbers too (e.g. the SIMD build where it runs).
     for (const c of ['talkface', 'simd', 'peer', 'ratio']) {
