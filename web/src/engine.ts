@@ -3,9 +3,9 @@
  * module (`./wasm-pkg/talkface.js`). Only workers import this file; the UI
  * thread never runs the engine.
  *
- * `Tracker` and `Compositor` are looked up at run time: until the engine build
- * has them, stand-ins keep the page usable (the tracker keeps the reference
- * points, the compositor returns the photo) and `engineInfo().stub` says so.
+ * `loadEngine` checks that the build has every class and function the page
+ * uses; an engine built without one (an old `wasm-pkg/`) is a load error
+ * that names what is missing, never a silent substitute.
  */
 import init, * as wasm from './wasm-pkg/talkface.js';
 
@@ -26,7 +26,7 @@ export interface EngineTracker {
 }
 
 export interface EngineCompositor {
-  /** Photo-sized RGBA; may be a view into engine memory, valid until the next call: copy or use at once. */
+  /** Photo-sized RGBA; a view into engine memory, valid until the next call: copy or use at once. */
   compose(frame: Uint8Array, fw: number, fh: number, framePoints: Float32Array): Uint8Array;
   free(): void;
 }
@@ -39,50 +39,27 @@ export interface PointModel {
   template: [number, number][];
 }
 
-interface WasmTrackResult {
-  readonly points: Float32Array;
-  readonly state: number;
-  readonly changed: boolean;
-  readonly closed: number;
-  readonly mw0: number;
-  readonly mh0: number;
-  free(): void;
+/** What the page needs from the engine build (classes and functions of `wasm/src/api.rs`). */
+const REQUIRED = ['Tracker', 'Compositor', 'pointModel', 'fitTemplateToBox', 'fillPoints', 'symmetrize', 'pointProblems'] as const;
+
+/** Names in `REQUIRED` that the loaded module does not export (empty for a complete build). */
+export function missingExports(mod: Record<string, unknown> = wasm as unknown as Record<string, unknown>): string[] {
+  return REQUIRED.filter((name) => typeof mod[name] !== 'function');
 }
-interface WasmTracker {
-  track(rgba: Uint8Array): WasmTrackResult;
-  inputView?(): Uint8Array;
-  trackInput?(): WasmTrackResult;
-  free(): void;
-}
-type WasmTrackerCtor = new (
-  rgba: Uint8Array, width: number, height: number, points: Float32Array, mode: string, edgeThreshold: number,
-) => WasmTracker;
-interface WasmCompositor {
-  compose(frame: Uint8Array, fw: number, fh: number, framePoints: Float32Array): Uint8Array;
-  inputView?(width: number, height: number): Uint8Array;
-  composeInput?(width: number, height: number, framePoints: Float32Array): void;
-  outputView?(): Uint8Array;
-  free(): void;
-}
-type WasmCompositorCtor = new (
-  photo: Uint8Array, pw: number, ph: number, photoPoints: Float32Array, firstFramePoints: Float32Array,
-  edgeThreshold: number, hEdge: number,
-) => WasmCompositor;
 
 let ready: Promise<void> | null = null;
 
-/** Loads the wasm module once per worker. */
+/** Loads the wasm module once per worker; rejects when the build lacks part of the engine. */
 export function loadEngine(): Promise<void> {
-  if (!ready) ready = init().then(() => undefined);
+  if (!ready) {
+    ready = init().then(() => {
+      const missing = missingExports();
+      if (missing.length) {
+        throw new Error(`this engine build has no ${missing.join(', ')}: rebuild it with bash scripts/build-wasm.sh`);
+      }
+    });
+  }
   return ready;
-}
-
-const mod = wasm as unknown as Record<string, unknown>;
-
-export function engineInfo(): { tracker: boolean; compositor: boolean; stub: boolean } {
-  const tracker = typeof mod.Tracker === 'function';
-  const compositor = typeof mod.Compositor === 'function';
-  return { tracker, compositor, stub: !tracker || !compositor };
 }
 
 export function pointModel(): PointModel {
@@ -94,42 +71,27 @@ export const fillPoints = (names: string[], xy: Float32Array): Float32Array => w
 export const symmetrize = (xy: Float32Array): Float32Array => wasm.symmetrize(xy);
 export const pointProblems = (xy: Float32Array, w: number, h: number): string => wasm.pointProblems(xy, w, h);
 
-function mw0(p: Float32Array): number {
-  return p[12] - p[0]; // 8.3.x − 8.4.x
-}
-function mh0(p: Float32Array): number {
-  return p[21] - p[5]; // 8.2.y − 8.9.y
-}
+/** MW0 and MH0 of a point set, the thesis's FAPUs (Alg. 3.1 step 1.2), for the reference frame's row. */
+export const fapu = {
+  mw0: (p: Float32Array): number => p[12] - p[0], // 8.3.x − 8.4.x
+  mh0: (p: Float32Array): number => p[21] - p[5], // 8.2.y − 8.9.y
+};
 
 export function createTracker(
   rgba: Uint8Array, width: number, height: number, points: Float32Array, mode: TrackMode, edgeThreshold: number,
 ): EngineTracker {
-  const Ctor = mod.Tracker as WasmTrackerCtor | undefined;
-  if (Ctor) {
-    const t = new Ctor(rgba, width, height, points, mode, edgeThreshold);
-    return {
-      track(frame) {
-        let r: WasmTrackResult;
-        if (t.inputView && t.trackInput) {
-          t.inputView().set(frame); // straight into engine memory, one copy less
-          r = t.trackInput();
-        } else {
-          r = t.track(frame);
-        }
-        try {
-          return { points: r.points.slice(), state: r.state, changed: r.changed, closed: r.closed, mw0: r.mw0, mh0: r.mh0 };
-        } finally {
-          r.free();
-        }
-      },
-      free: () => t.free(),
-    };
-  }
-  // Stand-in until the engine's tracker lands: points stay where they were placed.
-  const fixed = points.slice();
+  const t = new wasm.Tracker(rgba, width, height, points, mode, edgeThreshold);
   return {
-    track: () => ({ points: fixed.slice(), state: 0, changed: false, closed: 0, mw0: mw0(fixed), mh0: mh0(fixed) }),
-    free: () => undefined,
+    track(frame) {
+      t.inputView().set(frame); // straight into engine memory, one copy less
+      const r = t.trackInput();
+      try {
+        return { points: r.points.slice(), state: r.state, changed: r.changed, closed: r.closed, mw0: r.mw0, mh0: r.mh0 };
+      } finally {
+        r.free();
+      }
+    },
+    free: () => t.free(),
   };
 }
 
@@ -137,27 +99,14 @@ export function createCompositor(
   photo: Uint8Array, pw: number, ph: number, photoPoints: Float32Array, firstFramePoints: Float32Array,
   edgeThreshold: number, hEdge: number,
 ): EngineCompositor {
-  const Ctor = mod.Compositor as WasmCompositorCtor | undefined;
-  if (Ctor) {
-    const c = new Ctor(photo, pw, ph, photoPoints, firstFramePoints, edgeThreshold, hEdge);
-    if (c.inputView && c.composeInput && c.outputView) {
-      // Fewer copies: the frame goes straight into wasm memory, the result is read from there.
-      // The returned view is valid until the next engine call (callers copy it at once).
-      return {
-        compose: (f, fw, fh, fp) => {
-          c.inputView!(fw, fh).set(f);
-          c.composeInput!(fw, fh, fp);
-          return c.outputView!();
-        },
-        free: () => c.free(),
-      };
-    }
-    return { compose: (f, fw, fh, fp) => c.compose(f, fw, fh, fp), free: () => c.free() };
-  }
-  // Stand-in until the engine's compositor lands: the photo, unchanged.
-  const copy = photo.slice();
-  return { compose: () => copy, free: () => undefined };
+  const c = new wasm.Compositor(photo, pw, ph, photoPoints, firstFramePoints, edgeThreshold, hEdge);
+  // Fewer copies: the frame goes straight into wasm memory, the result is read from there.
+  return {
+    compose: (f, fw, fh, fp) => {
+      c.inputView(fw, fh).set(f);
+      c.composeInput(fw, fh, fp);
+      return c.outputView();
+    },
+    free: () => c.free(),
+  };
 }
-
-/** mw0/mh0 of a point set, the thesis's FAPUs (Alg. 3.1 step 1.2), for the fallback paths. */
-export const fapu = { mw0, mh0 };

@@ -7,7 +7,7 @@ import {
   VideoSampleSource, WebMOutputFormat,
 } from 'mediabunny';
 import { serve, transferring, type JobContext } from './bridge';
-import { createCompositor, createTracker, engineInfo, fapu, loadEngine, type TrackMode } from './engine';
+import { createCompositor, createTracker, fapu, loadEngine, type TrackMode } from './engine';
 import { FrameReader, FrameSource, probeVideo } from './video-io';
 
 export interface TrackArgs {
@@ -25,7 +25,6 @@ export interface TrackOutput {
   changed: Uint8Array;
   mw0: Float32Array;
   mh0: Float32Array;
-  stub: boolean;
   /** Frames actually decoded (the others repeat their neighbour's points). */
   decoded: number;
 }
@@ -41,7 +40,7 @@ async function track(a: TrackArgs, ctx: JobContext) {
     const ref = Math.max(0, Math.min(n - 1, a.refIndex | 0));
     const out: TrackOutput = {
       points: new Float32Array(n * 52), states: new Uint8Array(n), closed: new Uint8Array(n),
-      changed: new Uint8Array(n), mw0: new Float32Array(n), mh0: new Float32Array(n), stub: !engineInfo().tracker, decoded: 0,
+      changed: new Uint8Array(n), mw0: new Float32Array(n), mh0: new Float32Array(n), decoded: 0,
     };
     const put = (i: number, p: Float32Array, state: number, closed: number, changed: boolean, mw: number, mh: number) => {
       out.points.set(p, i * 52);
@@ -242,7 +241,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
   const seconds = (performance.now() - t0) / 1000;
   return transferring({
     buffer, mime: 'video/webm', codec: videoCodec, audio: keepAudio, notes, frames: i, seconds,
-    fps: i / seconds, composeMsPerFrame: composeMs / Math.max(1, i), stub: !engineInfo().compositor,
+    fps: i / seconds, composeMsPerFrame: composeMs / Math.max(1, i),
   }, [buffer]);
 }
 

@@ -54,7 +54,6 @@ interface Video {
 
 const S = {
   model: null as PointModelInfo | null,
-  engineStub: false,
   photo: null as Photo | null,
   video: null as Video | null,
   refIndex: 0,
@@ -288,7 +287,7 @@ async function loadVideoFile(file: Blob, name: string, quiet = false): Promise<b
   try {
     probing = next;
     showProgress('probe', null, 'reading video…');
-    const r = await next.call<{ info: VideoInfo; engine: { stub: boolean } }>('open', { file });
+    const r = await next.call<{ info: VideoInfo }>('open', { file });
     info = r.info;
   } catch (e) {
     next.terminate();
@@ -503,9 +502,7 @@ async function track(): Promise<void> {
     const secs = (performance.now() - t0) / 1000;
     const lost = out.states.length - out.decoded;
     if (lost > 0) say('warning', `Tracked ${out.states.length} frames, but ${lost} could not be decoded and repeat their neighbour's points.`);
-    else say(out.stub ? 'warning' : 'info', out.stub
-      ? `Tracked ${out.states.length} frames, but this engine build has no tracker yet: the points stay where they were placed.`
-      : `Tracked ${out.states.length} frames in ${fmt(secs)} s. Scrub the timeline to check the points, then play or download.`);
+    else say('info', `Tracked ${out.states.length} frames in ${fmt(secs)} s. Scrub the timeline to check the points, then play or download.`);
   } catch (e) {
     if (e instanceof CancelledError) say('info', 'Tracking cancelled.');
     else say('error', `Tracking failed: ${errText(e)}`);
@@ -534,13 +531,12 @@ async function exportVideo(): Promise<void> {
   const name = `${baseName(S.photo.name)}-talking.webm`;
   try {
     const photo = { rgba: S.photo.rgba.slice(), width: S.photo.width, height: S.photo.height };
-    const r = await job.call<{ buffer: ArrayBuffer; notes: string[]; codec: string; audio: boolean; fps: number; frames: number; stub: boolean; composeMsPerFrame: number }>('export', {
+    const r = await job.call<{ buffer: ArrayBuffer; notes: string[]; codec: string; audio: boolean; fps: number; frames: number; composeMsPerFrame: number }>('export', {
       file: S.video.file, photo, photoPoints: photoEditor.points.slice(), refPoints: S.refPoints.slice(),
       tracks: S.tracks.points.slice(), edge: edgeValue(), hEdge: hEdgeValue(),
     }, [photo.rgba.buffer], (p) => showProgress('export', p, 'exporting'));
     download(new Blob([r.buffer], { type: 'video/webm' }), name);
     const notes = [...r.notes];
-    if (r.stub) notes.push('This engine build has no compositor yet: the video shows the photo unchanged.');
     const msg = `Downloaded ${name}: ${r.frames} frames, ${r.codec.toUpperCase()}${r.audio ? ' + Opus' : ', no audio'}, encoded at ${fmt(r.fps)} frames/s (compositing ${fmt(r.composeMsPerFrame)} ms a frame).`;
     say(notes.length ? 'warning' : 'info', notes.length ? `${msg} ${notes.join(' ')}` : msg);
   } catch (e) {
@@ -1074,9 +1070,8 @@ async function main(): Promise<void> {
   update();
   say('info', 'Loading the engine…');
   try {
-    const r = await pointsBridge.call<{ model: PointModelInfo; engine: { stub: boolean } }>('model');
+    const r = await pointsBridge.call<{ model: PointModelInfo }>('model');
     S.model = r.model;
-    S.engineStub = r.engine.stub;
   } catch (e) {
     say('error', `The engine failed to load: ${errText(e)}`);
     return;

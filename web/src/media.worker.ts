@@ -5,7 +5,7 @@
  * video changes.
  */
 import { serve, transferring, type JobContext } from './bridge';
-import { createCompositor, engineInfo, loadEngine, type EngineCompositor } from './engine';
+import { createCompositor, loadEngine, type EngineCompositor } from './engine';
 import { AudioSampleSink } from 'mediabunny';
 import { FrameReader, FrameSource, probeVideo, type OpenVideo } from './video-io';
 
@@ -87,7 +87,7 @@ serve({
     reader = new FrameReader(open.info.width, open.info.height);
     tracks = null;
     resetCompositor();
-    return { info: open.info, engine: engineInfo() };
+    return { info: open.info };
   },
 
   async frame(args: { index: number }) {

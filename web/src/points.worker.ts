@@ -1,11 +1,11 @@
 /** Points worker: the engine's point-model functions for the editors (small, quick calls). */
 import { serve } from './bridge';
-import { fillPoints, fitTemplateToBox, loadEngine, pointModel, pointProblems, symmetrize, engineInfo } from './engine';
+import { fillPoints, fitTemplateToBox, loadEngine, pointModel, pointProblems, symmetrize } from './engine';
 
 serve({
   async model() {
     await loadEngine();
-    return { model: pointModel(), engine: engineInfo() };
+    return { model: pointModel() };
   },
   async fit(a: { x0: number; y0: number; x1: number; y1: number }) {
     await loadEngine();
