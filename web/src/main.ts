@@ -11,6 +11,7 @@ import { PointsEditor, type PointModelInfo } from './editor';
 import { faceFileText, orderPoints, parseFaceFile } from './facefile';
 import { Timeline } from './timeline';
 import { openRecorder } from './recorder';
+import { placePoints, warmDetector, type Placement } from './autoplace';
 import type { TrackOutput } from './job.worker';
 import type { VideoInfo } from './video-io';
 
@@ -115,7 +116,9 @@ let activeEditor: PointsEditor | null = null;
 function makeEditors(model: PointModelInfo): void {
   photoEditor = new PointsEditor(photoCanvas, model, {
     fitBox: (x0, y0, x1, y1) => pointsBridge.call<Float32Array>('fit', { x0, y0, x1, y1 }),
-    changed: () => {
+    changed: (p) => {
+      photoVersion++;
+      if (p) hideDetectChip('photo');
       void checkProblems('photo');
       pushComposer();
     },
@@ -125,6 +128,8 @@ function makeEditors(model: PointModelInfo): void {
     fitBox: (x0, y0, x1, y1) => pointsBridge.call<Float32Array>('fit', { x0, y0, x1, y1 }),
     changed: (p) => {
       if (S.current !== S.refIndex) return;
+      refVersion++;
+      if (p) hideDetectChip('frame');
       S.refPoints = p ? p.slice() : null;
       invalidateTracks();
       void checkProblems('frame');
@@ -158,6 +163,219 @@ function makeEditors(model: PointModelInfo): void {
   }
   $('photo-save').addEventListener('click', () => savePoints('photo'));
   $('frame-save').addEventListener('click', () => savePoints('frame'));
+  $('photo-detect-button').addEventListener('click', () => {
+    activeEditor = photoEditor;
+    void autoPlace('photo', true);
+  });
+  $('frame-detect-button').addEventListener('click', () => {
+    activeEditor = frameEditor;
+    void autoPlace('frame', true);
+  });
+}
+
+// ---------------------------------------------------------------- automatic placement
+
+type Which = 'photo' | 'frame';
+type Level = 'error' | 'warning' | 'info';
+type DetectState = 'running' | 'placed' | 'none' | 'unavailable' | 'kept';
+
+/** Bumped by every change of the photo's / reference frame's points made by the user (file, box, drag, undo…). */
+let photoVersion = 0;
+let refVersion = 0;
+
+interface DetectRun {
+  /** The last run asked for (runs queue: one image at a time). */
+  running: Promise<void> | null;
+  /** Bumped by every run asked for and by every new image: only the newest run shows its state. */
+  gen: number;
+}
+const photoDetect: DetectRun = { running: null, gen: 0 };
+const frameDetect: DetectRun = { running: null, gen: 0 };
+const detectRun = (which: Which): DetectRun => (which === 'photo' ? photoDetect : frameDetect);
+
+/**
+ * The automatic placement's state, for people (a chip on the image) and
+ * scripts (`data-detect` on the Detect button): `running`, then `placed`,
+ * `none` (no face found), `unavailable` (no detector here) or `kept` (the
+ * user placed points meanwhile, or the image changed: nothing was changed).
+ * No attribute: nothing was tried on this image. A chip stays up after
+ * `none` / `unavailable` until points are placed.
+ */
+function setDetect(which: Which, st: DetectState | null, chip = ''): void {
+  const button = $<HTMLButtonElement>(`${which}-detect-button`);
+  const el = $(`${which}-detect-status`);
+  if (st) button.dataset.detect = st;
+  else delete button.dataset.detect;
+  button.setAttribute('aria-busy', String(st === 'running'));
+  el.dataset.state = st ?? '';
+  el.textContent = st === 'running' ? 'Finding the face…' : chip;
+  el.hidden = !el.textContent;
+  $(`${which}-box-button`).classList.toggle('suggest', !!chip && (st === 'none' || st === 'unavailable'));
+  update();
+}
+
+function hideDetectChip(which: Which): void {
+  const el = $(`${which}-detect-status`);
+  if (el.dataset.state !== 'running') el.hidden = true;
+  $(`${which}-box-button`).classList.remove('suggest');
+}
+
+/** A new image (or none): forget the last placement's state; a run still going ends unseen. */
+function resetDetect(which: Which): void {
+  detectRun(which).gen++;
+  pendingNote[which] = null;
+  setDetect(which, null);
+}
+
+/** A load's message that waits for its placement: replaced by load + result while it is still shown. */
+const pendingNote: Record<Which, { text: string; level: Level; prefix: string } | null> = { photo: null, frame: null };
+const LEVELS: Level[] = ['info', 'warning', 'error'];
+const maxLevel = (a: Level, b: Level): Level => (LEVELS.indexOf(a) >= LEVELS.indexOf(b) ? a : b);
+
+/** Says `prefix + " Finding the face…"` and remembers it for `sayPlaced`. */
+function sayFinding(which: Which, level: Level, prefix: string): void {
+  const text = `${prefix} Finding the face${which === 'frame' ? ' on the reference frame' : ''}…`.trim();
+  pendingNote[which] = { text, level, prefix };
+  say(level, text);
+}
+
+/** The placement's result in #message, without hiding a newer, more important message. */
+function sayPlaced(which: Which, level: Level, result: string): void {
+  const note = pendingNote[which];
+  pendingNote[which] = null;
+  const cur = messageEl.textContent ?? '';
+  const curLevel = (messageEl.dataset.level as Level) || 'info';
+  if (note && cur === note.text) say(maxLevel(note.level, level), `${note.prefix} ${result}`.trim());
+  else if (!cur || curLevel === 'info') say(level, result);
+  else if (curLevel === 'warning') say(maxLevel(curLevel, level), `${cur} ${result}`);
+  // After an error, the error stays; the chip on the image tells the result.
+}
+
+/** Lets the page paint (the new image, the chip) before the detector takes the main thread. */
+function nextPaint(): Promise<void> {
+  return new Promise((r) => {
+    const t = setTimeout(r, 100);
+    requestAnimationFrame(() => {
+      clearTimeout(t);
+      setTimeout(r, 0);
+    });
+  });
+}
+
+/** The score (see detect/mapping.ts `plausibility`) under which the points come with a warning. */
+const DOUBTFUL_SCORE = 0.5;
+/**
+ * Frontality (see autoplace.ts) under which found points are not symmetrized:
+ * the mirror adjustment of §4.2.2 assumes a frontal face, and on a turned one
+ * (the Mona Lisa, 0.7) it moves points off the lips by several pixels
+ * (measured: 1.9 px mean error against the reference as found, 3.7 px
+ * symmetrized; the frontal woman-frontal.jpg: 2.1 px either way).
+ */
+const SYMMETRIC_FRONTALITY = 0.8;
+
+/**
+ * Automatic first placement (issue 4 part 1) on the photo or on the video
+ * model's reference frame: Face Mesh on the main thread, then the engine's
+ * symmetry adjustment (§4.2.2) when the panel's Symmetry toggle is on. One
+ * undoable step. Nothing changes when the user places points meanwhile (a
+ * file, a box, a drag), or when the image or reference frame changes.
+ * `explicit`: the Detect button (replaces existing points); otherwise a load,
+ * which does nothing where points are already placed.
+ */
+function autoPlace(which: Which, explicit: boolean): Promise<void> {
+  const run = detectRun(which);
+  const gen = ++run.gen;
+  const show = (st: DetectState, chip = '') => {
+    if (run.gen === gen) setDetect(which, st, chip);
+  };
+  show('running');
+  const p: Promise<void> = (run.running ?? Promise.resolve())
+    .then(() => placeOn(which, explicit, show, () => run.gen !== gen))
+    .catch((e) => {
+      show('unavailable', 'Automatic placement failed: use ▭ Box');
+      console.error(e);
+    })
+    .finally(() => {
+      if (run.running === p) run.running = null;
+      update();
+    });
+  run.running = p;
+  update();
+  return p;
+}
+
+async function placeOn(
+  which: Which, explicit: boolean, show: (st: DetectState, chip?: string) => void, superseded: () => boolean,
+): Promise<void> {
+  const isPhoto = which === 'photo';
+  const ed = isPhoto ? photoEditor : frameEditor;
+  const photo = S.photo;
+  const video = S.video;
+  const bridge = media;
+  const ref = S.refIndex;
+  if ((isPhoto ? !photo : !video || !bridge) || (!explicit && (isPhoto ? photoEditor.points : S.refPoints))) {
+    return show('kept');
+  }
+  const version = () => (isPhoto ? photoVersion : refVersion);
+  const v0 = version();
+  const stale = () => superseded() || version() !== v0
+    || (isPhoto ? S.photo !== photo : S.video !== video || S.refIndex !== ref || media !== bridge || S.busy === 'track');
+  if (explicit && !pendingNote[which]) sayFinding(which, 'info', '');
+  let source: ImageBitmap | null = null;
+  let out: Placement;
+  try {
+    await nextPaint();
+    if (stale()) return show('kept');
+    source = isPhoto
+      ? await createImageBitmap(photo!.bitmap)
+      : (await bridge!.call<{ bitmap: ImageBitmap }>('still', { index: ref })).bitmap;
+    out = await placePoints(source, () => !stale());
+  } catch (e) {
+    if (stale() || e instanceof CancelledError) return show('kept');
+    out = { kind: 'unavailable', reason: `the ${isPhoto ? 'photo' : 'reference frame'} could not be read (${errText(e)})` };
+  } finally {
+    source?.close();
+  }
+  if (out.kind === 'found') {
+    let pts = out.points;
+    const symmetry = $<HTMLInputElement>(`${which}-snap`).checked;
+    const turned = out.frontality < SYMMETRIC_FRONTALITY;
+    if (symmetry && !turned) {
+      try {
+        pts = await pointsBridge.call<Float32Array>('symmetrize', { xy: pts });
+      } catch {
+        /* keep them as found */
+      }
+    }
+    if (!isPhoto && !stale() && S.current !== S.refIndex) {
+      // The user scrubbed away meanwhile: the points go on the reference frame, shown again.
+      player.pause();
+      await seek(S.refIndex, true);
+    }
+    if (stale()) return show('kept');
+    ed.setPoints(pts);
+    show('placed');
+    const where = isPhoto ? 'on the face' : 'on the reference frame';
+    const next = isPhoto ? '' : ', then track';
+    const asFound = symmetry && turned ? ' (the face is turned, so they were left as found, not symmetrized)' : '';
+    if (out.score < DOUBTFUL_SCORE) {
+      sayPlaced(which, 'warning', `26 points placed ${where} automatically${asFound}, but the face looks turned or partly cut off: check them carefully (drag to adjust, or ▭ Box)${next}.`);
+    } else {
+      sayPlaced(which, 'info', `26 points placed ${where} automatically${asFound}: check them and drag any that are off (Ctrl+Z undoes)${next}.`);
+    }
+    return;
+  }
+  if (out.kind === 'stale' || stale()) return show('kept');
+  const place = isPhoto ? 'in the photo' : 'on the reference frame';
+  const box = isPhoto ? '▭ Box' : '▭ Box on the video model';
+  if (out.kind === 'none') {
+    show('none', 'No face found: use ▭ Box');
+    sayPlaced(which, 'warning', `No face found ${place}: draw a box around the lips (${box}), then adjust the points.`);
+  } else {
+    show('unavailable', 'Automatic placement unavailable: use ▭ Box');
+    const reason = out.reason.replace(/:\s*place the points by hand\.?$/i, '');
+    sayPlaced(which, 'warning', `Automatic placement is not available (${reason}): draw a box around the lips (${box}), then adjust the points.`);
+  }
 }
 
 async function checkProblems(which: 'photo' | 'frame'): Promise<void> {
@@ -226,6 +444,7 @@ async function loadPointsFile(which: 'photo' | 'frame', file: File): Promise<boo
 
 // ---------------------------------------------------------------- photo
 
+/** `quiet`: the built-in example's own load (no message; no automatic placement, it ships its points). */
 async function loadPhotoFile(file: Blob, name: string, quiet = false): Promise<boolean> {
   if (S.busy && S.example) await cancelJob();
   if (S.busy === 'export') {
@@ -268,7 +487,11 @@ async function loadPhotoFile(file: Blob, name: string, quiet = false): Promise<b
   media?.send('setPhoto', { rgba: S.photo.rgba, width: S.photo.width, height: S.photo.height });
   pushComposer();
   drawResult(null);
-  if (!quiet) say(note.startsWith(':') ? 'warning' : 'info', `Photo “${name}” loaded${note}. Now draw a box around the lips (or load its points file).`);
+  resetDetect('photo');
+  if (!quiet) {
+    sayFinding('photo', note.startsWith(':') ? 'warning' : 'info', `Photo “${name}” loaded${note}.`);
+    void autoPlace('photo', false);
+  }
   update();
   return true;
 }
@@ -323,12 +546,14 @@ async function loadVideoFile(file: Blob, name: string, quiet = false): Promise<b
   $('frame-stage').classList.add('has-image');
   await seek(0, true);
   void loadAudio(media);
+  resetDetect('frame');
   if (!quiet) {
-    if (!info.timestampsValid) say('warning', `The frames of “${name}” carry no usable timestamps (a broken file): talkface spaces its ${info.frameCount} frames at ${fmt(info.fps)} fps; seeking is slower. Re-encoding the file fixes this.`);
-    else if (info.truncatedFrom) say('warning', `“${name}” looks truncated: its header announces ${fmt(info.truncatedFrom)} s but only ${fmt(info.duration)} s (${info.frameCount} frames) can be read. talkface uses what is there.`);
-    else if (!info.hasAudio) say('warning', `Video model “${name}” has no audio: the talking photo will be silent. Now place the points on its first frame.`);
-    else if (!info.audioDecodable) say('warning', `The audio of “${name}” (${info.audioCodec}) cannot be decoded in this browser: playback and export will be silent.`);
-    else say('info', `Video model “${name}” loaded: ${info.frameCount} frames at ${fmt(info.fps)} fps. Now place the points on the reference frame.`);
+    if (!info.timestampsValid) sayFinding('frame', 'warning', `The frames of “${name}” carry no usable timestamps (a broken file): talkface spaces its ${info.frameCount} frames at ${fmt(info.fps)} fps; seeking is slower. Re-encoding the file fixes this.`);
+    else if (info.truncatedFrom) sayFinding('frame', 'warning', `“${name}” looks truncated: its header announces ${fmt(info.truncatedFrom)} s but only ${fmt(info.duration)} s (${info.frameCount} frames) can be read. talkface uses what is there.`);
+    else if (!info.hasAudio) sayFinding('frame', 'warning', `Video model “${name}” has no audio: the talking photo will be silent.`);
+    else if (!info.audioDecodable) sayFinding('frame', 'warning', `The audio of “${name}” (${info.audioCodec}) cannot be decoded in this browser: playback and export will be silent.`);
+    else sayFinding('frame', 'info', `Video model “${name}” loaded: ${info.frameCount} frames at ${fmt(info.fps)} fps.`);
+    void autoPlace('frame', false);
   }
   (window as unknown as { talkfaceDebug: object }).talkfaceDebug = { frameCount: info.frameCount, fps: info.fps, hasAudio: info.hasAudio };
   update();
@@ -482,6 +707,10 @@ function invalidateTracks(): void {
 
 async function track(): Promise<void> {
   if (!S.video || S.busy) return;
+  if (!S.refPoints && frameDetect.running) {
+    await frameDetect.running;
+    if (!S.video || S.busy) return;
+  }
   if (!S.refPoints) {
     say('warning', `Place the 26 points on the reference frame first: “Box around lips” on the video model, then adjust; or load its points file.`);
     return;
@@ -519,6 +748,7 @@ async function track(): Promise<void> {
 // ---------------------------------------------------------------- export
 
 async function exportVideo(): Promise<void> {
+  if (photoDetect.running) await photoDetect.running;
   if (!S.video || !S.photo || !S.tracks || S.busy) return;
   if (!photoEditor.points) return say('warning', 'Place the points on the photo first.');
   if (!S.refPoints) return say('warning', 'Place the points on the reference frame first.');
@@ -781,6 +1011,8 @@ function update(): void {
   $<HTMLButtonElement>('next-button').disabled = !S.video;
   $<HTMLButtonElement>('record-button').disabled = busy;
   for (const id of ['photo-box-button', 'photo-sym-button', 'photo-save', 'photo-undo', 'photo-redo']) $<HTMLButtonElement>(id).disabled = !S.photo;
+  $<HTMLButtonElement>('photo-detect-button').disabled = !S.photo || !!photoDetect.running || S.busy === 'export';
+  $<HTMLButtonElement>('frame-detect-button').disabled = !S.video || !!frameDetect.running || !!S.busy;
   for (const id of ['frame-box-button', 'frame-sym-button', 'frame-save', 'frame-undo', 'frame-redo']) {
     $<HTMLButtonElement>(id).disabled = !S.video || S.busy === 'track';
   }
@@ -831,6 +1063,9 @@ function wireInputs(): void {
       if (f) routeFile(f, kind);
     });
   };
+  // The detector (about 10 MB, once) loads while the user picks or drags a file.
+  for (const id of ['photo-input', 'video-input']) $(id).addEventListener('click', warmDetector, { once: true });
+  window.addEventListener('dragenter', warmDetector, { once: true });
   fileInput('photo-input', 'photo');
   fileInput('video-input', 'video');
   fileInput('photo-points-input', 'photo-points');
@@ -883,13 +1118,24 @@ function wireInputs(): void {
   $('set-ref-button').addEventListener('click', () => {
     if (!S.video || S.busy) return;
     const i = S.current;
+    // Tracked points are this frame's own; without tracks the points come from the old reference
+    // frame, so the face is searched on this one (kept when none is found).
+    const own = !!S.tracks;
     if (S.tracks) S.refPoints = S.tracks.points.slice(i * 52, i * 52 + 52);
     S.refIndex = i;
+    frameEditor.clearHistory();
+    resetDetect('frame');
     invalidateTracks();
     applyFramePoints(i);
     pushComposer();
     void checkProblems('frame');
-    say('info', `Frame ${i + 1} is now the reference frame: check its points, then track again (frames after it are tracked forward, before it backward).`);
+    const text = `Frame ${i + 1} is now the reference frame: check its points, then track again (frames after it are tracked forward, before it backward).`;
+    if (own) {
+      say('info', text);
+    } else {
+      sayFinding('frame', 'info', text);
+      void autoPlace('frame', true);
+    }
   });
   for (const id of ['edge-input', 'hedge-input']) $(id).addEventListener('change', pushComposer);
   $('mode-select').addEventListener('change', invalidateTracks);
@@ -954,6 +1200,7 @@ function step(d: number): void {
 function clearPhoto(): void {
   const old = S.photo;
   S.photo = null;
+  resetDetect('photo');
   photoEditor.setPoints(null, false);
   photoEditor.setImage(null, 0, 0);
   photoEditor.clearHistory();
@@ -965,6 +1212,7 @@ function clearPhoto(): void {
 }
 
 function clearVideo(): void {
+  resetDetect('frame');
   player.pause();
   media?.terminate();
   media = null;

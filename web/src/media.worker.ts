@@ -12,6 +12,7 @@ import { FrameReader, FrameSource, probeVideo, type OpenVideo } from './video-io
 let open: OpenVideo | null = null;
 let sink: FrameSource | null = null;
 let reader: FrameReader | null = null;
+let stillReader: FrameReader | null = null;
 let photo: { rgba: Uint8Array; width: number; height: number } | null = null;
 let compositor: EngineCompositor | null = null;
 let composerKey: { photoPoints: Float32Array; refPoints: Float32Array; edge: number; hEdge: number } | null = null;
@@ -93,6 +94,28 @@ serve({
   async frame(args: { index: number }) {
     const r = await renderFrame(args.index);
     return transferring(r, r.result ? [r.frame, r.result] : [r.frame]);
+  },
+
+  /**
+   * One frame as an ImageBitmap of the video's size, drawn on a canvas of its
+   * own (the display's canvas may be in use by a `frame` or `play` call): the
+   * page's face detector runs on it.
+   */
+  async still(args: { index: number }) {
+    if (!open || !sink) throw new Error('no video loaded');
+    const idx = Math.max(0, Math.min(open.info.frameCount - 1, args.index | 0));
+    const sample = await sink.frame(idx);
+    if (!sample) throw new Error(`frame ${idx + 1} could not be decoded`);
+    try {
+      if (!stillReader || stillReader.width !== open.info.width || stillReader.height !== open.info.height) {
+        stillReader = new FrameReader(open.info.width, open.info.height);
+      }
+      stillReader.draw(sample);
+      const bitmap = await createImageBitmap(stillReader.canvas);
+      return transferring({ index: idx, bitmap }, [bitmap]);
+    } finally {
+      sample.close();
+    }
   },
 
   /** Raw RGBA of one frame (for the reference frame handed to jobs). */

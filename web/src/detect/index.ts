@@ -281,12 +281,24 @@ function draw(
 }
 
 /**
+ * Gives the page a turn (input, painting): `send` resolves without a new
+ * task, so the up to 2 × `MAX_RUNS` runs of one image would otherwise hold
+ * the main thread for a second or more in one piece.
+ */
+function yieldToPage(): Promise<void> {
+  const s = (globalThis as unknown as { scheduler?: { yield?: () => Promise<void> } }).scheduler;
+  if (s?.yield) return s.yield();
+  return new Promise((r) => setTimeout(r, 0));
+}
+
+/**
  * One run of Face Mesh on `input`: its landmarks mapped to source pixels by
  * x_src = ox + nx · sw (y alike), or null when it finds no face.
  */
 async function runOnce(
   st: State, input: TexImageSource, ox: number, oy: number, sw: number, sh: number,
 ): Promise<Float32Array | null> {
+  await yieldToPage();
   let results: Results | null = null;
   st.pending = (r) => { results = r; };
   try {
