@@ -7,6 +7,10 @@
 //   node scripts/render.mjs --photo P --video V [--photo-points A.face.json]
 //        [--video-points B.face.json] --out OUT.webm [--tracks T.json] [--chrome PATH]
 //
+// Without a points file the page places the points itself (MediaPipe Face Mesh on the photo and
+// on the video model's first frame); when it finds no face, the run stops with one line asking
+// for the file.
+//
 // Progress goes to stdout as `[render] …` lines. Any failure prints ONE line `render: error: …`
 // on stderr and exits non-zero: 2 when an input or argument is refused (by our own checks or by
 // the page), 1 for anything else (no browser, the page stalled, …).
@@ -20,9 +24,9 @@ import { InputError, checkPhoto, checkVideo, checkPoints } from './render-inputs
 
 const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 
-/** Whether the page places points by itself (the issue "Points that place themselves").
- * Until it does, both point files are required. */
-export const AUTO_PLACEMENT = false;
+/** Whether the page places points by itself (the issue "Points that place themselves"): then
+ * the point files are optional. */
+export const AUTO_PLACEMENT = true;
 
 /** Where Chromium or Chrome usually lives, in the order we try them. */
 export const CHROME_CANDIDATES = [
@@ -54,8 +58,10 @@ export const USAGE = `usage: npm run render -- --photo PHOTO --video VIDEO [--ph
 
   --photo PATH         the still photo (JPEG, PNG or WebP; at most 4096×4096)
   --video PATH         the video model (MP4 H.264 or WebM VP8/VP9, with or without audio)
-  --photo-points PATH  the photo's 26 points (.face.json, as saved by the page)
-  --video-points PATH  the points of the video model's reference (first) frame
+  --photo-points PATH  the photo's 26 points (.face.json, as saved by the page);
+                       without it they are placed automatically (the photo needs a face)
+  --video-points PATH  the points of the video model's reference (first) frame;
+                       without it they are placed automatically on that frame
   --out PATH           where to write the talking WebM (VP9/VP8 + Opus)
   --tracks PATH        also write the tracked points per frame (JSON)
   --chrome PATH        the Chromium or Chrome to use (default: found on this machine)
@@ -243,6 +249,9 @@ const TASK_NAMES = { track: 'tracking', export: 'exporting', probe: 'reading the
 /** An error the page reported in #message (data-level=error). */
 export class PageError extends Error {}
 
+/** States of the page's automatic placement (`#photo-detect-button[data-detect]`) that end a run. */
+const PLACEMENT_DONE = ['placed', 'none', 'unavailable', 'kept'];
+
 /** Installed before the page's scripts: records every change of #message and of the state. */
 function recorder() {
   const log = [];
@@ -405,13 +414,36 @@ async function drivePage(page, o, info, say, deadline) {
     newEntries(await snapshot());
     await sleep(50);
   }
+  /** Without a points file: waits for the page's automatic placement on the photo / reference frame. */
+  const placed = async (which, path, option) => {
+    const where = which === 'photo' ? `in ${path}` : `in the first frame of ${path}`;
+    const t0 = Date.now();
+    let st = '';
+    for (;;) {
+      timeLeft();
+      newEntries(await snapshot());
+      st = await page.evaluate((id) => document.getElementById(id)?.dataset.detect ?? '', `${which}-detect-button`);
+      if (PLACEMENT_DONE.includes(st)) break;
+      if (Date.now() - t0 > 180000) throw new Error(`the page did not finish finding the face ${where} within 180 s`);
+      await sleep(100);
+    }
+    if (st === 'none') throw new PageError(`no face found ${where}: give ${option}`);
+    if (st === 'unavailable') {
+      const why = /Automatic placement is not available \(([^)]*)\)/.exec(lastWarning || '')?.[1] || 'no face detector';
+      throw new PageError(`automatic point placement is not available in this browser (${why}): give ${option}`);
+    }
+    say(`${which === 'photo' ? 'photo' : 'reference frame'}: 26 points placed automatically`);
+  };
+
   // 2. The inputs, each after the one it depends on.
   say(`photo ${basename(o.photo)} (${info.photo ? `${info.photo.width}×${info.photo.height}` : '?'})`);
   await setFile('#photo-input', o.photo, 'photo');
   if (o.photoPoints) await setFile('#photo-points-input', o.photoPoints, 'photo points');
+  else await placed('photo', o.photo, '--photo-points');
   say(`video model ${basename(o.video)} (${info.video ? `${info.video.width}×${info.video.height} ${info.video.videoCodec}${info.video.hasAudio ? ' with audio' : ', no audio'}` : '?'})`);
   await setFile('#video-input', o.video, 'video model');
   if (o.videoPoints) await setFile('#video-points-input', o.videoPoints, 'video points');
+  else await placed('frame', o.video, '--video-points');
   let snap = await waitFor('reading the inputs', (s) => ['ready', 'tracking', 'tracked'].includes(s.state), { stallMs: 60000 });
   if (snap.debug.frameCount) say(`${snap.debug.frameCount} frames at ${snap.debug.fps} fps`);
   // 3. Tracking.

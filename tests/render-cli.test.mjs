@@ -84,6 +84,12 @@ function make() {
   writeFileSync(inputs.truncated, whole.subarray(0, Math.floor(whole.length / 2)));
   inputs.huge = tmp('huge.png');
   ffmpeg('-f', 'lavfi', '-i', 'color=c=0x8899aa:s=6000x6000', '-frames:v', '1', inputs.huge);
+  // Pictures without a face: a plain gradient photo, and a gradient clip with a tone.
+  inputs.noFacePhoto = tmp('gradient.png');
+  ffmpeg('-f', 'lavfi', '-i', 'gradients=s=480x360:c0=0x2a6644:c1=0xffdd44:n=2', '-frames:v', '1', '-pix_fmt', 'rgb24', inputs.noFacePhoto);
+  inputs.noFaceClip = tmp('gradient.webm');
+  ffmpeg('-f', 'lavfi', '-i', 'gradients=s=320x240:c0=0x2a6644:c1=0xffdd44:n=2:r=25', '-f', 'lavfi', '-i', 'sine=frequency=330:sample_rate=48000',
+    '-t', '1', '-pix_fmt', 'yuv420p', '-c:v', 'libvpx', '-b:v', '300k', '-deadline', 'realtime', '-c:a', 'libopus', inputs.noFaceClip);
   inputs.otherPoints = tmp('other.face.json');
   const pts = JSON.parse(readFileSync(inputs.photoPoints, 'utf8'));
   writeFileSync(inputs.otherPoints, JSON.stringify({ ...pts, width: 640, height: 480 }));
@@ -152,8 +158,6 @@ test('bad inputs are refused before any browser starts, with one clear line each
     ['points from another image', { '--photo-points': i.otherPoints }, /was made for a 640×480 image, but photo photo\.png is 512×512/],
     ['video points for another size', { '--video-points': i.photoPoints }, /was made for a 512×512 image, but video clip\.mp4 is 480×480/],
     ['a 6000×6000 photo', { '--photo': i.huge }, /is 6000×6000: at most 4096×4096 pixels/],
-    ['no photo points', { '--photo-points': null }, /--photo-points is required: automatic point placement does not exist yet/],
-    ['no video points', { '--video-points': null }, /--video-points is required/],
     ['points that are not JSON', { '--photo-points': i.textJpg }, /photo points file .* is not valid JSON/],
     ['an output folder that does not exist', { '--out': tmp('no/such/dir/out.webm') }, /the folder .* does not exist/],
   ];
@@ -168,6 +172,10 @@ test('bad inputs are refused before any browser starts, with one clear line each
   const ok = render([...base(i), '--check']);
   assert.equal(ok.code, 0, ok.stderr);
   assert.match(ok.stdout, /inputs look fine: photo 512×512 PNG, video 480×480 MP4 H\.264 with audio/);
+  // Point files are optional (automatic placement).
+  const auto = render([...base(i, { '--photo-points': null, '--video-points': null }), '--check']);
+  assert.equal(auto.code, 0, auto.stderr);
+  assert.match(auto.stdout, /inputs look fine/);
 });
 
 test('a JPEG turned by its EXIF orientation is measured as the browser shows it', { skip: !HAVE_FFMPEG && 'ffmpeg is not installed' }, () => {
@@ -184,6 +192,10 @@ test('a JPEG turned by its EXIF orientation is measured as the browser shows it'
   assert.deepEqual([checkPhoto(plain).width, checkPhoto(plain).height], [320, 200]);
   assert.deepEqual([checkPhoto(turned).width, checkPhoto(turned).height], [200, 320]);
 });
+
+/** Mean distance (px) allowed between the automatically placed points of the example model's first
+ * frame and its hand-placed model.face.json (measured: see the test's log line). */
+const AUTO_FRAME_PX = 3;
 
 const browserSkip = !HAVE_FFMPEG ? 'ffmpeg is not installed' : !CHROME ? 'no Chromium found' : false;
 
@@ -218,6 +230,45 @@ test('a video model without audio gives a silent WebM, and says so', { skip: bro
   assert.ok(['vp8', 'vp9'].includes(got.video.codec_name));
   assert.ok(!got.audio, 'no audio stream');
   assert.ok(Math.abs(got.frames - probe(i.silentClip).frames) <= 1);
+});
+
+test('without point files the points are placed automatically; no face gives one clear line', { skip: browserSkip }, () => {
+  const i = make();
+  // A photo with a face: the fixtures' frontal photo when present, else the example's photo; the
+  // video model is the example's (a synthetic face), whose first frame has hand-placed points.
+  const fixturePhoto = join(FIXTURES, 'photos/woman-frontal.jpg');
+  const photo = existsSync(fixturePhoto) ? fixturePhoto : i.photo;
+  const out = tmp('auto.webm');
+  const tracks = tmp('auto.tracks.json');
+  const r = render(['--photo', photo, '--video', i.clip, '--out', out, '--tracks', tracks]);
+  assert.equal(r.code, 0, `render failed:\n${r.stdout}\n${r.stderr}`);
+  assert.match(r.stdout, /\[render\] photo: 26 points placed automatically/);
+  assert.match(r.stdout, /\[render\] reference frame: 26 points placed automatically/);
+  const got = probe(out);
+  assert.ok(['vp8', 'vp9'].includes(got.video.codec_name));
+  assert.equal(got.audio?.codec_name, 'opus');
+  assert.ok(Math.abs(got.frames - probe(i.clip).frames) <= 1, `frames ${got.frames}`);
+  // The reference frame's points, as placed: near the hand-placed ones of model.face.json.
+  const t = JSON.parse(readFileSync(tracks, 'utf8'));
+  const hand = JSON.parse(readFileSync(i.videoPoints, 'utf8')).points;
+  // The named points of the fixtures' references (well defined on any face; the cheek points are not).
+  const named = ['8.4', '8.3', '8.1', '8.2', '2.2', '2.3', '8.9', '8.10', '2.1'];
+  const errs = named.map((n) => {
+    const k = t.points.indexOf(n);
+    return Math.hypot(t.frames[0][k][0] - hand[n][0], t.frames[0][k][1] - hand[n][1]);
+  });
+  const mean = errs.reduce((a, b) => a + b, 0) / errs.length;
+  console.log(`render auto placement: reference frame ${mean.toFixed(2)} px mean from model.face.json over ${named.length} points (worst ${Math.max(...errs).toFixed(2)} px)`);
+  assert.ok(mean <= AUTO_FRAME_PX, `reference frame points ${mean.toFixed(2)} px from model.face.json on average`);
+
+  // No face in the photo, then none in the video model's first frame: one line each, exit 2.
+  const noPhoto = render(['--photo', i.noFacePhoto, '--video', i.clip, '--out', tmp('none.webm')]);
+  assertOneClearError(noPhoto, /no face found in .*gradient\.png: give --photo-points/);
+  assert.equal(noPhoto.code, 2);
+  assert.ok(!existsSync(tmp('none.webm')), 'no output written');
+  const noFrame = render(['--photo', i.photo, '--photo-points', i.photoPoints, '--video', i.noFaceClip, '--out', tmp('none.webm')]);
+  assertOneClearError(noFrame, /no face found in the first frame of .*gradient\.webm: give --video-points/);
+  assert.equal(noFrame.code, 2);
 });
 
 test('bad inputs that only the page sees still give one clear line (checks skipped)', { skip: browserSkip }, () => {
