@@ -21,6 +21,10 @@ const FIXTURES = join(ROOT, '..', 'shared', 'fixtures');
 const haveFixtures = existsSync(join(FIXTURES, 'video-models'));
 const missing = !chromePath() ? 'no Chromium (apt-get install chromium)' : !haveFfmpeg() ? 'no ffmpeg/ffprobe (apt-get install ffmpeg)' : null;
 const MIN_PSNR = 35;
+/** The points the fixtures' references name (MediaPipe landmarks), used for the example's files too. */
+const REF_NAMES = ['8.4', '8.3', '8.1', '8.2', '2.2', '2.3', '8.9', '8.10', '2.1'];
+/** Automatic placement: mean distance to the reference, the issue's target (tests/detect-accuracy.test.mjs measures 1.4–2.1 px). */
+const AUTO_PX = 3;
 
 let server;
 let browser;
@@ -318,6 +322,88 @@ describe('talkface page, the whole user path', { skip: missing ?? false }, () =>
     }));
   }
 
+  test('automatic placement: a dropped photo and a video model get their 26 points by themselves, then track and export', timed('auto', async () => {
+    // The fixtures' frontal photo and d18 (references: MediaPipe's own landmarks) when present, else
+    // the example's photo and model (references: their hand-placed points files).
+    const photo = haveFixtures ? join(FIXTURES, 'photos', 'woman-frontal.jpg') : join(ROOT, 'public', 'example', 'photo.png');
+    const model = haveFixtures ? join(FIXTURES, 'video-models', 'd18.mp4') : join(ROOT, 'public', 'example', 'model.webm');
+    let photoRef;
+    let frameRef;
+    if (haveFixtures) {
+      photoRef = JSON.parse(readFileSync(join(FIXTURES, 'reference', 'woman-frontal.json'), 'utf8')).points;
+      const d18 = JSON.parse(readFileSync(join(FIXTURES, 'reference', 'd18.json'), 'utf8'));
+      frameRef = Object.fromEntries(d18.points.map((n, k) => [n, d18.frames[0][k]]));
+    } else {
+      const named = (f) => {
+        const all = JSON.parse(readFileSync(join(ROOT, 'public', 'example', f), 'utf8')).points;
+        return Object.fromEntries(REF_NAMES.map((n) => [n, all[n]]));
+      };
+      photoRef = named('photo.face.json');
+      frameRef = named('model.face.json');
+    }
+    const p = await openPage();
+    const { page } = p;
+    await startOwn(page);
+    // Dropped on the photo zone, as a person would.
+    const dt = await page.evaluateHandle(([data, name]) => {
+      const bytes = Uint8Array.from(atob(data), (ch) => ch.charCodeAt(0));
+      const t = new DataTransfer();
+      t.items.add(new File([bytes], name, { type: name.endsWith('.png') ? 'image/png' : 'image/jpeg' }));
+      return t;
+    }, [readFileSync(photo).toString('base64'), basename(photo)]);
+    await page.dispatchEvent('#photo-drop', 'drop', { dataTransfer: dt });
+    // The chip shows while the face is searched.
+    await page.waitForFunction(() => document.querySelector('#photo-detect-status').dataset.state === 'running'
+      || document.querySelector('#photo-detect-button').dataset.detect === 'placed', null, { timeout: 10000 });
+    await page.setInputFiles('#video-input', model);
+    const placed = (which) => page.waitForFunction((w) => {
+      const d = document.querySelector(`#${w}-detect-button`).dataset.detect;
+      if (d && d !== 'running' && d !== 'placed') throw new Error(`${w}: automatic placement ended as ${d}: ${document.querySelector('#message').textContent}`);
+      return d === 'placed';
+    }, which, { timeout: 90000 });
+    await placed('photo');
+    await placed('frame');
+    assert.equal(await page.locator('#photo-detect-status').isHidden(), true, 'the chip is gone');
+    const m = await message(page);
+    assert.equal(m.level, 'info', m.text);
+    assert.match(m.text, /26 points placed on the reference frame automatically/);
+    assert.equal(await state(page), 'ready');
+
+    const mean = (got, ref) => {
+      const names = Object.keys(ref);
+      return names.reduce((a, n) => a + Math.hypot(got[n][0] - ref[n][0], got[n][1] - ref[n][1]), 0) / names.length;
+    };
+    const savedPhoto = (await downloadJson(page, '#photo-save', join(dir, 'auto-photo.face.json'))).json;
+    const savedFrame = (await downloadJson(page, '#frame-save', join(dir, 'auto-frame.face.json'))).json;
+    assert.equal(Object.keys(savedPhoto.points).length, 26);
+    assert.equal(Object.keys(savedFrame.points).length, 26);
+    const ePhoto = mean(savedPhoto.points, photoRef);
+    const eFrame = mean(savedFrame.points, frameRef);
+    console.log(`auto placement: ${basename(photo)} ${ePhoto.toFixed(2)} px, ${basename(model)} frame 0 ${eFrame.toFixed(2)} px (mean over ${Object.keys(photoRef).length} reference points)`);
+    assert.ok(ePhoto <= AUTO_PX, `photo points ${ePhoto.toFixed(2)} px from the reference on average`);
+    assert.ok(eFrame <= AUTO_PX, `reference frame points ${eFrame.toFixed(2)} px from the reference on average`);
+
+    // "Detect points" again is one undoable step; before it, the load's placement is one too.
+    await page.click('#photo-detect-button');
+    await placed('photo');
+    await page.click('#photo-undo');
+    await page.click('#photo-undo');
+    await page.click('#photo-save');
+    await waitMessage(page, /no points to save/);
+    await page.click('#photo-redo');
+    const again = (await downloadJson(page, '#photo-save', join(dir, 'auto-photo2.face.json'))).json;
+    assert.ok(mean(again.points, savedPhoto.points) < 0.5, 'redo brings the placed points back');
+
+    const frames = Number((await page.evaluate(() => window.talkfaceDebug)).frameCount);
+    await trackAndCheck(page, frames);
+    const size = (await page.textContent('#photo-dims')).split('×').map(Number);
+    await exportAndCheck(page, {
+      name: `${basename(photo).replace(/\.[^.]*$/, '')}-talking.webm`, model, photo, photoSize: { width: size[0], height: size[1] },
+      mouthBox: mouthBoxFrom(savedPhoto.points, size[0], size[1]), expectAudio: true,
+    });
+    await closePage(p);
+  }));
+
   test('bad inputs give clear messages and the page stays usable', timed('bad-inputs', async () => {
     const fake = join(dir, 'not-a-photo.jpg');
     writeFileSync(fake, 'this is a text file, renamed\n');
@@ -351,6 +437,13 @@ describe('talkface page, the whole user path', { skip: missing ?? false }, () =>
     const mb = await waitMessage(page, /6000×6000/, 60000);
     assert.equal(mb.level, 'warning');
     assert.match(mb.text, /scaled down to 2048×2048/);
+    // A plain picture has no face: a warning, a chip on the image, the box suggested.
+    await page.waitForFunction(() => document.querySelector('#photo-detect-button').dataset.detect === 'none', null, { timeout: 90000 });
+    const nf = await message(page);
+    assert.equal(nf.level, 'warning');
+    assert.match(nf.text, /scaled down to 2048×2048.*No face found in the photo: draw a box around the lips/);
+    assert.match(await page.textContent('#photo-detect-status'), /No face found/);
+    assert.equal(await page.locator('#photo-box-button.suggest').count(), 1);
 
     // A photo dropped on the photo zone, and one pasted (Ctrl+V) onto the page.
     const b64 = readFileSync(good).toString('base64');
