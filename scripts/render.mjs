@@ -417,6 +417,9 @@ async function drivePage(page, o, info, say, deadline) {
   /** Without a points file: waits for the page's automatic placement on the photo / reference frame. */
   const placed = async (which, path, option) => {
     const where = which === 'photo' ? `in ${path}` : `in the first frame of ${path}`;
+    if (!(await page.$(`#${which}-detect-button`))) {
+      throw new Error(`the page has no #${which}-detect-button: is dist/ an up-to-date build of talkface?`);
+    }
     const t0 = Date.now();
     let st = '';
     for (;;) {

@@ -165,10 +165,12 @@ function makeEditors(model: PointModelInfo): void {
   $('frame-save').addEventListener('click', () => savePoints('frame'));
   $('photo-detect-button').addEventListener('click', () => {
     activeEditor = photoEditor;
+    sayFinding('photo', 'info', '');
     void autoPlace('photo', true);
   });
   $('frame-detect-button').addEventListener('click', () => {
     activeEditor = frameEditor;
+    sayFinding('frame', 'info', '');
     void autoPlace('frame', true);
   });
 }
@@ -239,6 +241,15 @@ function sayFinding(which: Which, level: Level, prefix: string): void {
   say(level, text);
 }
 
+/** Takes back a "Finding the face…" still shown: the load's message alone stays (or none). */
+function dropNote(which: Which): void {
+  const note = pendingNote[which];
+  pendingNote[which] = null;
+  if (!note || messageEl.textContent !== note.text) return;
+  if (note.prefix) say(note.level, note.prefix);
+  else clearMessage();
+}
+
 /** The placement's result in #message, without hiding a newer, more important message. */
 function sayPlaced(which: Which, level: Level, result: string): void {
   const note = pendingNote[which];
@@ -267,7 +278,7 @@ const DOUBTFUL_SCORE = 0.5;
 /**
  * Frontality (see autoplace.ts) under which found points are not symmetrized:
  * the mirror adjustment of §4.2.2 assumes a frontal face, and on a turned one
- * (the Mona Lisa, 0.7) it moves points off the lips by several pixels
+ * (the Mona Lisa, 0.75) it moves points off the lips by several pixels
  * (measured: 1.9 px mean error against the reference as found, 3.7 px
  * symmetrized; the frontal woman-frontal.jpg: 2.1 px either way).
  */
@@ -297,6 +308,8 @@ function autoPlace(which: Which, explicit: boolean): Promise<void> {
     })
     .finally(() => {
       if (run.running === p) run.running = null;
+      // Nothing placed (the user did, or the image changed): "Finding the face…" must not stay up.
+      if (run.gen === gen) dropNote(which);
       update();
     });
   run.running = p;
@@ -320,7 +333,6 @@ async function placeOn(
   const v0 = version();
   const stale = () => superseded() || version() !== v0
     || (isPhoto ? S.photo !== photo : S.video !== video || S.refIndex !== ref || media !== bridge || S.busy === 'track');
-  if (explicit && !pendingNote[which]) sayFinding(which, 'info', '');
   let source: ImageBitmap | null = null;
   let out: Placement;
   try {

@@ -281,13 +281,13 @@ function draw(
 }
 
 /**
- * Gives the page a turn (input, painting): `send` resolves without a new
- * task, so the up to 2 × `MAX_RUNS` runs of one image would otherwise hold
- * the main thread for a second or more in one piece.
+ * Gives the page a turn (input, painting, its timers): `send` resolves
+ * without a new task, so the up to 2 × `MAX_RUNS` runs of one image would
+ * otherwise hold the main thread for a second or more in one piece. A plain
+ * timer, not `scheduler.yield()`, whose continuations run ahead of the
+ * page's own timers (a recording's countdown starved behind them).
  */
 function yieldToPage(): Promise<void> {
-  const s = (globalThis as unknown as { scheduler?: { yield?: () => Promise<void> } }).scheduler;
-  if (s?.yield) return s.yield();
   return new Promise((r) => setTimeout(r, 0));
 }
 
