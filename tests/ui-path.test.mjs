@@ -541,6 +541,34 @@ describe('talkface page, the whole user path', { skip: missing ?? false }, () =>
     await closePage(p);
   }));
 
+  test('an engine build without Tracker is a load error that says so (no stand-in)', timed('no-tracker', async (t) => {
+    // The built points worker with `Tracker` taken out of the engine module's exports, as an old
+    // wasm-pkg/ would have it.
+    const context = await browser.newContext({ viewport: { width: 1280, height: 860 } });
+    let patched = false;
+    await context.route(/\/assets\/points\.worker-[^/]*\.js$/, async (route) => {
+      const r = await route.fetch();
+      const body = await r.text();
+      const out = body.replace(/\bTracker:\(\)=>[\w$]+,/, '');
+      patched = out !== body;
+      await route.fulfill({ response: r, body: out });
+    });
+    const page = await context.newPage();
+    await page.goto(server.url);
+    await page.waitForFunction(() => /engine/i.test(document.querySelector('#message').textContent)
+      && document.querySelector('#message').dataset.level === 'error' || !document.querySelector('#example-banner').hidden, null, { timeout: 30000 });
+    if (!patched) {
+      await context.close();
+      t.skip('the points worker chunk has no `Tracker:()=>` export entry to take out (bundler output changed)');
+      return;
+    }
+    const m = await message(page);
+    assert.equal(m.level, 'error');
+    assert.match(m.text, /The engine failed to load: this engine build has no Tracker: rebuild it with bash scripts\/build-wasm\.sh/);
+    assert.equal(await state(page), 'empty');
+    await context.close();
+  }));
+
   test('record a video model with the (fake) webcam and use it', timed('record', async () => {
     // Chromium's fake camera plays this clip; its fake microphone beeps.
     const cam = join(dir, 'camera.mp4');
