@@ -1141,11 +1141,11 @@ function wireInputs(): void {
     applyFramePoints(i);
     pushComposer();
     void checkProblems('frame');
-    const text = `Frame ${i + 1} is now the reference frame: check its points, then track again (frames after it are tracked forward, before it backward).`;
+    const order = '(frames after it are tracked forward, before it backward)';
     if (own) {
-      say('info', text);
+      say('info', `Frame ${i + 1} is now the reference frame: check its points, then track again ${order}.`);
     } else {
-      sayFinding('frame', 'info', text);
+      sayFinding('frame', 'info', `Frame ${i + 1} is now the reference frame ${order}.`);
       void autoPlace('frame', true);
     }
   });
