@@ -281,12 +281,24 @@ function draw(
 }
 
 /**
+ * Gives the page a turn (input, painting, its timers): `send` resolves
+ * without a new task, so the up to 2 × `MAX_RUNS` runs of one image would
+ * otherwise hold the main thread for a second or more in one piece. A plain
+ * timer, not `scheduler.yield()`, whose continuations run ahead of the
+ * page's own timers (a recording's countdown starved behind them).
+ */
+function yieldToPage(): Promise<void> {
+  return new Promise((r) => setTimeout(r, 0));
+}
+
+/**
  * One run of Face Mesh on `input`: its landmarks mapped to source pixels by
  * x_src = ox + nx · sw (y alike), or null when it finds no face.
  */
 async function runOnce(
   st: State, input: TexImageSource, ox: number, oy: number, sw: number, sh: number,
 ): Promise<Float32Array | null> {
+  await yieldToPage();
   let results: Results | null = null;
   st.pending = (r) => { results = r; };
   try {
