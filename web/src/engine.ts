@@ -8,6 +8,14 @@
  * that names what is missing, never a silent substitute.
  */
 import init, * as wasm from './wasm-pkg/talkface.js';
+import simdWasmUrl from './wasm-pkg/talkface_simd_bg.wasm?url';
+
+/** A 29-byte module with one SIMD instruction (i32x4.splat): valid only where wasm SIMD runs. */
+const SIMD_PROBE = new Uint8Array([
+  0, 97, 115, 109, 1, 0, 0, 0, 1, 5, 1, 96, 0, 1, 123, 3, 2, 1, 0, 10, 8, 1, 6, 0, 65, 0, 253, 17, 11,
+]);
+/** True where the engine's +simd128 build runs (scripts/build-wasm.sh); else the plain build loads. */
+export const engineSimd = WebAssembly.validate(SIMD_PROBE);
 
 export type TrackMode = 'robust' | 'thesis' | 'fixed';
 
@@ -52,7 +60,8 @@ let ready: Promise<void> | null = null;
 /** Loads the wasm module once per worker; rejects when the build lacks part of the engine. */
 export function loadEngine(): Promise<void> {
   if (!ready) {
-    ready = init().then(() => {
+    // Both builds share one JS glue; without an argument it loads the plain talkface_bg.wasm.
+    ready = init(engineSimd ? { module_or_path: simdWasmUrl } : undefined).then(() => {
       const missing = missingExports();
       if (missing.length) {
         throw new Error(`this engine build has no ${missing.join(', ')}: rebuild it with bash scripts/build-wasm.sh`);
