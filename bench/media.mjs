@@ -111,7 +111,7 @@ const names = (pts) => ({ names: Object.keys(pts), xy: Object.values(pts).flat()
 export function mainCase(root, cacheDir, { smoke }) {
   const media = join(cacheDir, 'media');
   mkdirSync(media, { recursive: true });
-  const fixtures = join(root, '..', 'shared', 'fixtures');
+  const fixtures = process.env.BENCH_FIXTURES || join(root, '..', 'shared', 'fixtures'); // (override: to try the fallback)
   let c;
   if (smoke) {
     const m = syntheticModel(join(cacheDir, 'models'), { w: 320, h: 240, seconds: 1 });

@@ -263,7 +263,7 @@ async function exportOnce(tp, onStart) {
   return { frames: Number(m[1]), codec: m[2].toLowerCase(), fps: Number(m[3]), composeMs: Number(m[4]), wall: (Date.now() - t0) / 1000, bytes };
 }
 
-async function exportBench(browser, servers, c, o, benchPage, simd) {
+async function exportBench(browser, servers, c, o, benchPage, simd, size) {
   // The page as it is (it picks its engine build itself), then with each build served to it.
   const variants = simd ? ['plain', 'simd'] : ['plain'];
   const pages = {};
@@ -281,7 +281,8 @@ async function exportBench(browser, servers, c, o, benchPage, simd) {
   const runs = Object.fromEntries([...variants, 'bare'].map((k) => [k, []]));
   const jobs = [
     ...variants.map((v) => [v, async () => exportOnce(pages[v])]),
-    ['bare', async () => benchPage.evaluate((a) => window.bench.transcode(a), { url: `/media/${c.clip.name}` })],
+    // Encoded at the export's size (the photo's), so that both encode the same number of pixels.
+    ['bare', async () => benchPage.evaluate((a) => window.bench.transcode(a), { url: `/media/${c.clip.name}`, width: size.width, height: size.height })],
   ];
   for (let r = 0; r < o.exportRounds; r++) {
     const k = r % jobs.length;
@@ -377,7 +378,7 @@ function buildRows(R, o) {
       const tf = median(e.runs[v].map((x) => x.fps));
       const mine = e.ownEngine.length === 1 && e.ownEngine[0] === v;
       row({ id: v === 'plain' ? 'export' : `export-${v}`, label: `Export of ${R.case.clip.label} with ${R.case.photo.label}, the page's reported rate, ${v === 'simd' ? 'SIMD' : 'plain'} engine${mine ? ' (the one the page picks)' : ' (served to the page by the bench)'}`,
-        unit: 'frames/s', talkface: tf, peer: bare, peerName: `bare mediabunny decode → draw → encode (${codec} + Opus)`, ratio: tf / bare, ratioName: 'talkface / bare',
+        unit: 'frames/s', talkface: tf, peer: bare, peerName: `bare mediabunny decode → draw → encode at the photo's size (${codec} + Opus)`, ratio: tf / bare, ratioName: 'talkface / bare',
         target: '≥ 90 %', met: tf / bare >= 0.9,
         note: `${e.runs[v][0]?.codec} + Opus; the page composites in ${fmt(median(e.runs[v].map((x) => x.composeMs)))} ms a frame; the page by itself loads the ${e.ownEngine.join('+') || '?'} engine` });
     }
@@ -459,7 +460,7 @@ async function main() {
     R.browser = `Chromium ${browser.version()}`;
     const bp = await openBench(browser, bench.url);
     R.micro = await micro(bp, c, o);
-    if (o.exportRun) R.export = await exportBench(browser, servers, c, o, bp, R.micro.info.simd);
+    if (o.exportRun) R.export = await exportBench(browser, servers, c, o, bp, R.micro.info.simd, R.micro.info.photo);
     await browser.close();
     browser = null;
     if (o.memory) {
