@@ -89,7 +89,8 @@ impl NccBench {
     /// `i + 1`: the integral images over the area every search reaches, then
     /// one template and one search per point. Returns how many matched.
     pub fn run(&mut self, i: usize, subpixel: bool) -> Result<u32, JsError> {
-        let (Some(src), Some(cur), Some(anchors)) = (self.planes.get(i), self.planes.get(i + 1), self.anchors.get(i)) else {
+        let (Some(src), Some(cur), Some(anchors)) = (self.planes.get(i), self.planes.get(i + 1), self.anchors.get(i))
+        else {
             return Err(JsError::new("NccBench.run: no such frame pair"));
         };
         // The area all searches reach (clipped by Integral::build).
