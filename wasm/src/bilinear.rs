@@ -243,12 +243,7 @@ impl InverseBilinear {
         let k = &self.k;
         let (wx, wy) = (k.a * v + k.b, k.e * v + k.f);
         let (rx, ry) = (x - k.d - k.c * v, y - k.h - k.g * v);
-        let ww = wx * wx + wy * wy;
-        if ww > 1e-18 {
-            (rx * wx + ry * wy) / ww
-        } else {
-            0.5
-        }
+        least_squares_scale(rx, ry, wx, wy)
     }
 
     #[inline]
@@ -256,12 +251,7 @@ impl InverseBilinear {
         let k = &self.k;
         let (wx, wy) = (k.a * u + k.c, k.e * u + k.g);
         let (rx, ry) = (x - k.d - k.b * u, y - k.h - k.f * u);
-        let ww = wx * wx + wy * wy;
-        if ww > 1e-18 {
-            (rx * wx + ry * wy) / ww
-        } else {
-            0.5
-        }
+        least_squares_scale(rx, ry, wx, wy)
     }
 
     /// Roots of `p·t² + q·t + r = 0` by the stable formula; a negative
@@ -531,5 +521,17 @@ mod tests {
         let q = Quad::new(p, p, p, p);
         let (u, v) = q.inverse(Pt::new(10.0, -2.0));
         assert!(u.is_finite() && v.is_finite());
+    }
+}
+
+/// The `t` minimising |(rx, ry) − t·(wx, wy)|; 0.5 (the middle of the square)
+/// when the direction vanishes, as on a collapsed quad.
+#[inline]
+fn least_squares_scale(rx: f64, ry: f64, wx: f64, wy: f64) -> f64 {
+    let ww = wx * wx + wy * wy;
+    if ww > 1e-18 {
+        (rx * wx + ry * wy) / ww
+    } else {
+        0.5
     }
 }

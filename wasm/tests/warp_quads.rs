@@ -1,5 +1,7 @@
 //! The mouth divisions (§4.1.1, §4.4.2): rasterised coverage checks.
 
+mod compose_support;
+
 use talkface::bilinear::{InverseBilinear, Quad, UV_TOL};
 use talkface::points::{fill_from_partial, fit_to_box, MouthPoints};
 use talkface::quads::{
@@ -81,21 +83,7 @@ fn template() -> MouthPoints {
 
 /// The template with the jaw dropped by `n` px and the upper inner lip raised by n/5.
 fn opened(m: &MouthPoints, n: f32) -> MouthPoints {
-    let mut o = *m;
-    for p in [P::P2_9, P::P2_3, P::P2_8, P::P2_1] {
-        o[p].y += n;
-    }
-    for (p, k) in [
-        (P::P84_88, 0.5),
-        (P::P8_8, 0.8),
-        (P::P88_82, 1.0),
-        (P::P8_2, 1.0),
-        (P::P82_87, 1.0),
-        (P::P8_7, 0.8),
-        (P::P87_83, 0.5),
-    ] {
-        o[p].y += n * k;
-    }
+    let mut o = compose_support::jaw_drop(m, n);
     for p in [P::P2_7, P::P2_2, P::P2_6] {
         o[p].y -= n / 5.0;
     }
