@@ -101,6 +101,9 @@ pub struct ComposeParams {
     pub extract: bool,
     /// Thesis pixels of extra inner opening over which the teeth fade from the photo's to the video's.
     pub teeth_ramp: f32,
+    /// Evaluate the composed map exactly at every pixel (the reference the
+    /// adaptive mesh is tested against; about 5× slower).
+    pub exact_map: bool,
 }
 
 impl Default for ComposeParams {
@@ -113,6 +116,7 @@ impl Default for ComposeParams {
             reduce_below: REDUCE_BELOW,
             extract: true,
             teeth_ramp: 3.0,
+            exact_map: false,
         }
     }
 }
@@ -153,6 +157,36 @@ pub struct ComposeInfo {
     pub teeth_weight: f32,
 }
 
+const EMPTY: Rect = Rect {
+    x0: 0,
+    y0: 0,
+    x1: 0,
+    y1: 0,
+};
+
+static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
+/// A photo-sized RGBA talking frame kept between frames by
+/// [`Compositor::compose_to`]: outside the last frame's region it is the photo.
+#[derive(Clone, Debug)]
+pub struct Canvas {
+    data: Vec<u8>,
+    dirty: Rect,
+    owner: u64,
+}
+
+impl Canvas {
+    /// The frame's RGBA.
+    pub fn data(&self) -> &[u8] {
+        &self.data
+    }
+
+    /// The rectangle (photo pixels) outside which the canvas is the photo.
+    pub fn dirty(&self) -> Rect {
+        self.dirty
+    }
+}
+
 /// Composes talking frames for one photo and one video model.
 pub struct Compositor {
     photo: Vec<u8>,
@@ -174,10 +208,10 @@ pub struct Compositor {
     label: Vec<u8>,
     /// The target scaling quad k + 1 that covers the window pixel (0: none).
     inside: Vec<u8>,
-    /// Its (u, v) there.
-    tuv: Vec<(f32, f32)>,
-    /// V's quad and (u, v) the pixel's colour came from.
-    vhit: Vec<LastHit>,
+    /// The coarsest nodes of the composed map over R1 (see [`Raster`]).
+    grid: Vec<Node>,
+    /// Identifies this compositor's canvases.
+    id: u64,
     /// Fade of the reduced division per window pixel.
     fade: Vec<f32>,
     edges: Vec<u8>,
@@ -280,8 +314,8 @@ impl Compositor {
             vbuf,
             label: vec![0; n],
             inside: vec![0; n],
-            tuv: vec![(0.0, 0.0); n],
-            vhit: vec![LastHit::default(); n],
+            grid: Vec::with_capacity((win.width() / MAP_CELL + 2) * (win.height() / MAP_CELL + 2)),
+            id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             fade: vec![1.0; n],
             edges: Vec::with_capacity(n),
             bprime: Vec::with_capacity(n),
@@ -332,10 +366,28 @@ impl Compositor {
 
     /// Writes the talking frame for `frame` (with its 26 points) into `out`,
     /// a photo-sized RGBA buffer. On `Err` for bad points `out` holds the photo.
+    /// The same as [`Compositor::compose_shaped`] with the frame's points as shape points.
     pub fn compose(
         &mut self,
         frame: RgbaView,
         frame_points: &MouthPoints,
+        out: &mut [u8],
+    ) -> Result<ComposeInfo, CoreError> {
+        self.compose_shaped(frame, frame_points, frame_points, out)
+    }
+
+    /// Writes the talking frame into `out` (photo-sized RGBA; the whole
+    /// photo is copied in first). `frame_points` (image coordinates) say
+    /// where the teeth and inner mouth are sampled in `frame`;
+    /// `shape_points` drive V's mouth shape (§4.4.1), the scaling (Alg. 4.2)
+    /// and the teeth weight. With a tracker that removes the head's motion,
+    /// `shape_points` are the frame's points in the reference frame's head
+    /// coordinates, so a head that turns or tilts does not reshape the mouth.
+    pub fn compose_shaped(
+        &mut self,
+        frame: RgbaView,
+        frame_points: &MouthPoints,
+        shape_points: &MouthPoints,
         out: &mut [u8],
     ) -> Result<ComposeInfo, CoreError> {
         let expected = self.pw * self.ph * 4;
@@ -346,15 +398,78 @@ impl Compositor {
                 actual: out.len(),
             });
         }
-        check_view("video frame", &frame)?;
         out.copy_from_slice(&self.photo);
+        self.compose_region(frame, frame_points, shape_points, out)
+    }
+
+    /// A photo-sized canvas holding the photo, for [`Compositor::compose_to`].
+    pub fn canvas(&self) -> Canvas {
+        Canvas {
+            data: self.photo.clone(),
+            dirty: EMPTY,
+            owner: self.id,
+        }
+    }
+
+    /// [`Compositor::compose_shaped`] into a canvas that keeps the last
+    /// frame: only the last frame's region is restored from the photo before
+    /// the new region is written, instead of copying the whole photo. A canvas
+    /// of another compositor is first reset to this photo. Outside
+    /// [`ComposeInfo::region`] the canvas is the photo, bit for bit; on `Err`
+    /// it is the photo.
+    pub fn compose_to(
+        &mut self,
+        frame: RgbaView,
+        frame_points: &MouthPoints,
+        shape_points: &MouthPoints,
+        canvas: &mut Canvas,
+    ) -> Result<ComposeInfo, CoreError> {
+        if canvas.owner != self.id || canvas.data.len() != self.photo.len() {
+            canvas.data.clear();
+            canvas.data.extend_from_slice(&self.photo);
+            canvas.owner = self.id;
+        } else {
+            let r = canvas.dirty;
+            for y in r.y0..r.y1.min(self.ph) {
+                let a = (y * self.pw + r.x0) * 4;
+                let b = (y * self.pw + r.x1.min(self.pw)) * 4;
+                if a < b {
+                    canvas.data[a..b].copy_from_slice(&self.photo[a..b]);
+                }
+            }
+        }
+        canvas.dirty = EMPTY;
+        let info = self.compose_region(frame, frame_points, shape_points, &mut canvas.data)?;
+        canvas.dirty = info.region;
+        Ok(info)
+    }
+
+    /// The work of one frame; `out` is the photo wherever this frame pastes
+    /// nothing, and only pixels of the returned region are written.
+    fn compose_region(
+        &mut self,
+        frame: RgbaView,
+        frame_points: &MouthPoints,
+        shape_points: &MouthPoints,
+        out: &mut [u8],
+    ) -> Result<ComposeInfo, CoreError> {
+        check_view("video frame", &frame)?;
         let min = (MIN_FRAME_MOUTH_FRACTION * self.first_pts.mw0()).max(2.0);
         check_points("video frame", frame_points, min)?;
+        if !std::ptr::eq(frame_points, shape_points) {
+            check_points("video frame (shape points)", shape_points, min)?;
+        }
 
         let p = self.photo_pts;
+        // Where the frame's inner mouth is (sampling) and what shape the mouth has.
         let f = well_formed(frame_points);
-        let vt = relative_points(&p, &self.first_pts, &f);
-        let raw = mouth_scale(&p, &self.first_pts, &f, self.params.reduce_below);
+        let sh = if std::ptr::eq(frame_points, shape_points) {
+            f
+        } else {
+            well_formed(shape_points)
+        };
+        let vt = relative_points(&p, &self.first_pts, &sh);
+        let raw = mouth_scale(&p, &self.first_pts, &sh, self.params.reduce_below);
         let photo_sp = if raw.reduced {
             self.photo_sp.reduced(&p)
         } else {
@@ -381,7 +496,7 @@ impl Compositor {
         }
         // Teeth weight from the growth of the video's inner opening, in photo pixels.
         let s_photo = p.mw0() / self.first_pts.mw0();
-        let grow = s_photo * (inner_gap(&f) - inner_gap(&self.first_pts));
+        let grow = s_photo * (inner_gap(&sh) - inner_gap(&self.first_pts));
         let ramp = self.params.teeth_ramp * self.ps;
         let teeth_weight = if ramp > 0.0 {
             (grow / ramp).clamp(0.0, 1.0)
@@ -411,17 +526,7 @@ impl Compositor {
         self.label.fill(0);
         for (j, q) in vq.iter().enumerate() {
             if let Some(r) = local_rect(q, &self.win) {
-                let d = &vdst[j];
-                for y in r.y0..r.y1 {
-                    let gy = (y + self.win.y0) as f32;
-                    let row = &mut self.label[y * ww..(y + 1) * ww];
-                    let (x0, x1) = span_in(d, gy, self.win.x0, r);
-                    for (x, l) in (x0..x1).zip(row[x0..x1].iter_mut()) {
-                        if d.covers((x + self.win.x0) as f32, gy) {
-                            *l = j as u8 + 1;
-                        }
-                    }
-                }
+                paint(&mut self.label, ww, self.win, &vdst[j], r, j as u8 + 1, false);
             }
         }
 
@@ -445,12 +550,7 @@ impl Compositor {
             }
         }
         let info0 = ComposeInfo {
-            region: Rect {
-                x0: 0,
-                y0: 0,
-                x1: 0,
-                y1: 0,
-            },
+            region: EMPTY,
             pasted: 0,
             scale,
             teeth_weight,
@@ -465,80 +565,101 @@ impl Compositor {
         };
         self.last_r1 = Some(r1);
 
-        // Compose V″ over R1, quad by quad of the target division.
-        let photo = RgbaView {
-            data: &self.photo,
-            width: self.pw,
-            height: self.ph,
-        };
-        let sources = Sources {
-            photo,
-            frame,
-            label: &self.label,
-            win: self.win,
-            vdst: &vdst,
-            photo_quads: &photo_quads,
-            frame_quads: &frame_quads,
-            teeth_weight,
-        };
+        // Which target quad covers each pixel of R1 (the first one wins).
+        let tdst: [DstQuad; N_SCALING_QUADS] = tq.map(|q| DstQuad::new(&q));
+        let scoef: [Coeffs; N_SCALING_QUADS] = sq.map(|q| q.coeffs());
         for y in r1.y0..r1.y1 {
             self.inside[y * ww + r1.x0..y * ww + r1.x1].fill(0);
-            self.vhit[y * ww + r1.x0..y * ww + r1.x1].fill(LastHit::default());
         }
-        // Each pixel's inverse maps start from the solution of the pixel above
-        // (or to the left), so a Newton step replaces the quadratic and rows
-        // do not wait on each other's results.
         for k in 0..N_SCALING_QUADS {
-            if !tgt.is_active(k) {
-                continue;
-            }
-            let Some(r) = local_rect(&tq[k], &self.win) else {
-                continue;
-            };
-            let dst = DstQuad::new(&tq[k]);
-            let src = sq[k].coeffs();
-            let tag = k as u8 + 1;
-            for y in r.y0..r.y1 {
-                let gy = (y + self.win.y0) as f32;
-                let mut prev = None;
-                let mut prev_v = LastHit::default();
-                let (x0, x1) = span_in(&dst, gy, self.win.x0, r);
-                for x in x0..x1 {
-                    let i = y * ww + x;
-                    if self.inside[i] != 0 {
-                        continue;
-                    }
-                    let above = (y > r1.y0).then(|| i - ww);
-                    let guess = match above {
-                        Some(a) if self.inside[a] == tag => Some(self.tuv[a]),
-                        _ => prev,
-                    };
-                    let hit = dst.hit_near((x + self.win.x0) as f32, gy, guess);
-                    prev = hit;
-                    let Some((u, v)) = hit else { continue };
-                    let (rx, ry) = src.eval(u as f64, v as f64);
-                    let vguess = match above {
-                        Some(a) if self.vhit[a].quad != 0 => self.vhit[a],
-                        _ => prev_v,
-                    };
-                    let (c, h) = sources.color(rx as f32, ry as f32, vguess);
-                    prev_v = h;
-                    self.vhit[i] = h;
-                    let o = i * 4;
-                    for (ch, val) in c.iter().enumerate() {
-                        self.vbuf[o + ch] = (val + 0.5).clamp(0.0, 255.0) as u8;
-                    }
-                    self.inside[i] = tag;
-                    self.tuv[i] = (u, v);
-                    self.fade[i] = if scale.reduced {
-                        smoothstep(quads::scaling_fade(k, u, v))
-                    } else {
-                        1.0
-                    };
+            if tgt.is_active(k) {
+                if let Some(r) = local_rect(&tq[k], &self.win) {
+                    paint(&mut self.inside, ww, self.win, &tdst[k], r, k as u8 + 1, true);
                 }
             }
         }
 
+        // Compose V″ over R1 (see `Raster`).
+        let teeth_box = (teeth_weight > 0.0).then(|| {
+            let mut b = (f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY);
+            for q in &vq[TEETH] {
+                let (x0, y0, x1, y1) = q.bounds();
+                b = (b.0.min(x0), b.1.min(y0), b.2.max(x1), b.3.max(y1));
+            }
+            let m = TEETH_BOX_MARGIN;
+            (b.0 - m, b.1 - m, b.2 + m, b.3 + m)
+        });
+        {
+            let Compositor {
+                ref photo,
+                pw,
+                ph,
+                win,
+                ref mut vbuf,
+                ref mut fade,
+                ref inside,
+                ref label,
+                ref mut grid,
+                params,
+                ..
+            } = *self;
+            let map = Map {
+                win,
+                tag: inside,
+                tdst: &tdst,
+                scoef: &scoef,
+                reduced: scale.reduced,
+                teeth_box,
+                src: Sources {
+                    photo: RgbaView {
+                        data: photo,
+                        width: pw,
+                        height: ph,
+                    },
+                    frame,
+                    label,
+                    win,
+                    vdst: &vdst,
+                    photo_quads: &photo_quads,
+                    frame_quads: &frame_quads,
+                    teeth_weight,
+                },
+            };
+            let mut ras = Raster {
+                map: &map,
+                vbuf,
+                fade,
+                ww,
+                r1,
+            };
+            if params.exact_map {
+                for y in r1.y0..r1.y1 {
+                    for x in r1.x0..r1.x1 {
+                        if inside[y * ww + x] != 0 {
+                            let n = map.node(x as i32, y as i32);
+                            ras.put(x as i32, y as i32, &n);
+                        }
+                    }
+                }
+            } else {
+                let g = MAP_CELL;
+                let nx = r1.width().div_ceil(g);
+                let ny = r1.height().div_ceil(g);
+                grid.clear();
+                for j in 0..=ny {
+                    for i in 0..=nx {
+                        grid.push(map.node((r1.x0 + i * g) as i32, (r1.y0 + j * g) as i32));
+                    }
+                }
+                let at = |i: usize, j: usize| grid[j * (nx + 1) + i];
+                for j in 0..ny {
+                    for i in 0..nx {
+                        let c = [at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)];
+                        ras.cell((r1.x0 + i * g) as i32, (r1.y0 + j * g) as i32, g as i32, c);
+                    }
+                }
+            }
+        }
         // The region: Alg. 4.3–4.4 in the full case, the division itself otherwise.
         let (w1, h1) = (r1.width(), r1.height());
         let extract = self.params.extract && !scale.reduced;
@@ -650,13 +771,33 @@ impl Compositor {
     }
 }
 
+
 /// The quad (+ 1, 0 for none) and (u, v) of the previous lookup in V, the
 /// starting point of the next one's Newton step.
-#[derive(Clone, Copy, Default)]
+#[derive(Clone, Copy, Default, Debug)]
 struct LastHit {
     quad: u8,
     uv: (f32, f32),
 }
+
+/// The composed map at one pixel centre, exactly: the target quad, the
+/// point r of V, the photo position `s`, and for the teeth the frame
+/// position `f` and the frame's weight `w` (0 elsewhere).
+#[derive(Clone, Copy, Debug, Default)]
+struct Node {
+    /// Target scaling quad + 1 (0: outside the division; then r = s = the pixel).
+    k: u8,
+    /// Whether r lies in one of V's teeth quads.
+    teeth: bool,
+    r: (f32, f32),
+    s: (f32, f32),
+    f: (f32, f32),
+    w: f32,
+    fade: f32,
+}
+
+/// What V's point r takes its colour from: (quad, (u, v)) or nothing (the photo at r).
+type Place = ((f32, f32), (f32, f32), f32);
 
 /// Where the colour of a point r of V comes from.
 struct Sources<'a> {
@@ -684,15 +825,10 @@ impl Sources<'_> {
         self.label[ly * self.win.width() + lx] as usize
     }
 
-    /// The colour of V at (x, y): §4.4.1's warp of the photo's quad j (the
-    /// frame's for teeth) onto V's quad j, or the photo itself outside V's division.
-    /// `guess` is a nearby lookup's result (the start of the Newton step);
-    /// returns the colour and this lookup's result.
+    /// V's quad and (u, v) at (x, y), `None` outside V's division. `guess`
+    /// is a nearby lookup's result (the start of the Newton step).
     #[inline]
-    fn color(&self, x: f32, y: f32, guess: LastHit) -> ([f32; 4], LastHit) {
-        if !(x.is_finite() && y.is_finite()) {
-            return (sample_bilinear(&self.photo, 0.0, 0.0), LastHit::default());
-        }
+    fn locate(&self, x: f32, y: f32, guess: LastHit) -> Option<(usize, (f32, f32))> {
         let mut found = None;
         let l = self.label_at(x.round(), y.round());
         if l > 0 {
@@ -719,24 +855,28 @@ impl Sources<'_> {
                 }
             }
         }
-        let Some((j, (u, v))) = found else {
-            return (sample_bilinear(&self.photo, x, y), LastHit::default());
+        found
+    }
+
+    /// §4.4.1 at V's point (x, y): the photo position, the frame position and
+    /// the frame's weight (the warp of the photo's quad j, the frame's for
+    /// teeth, onto V's quad j; the photo itself outside V's division), and
+    /// this lookup's result for the next one's guess.
+    #[inline]
+    fn at(&self, x: f32, y: f32, guess: LastHit) -> (LastHit, Place) {
+        if !(x.is_finite() && y.is_finite()) {
+            return (LastHit::default(), ((0.0, 0.0), (0.0, 0.0), 0.0));
+        }
+        let Some((j, (u, v))) = self.locate(x, y, guess) else {
+            return (LastHit::default(), ((x, y), (x, y), 0.0));
         };
         let hit = LastHit {
             quad: j as u8 + 1,
             uv: (u, v),
         };
-        (self.color_in(j, u, v), hit)
-    }
-
-    /// The colour at (u, v) of V's quad j.
-    #[inline]
-    fn color_in(&self, j: usize, u: f32, v: f32) -> [f32; 4] {
         let (u, v) = (u as f64, v as f64);
-        let from_photo = || {
-            let (sx, sy) = self.photo_quads[j].eval(u, v);
-            sample_bilinear(&self.photo, sx as f32, sy as f32)
-        };
+        let (sx, sy) = self.photo_quads[j].eval(u, v);
+        let s = (sx as f32, sy as f32);
         if TEETH.contains(&j) && self.teeth_weight > 0.0 {
             // Teeth quads run from the upper lip (v = 0) to the lower lip
             // (v = 1); within a pixel of either the video's inner mouth fades
@@ -746,14 +886,290 @@ impl Sources<'_> {
             let edge_px = v.min(1.0 - v).max(0.0) * (tvx * tvx + tvy * tvy).sqrt();
             let w = self.teeth_weight * (edge_px as f32 / TEETH_EDGE_PX).clamp(0.0, 1.0);
             let (fx, fy) = self.frame_quads[j].eval(u, v);
-            let fc = sample_bilinear(&self.frame, fx as f32, fy as f32);
-            if w >= 1.0 {
-                return fc;
-            }
-            let pc = from_photo();
-            return [0, 1, 2, 3].map(|c| pc[c] + (fc[c] - pc[c]) * w);
+            return (hit, (s, (fx as f32, fy as f32), w));
         }
-        from_photo()
+        (hit, (s, s, 0.0))
+    }
+
+    /// The colour for photo position `s`, frame position `f` and frame weight `w`.
+    #[inline]
+    fn shade(&self, s: (f32, f32), f: (f32, f32), w: f32) -> [f32; 4] {
+        if !(w > 0.0) {
+            return sample_bilinear(&self.photo, s.0, s.1);
+        }
+        let fc = sample_bilinear(&self.frame, f.0, f.1);
+        if w >= 1.0 {
+            return fc;
+        }
+        let pc = sample_bilinear(&self.photo, s.0, s.1);
+        [0, 1, 2, 3].map(|c| pc[c] + (fc[c] - pc[c]) * w)
+    }
+}
+
+/// Spacing in pixels of the coarsest nodes of the composed map.
+const MAP_CELL: usize = 16;
+
+/// Largest deviation (px, in either coordinate) of an exact node from the
+/// interpolation of its cell's corners for the cell to be interpolated.
+pub const MAP_TOL: f32 = 0.25;
+
+/// Margin (px) around V's teeth quads within which cells take the per-pixel
+/// teeth path.
+const TEETH_BOX_MARGIN: f32 = 1.5;
+
+/// The geometry of one frame's composed map (target → V → photo or frame).
+struct Map<'a> {
+    win: Rect,
+    /// Target quad + 1 per window pixel.
+    tag: &'a [u8],
+    tdst: &'a [DstQuad; N_SCALING_QUADS],
+    scoef: &'a [Coeffs; N_SCALING_QUADS],
+    reduced: bool,
+    /// V's teeth quads' bounds, grown; `None` when the frame's pixels are not used.
+    teeth_box: Option<(f32, f32, f32, f32)>,
+    src: Sources<'a>,
+}
+
+impl Map<'_> {
+    #[inline]
+    fn tag_at(&self, x: i32, y: i32) -> usize {
+        let (ww, wh) = (self.win.width() as i32, self.win.height() as i32);
+        if x < 0 || y < 0 || x >= ww || y >= wh {
+            return 0;
+        }
+        self.tag[(y * ww + x) as usize] as usize
+    }
+
+    /// The exact composed map at window pixel (x, y).
+    fn node(&self, x: i32, y: i32) -> Node {
+        let gx = (x + self.win.x0 as i32) as f32;
+        let gy = (y + self.win.y0 as i32) as f32;
+        let k = self.tag_at(x, y);
+        if k == 0 {
+            return Node {
+                r: (gx, gy),
+                s: (gx, gy),
+                f: (gx, gy),
+                ..Node::default()
+            };
+        }
+        let (u, v) = self.tdst[k - 1].inv.map(gx, gy);
+        let (rx, ry) = self.scoef[k - 1].eval(u as f64, v as f64);
+        let (rx, ry) = (rx as f32, ry as f32);
+        let fade = if self.reduced {
+            smoothstep(quads::scaling_fade(k - 1, u, v))
+        } else {
+            1.0
+        };
+        let (hit, (s, f, w)) = self.src.at(rx, ry, LastHit::default());
+        Node {
+            k: k as u8,
+            teeth: hit.quad > 0 && TEETH.contains(&(hit.quad as usize - 1)),
+            r: (rx, ry),
+            s,
+            f,
+            w,
+            fade,
+        }
+    }
+}
+
+/// Rasterises the composed map into V″ by an adaptive mesh (see the module
+/// doc): a cell whose five new nodes (edge midpoints and centre, exact) lie
+/// within [`MAP_TOL`] of the interpolation of its corners is filled by
+/// interpolating its four quarters; near V's teeth only r is interpolated and
+/// the rest is exact per pixel; other cells are split.
+struct Raster<'m, 'a> {
+    map: &'m Map<'a>,
+    vbuf: &'m mut [u8],
+    fade: &'m mut [f32],
+    ww: usize,
+    r1: Rect,
+}
+
+#[inline]
+fn dev(a: (f32, f32), b: (f32, f32), c: (f32, f32)) -> f32 {
+    let (mx, my) = ((b.0 + c.0) * 0.5, (b.1 + c.1) * 0.5);
+    let d = (a.0 - mx).abs().max((a.1 - my).abs());
+    if d.is_nan() {
+        f32::INFINITY
+    } else {
+        d
+    }
+}
+
+#[inline]
+fn lerp2(a: (f32, f32), b: (f32, f32), t: f32) -> (f32, f32) {
+    (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t)
+}
+
+impl Raster<'_, '_> {
+    #[inline]
+    fn store(&mut self, i: usize, c: [f32; 4]) {
+        let o = i * 4;
+        for (ch, val) in c.iter().enumerate() {
+            self.vbuf[o + ch] = (val + 0.5).clamp(0.0, 255.0) as u8;
+        }
+    }
+
+    /// Writes the exact node `n` at window pixel (x, y).
+    #[inline]
+    fn put(&mut self, x: i32, y: i32, n: &Node) {
+        let r = self.r1;
+        if x < r.x0 as i32 || y < r.y0 as i32 || x >= r.x1 as i32 || y >= r.y1 as i32 {
+            return;
+        }
+        let i = y as usize * self.ww + x as usize;
+        if self.map.tag[i] == 0 {
+            return;
+        }
+        let c = self.map.src.shade(n.s, n.f, n.w);
+        self.store(i, c);
+        self.fade[i] = n.fade;
+    }
+
+    /// Whether any pixel of the cell lies in the target division.
+    fn any_inside(&self, cx: i32, cy: i32, g: i32) -> bool {
+        let r = self.r1;
+        let (x0, x1) = (cx.max(r.x0 as i32) as usize, ((cx + g) as usize).min(r.x1));
+        let (y0, y1) = (cy.max(r.y0 as i32) as usize, ((cy + g) as usize).min(r.y1));
+        (y0..y1).any(|y| self.map.tag[y * self.ww + x0..y * self.ww + x1.max(x0)].iter().any(|&t| t != 0))
+    }
+
+    /// The cell of size `g` at window pixel (cx, cy) with corner nodes
+    /// `c` = [top left, top right, bottom left, bottom right].
+    fn cell(&mut self, cx: i32, cy: i32, g: i32, c: [Node; 4]) {
+        if c.iter().all(|n| n.k == 0) && !self.any_inside(cx, cy, g) {
+            return;
+        }
+        if g <= 1 {
+            self.put(cx, cy, &c[0]);
+            return;
+        }
+        let h = g / 2;
+        let m = self.map;
+        let tm = m.node(cx + h, cy);
+        let lm = m.node(cx, cy + h);
+        let ce = m.node(cx + h, cy + h);
+        if g == 2 {
+            self.put(cx, cy, &c[0]);
+            self.put(cx + 1, cy, &tm);
+            self.put(cx, cy + 1, &lm);
+            self.put(cx + 1, cy + 1, &ce);
+            return;
+        }
+        let rm = m.node(cx + g, cy + h);
+        let bm = m.node(cx + h, cy + g);
+        let err = |get: fn(&Node) -> (f32, f32)| {
+            let mid = |a: &Node, b: &Node| (get(a), get(b));
+            let (a, b) = mid(&c[0], &c[3]);
+            let (d, e) = mid(&c[1], &c[2]);
+            dev(get(&tm), get(&c[0]), get(&c[1]))
+                .max(dev(get(&lm), get(&c[0]), get(&c[2])))
+                .max(dev(get(&rm), get(&c[1]), get(&c[3])))
+                .max(dev(get(&bm), get(&c[2]), get(&c[3])))
+                .max(dev(get(&ce), ((a.0 + b.0) * 0.5, (a.1 + b.1) * 0.5), ((d.0 + e.0) * 0.5, (d.1 + e.1) * 0.5)))
+        };
+        let all = [&c[0], &c[1], &c[2], &c[3], &tm, &lm, &rm, &bm, &ce];
+        let teethy = m.teeth_box.is_some_and(|b| {
+            let mut rb = (f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY);
+            for n in all {
+                rb = (rb.0.min(n.r.0), rb.1.min(n.r.1), rb.2.max(n.r.0), rb.3.max(n.r.1));
+            }
+            all.iter().any(|n| n.teeth) || !(rb.2 < b.0 || rb.0 > b.2 || rb.3 < b.1 || rb.1 > b.3)
+        });
+        let kids = [
+            (cx, cy, [c[0], tm, lm, ce]),
+            (cx + h, cy, [tm, c[1], ce, rm]),
+            (cx, cy + h, [lm, ce, c[2], bm]),
+            (cx + h, cy + h, [ce, rm, bm, c[3]]),
+        ];
+        let ok = if teethy { err(|n| n.r) } else { err(|n| n.s) } <= MAP_TOL;
+        for (x, y, n) in kids {
+            if ok {
+                self.fill(x, y, h, &n, teethy);
+            } else {
+                self.cell(x, y, h, n);
+            }
+        }
+    }
+
+    /// Fills the cell of size `h` at (cx, cy) by interpolating its corner
+    /// nodes `n`: the photo position, or with `teeth` V's point r, from
+    /// which the rest is exact per pixel.
+    fn fill(&mut self, cx: i32, cy: i32, h: i32, n: &[Node; 4], teeth: bool) {
+        let r = self.r1;
+        let (x0, x1) = (cx.max(r.x0 as i32), (cx + h).min(r.x1 as i32));
+        let (y0, y1) = (cy.max(r.y0 as i32), (cy + h).min(r.y1 as i32));
+        let inv = 1.0 / h as f32;
+        let reduced = self.map.reduced;
+        for y in y0..y1 {
+            let ty = (y - cy) as f32 * inv;
+            let row = y as usize * self.ww;
+            let (fl, fr) = (
+                n[0].fade + (n[2].fade - n[0].fade) * ty,
+                n[1].fade + (n[3].fade - n[1].fade) * ty,
+            );
+            let df = (fr - fl) * inv;
+            if !teeth {
+                let l = lerp2(n[0].s, n[2].s, ty);
+                let rr = lerp2(n[1].s, n[3].s, ty);
+                let (dx, dy) = ((rr.0 - l.0) * inv, (rr.1 - l.1) * inv);
+                for x in x0..x1 {
+                    let i = row + x as usize;
+                    if self.map.tag[i] == 0 {
+                        continue;
+                    }
+                    let t = (x - cx) as f32;
+                    let c = sample_bilinear(&self.map.src.photo, l.0 + dx * t, l.1 + dy * t);
+                    self.store(i, c);
+                    if reduced {
+                        self.fade[i] = fl + df * t;
+                    }
+                }
+            } else {
+                let l = lerp2(n[0].r, n[2].r, ty);
+                let rr = lerp2(n[1].r, n[3].r, ty);
+                let (dx, dy) = ((rr.0 - l.0) * inv, (rr.1 - l.1) * inv);
+                let mut guess = LastHit::default();
+                for x in x0..x1 {
+                    let i = row + x as usize;
+                    if self.map.tag[i] == 0 {
+                        continue;
+                    }
+                    let t = (x - cx) as f32;
+                    let (hit, (s, f, w)) = self.map.src.at(l.0 + dx * t, l.1 + dy * t, guess);
+                    guess = hit;
+                    let c = self.map.src.shade(s, f, w);
+                    self.store(i, c);
+                    if reduced {
+                        self.fade[i] = fl + df * t;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Paints `tag` over the window pixels of `r` that lie in `d` (the first
+/// tag painted wins with `first_wins`, the last otherwise). For a regular
+/// quad only the two pixels at each end of a row's span are tested.
+fn paint(img: &mut [u8], ww: usize, win: Rect, d: &DstQuad, r: Rect, tag: u8, first_wins: bool) {
+    let sure = d.inv.is_regular();
+    for y in r.y0..r.y1 {
+        let gy = (y + win.y0) as f32;
+        let (x0, x1) = span_in(d, gy, win.x0, r);
+        let row = &mut img[y * ww..(y + 1) * ww];
+        for x in x0..x1 {
+            let edge = !sure || x < x0 + 2 || x + 2 >= x1;
+            if edge && !d.covers((x + win.x0) as f32, gy) {
+                continue;
+            }
+            if first_wins && row[x] != 0 {
+                continue;
+            }
+            row[x] = tag;
+        }
     }
 }
 
