@@ -56,7 +56,7 @@
 //! there, once; `compose` allocates nothing.
 
 use crate::bilinear::{Coeffs, Quad};
-use crate::edges::{edge_binary, Rect, DEFAULT_EDGE_THRESHOLD};
+use crate::edges::{edge_binary_from, Rect, DEFAULT_EDGE_THRESHOLD};
 use crate::error::CoreError;
 use crate::frame::RgbaView;
 use crate::mouth_region::{self, DEFAULT_H_EDGE};
@@ -66,7 +66,7 @@ use crate::quads::{
     N_MOUTH_QUADS, N_SCALING_QUADS, TEETH,
 };
 use crate::scaling::{clamp_scale, inner_gap, mouth_scale, relative_points, target_points, MouthScale, REDUCE_BELOW};
-use crate::warp::{sample_bilinear, DstQuad};
+use crate::warp::{sample_bilinear_u8, DstQuad};
 
 /// V's quads: the 27 of §4.1.1 and the apron below them.
 const N_V: usize = N_MOUTH_QUADS + N_MOUTH_APRON;
@@ -217,12 +217,26 @@ pub struct Compositor {
     edges: Vec<u8>,
     bprime: Vec<u8>,
     keep: Vec<u8>,
-    dist: Vec<f32>,
+    dist: Vec<u16>,
     alpha: Vec<f32>,
     /// R1 of the previous frame (window coordinates), to restore `vbuf`.
     last_r1: Option<Rect>,
     /// Whether `bprime` holds the last frame's Alg. 4.3 result.
     extracted: bool,
+    stats: MapStats,
+}
+
+/// How the last frame's composed map was evaluated (see [`Raster`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MapStats {
+    /// Exact evaluations at nodes.
+    pub nodes: usize,
+    /// Pixels written from an exact node.
+    pub exact: usize,
+    /// Pixels whose photo position was interpolated.
+    pub interpolated: usize,
+    /// Pixels near V's teeth: r interpolated, the rest exact.
+    pub teeth: usize,
 }
 
 fn check_view(what: &'static str, v: &RgbaView) -> Result<(), CoreError> {
@@ -324,6 +338,7 @@ impl Compositor {
             alpha: Vec::with_capacity(n),
             last_r1: None,
             extracted: false,
+            stats: MapStats::default(),
         })
     }
 
@@ -334,6 +349,11 @@ impl Compositor {
     /// The working window (photo coordinates) outside which nothing is ever pasted.
     pub fn window(&self) -> Rect {
         self.win
+    }
+
+    /// How the last frame's composed map was evaluated.
+    pub fn last_map_stats(&self) -> MapStats {
+        self.stats
     }
 
     pub fn params(&self) -> &ComposeParams {
@@ -627,6 +647,7 @@ impl Compositor {
             };
             let mut ras = Raster {
                 map: &map,
+                stats: MapStats::default(),
                 vbuf,
                 fade,
                 ww,
@@ -634,10 +655,11 @@ impl Compositor {
             };
             if params.exact_map {
                 for y in r1.y0..r1.y1 {
+                    let mut near = Node::default();
                     for x in r1.x0..r1.x1 {
                         if inside[y * ww + x] != 0 {
-                            let n = map.node(x as i32, y as i32);
-                            ras.put(x as i32, y as i32, &n);
+                            near = map.node(x as i32, y as i32, &near);
+                            ras.put(x as i32, y as i32, &near);
                         }
                     }
                 }
@@ -647,10 +669,13 @@ impl Compositor {
                 let ny = r1.height().div_ceil(g);
                 grid.clear();
                 for j in 0..=ny {
+                    let mut near = Node::default();
                     for i in 0..=nx {
-                        grid.push(map.node((r1.x0 + i * g) as i32, (r1.y0 + j * g) as i32));
+                        near = map.node((r1.x0 + i * g) as i32, (r1.y0 + j * g) as i32, &near);
+                        grid.push(near);
                     }
                 }
+                ras.stats.nodes += grid.len();
                 let at = |i: usize, j: usize| grid[j * (nx + 1) + i];
                 for j in 0..ny {
                     for i in 0..nx {
@@ -659,6 +684,7 @@ impl Compositor {
                     }
                 }
             }
+            self.stats = ras.stats;
         }
         // The region: Alg. 4.3–4.4 in the full case, the division itself otherwise.
         let (w1, h1) = (r1.width(), r1.height());
@@ -670,7 +696,6 @@ impl Compositor {
                 width: ww,
                 height: wh,
             };
-            edge_binary(&view, r1, self.params.edge_threshold, &mut self.edges);
             let margin = 2.0 * self.ps;
             let (bx0, by0, bx1, by1) = box_bounds(&tq);
             let ox = (self.win.x0 + r1.x0) as f32;
@@ -682,6 +707,13 @@ impl Compositor {
             } else {
                 0
             };
+            // Alg. 4.3's scans start below R2 and at the corners' row: no edges are needed above.
+            let first_row = if r2.height() > 0 && r2.width() > 0 {
+                side_start.min(r2.y1)
+            } else {
+                side_start
+            };
+            edge_binary_from(&view, r1, self.params.edge_threshold, r1.y0 + first_row, &mut self.edges);
             mouth_region::extract(
                 &mut self.edges,
                 w1,
@@ -728,24 +760,35 @@ impl Compositor {
         let mut pasted = 0;
         for y in 0..h1 {
             let wy = y + r1.y0;
+            let gy = wy + self.win.y0;
+            let gx0 = r1.x0 + self.win.x0;
+            let orow = &mut out[(gy * self.pw + gx0) * 4..(gy * self.pw + gx0 + w1) * 4];
+            let vrow = &self.vbuf[(wy * ww + r1.x0) * 4..(wy * ww + r1.x0 + w1) * 4];
+            let arow = &self.alpha[y * w1..(y + 1) * w1];
+            let frow = &self.fade[wy * ww + r1.x0..wy * ww + r1.x0 + w1];
+            let (mut first, mut last) = (usize::MAX, 0);
             for x in 0..w1 {
-                let wx = x + r1.x0;
-                let a = self.alpha[y * w1 + x] * if scale.reduced { self.fade[wy * ww + wx] } else { 1.0 };
+                let a = arow[x] * if scale.reduced { frow[x] } else { 1.0 };
                 if a.is_nan() || a <= 0.0 {
                     continue;
                 }
-                let (gx, gy) = (wx + self.win.x0, wy + self.win.y0);
-                let o = (gy * self.pw + gx) * 4;
-                let v = (wy * ww + wx) * 4;
-                for ch in 0..4 {
-                    let old = out[o + ch] as f32;
-                    let new = self.vbuf[v + ch] as f32;
-                    out[o + ch] = (old + (new - old) * a.min(1.0) + 0.5).clamp(0.0, 255.0) as u8;
+                let (o, n) = (&mut orow[x * 4..x * 4 + 4], &vrow[x * 4..x * 4 + 4]);
+                if a >= 1.0 {
+                    o.copy_from_slice(n);
+                } else {
+                    for ch in 0..4 {
+                        let old = o[ch] as f32;
+                        o[ch] = (old + (n[ch] as f32 - old) * a + 0.5).clamp(0.0, 255.0) as u8;
+                    }
                 }
                 pasted += 1;
-                region.x0 = region.x0.min(gx);
+                first = first.min(x);
+                last = x;
+            }
+            if first != usize::MAX {
+                region.x0 = region.x0.min(gx0 + first);
+                region.x1 = region.x1.max(gx0 + last + 1);
                 region.y0 = region.y0.min(gy);
-                region.x1 = region.x1.max(gx + 1);
                 region.y1 = region.y1.max(gy + 1);
             }
         }
@@ -794,6 +837,9 @@ struct Node {
     f: (f32, f32),
     w: f32,
     fade: f32,
+    /// (u, v) in the target quad and V's lookup, the start of a neighbour's Newton step.
+    uv: (f32, f32),
+    hit: LastHit,
 }
 
 /// What V's point r takes its colour from: (quad, (u, v)) or nothing (the photo at r).
@@ -893,16 +939,19 @@ impl Sources<'_> {
 
     /// The colour for photo position `s`, frame position `f` and frame weight `w`.
     #[inline]
-    fn shade(&self, s: (f32, f32), f: (f32, f32), w: f32) -> [f32; 4] {
+    fn shade(&self, s: (f32, f32), f: (f32, f32), w: f32) -> [u8; 4] {
         if !(w > 0.0) {
-            return sample_bilinear(&self.photo, s.0, s.1);
+            return sample_bilinear_u8(&self.photo, s.0, s.1);
         }
-        let fc = sample_bilinear(&self.frame, f.0, f.1);
+        let fc = sample_bilinear_u8(&self.frame, f.0, f.1);
         if w >= 1.0 {
             return fc;
         }
-        let pc = sample_bilinear(&self.photo, s.0, s.1);
-        [0, 1, 2, 3].map(|c| pc[c] + (fc[c] - pc[c]) * w)
+        let pc = sample_bilinear_u8(&self.photo, s.0, s.1);
+        [0, 1, 2, 3].map(|c| {
+            let (p, q) = (pc[c] as f32, fc[c] as f32);
+            (p + (q - p) * w + 0.5).clamp(0.0, 255.0) as u8
+        })
     }
 }
 
@@ -940,8 +989,9 @@ impl Map<'_> {
         self.tag[(y * ww + x) as usize] as usize
     }
 
-    /// The exact composed map at window pixel (x, y).
-    fn node(&self, x: i32, y: i32) -> Node {
+    /// The exact composed map at window pixel (x, y); `near` is a nearby
+    /// node, whose solutions start the Newton steps.
+    fn node(&self, x: i32, y: i32, near: &Node) -> Node {
         let gx = (x + self.win.x0 as i32) as f32;
         let gy = (y + self.win.y0 as i32) as f32;
         let k = self.tag_at(x, y);
@@ -953,7 +1003,14 @@ impl Map<'_> {
                 ..Node::default()
             };
         }
-        let (u, v) = self.tdst[k - 1].inv.map(gx, gy);
+        let d = &self.tdst[k - 1];
+        let (u, v) = if near.k as usize == k && d.inv.is_regular() {
+            d.inv
+                .refine(near.uv.0, near.uv.1, gx, gy)
+                .unwrap_or_else(|| d.inv.map(gx, gy))
+        } else {
+            d.inv.map(gx, gy)
+        };
         let (rx, ry) = self.scoef[k - 1].eval(u as f64, v as f64);
         let (rx, ry) = (rx as f32, ry as f32);
         let fade = if self.reduced {
@@ -961,8 +1018,10 @@ impl Map<'_> {
         } else {
             1.0
         };
-        let (hit, (s, f, w)) = self.src.at(rx, ry, LastHit::default());
+        let (hit, (s, f, w)) = self.src.at(rx, ry, near.hit);
         Node {
+            uv: (u, v),
+            hit,
             k: k as u8,
             teeth: hit.quad > 0 && TEETH.contains(&(hit.quad as usize - 1)),
             r: (rx, ry),
@@ -981,6 +1040,7 @@ impl Map<'_> {
 /// the rest is exact per pixel; other cells are split.
 struct Raster<'m, 'a> {
     map: &'m Map<'a>,
+    stats: MapStats,
     vbuf: &'m mut [u8],
     fade: &'m mut [f32],
     ww: usize,
@@ -1004,11 +1064,10 @@ fn lerp2(a: (f32, f32), b: (f32, f32), t: f32) -> (f32, f32) {
 }
 
 impl Raster<'_, '_> {
-    #[inline]
-    fn store(&mut self, i: usize, c: [f32; 4]) {
-        let o = i * 4;
-        for (ch, val) in c.iter().enumerate() {
-            self.vbuf[o + ch] = (val + 0.5).clamp(0.0, 255.0) as u8;
+    #[inline(always)]
+    fn store(&mut self, i: usize, c: [u8; 4]) {
+        if let Some(o) = self.vbuf.get_mut(i * 4..i * 4 + 4) {
+            o.copy_from_slice(&c);
         }
     }
 
@@ -1026,6 +1085,7 @@ impl Raster<'_, '_> {
         let c = self.map.src.shade(n.s, n.f, n.w);
         self.store(i, c);
         self.fade[i] = n.fade;
+        self.stats.exact += 1;
     }
 
     /// Whether any pixel of the cell lies in the target division.
@@ -1048,9 +1108,10 @@ impl Raster<'_, '_> {
         }
         let h = g / 2;
         let m = self.map;
-        let tm = m.node(cx + h, cy);
-        let lm = m.node(cx, cy + h);
-        let ce = m.node(cx + h, cy + h);
+        let tm = m.node(cx + h, cy, &c[0]);
+        let lm = m.node(cx, cy + h, &c[0]);
+        let ce = m.node(cx + h, cy + h, &tm);
+        self.stats.nodes += 3;
         if g == 2 {
             self.put(cx, cy, &c[0]);
             self.put(cx + 1, cy, &tm);
@@ -1058,8 +1119,9 @@ impl Raster<'_, '_> {
             self.put(cx + 1, cy + 1, &ce);
             return;
         }
-        let rm = m.node(cx + g, cy + h);
-        let bm = m.node(cx + h, cy + g);
+        let rm = m.node(cx + g, cy + h, &c[1]);
+        let bm = m.node(cx + h, cy + g, &c[2]);
+        self.stats.nodes += 2;
         let err = |get: fn(&Node) -> (f32, f32)| {
             let mid = |a: &Node, b: &Node| (get(a), get(b));
             let (a, b) = mid(&c[0], &c[3]);
@@ -1121,8 +1183,9 @@ impl Raster<'_, '_> {
                         continue;
                     }
                     let t = (x - cx) as f32;
-                    let c = sample_bilinear(&self.map.src.photo, l.0 + dx * t, l.1 + dy * t);
+                    let c = sample_bilinear_u8(&self.map.src.photo, l.0 + dx * t, l.1 + dy * t);
                     self.store(i, c);
+                    self.stats.interpolated += 1;
                     if reduced {
                         self.fade[i] = fl + df * t;
                     }
@@ -1142,6 +1205,7 @@ impl Raster<'_, '_> {
                     guess = hit;
                     let c = self.map.src.shade(s, f, w);
                     self.store(i, c);
+                    self.stats.teeth += 1;
                     if reduced {
                         self.fade[i] = fl + df * t;
                     }

@@ -62,13 +62,34 @@ pub fn sobel_green(img: &RgbaView, x: usize, y: usize) -> f32 {
 /// is 1 where the Sobel magnitude exceeds `t` (Eq. 3.6), else 0. `out` is
 /// resized and reused.
 pub fn edge_binary(img: &RgbaView, r: Rect, t: f32, out: &mut Vec<u8>) {
+    edge_binary_from(img, r, t, r.y0, out)
+}
+
+/// [`edge_binary`] computed only for the rows of `r` from `y_from` (image
+/// row) down; the rows above are left 0. The same values as [`sobel_green`],
+/// in integers.
+pub fn edge_binary_from(img: &RgbaView, r: Rect, t: f32, y_from: usize, out: &mut Vec<u8>) {
     let w = r.width();
     out.clear();
     out.resize(w * r.height(), 0);
-    for y in r.y0..r.y1 {
-        let row = (y - r.y0) * w;
-        for x in r.x0..r.x1 {
-            out[row + x - r.x0] = (sobel_green(img, x, y) > t) as u8;
+    let (iw, ih) = (img.width, img.height);
+    if iw == 0 || ih == 0 || img.data.len() < iw * ih * 4 {
+        return;
+    }
+    let d = img.data;
+    let g = |y: usize, x: usize| d[(y * iw + x) * 4 + 1] as i32;
+    let cx = |x: usize| x.min(iw - 1);
+    for y in r.y0.max(y_from)..r.y1 {
+        let (ym, yc, yp) = (y.saturating_sub(1).min(ih - 1), y.min(ih - 1), (y + 1).min(ih - 1));
+        let row = &mut out[(y - r.y0) * w..(y - r.y0 + 1) * w];
+        for (x, o) in (r.x0..r.x1).zip(row.iter_mut()) {
+            let (xm, xc, xp) = (cx(x.saturating_sub(1)), cx(x), cx(x + 1));
+            let (z1, z2, z3) = (g(ym, xm), g(ym, xc), g(ym, xp));
+            let (z4, z6) = (g(yc, xm), g(yc, xp));
+            let (z7, z8, z9) = (g(yp, xm), g(yp, xc), g(yp, xp));
+            let gy = (z7 + 2 * z8 + z9) - (z1 + 2 * z2 + z3);
+            let gx = (z3 + 2 * z6 + z9) - (z1 + 2 * z4 + z7);
+            *o = ((gy.abs() + gx.abs()) as f32 > t) as u8;
         }
     }
 }

@@ -133,67 +133,69 @@ pub fn fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut V
 /// Alpha for pasting: 0 outside the mask, rising linearly over `width`
 /// pixels inside it, 1 deeper in. The distance of a kept pixel to the
 /// nearest pixel outside the mask (or outside R1) is Euclidean, computed
-/// exactly up to `width + 1` px by a row pass and a column pass; farther
-/// pixels only need to know they are far. `dist` (row distances) and
-/// `alpha` are resized and reused.
-pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<f32>, alpha: &mut Vec<f32>) {
+/// exactly up to `width + 1` px by a row pass and a column pass in small
+/// integers (squared distances); farther pixels only need to know they are
+/// far. `dist` (squared row distances and one scratch row) and `alpha` are
+/// resized and reused.
+pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>, alpha: &mut Vec<f32>) {
     let width = if width.is_finite() && width > 0.0 {
         width.min(64.0)
     } else {
         1.0
     };
-    let cap = width.ceil() as usize + 1;
-    let capf = cap as f32;
-    // Row pass: horizontal distance to the nearest removed pixel, capped.
+    let cap = width.ceil() as u16 + 1;
+    let cap2 = cap * cap;
+    // Row pass: horizontal distance to the nearest removed pixel, capped, then squared.
     dist.clear();
-    dist.resize(w * h, 0.0);
+    dist.resize(w * h + w, 0);
+    let (rows, scratch) = dist.split_at_mut(w * h);
     for y in 0..h {
-        let row = &mut dist[y * w..(y + 1) * w];
-        let mut d = 0.0f32;
+        let row = &mut rows[y * w..(y + 1) * w];
+        let mut d = 0u16;
         for (x, r) in row.iter_mut().enumerate() {
             d = if keep.get(y * w + x).is_some_and(|&v| v != 0) {
-                (d + 1.0).min(capf)
+                (d + 1).min(cap)
             } else {
-                0.0
+                0
             };
             *r = d;
         }
-        let mut d = 0.0f32;
-        for x in (0..w).rev() {
-            d = if row[x] > 0.0 { (d + 1.0).min(capf) } else { 0.0 };
-            row[x] = row[x].min(d);
+        let mut d = 0u16;
+        for r in row.iter_mut().rev() {
+            d = if *r > 0 { (d + 1).min(cap) } else { 0 };
+            *r = (*r).min(d);
+            *r *= *r;
         }
     }
-    // Column pass: d(x, y) = min over |dy| < cap of √(dy² + row(x, y+dy)²);
+    // Column pass: d²(x, y) = min over |dy| < cap of dy² + row²(x, y+dy);
     // rows beyond R1 count as removed (row distance 0).
     alpha.clear();
     alpha.resize(w * h, 0.0);
     for y in 0..h {
-        let out = &mut alpha[y * w..(y + 1) * w];
-        out.copy_from_slice(&dist[y * w..(y + 1) * w]);
-        for o in out.iter_mut() {
-            *o *= *o;
-        }
-        for dy in 1..cap {
-            let dy2 = (dy * dy) as f32;
+        scratch.copy_from_slice(&rows[y * w..(y + 1) * w]);
+        for dy in 1..cap as usize {
+            let dy2 = (dy * dy) as u16;
             for yy in [y.checked_sub(dy), (y + dy < h).then_some(y + dy)] {
                 match yy {
                     Some(yy) => {
-                        let src = &dist[yy * w..(yy + 1) * w];
-                        for (o, &r) in out.iter_mut().zip(src) {
-                            *o = o.min(dy2 + r * r);
+                        for (o, &r) in scratch.iter_mut().zip(&rows[yy * w..(yy + 1) * w]) {
+                            *o = (*o).min(dy2 + r);
                         }
                     }
                     None => {
-                        for o in out.iter_mut() {
-                            *o = o.min(dy2);
+                        for o in scratch.iter_mut() {
+                            *o = (*o).min(dy2);
                         }
                     }
                 }
             }
         }
-        for o in out.iter_mut() {
-            *o = ((o.sqrt() - 0.5) / width).clamp(0.0, 1.0);
+        for (a, &s) in alpha[y * w..(y + 1) * w].iter_mut().zip(scratch.iter()) {
+            *a = if s >= cap2 {
+                1.0
+            } else {
+                (((s as f32).sqrt() - 0.5) / width).clamp(0.0, 1.0)
+            };
         }
     }
 }

@@ -51,7 +51,7 @@ impl<'a> RgbaMut<'a> {
 
 /// Bilinear sample of `src` at (x, y), clamped to the image; RGBA in 0..=255.
 /// A non-finite position samples the nearest corner (never panics).
-#[inline]
+#[inline(always)]
 pub fn sample_bilinear(src: &RgbaView, x: f32, y: f32) -> [f32; 4] {
     let (w, h) = (src.width, src.height);
     if w == 0 || h == 0 || src.data.len() < w * h * 4 {
@@ -79,6 +79,36 @@ pub fn sample_bilinear(src: &RgbaView, x: f32, y: f32) -> [f32; 4] {
     let mut out = [0f32; 4];
     for c in 0..4 {
         out[c] = p00[c] * w00 + p10[c] * w10 + p01[c] * w01 + p11[c] * w11;
+    }
+    out
+}
+
+/// [`sample_bilinear`] in fixed point, for the compositor's hot loop: the
+/// position is rounded to 1/256 px and the result to a byte (within one level
+/// of the float version; a whole-pixel position returns that pixel exactly).
+#[inline(always)]
+pub fn sample_bilinear_u8(src: &RgbaView, x: f32, y: f32) -> [u8; 4] {
+    let (w, h) = (src.width, src.height);
+    if w == 0 || h == 0 || src.data.len() < w * h * 4 {
+        return [0; 4];
+    }
+    let x = if x.is_nan() { 0.0 } else { x.clamp(0.0, (w - 1) as f32) };
+    let y = if y.is_nan() { 0.0 } else { y.clamp(0.0, (h - 1) as f32) };
+    let (xi, yi) = (x as usize, y as usize);
+    let fx = ((x - xi as f32) * 256.0 + 0.5) as u32;
+    let fy = ((y - yi as f32) * 256.0 + 0.5) as u32;
+    let dx = if xi + 1 < w { 4 } else { 0 };
+    let dy = if yi + 1 < h { w * 4 } else { 0 };
+    let i = (yi * w + xi) * 4;
+    let d = src.data;
+    let (Some(a), Some(b)) = (d.get(i..i + 4 + dx), d.get(i + dy..i + dy + 4 + dx)) else {
+        return [0; 4];
+    };
+    let mut out = [0u8; 4];
+    for c in 0..4 {
+        let top = a[c] as u32 * (256 - fx) + a[c + dx] as u32 * fx;
+        let bot = b[c] as u32 * (256 - fx) + b[c + dx] as u32 * fx;
+        out[c] = ((top * (256 - fy) + bot * fy + 32768) >> 16) as u8;
     }
     out
 }

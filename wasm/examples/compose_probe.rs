@@ -1,0 +1,121 @@
+//! Times the compositor on the bench's scenes and prints how the map was
+//! evaluated: `cargo run --release -p talkface --example compose_probe [rounds]`.
+use std::time::Instant;
+use talkface::compose::{ComposeParams, Compositor};
+use talkface::points::{fit_to_box, MouthPoints};
+use talkface::{RgbaView, P};
+
+fn face(w: usize, h: usize, m: &MouthPoints, seed: u32) -> Vec<u8> {
+    let mut img = vec![0u8; w * h * 4];
+    let mut s = seed;
+    let cx = m[P::P8_1].x;
+    let hw = m.mw0() * 0.5;
+    let (ry, rx) = (3.2 * hw, 2.4 * hw);
+    let cy = m[P::P2_1].y - ry;
+    for y in 0..h {
+        for x in 0..w {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let n = (s >> 24) as f32 / 25.0;
+            let (fx, fy) = (x as f32, y as f32);
+            let inside = ((fx - cx) / rx).powi(2) + ((fy - cy) / ry).powi(2) <= 1.0;
+            let mut c = if inside {
+                [220.0, 176.0, 150.0]
+            } else {
+                [70.0, 90.0, 60.0]
+            };
+            let lip_top = m[P::P8_1].y;
+            let lip_bot = m[P::P8_2].y;
+            if (fx - cx).abs()
+                < hw * (1.0 - ((fy - (lip_top + lip_bot) * 0.5) / (lip_bot - lip_top)).powi(2) * 2.0).max(0.0)
+            {
+                c = if fy > m[P::P2_2].y && fy < m[P::P2_3].y {
+                    [40.0, 12.0, 18.0]
+                } else {
+                    [190.0, 80.0, 90.0]
+                };
+            }
+            let i = (y * w + x) * 4;
+            for k in 0..3 {
+                img[i + k] = (c[k] + n).min(255.0) as u8;
+            }
+            img[i + 3] = 255;
+        }
+    }
+    img
+}
+
+fn open(m: &MouthPoints, n: f32) -> MouthPoints {
+    let mut o = *m;
+    for p in [P::P2_9, P::P2_3, P::P2_8, P::P2_1, P::P88_82, P::P8_2, P::P82_87] {
+        o[p].y += n;
+    }
+    for p in [P::P8_8, P::P8_7] {
+        o[p].y += 0.9 * n;
+    }
+    for p in [P::P84_88, P::P87_83] {
+        o[p].y += 0.6 * n;
+    }
+    o
+}
+
+
+/// This thread's time on a CPU in ns (Linux), so that other processes' load does not count.
+fn cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+fn main() {
+    let rounds: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(200);
+    let only = std::env::args().nth(2).unwrap_or_default();
+    let modes: &[bool] = if std::env::args().nth(3).is_some() { &[false] } else { &[false, true] };
+    let (w, h) = (512, 512);
+    let first = fit_to_box(196.0, 320.0, 316.0, 356.0).unwrap();
+    let frame_pts = open(&first, 30.0);
+    let frame = face(w, h, &frame_pts, 2);
+    let fview = RgbaView::new("frame", &frame, w, h).unwrap();
+    let mut narrow = first;
+    for p in [P::P8_4, P::P2_4, P::P84_88] {
+        narrow[p].x += 15.0;
+    }
+    for p in [P::P8_3, P::P2_5, P::P87_83] {
+        narrow[p].x -= 15.0;
+    }
+    let big = fit_to_box(206.0, 330.0, 306.0, 362.0).unwrap();
+    let small = fit_to_box(221.0, 360.0, 291.0, 386.0).unwrap();
+    let mut out = vec![0u8; w * h * 4];
+    for (name, pp, fp) in [
+        ("open MW0 100", big, frame_pts),
+        ("narrow MW0 100", big, narrow),
+        ("still MW0 100", big, first),
+        ("open MW0 70", small, frame_pts),
+    ] {
+        if !name.contains(only.as_str()) {
+            continue;
+        }
+        let photo = face(w, h, &pp, 1);
+        let view = RgbaView::new("photo", &photo, w, h).unwrap();
+        for &exact in modes {
+            let params = ComposeParams { exact_map: exact, ..ComposeParams::default() };
+            let mut c = Compositor::new(view, &pp, &first, params).unwrap();
+            let mut canvas = c.canvas();
+            let info = c.compose(fview, &fp, &mut out).unwrap();
+            let t0 = Instant::now();
+            let c0 = cpu_ns();
+            for _ in 0..rounds {
+                c.compose_to(fview, &fp, &fp, &mut canvas).unwrap();
+            }
+            let ms = t0.elapsed().as_secs_f64() * 1e3 / rounds as f64;
+            let cpu = match (c0, cpu_ns()) {
+                (Some(a), Some(b)) => (b - a) as f64 / 1e6 / rounds as f64,
+                _ => f64::NAN,
+            };
+            println!(
+                "{name}{}: {cpu:.3} ms/frame on the CPU ({ms:.3} wall); region {:?}, {:?}",
+                if exact { " (exact map)" } else { "" },
+                info.region,
+                c.last_map_stats()
+            );
+        }
+    }
+}
