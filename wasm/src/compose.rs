@@ -66,7 +66,7 @@ use crate::quads::{
     N_MOUTH_QUADS, N_SCALING_QUADS, TEETH,
 };
 use crate::scaling::{clamp_scale, inner_gap, mouth_scale, relative_points, target_points, MouthScale, REDUCE_BELOW};
-use crate::warp::{sample_bilinear_u8, DstQuad};
+use crate::warp::{sample_bilinear_u8, sample_inner_u32, DstQuad};
 
 /// V's quads: the 27 of §4.1.1 and the apron below them.
 const N_V: usize = N_MOUTH_QUADS + N_MOUTH_APRON;
@@ -1177,19 +1177,31 @@ impl Raster<'_, '_> {
                 let l = lerp2(n[0].s, n[2].s, ty);
                 let rr = lerp2(n[1].s, n[3].s, ty);
                 let (dx, dy) = ((rr.0 - l.0) * inv, (rr.1 - l.1) * inv);
+                let photo = &self.map.src.photo;
+                // The samples are convex combinations of the corners: when
+                // those are inside the photo, no pixel needs clamping.
+                let (pw, ph) = (photo.width as f32 - 1.001, photo.height as f32 - 1.001);
+                let inner = n.iter().all(|c| c.s.0 >= 0.0 && c.s.1 >= 0.0 && c.s.0 < pw && c.s.1 < ph);
+                let tags = &self.map.tag[row..row + self.ww];
+                let vrow = &mut self.vbuf[row * 4..(row + self.ww) * 4];
                 for x in x0..x1 {
-                    let i = row + x as usize;
-                    if self.map.tag[i] == 0 {
+                    let xu = x as usize;
+                    if tags[xu] == 0 {
                         continue;
                     }
                     let t = (x - cx) as f32;
-                    let c = sample_bilinear_u8(&self.map.src.photo, l.0 + dx * t, l.1 + dy * t);
-                    self.store(i, c);
-                    self.stats.interpolated += 1;
+                    let (sx, sy) = (l.0 + dx * t, l.1 + dy * t);
+                    let c = if inner {
+                        sample_inner_u32(photo.data, photo.width, sx, sy).to_le_bytes()
+                    } else {
+                        sample_bilinear_u8(photo, sx, sy)
+                    };
+                    vrow[xu * 4..xu * 4 + 4].copy_from_slice(&c);
                     if reduced {
-                        self.fade[i] = fl + df * t;
+                        self.fade[row + xu] = fl + df * t;
                     }
                 }
+                self.stats.interpolated += (x0..x1).filter(|&x| tags[x as usize] != 0).count();
             } else {
                 let l = lerp2(n[0].r, n[2].r, ty);
                 let rr = lerp2(n[1].r, n[3].r, ty);

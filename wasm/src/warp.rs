@@ -113,6 +113,33 @@ pub fn sample_bilinear_u8(src: &RgbaView, x: f32, y: f32) -> [u8; 4] {
     out
 }
 
+/// Bilinear sample of the RGBA image `data` (`w` pixels a row) at (x, y)
+/// for a position known to lie in `[0, w − 1) × [0, h − 1)`: the four
+/// channels at once, two per 32-bit lane pair, with 8-bit fractions (within
+/// one level of [`sample_bilinear`]; a whole-pixel position returns that
+/// pixel exactly). Returns 0 when the position is outside `data`.
+#[inline(always)]
+pub fn sample_inner_u32(data: &[u8], w: usize, x: f32, y: f32) -> u32 {
+    let (xi, yi) = (x as usize, y as usize);
+    let fx = ((x - xi as f32) * 256.0 + 0.5) as u32;
+    let fy = ((y - yi as f32) * 256.0 + 0.5) as u32;
+    let i = (yi * w + xi) * 4;
+    let j = i + w * 4;
+    let (Some(a), Some(b)) = (data.get(i..i + 8), data.get(j..j + 8)) else {
+        return 0;
+    };
+    let px = |s: &[u8], k: usize| u32::from_le_bytes([s[k], s[k + 1], s[k + 2], s[k + 3]]);
+    let (p00, p10, p01, p11) = (px(a, 0), px(a, 4), px(b, 0), px(b, 4));
+    const M: u32 = 0x00FF_00FF;
+    let lerp = |p: u32, q: u32, f: u32| -> u32 {
+        // Each 16-bit lane holds one channel: p·(256 − f) + q·f ≤ 255·256.
+        let lo = ((p & M) * (256 - f) + (q & M) * f + 0x0080_0080) >> 8;
+        let hi = (((p >> 8) & M) * (256 - f) + ((q >> 8) & M) * f + 0x0080_0080) >> 8;
+        (lo & M) | ((hi & M) << 8)
+    };
+    lerp(lerp(p00, p10, fx), lerp(p01, p11, fx), fy)
+}
+
 /// The pixels whose centres may lie in `q`: its bounding box grown by a
 /// hair, clipped to a `width` × `height` buffer; `None` when empty or not finite.
 pub fn quad_rect(q: &Quad, width: usize, height: usize) -> Option<Rect> {

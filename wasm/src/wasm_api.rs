@@ -3,7 +3,7 @@
 
 use wasm_bindgen::prelude::*;
 
-use crate::compose::{ComposeParams, Compositor};
+use crate::compose::{Canvas, ComposeParams, Compositor};
 use crate::error::CoreError;
 use crate::frame::RgbaView;
 use crate::mouth_state::MouthState;
@@ -200,7 +200,8 @@ impl JsTracker {
 #[wasm_bindgen(js_name = Compositor)]
 pub struct JsCompositor {
     inner: Compositor,
-    out: Vec<u8>,
+    /// The last talking frame; only the last region is restored each frame.
+    canvas: Canvas,
     input: Vec<u8>,
 }
 
@@ -222,13 +223,24 @@ impl JsCompositor {
         let fp = MouthPoints::from_flat(first_frame_points).map_err(js_err)?;
         let params = ComposeParams { edge_threshold, h_edge: h_edge as usize, ..ComposeParams::default() };
         let inner = Compositor::new(img, &pp, &fp, params).map_err(js_err)?;
-        Ok(JsCompositor { inner, out: photo.to_vec(), input: Vec::new() })
+        let canvas = inner.canvas();
+        Ok(JsCompositor { inner, canvas, input: Vec::new() })
     }
 
     /// Composes one talking frame from a video frame and its points; returns the photo-sized RGBA.
-    pub fn compose(&mut self, frame: &[u8], width: u32, height: u32, frame_points: &[f32]) -> Result<Vec<u8>, JsError> {
-        self.compose_into_out(Some(frame), width, height, frame_points)?;
-        Ok(self.out.clone())
+    /// `shape_points` (optional, 52 numbers): the frame's points with the head's motion removed,
+    /// in the reference frame's coordinates; they drive the mouth's shape, while `frame_points`
+    /// say where the inner mouth is sampled in the frame.
+    pub fn compose(
+        &mut self,
+        frame: &[u8],
+        width: u32,
+        height: u32,
+        frame_points: &[f32],
+        shape_points: Option<Box<[f32]>>,
+    ) -> Result<Vec<u8>, JsError> {
+        self.compose_into_out(Some(frame), width, height, frame_points, shape_points.as_deref())?;
+        Ok(self.canvas.data().to_vec())
     }
 
     /// A view of an input buffer for `width` × `height` RGBA in wasm memory (see `Tracker.inputView`).
@@ -240,25 +252,48 @@ impl JsCompositor {
     }
 
     /// Composes from the frame written into `inputView()`; the result is in `outputView()`.
+    /// `shape_points` as in `compose`.
     #[wasm_bindgen(js_name = composeInput)]
-    pub fn compose_input(&mut self, width: u32, height: u32, frame_points: &[f32]) -> Result<(), JsError> {
-        self.compose_into_out(None, width, height, frame_points)
+    pub fn compose_input(
+        &mut self,
+        width: u32,
+        height: u32,
+        frame_points: &[f32],
+        shape_points: Option<Box<[f32]>>,
+    ) -> Result<(), JsError> {
+        self.compose_into_out(None, width, height, frame_points, shape_points.as_deref())
     }
 
     /// A view of the last composed frame in wasm memory (valid until the next call).
     #[wasm_bindgen(js_name = outputView)]
     pub fn output_view(&self) -> js_sys::Uint8Array {
-        // SAFETY: aliases `self.out`, never resized after construction.
-        unsafe { js_sys::Uint8Array::view(&self.out) }
+        // SAFETY: aliases the canvas, never resized after construction.
+        unsafe { js_sys::Uint8Array::view(self.canvas.data()) }
     }
 }
 
 impl JsCompositor {
-    fn compose_into_out(&mut self, frame: Option<&[u8]>, width: u32, height: u32, frame_points: &[f32]) -> Result<(), JsError> {
+    fn compose_into_out(
+        &mut self,
+        frame: Option<&[u8]>,
+        width: u32,
+        height: u32,
+        frame_points: &[f32],
+        shape_points: Option<&[f32]>,
+    ) -> Result<(), JsError> {
         let pts = MouthPoints::from_flat(frame_points).map_err(js_err)?;
+        let shape = match shape_points {
+            Some(s) => MouthPoints::from_flat(s).map_err(js_err)?,
+            None => pts,
+        };
         let data = frame.unwrap_or(&self.input);
         let img = RgbaView::new("video frame", data, width as usize, height as usize).map_err(js_err)?;
-        self.inner.compose(img, &pts, &mut self.out).map(|_| ()).map_err(js_err)
+        self.inner.compose_to(img, &pts, &shape, &mut self.canvas).map(|_| ()).map_err(js_err)
+    }
+
+    /// Composes `frame` with `points` (frame and shape) into the canvas.
+    fn compose_view(&mut self, frame: RgbaView, points: &MouthPoints) -> Result<(), JsError> {
+        self.inner.compose_to(frame, points, points, &mut self.canvas).map(|_| ()).map_err(js_err)
     }
 }
 
@@ -298,7 +333,7 @@ impl Session {
     pub fn process(&mut self, rgba: &[u8]) -> Result<TrackResult, JsError> {
         let (w, h) = (self.tracker.width, self.tracker.height);
         let result = self.tracker.track(rgba)?;
-        self.compositor.compose_into_out(Some(rgba), w, h, &result.points)?;
+        self.compositor.compose_into_out(Some(rgba), w, h, &result.points, None)?;
         Ok(result)
     }
 
@@ -315,14 +350,14 @@ impl Session {
         let result = self.tracker.track_input()?;
         let pts = MouthPoints::from_flat(&result.points).map_err(js_err)?;
         let img = view("video frame", &self.tracker.input, w, h)?;
-        self.compositor.inner.compose(img, &pts, &mut self.compositor.out).map_err(js_err)?;
+        self.compositor.compose_view(img, &pts)?;
         Ok(result)
     }
 
     /// A copy of the last talking frame (photo-sized RGBA).
     #[wasm_bindgen(getter)]
     pub fn output(&self) -> Vec<u8> {
-        self.compositor.out.clone()
+        self.compositor.canvas.data().to_vec()
     }
 
     /// A view of the last talking frame in wasm memory (valid until the next call).
