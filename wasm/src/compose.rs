@@ -15,9 +15,25 @@
 //!   gives a point r of V; r lies in V's mouth quad j at (u′, v′); the same
 //!   (u′, v′) in the photo's quad j (or, for teeth, the frame's quad j) is
 //!   sampled bilinearly. V is never stored and the source is sampled once,
-//!   so the result is as sharp as one warp. A label image of V's quads
-//!   (painted each frame) finds j; each inverse map starts a Newton step
-//!   from the solution of the pixel above.
+//!   so the result is as sharp as one warp. Label images of the target's and
+//!   V's quads (painted each frame by row spans) give k and j.
+//! * **An adaptive mesh for the composed map** (ours; the thesis warps
+//!   pixel by pixel). The map q → source position is smooth inside each pair
+//!   of quads and continuous across their edges, so it is evaluated exactly
+//!   only at nodes: a 16 px grid over R1, and in each cell the edge
+//!   midpoints and the centre. When these five lie within [`MAP_TOL`]
+//!   (¼ px) of the bilinear interpolation of the cell's corners, each
+//!   quarter of the cell is filled by interpolating its own four exact
+//!   nodes; otherwise the cell is split, down to 2 px cells whose pixels are
+//!   all nodes. Only what must be per pixel stays per pixel: in cells whose
+//!   points of V come near V's teeth quads, r is interpolated (the checks
+//!   then apply to r) and the choice between photo and frame, the
+//!   frame's position and the lip fade are exact at each pixel. The cell test
+//!   is a heuristic (a kink between check points could escape it); the
+//!   tests compare the mesh with the exact map (`ComposeParams::exact_map`)
+//!   on the synthetic scenes: 55–88 dB on a drawn face and ≥ 30 dB on pure
+//!   noise, where every 0.1 px shows. Sampling is fixed point (positions to
+//!   1/256 px, within one level of the float sampler, whole pixels exact).
 //! * **V in photo coordinates, relative to the first frame**
 //!   ([`crate::scaling::relative_points`]): V's mouth is the photo's moved as
 //!   the video's moved since its first frame (head drift removed), so at the
@@ -50,10 +66,21 @@
 //!   1.6.2's alpha blending). Everything outside [`ComposeInfo::region`] is
 //!   the photo, bit for bit.
 //!
+//! * **Shape points** ([`Compositor::compose_shaped`]). The frame's points
+//!   say where its inner mouth is sampled; separate shape points (the same
+//!   26 points with the head's motion removed, in the reference frame's
+//!   coordinates) may drive V's shape, the scaling and the teeth weight, so a
+//!   head that turns or tilts in the video does not reshape the photo's mouth.
+//!
 //! The compositor works in a window around the photo's mouth fixed at
 //! [`Compositor::new`] (the mouth division's bounding box grown by half a
 //! mouth width, and 1.5 widths below for the moving chin) and allocates only
-//! there, once; `compose` allocates nothing.
+//! there, once; `compose` allocates nothing. Only R1, the target division's
+//! bounding box, is composed; edges (Alg. 3.3) are found only from the first
+//! row Alg. 4.3 scans, and the feather's distances are small integers.
+//! [`Compositor::compose_to`] writes into a [`Canvas`] that keeps the last
+//! frame and restores only the last region from the photo, instead of
+//! copying the whole photo each frame.
 
 use crate::bilinear::{Coeffs, Quad};
 use crate::edges::{edge_binary_from, Rect, DEFAULT_EDGE_THRESHOLD};
@@ -1232,12 +1259,19 @@ impl Raster<'_, '_> {
 /// quad only the two pixels at each end of a row's span are tested.
 fn paint(img: &mut [u8], ww: usize, win: Rect, d: &DstQuad, r: Rect, tag: u8, first_wins: bool) {
     let sure = d.inv.is_regular();
+    // A collapsed quad (a triangle) or another convex polygon: rows are spans too.
+    let convex = !sure && weakly_convex(&d.quad);
     for y in r.y0..r.y1 {
         let gy = (y + win.y0) as f32;
-        let (x0, x1) = span_in(d, gy, win.x0, r);
+        let (x0, x1) = if convex {
+            let (lo, hi) = convex_row_span(&d.quad, gy);
+            span_of(lo, hi, win.x0, r)
+        } else {
+            span_in(d, gy, win.x0, r)
+        };
         let row = &mut img[y * ww..(y + 1) * ww];
         for x in x0..x1 {
-            let edge = !sure || x < x0 + 2 || x + 2 >= x1;
+            let edge = !(sure || convex) || x < x0 + 2 || x + 2 >= x1;
             if edge && !d.covers((x + win.x0) as f32, gy) {
                 continue;
             }
@@ -1247,6 +1281,66 @@ fn paint(img: &mut [u8], ww: usize, win: Rect, d: &DstQuad, r: Rect, tag: u8, fi
             row[x] = tag;
         }
     }
+}
+
+/// Whether every vertex of `q` lies on the inner side of every edge of
+/// non-zero length (a convex quad, possibly with repeated vertices), with a
+/// clear area.
+fn weakly_convex(q: &Quad) -> bool {
+    let area = q.signed_area2();
+    if !(area.abs() > 1e-3) {
+        return false;
+    }
+    let sign = area.signum();
+    let p = &q.0;
+    (0..4).all(|i| {
+        let (a, b) = (p[i], p[(i + 1) % 4]);
+        let (ex, ey) = (b.x - a.x, b.y - a.y);
+        ex.abs() + ey.abs() < 1e-6 || p.iter().all(|v| sign * (ex * (v.y - a.y) - ey * (v.x - a.x)) >= -1e-3)
+    })
+}
+
+/// The x-interval of row `y` inside the convex polygon `q` (empty when lo > hi).
+fn convex_row_span(q: &Quad, y: f32) -> (f32, f32) {
+    let sign = q.signed_area2().signum();
+    let p = &q.0;
+    let (mut lo, mut hi) = (f32::NEG_INFINITY, f32::INFINITY);
+    for i in 0..4 {
+        let (a, b) = (p[i], p[(i + 1) % 4]);
+        let (ex, ey) = (b.x - a.x, b.y - a.y);
+        if ex.abs() + ey.abs() < 1e-6 {
+            continue;
+        }
+        // Inside: sign·(ex·(y − a.y) − ey·(x − a.x)) ≥ 0, i.e. c − dd·x ≥ 0.
+        let dd = sign * ey;
+        let c = sign * (ex * (y - a.y) + ey * a.x);
+        if dd > 1e-9 {
+            hi = hi.min(c / dd);
+        } else if dd < -1e-9 {
+            lo = lo.max(c / dd);
+        } else if c < 0.0 {
+            return (1.0, 0.0);
+        }
+    }
+    (lo, hi)
+}
+
+/// Window columns of `r` for the photo x-interval [lo, hi] with a pixel of margin.
+fn span_of(lo: f32, hi: f32, win_x0: usize, r: Rect) -> (usize, usize) {
+    if lo.is_nan() || hi.is_nan() || lo > hi {
+        return (r.x0, r.x0);
+    }
+    let lo = (lo - win_x0 as f32 - 1.0).ceil();
+    let hi = (hi - win_x0 as f32 + 1.0).floor() + 1.0;
+    let clip = |v: f32| {
+        if v.is_nan() {
+            r.x0
+        } else {
+            (v.max(r.x0 as f32).min(r.x1 as f32)) as usize
+        }
+    };
+    let (a, b) = (clip(lo), clip(hi));
+    (a, b.max(a))
 }
 
 #[inline]

@@ -77,19 +77,43 @@ pub fn edge_binary_from(img: &RgbaView, r: Rect, t: f32, y_from: usize, out: &mu
         return;
     }
     let d = img.data;
-    let g = |y: usize, x: usize| d[(y * iw + x) * 4 + 1] as i32;
-    let cx = |x: usize| x.min(iw - 1);
+    let stride = iw * 4;
     for y in r.y0.max(y_from)..r.y1 {
         let (ym, yc, yp) = (y.saturating_sub(1).min(ih - 1), y.min(ih - 1), (y + 1).min(ih - 1));
-        let row = &mut out[(y - r.y0) * w..(y - r.y0 + 1) * w];
-        for (x, o) in (r.x0..r.x1).zip(row.iter_mut()) {
-            let (xm, xc, xp) = (cx(x.saturating_sub(1)), cx(x), cx(x + 1));
-            let (z1, z2, z3) = (g(ym, xm), g(ym, xc), g(ym, xp));
-            let (z4, z6) = (g(yc, xm), g(yc, xp));
-            let (z7, z8, z9) = (g(yp, xm), g(yp, xc), g(yp, xp));
+        let rows = [&d[ym * stride..(ym + 1) * stride], &d[yc * stride..(yc + 1) * stride], &d[yp * stride..(yp + 1) * stride]];
+        let out_row = &mut out[(y - r.y0) * w..(y - r.y0 + 1) * w];
+        // Green of column x in row k, the border replicated.
+        let g = |k: usize, x: usize| rows[k][x.min(iw - 1) * 4 + 1] as i32;
+        let sobel = |x: usize| {
+            let (xm, xp) = (x.saturating_sub(1), x + 1);
+            let (z1, z2, z3) = (g(0, xm), g(0, x), g(0, xp));
+            let (z4, z6) = (g(1, xm), g(1, xp));
+            let (z7, z8, z9) = (g(2, xm), g(2, x), g(2, xp));
             let gy = (z7 + 2 * z8 + z9) - (z1 + 2 * z2 + z3);
             let gx = (z3 + 2 * z6 + z9) - (z1 + 2 * z4 + z7);
-            *o = ((gy.abs() + gx.abs()) as f32 > t) as u8;
+            gy.abs() + gx.abs()
+        };
+        // Interior columns without clamping: green planes of the three rows side by side.
+        let (xs, xe) = (r.x0.max(1), r.x1.min(iw.saturating_sub(1)));
+        for x in r.x0..r.x1 {
+            if x < xs || x >= xe {
+                out_row[x - r.x0] = (sobel(x) as f32 > t) as u8;
+            }
+        }
+        if xs < xe {
+            let n = xe - xs;
+            let (a, b, c) = (
+                &rows[0][(xs - 1) * 4..(xe + 1) * 4],
+                &rows[1][(xs - 1) * 4..(xe + 1) * 4],
+                &rows[2][(xs - 1) * 4..(xe + 1) * 4],
+            );
+            let o = &mut out_row[xs - r.x0..xe - r.x0];
+            for k in 0..n {
+                let q = |s: &[u8], j: usize| s[(k + j) * 4 + 1] as i32;
+                let gy = (q(c, 0) + 2 * q(c, 1) + q(c, 2)) - (q(a, 0) + 2 * q(a, 1) + q(a, 2));
+                let gx = (q(a, 2) + 2 * q(b, 2) + q(c, 2)) - (q(a, 0) + 2 * q(b, 0) + q(c, 0));
+                o[k] = ((gy.abs() + gx.abs()) as f32 > t) as u8;
+            }
         }
     }
 }
