@@ -12,6 +12,7 @@ pub mod points;
 // Tracking (thesis ch. 3).
 pub mod closed_mouth;
 pub mod edges;
+pub mod head_motion;
 pub mod mouth_state;
 pub mod ncc;
 pub mod synth;

@@ -22,6 +22,9 @@
 //!
 //! `render` does not allocate; the noise tables are made once in `new`.
 
+use crate::edges::Rect;
+use crate::frame::RgbaView;
+use crate::head_motion::{warp_rgba_into, Similarity};
 use crate::points::{MouthPoints, Pt, N_POINTS, P};
 
 /// The per-frame parameters of the drawn mouth.
@@ -316,6 +319,21 @@ impl SynthFace {
         }
         self.mouth(pose, out, rows);
         self.points(pose)
+    }
+
+    /// Draws `pose` as [`SynthFace::render`] does, then moves the whole
+    /// picture by `sim` (picture coordinates → image): out(x) = picture(sim⁻¹(x)),
+    /// bilinear, clamped at the border. `scratch` holds the picture before the
+    /// move (resized when needed). Returns the exact points moved by `sim`.
+    /// With the identity the output equals `render`'s.
+    pub fn render_similar(&self, pose: &MouthPose, sim: &Similarity, scratch: &mut Vec<u8>, out: &mut [u8]) -> MouthPoints {
+        let n = self.width * self.height * 4;
+        scratch.resize(n, 0);
+        let pts = self.render(pose, scratch);
+        let view = RgbaView { data: scratch, width: self.width, height: self.height };
+        let all = Rect { x0: 0, y0: 0, x1: self.width, y1: self.height };
+        warp_rgba_into(&view, &sim.inverse(), all, out);
+        sim.apply_points(&pts)
     }
 
     /// Pass 1: one row of the face at face row coordinate `v`.

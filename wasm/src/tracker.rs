@@ -24,6 +24,7 @@ use crate::closed_mouth::{detect, ClosedMouth};
 use crate::edges::{Rect, DEFAULT_EDGE_THRESHOLD};
 use crate::error::CoreError;
 use crate::frame::{Plane, RgbaView};
+use crate::head_motion::{warp_rgba_into, HeadMotion, Similarity};
 use crate::mouth_state::{MouthState, StateDetector, DEFAULT_DEAD_BAND};
 use crate::ncc::{Content, Integral, Matcher, Offsets, Template};
 use crate::points::{pixel_scale, MouthPoints, Pt, ALL, N_POINTS, P};
@@ -98,6 +99,16 @@ pub enum TrackMode {
     ///    without them they slide along the contour: 4.0 px mean vs 2.1).
     ///    Output symmetry is `MouthPoints::symmetrized`'s job.
     Robust,
+    /// Robust tracking in the head's coordinates: per frame the head's
+    /// similarity relative to the first frame is estimated from rigid skin
+    /// ([`crate::head_motion`]), the frame is resampled into the first
+    /// frame's head coordinates around the mouth, Robust tracks the mouth
+    /// there, and the points are mapped back. [`TrackedFrame::shape_points`]
+    /// are the points with the head motion removed. The thesis assumes a still
+    /// head (§1.3.2); moving video models are its future work (§6.2).
+    ///
+    /// The robust options apply to the inner Robust tracker.
+    Stabilized,
 }
 
 /// The departures of [`TrackMode::Robust`], each on by default; switching
@@ -172,6 +183,81 @@ pub struct TrackedFrame {
     pub closed: [bool; 3],
     pub mw0: f32,
     pub mh0: f32,
+    /// The points with the head's motion removed, in the first frame's head
+    /// coordinates (Stabilized mode); `points` in the other modes.
+    pub shape_points: MouthPoints,
+    /// The head's similarity, first frame → this frame (Stabilized mode;
+    /// the identity in the other modes).
+    pub head: Similarity,
+    /// Head patches agreeing with `head`, and whether this frame's estimate
+    /// was accepted (else the previous one was kept). 0 / true in the other modes.
+    pub head_inliers: u32,
+    pub head_ok: bool,
+}
+
+impl TrackedFrame {
+    fn plain(points: MouthPoints, state: MouthState, changed: bool, closed: [bool; 3]) -> Self {
+        TrackedFrame {
+            points,
+            state,
+            changed,
+            closed,
+            mw0: 0.0,
+            mh0: 0.0,
+            shape_points: points,
+            head: Similarity::IDENTITY,
+            head_inliers: 0,
+            head_ok: true,
+        }
+    }
+}
+
+/// Stabilized mode: the head estimator, the inner Robust tracker that sees
+/// the frames resampled into the first frame's head coordinates, and the
+/// resampled frame.
+#[derive(Clone, Debug)]
+struct Stabilizer {
+    head: HeadMotion,
+    inner: Tracker,
+    buf: Vec<u8>,
+    /// Where the frame is resampled (first-frame coordinates): everything the
+    /// inner tracker can read for a mouth that opens by about one MW0.
+    region: Rect,
+}
+
+impl Stabilizer {
+    fn new(first: RgbaView, points: &MouthPoints, params: TrackerParams) -> Result<Stabilizer, CoreError> {
+        let inner = Tracker::new(first, points, TrackerParams { mode: TrackMode::Robust, ..params })?;
+        let head = HeadMotion::new(&first, points);
+        let mw = points.mw0().abs().max(4.0);
+        let b = points_rect(points, 0.0, first.width, first.height);
+        let clip = |v: f32, hi: usize| v.clamp(0.0, hi as f32) as usize;
+        let region = Rect {
+            x0: clip(b.x0 as f32 - 1.3 * mw, first.width),
+            y0: clip(b.y0 as f32 - 1.3 * mw, first.height),
+            x1: clip(b.x1 as f32 + 1.3 * mw, first.width),
+            y1: clip(b.y1 as f32 + 1.8 * mw, first.height),
+        };
+        Ok(Stabilizer { head, inner, buf: first.data.to_vec(), region })
+    }
+
+    fn track(&mut self, frame: RgbaView) -> Result<TrackedFrame, CoreError> {
+        let est = self.head.estimate(&frame);
+        warp_rgba_into(&frame, &est.sim, self.region, &mut self.buf);
+        let view = RgbaView { data: &self.buf, width: frame.width, height: frame.height };
+        let t = self.inner.track(view)?;
+        let shape = t.points;
+        Ok(TrackedFrame {
+            points: est.sim.apply_points(&shape),
+            shape_points: shape,
+            head: est.sim,
+            head_inliers: est.inliers as u32,
+            head_ok: est.ok,
+            mw0: shape.mw0(),
+            mh0: shape.mh0(),
+            ..t
+        })
+    }
 }
 
 /// Robust mode constants (see [`TrackMode::Robust`]); lengths are in units
@@ -476,6 +562,8 @@ pub struct Tracker {
     /// |MW0| of the first frame, and the first-frame template search radius.
     mw_ref: f32,
     ref_radius: i32,
+    /// Stabilized mode: everything it needs (boxed: it holds a Tracker).
+    stab: Option<Box<Stabilizer>>,
 }
 
 impl Tracker {
@@ -556,6 +644,10 @@ impl Tracker {
         let mut quarter = Plane::default();
         downsample(&ref_pyr.half, hr, &mut quarter);
         ref_pyr.quarter = quarter;
+        let stab = match params.mode {
+            TrackMode::Stabilized => Some(Box::new(Stabilizer::new(first, points, params)?)),
+            _ => None,
+        };
         Ok(Tracker {
             params,
             width: w,
@@ -581,6 +673,7 @@ impl Tracker {
             head_abs: (0.0, 0.0),
             mw_ref,
             ref_radius: ((robust::REF_RADIUS * mw_ref).round() as i32).max(2),
+            stab,
         })
     }
 
@@ -595,6 +688,9 @@ impl Tracker {
                 expected: (self.width, self.height),
                 actual: (frame.width, frame.height),
             });
+        }
+        if let Some(st) = self.stab.as_deref_mut() {
+            return st.track(frame);
         }
         // Only the area the searches can reach is read; the full-resolution
         // integral images cover only where the points search.
@@ -630,12 +726,9 @@ impl Tracker {
                 detect(&prev_pts, self.closed.max_h)
             };
             return Ok(TrackedFrame {
-                points: prev_pts,
-                state: upd.state,
-                changed: upd.changed,
-                closed,
                 mw0: prev_pts.mw0(),
                 mh0: prev_pts.mh0(),
+                ..TrackedFrame::plain(prev_pts, upd.state, upd.changed, closed)
             });
         }
         let mut out = match self.params.mode {
@@ -647,7 +740,8 @@ impl Tracker {
                 self.integ.build(&self.cur, points_rect(&prev_pts, self.local_reach, self.width, self.height));
                 self.track_chapter3(&frame, false, &prev_pts.0)
             }
-            TrackMode::Robust => {
+            // Stabilized mode returned above (its inner tracker is Robust).
+            TrackMode::Robust | TrackMode::Stabilized => {
                 let hr = downsample(&self.cur, area, &mut self.cur_pyr.half);
                 let qr = downsample(&self.cur_pyr.half, hr, &mut self.cur_pyr.quarter);
                 self.integ_h.build(&self.cur_pyr.half, hr);
@@ -669,6 +763,7 @@ impl Tracker {
         std::mem::swap(&mut self.prev_pyr, &mut self.cur_pyr);
         out.mw0 = out.points.mw0();
         out.mh0 = out.points.mh0();
+        out.shape_points = out.points;
         Ok(out)
     }
 
@@ -693,7 +788,7 @@ impl Tracker {
             }
         }
         let upd = self.detector.update(pts.mw0(), pts.mh0());
-        TrackedFrame { points: pts, state: upd.state, changed: upd.changed, closed: [false; 3], mw0: 0.0, mh0: 0.0 }
+        TrackedFrame::plain(pts, upd.state, upd.changed, [false; 3])
     }
 
     /// Robust mode, steps 1–2: predicted positions from the head's and the
@@ -889,6 +984,6 @@ impl Tracker {
         }
         // Alg. 3.2–3.4.
         let closed = self.closed.run(frame, &mut pts);
-        TrackedFrame { points: pts, state: upd.state, changed: upd.changed, closed, mw0: 0.0, mh0: 0.0 }
+        TrackedFrame::plain(pts, upd.state, upd.changed, closed)
     }
 }

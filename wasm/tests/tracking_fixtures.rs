@@ -8,8 +8,12 @@ use talkface::frame::RgbaView;
 use talkface::tracker::{RobustOptions, TrackMode, Tracker, TrackerParams};
 
 const CLIPS: [&str; 3] = ["d18", "d10", "d3"];
-const MODES: [(TrackMode, &str); 3] =
-    [(TrackMode::FixedWindow, "fixed"), (TrackMode::Thesis, "thesis"), (TrackMode::Robust, "robust")];
+const MODES: [(TrackMode, &str); 4] = [
+    (TrackMode::FixedWindow, "fixed"),
+    (TrackMode::Thesis, "thesis"),
+    (TrackMode::Robust, "robust"),
+    (TrackMode::Stabilized, "stabilized"),
+];
 
 /// Tracks a clip in one mode; errors over the reference's named points.
 fn run(dir: &std::path::Path, clip: &str, mode: TrackMode) -> Stats {

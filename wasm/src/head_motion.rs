@@ -1,0 +1,609 @@
+//! Head motion: the head's similarity transform (scale, rotation,
+//! translation) in each frame relative to the first frame of the video model,
+//! estimated from skin that does not move when speaking.
+//!
+//! The thesis assumes a still head (§1.3.2) and lists moving video models as
+//! future work (§6.2); a nod, a turn in the image plane or a step towards the
+//! camera otherwise reads as mouth movement.
+//!
+//! On the first frame, [`HeadMotion::new`] picks up to [`MAX_PATCHES`]
+//! textured patches (Shi–Tomasi score, the smaller eigenvalue of the green
+//! gradient's structure tensor, on a grid) in the rigid part of the face
+//! around the mouth: nose, nostrils, cheeks at nose level and up towards the
+//! eyes — never the lips, jaw or chin (everything from a little above the
+//! upper lip down is excluded). Per frame ([`HeadMotion::estimate`]):
+//!
+//! 1. the prediction is the previous similarity moved on by the last frame's
+//!    change (constant velocity);
+//! 2. the frame is resampled into the first frame's head coordinates through
+//!    the prediction (bilinear, around the patches only), at half resolution,
+//!    and each first-frame patch is searched by γ ([`crate::ncc`]) over
+//!    ±[`COARSE_RANGE`] MW0: because the frame is resampled and the templates
+//!    are the first frame's, the estimate does not drift and rotation or scale
+//!    does not weaken the match;
+//! 3. a similarity is fitted to the patch displacements robustly: every pair
+//!    of patches proposes one (the exact two-point solution; with at most 16
+//!    patches that is at most 120 hypotheses, so no random sampling is
+//!    needed), the one with most inliers wins, then least squares over its
+//!    inliers, twice;
+//! 4. steps 2–3 again at full resolution, ±2 px with sub-pixel peaks, twice.
+//!
+//! A frame with fewer than [`MIN_INLIERS`] inliers (or an implausible scale)
+//! keeps the previous estimate and reports `ok = false`.
+//!
+//! After [`HeadMotion::new`], `estimate` allocates nothing.
+
+use crate::edges::Rect;
+use crate::frame::{Plane, RgbaView};
+use crate::ncc::{Content, Integral, Matcher, Offsets, Template};
+use crate::points::{MouthPoints, Pt, P};
+
+/// A similarity transform x' = a·x − b·y + tx, y' = b·x + a·y + ty
+/// (scale √(a² + b²), rotation atan2(b, a)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Similarity {
+    pub a: f32,
+    pub b: f32,
+    pub tx: f32,
+    pub ty: f32,
+}
+
+impl Default for Similarity {
+    fn default() -> Self {
+        Similarity::IDENTITY
+    }
+}
+
+impl Similarity {
+    pub const IDENTITY: Similarity = Similarity { a: 1.0, b: 0.0, tx: 0.0, ty: 0.0 };
+
+    /// Scale `s`, rotation `angle` (radians) about `centre`, then translation (dx, dy).
+    pub fn about(centre: Pt, s: f32, angle: f32, dx: f32, dy: f32) -> Similarity {
+        let (a, b) = (s * angle.cos(), s * angle.sin());
+        Similarity {
+            a,
+            b,
+            tx: centre.x - (a * centre.x - b * centre.y) + dx,
+            ty: centre.y - (b * centre.x + a * centre.y) + dy,
+        }
+    }
+
+    #[inline]
+    pub fn apply(&self, p: Pt) -> Pt {
+        Pt::new(self.a * p.x - self.b * p.y + self.tx, self.b * p.x + self.a * p.y + self.ty)
+    }
+
+    /// `self` after `other`: x ↦ self(other(x)).
+    pub fn then_of(&self, other: &Similarity) -> Similarity {
+        Similarity {
+            a: self.a * other.a - self.b * other.b,
+            b: self.b * other.a + self.a * other.b,
+            tx: self.a * other.tx - self.b * other.ty + self.tx,
+            ty: self.b * other.tx + self.a * other.ty + self.ty,
+        }
+    }
+
+    /// The inverse; the identity when `self` is degenerate.
+    pub fn inverse(&self) -> Similarity {
+        let d = self.a * self.a + self.b * self.b;
+        if !(d.is_finite() && d > 1e-12) {
+            return Similarity::IDENTITY;
+        }
+        let (a, b) = (self.a / d, -self.b / d);
+        Similarity { a, b, tx: -(a * self.tx - b * self.ty), ty: -(b * self.tx + a * self.ty) }
+    }
+
+    pub fn scale(&self) -> f32 {
+        (self.a * self.a + self.b * self.b).sqrt()
+    }
+
+    /// Rotation in radians.
+    pub fn angle(&self) -> f32 {
+        self.b.atan2(self.a)
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.a.is_finite() && self.b.is_finite() && self.tx.is_finite() && self.ty.is_finite()
+    }
+
+    /// All points mapped.
+    pub fn apply_points(&self, m: &MouthPoints) -> MouthPoints {
+        let mut out = *m;
+        for p in out.0.iter_mut() {
+            *p = self.apply(*p);
+        }
+        out
+    }
+
+    /// Weighted least-squares similarity taking `src[i]` to `dst[i]` (weights
+    /// `w[i]` ≥ 0); `None` with fewer than two weighted, distinct points.
+    pub fn fit(src: &[Pt], dst: &[Pt], w: &[f32]) -> Option<Similarity> {
+        let (mut sw, mut sx, mut sy, mut dx, mut dy) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for ((s, d), &wi) in src.iter().zip(dst).zip(w) {
+            if wi > 0.0 && s.is_finite() && d.is_finite() {
+                let wi = wi as f64;
+                sw += wi;
+                sx += wi * s.x as f64;
+                sy += wi * s.y as f64;
+                dx += wi * d.x as f64;
+                dy += wi * d.y as f64;
+            }
+        }
+        if sw <= 0.0 {
+            return None;
+        }
+        let (msx, msy, mdx, mdy) = (sx / sw, sy / sw, dx / sw, dy / sw);
+        let (mut num_a, mut num_b, mut den) = (0.0f64, 0.0f64, 0.0f64);
+        for ((s, d), &wi) in src.iter().zip(dst).zip(w) {
+            if wi > 0.0 && s.is_finite() && d.is_finite() {
+                let wi = wi as f64;
+                let (x, y) = (s.x as f64 - msx, s.y as f64 - msy);
+                let (u, v) = (d.x as f64 - mdx, d.y as f64 - mdy);
+                num_a += wi * (x * u + y * v);
+                num_b += wi * (x * v - y * u);
+                den += wi * (x * x + y * y);
+            }
+        }
+        if den <= 1e-9 * sw {
+            return None;
+        }
+        let (a, b) = (num_a / den, num_b / den);
+        let s = Similarity {
+            a: a as f32,
+            b: b as f32,
+            tx: (mdx - (a * msx - b * msy)) as f32,
+            ty: (mdy - (b * msx + a * msy)) as f32,
+        };
+        s.is_finite().then_some(s)
+    }
+}
+
+/// The head's estimate for one frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeadEstimate {
+    /// First-frame coordinates → this frame.
+    pub sim: Similarity,
+    /// Patches that agree with `sim`, of `patches` picked.
+    pub inliers: usize,
+    pub patches: usize,
+    /// Mean γ of the inliers at full resolution.
+    pub gamma: f32,
+    /// False when this frame kept the previous estimate.
+    pub ok: bool,
+}
+
+/// Most patches picked.
+pub const MAX_PATCHES: usize = 14;
+/// Fewest inliers for an estimate to be accepted.
+pub const MIN_INLIERS: usize = 4;
+/// Coarse search range (half resolution), in first-frame MW0, around the prediction.
+pub const COARSE_RANGE: f32 = 0.22;
+/// γ a patch match needs to take part in the fit.
+const MIN_GAMMA: f32 = 0.5;
+/// Accepted scales.
+const SCALE_RANGE: (f32, f32) = (0.6, 1.6);
+
+/// Green of `img` at (x, y), bilinear, clamped to the image; 0 for an empty image.
+#[inline]
+fn green_at(img: &RgbaView, x: f32, y: f32) -> f32 {
+    let (w, h) = (img.width, img.height);
+    if w == 0 || h == 0 {
+        return 0.0;
+    }
+    let xf = if x.is_finite() { x.clamp(0.0, (w - 1) as f32) } else { 0.0 };
+    let yf = if y.is_finite() { y.clamp(0.0, (h - 1) as f32) } else { 0.0 };
+    let (x0, y0) = (xf as usize, yf as usize);
+    let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
+    let (fx, fy) = (xf - x0 as f32, yf - y0 as f32);
+    let g = |xx: usize, yy: usize| img.data.get((yy * w + xx) * 4 + 1).copied().unwrap_or(0) as f32;
+    let top = g(x0, y0) + (g(x1, y0) - g(x0, y0)) * fx;
+    let bot = g(x0, y1) + (g(x1, y1) - g(x0, y1)) * fx;
+    top + (bot - top) * fy
+}
+
+/// Resamples `frame` into first-frame coordinates over `r` of `out` (an RGBA
+/// buffer of the frame's size): out(x, y) = frame(sim(x, y)), bilinear,
+/// clamped to the frame. Pixels outside `r` are left as they are.
+pub fn warp_rgba_into(frame: &RgbaView, sim: &Similarity, r: Rect, out: &mut [u8]) {
+    let (w, h) = (frame.width, frame.height);
+    if w == 0 || h == 0 || out.len() < w * h * 4 || frame.data.len() < w * h * 4 {
+        return;
+    }
+    let (x1, y1) = (r.x1.min(w), r.y1.min(h));
+    let (wm, hm) = ((w - 1) as f32, (h - 1) as f32);
+    for y in r.y0..y1 {
+        let row = &mut out[(y * w + r.x0.min(x1)) * 4..(y * w + x1) * 4];
+        // sim is affine along the row.
+        let s0 = sim.apply(Pt::new(r.x0 as f32, y as f32));
+        let (du, dv) = (sim.a, sim.b);
+        for (i, px) in row.chunks_exact_mut(4).enumerate() {
+            let u = s0.x + du * i as f32;
+            let v = s0.y + dv * i as f32;
+            let uf = if u.is_finite() { u.clamp(0.0, wm) } else { 0.0 };
+            let vf = if v.is_finite() { v.clamp(0.0, hm) } else { 0.0 };
+            let (xa, ya) = (uf as usize, vf as usize);
+            let (xb, yb) = ((xa + 1).min(w - 1), (ya + 1).min(h - 1));
+            let (fx, fy) = (uf - xa as f32, vf - ya as f32);
+            let (i00, i01) = ((ya * w + xa) * 4, (ya * w + xb) * 4);
+            let (i10, i11) = ((yb * w + xa) * 4, (yb * w + xb) * 4);
+            let d = frame.data;
+            for c in 0..4 {
+                let g = |k: usize| d.get(k + c).copied().unwrap_or(0) as f32;
+                let top = g(i00) + (g(i01) - g(i00)) * fx;
+                let bot = g(i10) + (g(i11) - g(i10)) * fx;
+                px[c] = (top + (bot - top) * fy + 0.5).clamp(0.0, 255.0) as u8;
+            }
+        }
+    }
+}
+
+/// Shi–Tomasi score of the patch of half side `half` centred at (cx, cy) of `g`.
+fn corner_score(g: &Plane, cx: usize, cy: usize, half: usize) -> f32 {
+    let (w, h) = (g.width, g.height);
+    if cx < half + 1 || cy < half + 1 || cx + half + 1 >= w || cy + half + 1 >= h {
+        return 0.0;
+    }
+    let (mut sxx, mut syy, mut sxy) = (0.0f64, 0.0f64, 0.0f64);
+    for y in cy - half..=cy + half {
+        for x in cx - half..=cx + half {
+            let gx = 0.5 * (g.get(x + 1, y) - g.get(x - 1, y)) as f64;
+            let gy = 0.5 * (g.get(x, y + 1) - g.get(x, y - 1)) as f64;
+            sxx += gx * gx;
+            syy += gy * gy;
+            sxy += gx * gy;
+        }
+    }
+    let tr = 0.5 * (sxx + syy);
+    let det = sxx * syy - sxy * sxy;
+    let n = ((2 * half + 1) * (2 * half + 1)) as f64;
+    ((tr - (tr * tr - det).max(0.0).sqrt()) / n) as f32
+}
+
+/// Per-frame head estimation; see the module docs.
+#[derive(Clone, Debug)]
+pub struct HeadMotion {
+    /// Patch centres on the first frame.
+    anchors: Vec<Pt>,
+    /// First-frame templates, full and half resolution.
+    tpl: Vec<Template>,
+    tpl_h: Vec<Template>,
+    /// Patch half side (full resolution).
+    half: i32,
+    /// The frame resampled into first-frame coordinates (only `area` filled),
+    /// full and half resolution, with their integral images.
+    stab: Plane,
+    stab_h: Plane,
+    integ: Integral,
+    integ_h: Integral,
+    matcher: Matcher,
+    /// Area of `stab` the searches use (first-frame coordinates).
+    area: Rect,
+    /// Scratch per patch: matched positions in first-frame coordinates, γ, weights.
+    dst: Vec<Pt>,
+    gamma: Vec<f32>,
+    weight: Vec<f32>,
+    mapped: Vec<Pt>,
+    coarse_range: i32,
+    /// Inlier threshold, full-resolution pixels.
+    tol: f32,
+    sim: Similarity,
+    prev_sim: Similarity,
+    last: HeadEstimate,
+}
+
+impl HeadMotion {
+    /// Picks the patches on the first frame (`first`) from its 26 points.
+    pub fn new(first: &RgbaView, points: &MouthPoints) -> HeadMotion {
+        let (w, h) = (first.width, first.height);
+        let mut g = Plane::new(w, h);
+        first.channel_into(1, &mut g);
+        let mw = points.mw0().abs().max(4.0);
+        let half = ((0.09 * mw).round() as i32).clamp(4, 16);
+        let hu = half as usize;
+        let mid = points.midline_x();
+        let mid = if mid.is_finite() { mid } else { points[P::P9_15].x };
+        let nose = points[P::P9_15];
+        let upper = points[P::P8_9].y.min(points[P::P8_10].y).min(points[P::P8_1].y);
+        // The rigid zone: from about one MW0 above the nose base down to the
+        // nose base (never nearer than 0.2 MW0 to the upper lip's top), cheek
+        // to cheek.
+        let y_top = nose.y - 1.0 * mw;
+        let y_bot = (nose.y + 0.08 * mw).min(upper - 0.2 * mw - half as f32);
+        let (x_lo, x_hi) = (mid - 1.1 * mw, mid + 1.1 * mw);
+        let step = hu.max(2);
+        let mut cands: Vec<(f32, usize, usize)> = Vec::new();
+        if y_bot.is_finite() && y_top.is_finite() && x_lo.is_finite() {
+            let clampu = |v: f32, hi: usize| v.clamp(0.0, hi as f32) as usize;
+            let (ya, yb) = (clampu(y_top, h), clampu(y_bot, h));
+            let (xa, xb) = (clampu(x_lo, w), clampu(x_hi, w));
+            let mut y = ya;
+            while y <= yb {
+                let mut x = xa;
+                while x <= xb {
+                    let s = corner_score(&g, x, y, hu);
+                    if s > 0.0 {
+                        cands.push((s, x, y));
+                    }
+                    x += step;
+                }
+                y += step;
+            }
+        }
+        cands.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let best = cands.first().map(|c| c.0).unwrap_or(0.0);
+        let min_d = 2.5 * half as f32;
+        let mut anchors: Vec<Pt> = Vec::with_capacity(MAX_PATCHES);
+        for &(s, x, y) in &cands {
+            if anchors.len() >= MAX_PATCHES || s < 0.03 * best || s < 0.5 {
+                break;
+            }
+            let p = Pt::new(x as f32, y as f32);
+            if anchors.iter().all(|a| a.dist(p) >= min_d) {
+                anchors.push(p);
+            }
+        }
+        let content = Content::square(half);
+        let hh = (half + 1) / 2;
+        let mut half_plane = Plane::new(w / 2, h / 2);
+        for y in 0..h / 2 {
+            for x in 0..w / 2 {
+                half_plane.data[y * (w / 2) + x] = 0.25
+                    * (g.get(2 * x, 2 * y) + g.get(2 * x + 1, 2 * y) + g.get(2 * x, 2 * y + 1) + g.get(2 * x + 1, 2 * y + 1));
+            }
+        }
+        let mut tpl = Vec::with_capacity(anchors.len());
+        let mut tpl_h = Vec::with_capacity(anchors.len());
+        for a in &anchors {
+            let mut t = Template::new();
+            t.extract(&g, (a.x as i64, a.y as i64), content);
+            tpl.push(t);
+            let mut t = Template::new();
+            t.extract(&half_plane, ((a.x / 2.0) as i64, (a.y / 2.0) as i64), Content::square(hh));
+            tpl_h.push(t);
+        }
+        let coarse_range = ((COARSE_RANGE * mw / 2.0).ceil() as i32).max(2);
+        // The searched area: the patches with their windows and searches.
+        let reach = (2 * coarse_range + half + 4) as f32;
+        let area = if anchors.is_empty() {
+            Rect { x0: 0, y0: 0, x1: 0, y1: 0 }
+        } else {
+            let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+            for a in &anchors {
+                x0 = x0.min(a.x);
+                y0 = y0.min(a.y);
+                x1 = x1.max(a.x);
+                y1 = y1.max(a.y);
+            }
+            Rect::from_corners_clipped(x0, y0, x1, y1, reach, w, h)
+        };
+        let mut integ = Integral::new();
+        integ.reserve(area.width() + 2, area.height() + 2);
+        let mut integ_h = Integral::new();
+        integ_h.reserve(area.width() / 2 + 2, area.height() / 2 + 2);
+        let mut matcher = Matcher::new();
+        let side = (2 * coarse_range + 1) as usize;
+        matcher.reserve(side * side + 64);
+        let n = anchors.len();
+        HeadMotion {
+            anchors,
+            tpl,
+            tpl_h,
+            half,
+            stab: Plane::new(w, h),
+            stab_h: Plane::new(w / 2, h / 2),
+            integ,
+            integ_h,
+            matcher,
+            area,
+            dst: vec![Pt::new(0.0, 0.0); n],
+            gamma: vec![0.0; n],
+            weight: vec![0.0; n],
+            mapped: vec![Pt::new(0.0, 0.0); n],
+            coarse_range,
+            tol: (0.025 * mw).max(1.0),
+            sim: Similarity::IDENTITY,
+            prev_sim: Similarity::IDENTITY,
+            last: HeadEstimate { sim: Similarity::IDENTITY, inliers: n, patches: n, gamma: 1.0, ok: true },
+        }
+    }
+
+    /// The patch centres picked on the first frame.
+    pub fn anchors(&self) -> &[Pt] {
+        &self.anchors
+    }
+
+    /// Patch half side in pixels.
+    pub fn patch_half(&self) -> i32 {
+        self.half
+    }
+
+    /// The last estimate.
+    pub fn last(&self) -> HeadEstimate {
+        self.last
+    }
+
+    /// Estimates the head's similarity in `frame` (same size as the first).
+    pub fn estimate(&mut self, frame: &RgbaView) -> HeadEstimate {
+        let n = self.anchors.len();
+        if n < MIN_INLIERS || frame.width != self.stab.width || frame.height != self.stab.height {
+            self.last = HeadEstimate { sim: self.sim, inliers: 0, patches: n, gamma: 0.0, ok: false };
+            return self.last;
+        }
+        // 1. Constant velocity.
+        let vel = self.sim.then_of(&self.prev_sim.inverse());
+        let mut pred = vel.then_of(&self.sim);
+        if !(pred.is_finite() && in_range(pred.scale())) {
+            pred = self.sim;
+        }
+        // 2–3. Coarse, half resolution.
+        let mut cur = pred;
+        let mut inliers = 0;
+        let mut gamma = 0.0;
+        if let Some((r, k, _)) = self.pass(frame, &cur, true, self.coarse_range) {
+            cur = cur.then_of(&r);
+            inliers = k;
+        }
+        // 4. Fine, full resolution, twice.
+        for _ in 0..2 {
+            if let Some((r, k, g)) = self.pass(frame, &cur, false, 2) {
+                cur = cur.then_of(&r);
+                inliers = k;
+                gamma = g;
+            }
+        }
+        let ok = inliers >= MIN_INLIERS && cur.is_finite() && in_range(cur.scale());
+        if ok {
+            self.prev_sim = self.sim;
+            self.sim = cur;
+        } else {
+            // Keep the previous estimate; no velocity from a lost frame.
+            self.prev_sim = self.sim;
+        }
+        self.last = HeadEstimate { sim: self.sim, inliers, patches: n, gamma, ok };
+        self.last
+    }
+
+    /// One search-and-fit pass through `sim`: the residual similarity in
+    /// first-frame coordinates, the inlier count and their mean γ.
+    fn pass(&mut self, frame: &RgbaView, sim: &Similarity, coarse: bool, range: i32) -> Option<(Similarity, usize, f32)> {
+        let k = if coarse { 2usize } else { 1 };
+        let a = self.area;
+        let r = Rect { x0: a.x0 / k, y0: a.y0 / k, x1: a.x1 / k, y1: a.y1 / k };
+        {
+            let plane = if coarse { &mut self.stab_h } else { &mut self.stab };
+            let pw = plane.width;
+            let (x1, y1) = (r.x1.min(pw), r.y1.min(plane.height));
+            let kf = k as f32;
+            // Half resolution samples at the centre of each 2×2 block.
+            let off = if coarse { 0.5 } else { 0.0 };
+            for y in r.y0..y1 {
+                let s0 = sim.apply(Pt::new(r.x0 as f32 * kf + off, y as f32 * kf + off));
+                let (du, dv) = (sim.a * kf, sim.b * kf);
+                let row = &mut plane.data[y * pw + r.x0.min(x1)..y * pw + x1];
+                for (i, v) in row.iter_mut().enumerate() {
+                    *v = green_at(frame, s0.x + du * i as f32, s0.y + dv * i as f32);
+                }
+            }
+        }
+        if coarse {
+            self.integ_h.build(&self.stab_h, r);
+        } else {
+            self.integ.build(&self.stab, r);
+        }
+        let off = Offsets::square(range);
+        for i in 0..self.anchors.len() {
+            let (plane, integ, tpl) = if coarse {
+                (&self.stab_h, &self.integ_h, &self.tpl_h[i])
+            } else {
+                (&self.stab, &self.integ, &self.tpl[i])
+            };
+            let m = self.matcher.search(plane, integ, tpl, off, true);
+            let (dx, dy) = m.offset();
+            let at = self.anchors[i];
+            let kf = k as f32;
+            if m.valid && m.gamma >= MIN_GAMMA {
+                self.dst[i] = Pt::new(at.x + dx * kf, at.y + dy * kf);
+                self.gamma[i] = m.gamma;
+            } else {
+                self.dst[i] = at;
+                self.gamma[i] = -1.0;
+            }
+        }
+        let tol = self.tol * k as f32;
+        let fit = self.robust_fit(tol)?;
+        let (mut cnt, mut gs) = (0usize, 0.0f32);
+        for i in 0..self.anchors.len() {
+            if self.weight[i] > 0.0 {
+                cnt += 1;
+                gs += self.gamma[i];
+            }
+        }
+        (cnt >= MIN_INLIERS).then_some((fit, cnt, gs / cnt.max(1) as f32))
+    }
+
+    /// Every pair's exact similarity as a hypothesis; the most inliers
+    /// (residual ≤ `tol`) wins, ties by the smaller sum of residuals; then
+    /// least squares over its inliers, twice. Leaves the inliers' weights in
+    /// `weight`.
+    fn robust_fit(&mut self, tol: f32) -> Option<Similarity> {
+        let n = self.anchors.len();
+        let mut best: Option<(usize, f32, Similarity)> = None;
+        for i in 0..n {
+            if self.gamma[i] < MIN_GAMMA {
+                continue;
+            }
+            for j in i + 1..n {
+                if self.gamma[j] < MIN_GAMMA {
+                    continue;
+                }
+                let (src, dst) = ([self.anchors[i], self.anchors[j]], [self.dst[i], self.dst[j]]);
+                let Some(h) = Similarity::fit(&src, &dst, &[1.0, 1.0]) else { continue };
+                if !in_range(h.scale()) {
+                    continue;
+                }
+                let (cnt, sum) = self.score(&h, tol);
+                let better = match best {
+                    None => true,
+                    Some((bc, bs, _)) => cnt > bc || (cnt == bc && sum < bs),
+                };
+                if better {
+                    best = Some((cnt, sum, h));
+                }
+            }
+        }
+        let (_, _, mut h) = best?;
+        for _ in 0..2 {
+            for i in 0..n {
+                let e = h.apply(self.anchors[i]).dist(self.dst[i]);
+                self.weight[i] = if self.gamma[i] >= MIN_GAMMA && e <= tol { 1.0 } else { 0.0 };
+            }
+            h = Similarity::fit(&self.anchors, &self.dst, &self.weight)?;
+        }
+        for i in 0..n {
+            let e = h.apply(self.anchors[i]).dist(self.dst[i]);
+            self.weight[i] = if self.gamma[i] >= MIN_GAMMA && e <= tol { 1.0 } else { 0.0 };
+            self.mapped[i] = h.apply(self.anchors[i]);
+        }
+        Some(h)
+    }
+
+    fn score(&self, h: &Similarity, tol: f32) -> (usize, f32) {
+        let (mut cnt, mut sum) = (0usize, 0.0f32);
+        for i in 0..self.anchors.len() {
+            if self.gamma[i] < MIN_GAMMA {
+                continue;
+            }
+            let e = h.apply(self.anchors[i]).dist(self.dst[i]);
+            if e <= tol {
+                cnt += 1;
+                sum += e;
+            }
+        }
+        (cnt, sum)
+    }
+}
+
+fn in_range(s: f32) -> bool {
+    s.is_finite() && s >= SCALE_RANGE.0 && s <= SCALE_RANGE.1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn similarity_algebra() {
+        let s = Similarity::about(Pt::new(10.0, 20.0), 1.1, 0.1, 3.0, -2.0);
+        let p = Pt::new(5.0, 7.0);
+        let q = s.inverse().apply(s.apply(p));
+        assert!(q.dist(p) < 1e-4);
+        let t = Similarity::about(Pt::new(0.0, 0.0), 0.9, -0.2, 1.0, 1.0);
+        let c = s.then_of(&t).apply(p);
+        assert!(c.dist(s.apply(t.apply(p))) < 1e-4);
+        let src = [Pt::new(0.0, 0.0), Pt::new(10.0, 0.0), Pt::new(0.0, 10.0)];
+        let dst = src.map(|p| s.apply(p));
+        let f = Similarity::fit(&src, &dst, &[1.0; 3]).unwrap();
+        assert!((f.a - s.a).abs() < 1e-4 && (f.b - s.b).abs() < 1e-4 && (f.tx - s.tx).abs() < 1e-3);
+        assert!(Similarity::fit(&src[..1], &dst[..1], &[1.0]).is_none());
+    }
+}
