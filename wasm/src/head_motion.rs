@@ -176,8 +176,25 @@ pub struct HeadEstimate {
 pub const MAX_PATCHES: usize = 14;
 /// Fewest inliers for an estimate to be accepted.
 pub const MIN_INLIERS: usize = 4;
+/// Fewest inliers as a share of the patches.
+pub const MIN_SHARE: f32 = 0.35;
 /// Coarse search range (half resolution), in first-frame MW0, around the prediction.
 pub const COARSE_RANGE: f32 = 0.22;
+/// Least Shi–Tomasi score of a patch (green levels² per pixel), absolute and
+/// as a share of the best: smooth skin still has shading that γ can follow,
+/// and the robust fit discards the patches that lose it.
+const MIN_SCORE: f32 = 0.3;
+const MIN_SCORE_SHARE: f32 = 0.005;
+/// The patch zone: up from the nose base and to each side of the mid-line, in MW0.
+const ZONE_UP: f32 = 0.55;
+const ZONE_SIDE: f32 = 0.95;
+/// Largest change of scale (relative) and rotation (radians) from one frame to the next.
+const MAX_STEP_SCALE: f32 = 0.06;
+const MAX_STEP_ANGLE: f32 = 0.1;
+/// γ at which the first frame's patch is used without trying the previous frame's,
+/// and how much better the previous frame's must be to replace it.
+const REF_GAMMA: f32 = 0.8;
+const REF_SLACK: f32 = 0.05;
 /// γ a patch match needs to take part in the fit.
 const MIN_GAMMA: f32 = 0.5;
 /// Accepted scales.
@@ -267,6 +284,12 @@ pub struct HeadMotion {
     /// First-frame templates, full and half resolution.
     tpl: Vec<Template>,
     tpl_h: Vec<Template>,
+    /// The previous accepted frame's patches, resampled into first-frame
+    /// coordinates (frame-to-frame matching survives slow changes of
+    /// appearance: expressions, turns out of the image plane, light).
+    ptpl: Vec<Template>,
+    ptpl_h: Vec<Template>,
+    have_prev: bool,
     /// Patch half side (full resolution).
     half: i32,
     /// The frame resampled into first-frame coordinates (only `area` filled),
@@ -304,12 +327,13 @@ impl HeadMotion {
         let mid = if mid.is_finite() { mid } else { points[P::P9_15].x };
         let nose = points[P::P9_15];
         let upper = points[P::P8_9].y.min(points[P::P8_10].y).min(points[P::P8_1].y);
-        // The rigid zone: from about one MW0 above the nose base down to the
-        // nose base (never nearer than 0.2 MW0 to the upper lip's top), cheek
-        // to cheek.
-        let y_top = nose.y - 1.0 * mw;
+        // The rigid zone: the nose's lower half and the cheeks beside it, down
+        // to the nose base (never nearer than 0.2 MW0 to the upper lip's
+        // top). The eyes (about 0.75–0.85 MW0 above the nose base on the
+        // clips) blink and look around, so the zone stops below them.
+        let y_top = nose.y - ZONE_UP * mw;
         let y_bot = (nose.y + 0.08 * mw).min(upper - 0.2 * mw - half as f32);
-        let (x_lo, x_hi) = (mid - 1.1 * mw, mid + 1.1 * mw);
+        let (x_lo, x_hi) = (mid - ZONE_SIDE * mw, mid + ZONE_SIDE * mw);
         let step = hu.max(2);
         let mut cands: Vec<(f32, usize, usize)> = Vec::new();
         if y_bot.is_finite() && y_top.is_finite() && x_lo.is_finite() {
@@ -334,7 +358,7 @@ impl HeadMotion {
         let min_d = 2.5 * half as f32;
         let mut anchors: Vec<Pt> = Vec::with_capacity(MAX_PATCHES);
         for &(s, x, y) in &cands {
-            if anchors.len() >= MAX_PATCHES || s < 0.03 * best || s < 0.5 {
+            if anchors.len() >= MAX_PATCHES || s < MIN_SCORE_SHARE * best || s < MIN_SCORE {
                 break;
             }
             let p = Pt::new(x as f32, y as f32);
@@ -343,7 +367,8 @@ impl HeadMotion {
             }
         }
         let content = Content::square(half);
-        let hh = (half + 1) / 2;
+        // Coarse templates cover twice the patch's side (more texture at half resolution).
+        let hh = half;
         let mut half_plane = Plane::new(w / 2, h / 2);
         for y in 0..h / 2 {
             for x in 0..w / 2 {
@@ -361,6 +386,7 @@ impl HeadMotion {
             t.extract(&half_plane, ((a.x / 2.0) as i64, (a.y / 2.0) as i64), Content::square(hh));
             tpl_h.push(t);
         }
+        let (ptpl, ptpl_h) = (tpl.clone(), tpl_h.clone());
         let coarse_range = ((COARSE_RANGE * mw / 2.0).ceil() as i32).max(2);
         // The searched area: the patches with their windows and searches.
         let reach = (2 * coarse_range + half + 4) as f32;
@@ -388,6 +414,9 @@ impl HeadMotion {
             anchors,
             tpl,
             tpl_h,
+            ptpl,
+            ptpl_h,
+            have_prev: false,
             half,
             stab: Plane::new(w, h),
             stab_h: Plane::new(w / 2, h / 2),
@@ -429,62 +458,95 @@ impl HeadMotion {
             self.last = HeadEstimate { sim: self.sim, inliers: 0, patches: n, gamma: 0.0, ok: false };
             return self.last;
         }
-        // 1. Constant velocity.
+        // 1. Two predictions: constant velocity and the previous estimate.
         let vel = self.sim.then_of(&self.prev_sim.inverse());
-        let mut pred = vel.then_of(&self.sim);
-        if !(pred.is_finite() && in_range(pred.scale())) {
-            pred = self.sim;
-        }
-        // 2–3. Coarse, half resolution.
-        let mut cur = pred;
-        let mut inliers = 0;
-        let mut gamma = 0.0;
-        if let Some((r, k, _)) = self.pass(frame, &cur, true, self.coarse_range) {
-            cur = cur.then_of(&r);
-            inliers = k;
-        }
-        // 4. Fine, full resolution, twice.
-        for _ in 0..2 {
-            if let Some((r, k, g)) = self.pass(frame, &cur, false, 2) {
-                cur = cur.then_of(&r);
-                inliers = k;
-                gamma = g;
+        let moving = vel.then_of(&self.sim);
+        let mut best: Option<(Similarity, usize, f32)> = None;
+        for pred in [moving, self.sim] {
+            if !(pred.is_finite() && in_range(pred.scale())) {
+                continue;
+            }
+            // 2–3. Coarse, half resolution.
+            let Some((r, _, _)) = self.pass(frame, &pred, true, self.coarse_range) else { continue };
+            let mut cur = pred.then_of(&r);
+            let (mut inliers, mut gamma) = (0, 0.0);
+            // 4. Fine, full resolution, twice.
+            for _ in 0..2 {
+                if let Some((r, k, g)) = self.pass(frame, &cur, false, 2) {
+                    cur = cur.then_of(&r);
+                    inliers = k;
+                    gamma = g;
+                }
+            }
+            let better = match best {
+                None => true,
+                Some((_, bk, bg)) => inliers > bk || (inliers == bk && gamma > bg),
+            };
+            if better {
+                best = Some((cur, inliers, gamma));
             }
         }
-        let ok = inliers >= MIN_INLIERS && cur.is_finite() && in_range(cur.scale());
+        let (cur, inliers, gamma) = best.unwrap_or((self.sim, 0, 0.0));
+        let step = cur.then_of(&self.sim.inverse());
+        let min_in = MIN_INLIERS.max((MIN_SHARE * n as f32).ceil() as usize);
+        let ok = inliers >= min_in
+            && cur.is_finite()
+            && in_range(cur.scale())
+            && (step.scale() - 1.0).abs() <= MAX_STEP_SCALE
+            && step.angle().abs() <= MAX_STEP_ANGLE;
+        // A lost frame keeps the previous estimate, with no velocity.
+        self.prev_sim = self.sim;
         if ok {
-            self.prev_sim = self.sim;
             self.sim = cur;
-        } else {
-            // Keep the previous estimate; no velocity from a lost frame.
-            self.prev_sim = self.sim;
+            self.refresh_prev(frame);
         }
         self.last = HeadEstimate { sim: self.sim, inliers, patches: n, gamma, ok };
         self.last
+    }
+
+    /// Resamples the frame through the accepted estimate and cuts the
+    /// frame-to-frame templates from it.
+    fn refresh_prev(&mut self, frame: &RgbaView) {
+        let sim = self.sim;
+        self.resample(frame, &sim, true);
+        self.resample(frame, &sim, false);
+        let c = Content::square(self.half);
+        for i in 0..self.anchors.len() {
+            let a = self.anchors[i];
+            self.ptpl[i].extract(&self.stab, (a.x as i64, a.y as i64), c);
+            self.ptpl_h[i].extract(&self.stab_h, ((a.x / 2.0) as i64, (a.y / 2.0) as i64), c);
+        }
+        self.have_prev = true;
+    }
+
+    /// `frame` resampled through `sim` into `stab` (or `stab_h`) over the area;
+    /// returns the area at that resolution.
+    fn resample(&mut self, frame: &RgbaView, sim: &Similarity, coarse: bool) -> Rect {
+        let k = if coarse { 2usize } else { 1 };
+        let a = self.area;
+        let r = Rect { x0: a.x0 / k, y0: a.y0 / k, x1: a.x1 / k, y1: a.y1 / k };
+        let plane = if coarse { &mut self.stab_h } else { &mut self.stab };
+        let pw = plane.width;
+        let (x1, y1) = (r.x1.min(pw), r.y1.min(plane.height));
+        let kf = k as f32;
+        // Half resolution samples at the centre of each 2×2 block.
+        let off = if coarse { 0.5 } else { 0.0 };
+        for y in r.y0..y1 {
+            let s0 = sim.apply(Pt::new(r.x0 as f32 * kf + off, y as f32 * kf + off));
+            let (du, dv) = (sim.a * kf, sim.b * kf);
+            let row = &mut plane.data[y * pw + r.x0.min(x1)..y * pw + x1];
+            for (i, v) in row.iter_mut().enumerate() {
+                *v = green_at(frame, s0.x + du * i as f32, s0.y + dv * i as f32);
+            }
+        }
+        r
     }
 
     /// One search-and-fit pass through `sim`: the residual similarity in
     /// first-frame coordinates, the inlier count and their mean γ.
     fn pass(&mut self, frame: &RgbaView, sim: &Similarity, coarse: bool, range: i32) -> Option<(Similarity, usize, f32)> {
         let k = if coarse { 2usize } else { 1 };
-        let a = self.area;
-        let r = Rect { x0: a.x0 / k, y0: a.y0 / k, x1: a.x1 / k, y1: a.y1 / k };
-        {
-            let plane = if coarse { &mut self.stab_h } else { &mut self.stab };
-            let pw = plane.width;
-            let (x1, y1) = (r.x1.min(pw), r.y1.min(plane.height));
-            let kf = k as f32;
-            // Half resolution samples at the centre of each 2×2 block.
-            let off = if coarse { 0.5 } else { 0.0 };
-            for y in r.y0..y1 {
-                let s0 = sim.apply(Pt::new(r.x0 as f32 * kf + off, y as f32 * kf + off));
-                let (du, dv) = (sim.a * kf, sim.b * kf);
-                let row = &mut plane.data[y * pw + r.x0.min(x1)..y * pw + x1];
-                for (i, v) in row.iter_mut().enumerate() {
-                    *v = green_at(frame, s0.x + du * i as f32, s0.y + dv * i as f32);
-                }
-            }
-        }
+        let r = self.resample(frame, sim, coarse);
         if coarse {
             self.integ_h.build(&self.stab_h, r);
         } else {
@@ -492,12 +554,19 @@ impl HeadMotion {
         }
         let off = Offsets::square(range);
         for i in 0..self.anchors.len() {
-            let (plane, integ, tpl) = if coarse {
-                (&self.stab_h, &self.integ_h, &self.tpl_h[i])
+            let (plane, integ, tpl, ptpl) = if coarse {
+                (&self.stab_h, &self.integ_h, &self.tpl_h[i], &self.ptpl_h[i])
             } else {
-                (&self.stab, &self.integ, &self.tpl[i])
+                (&self.stab, &self.integ, &self.tpl[i], &self.ptpl[i])
             };
-            let m = self.matcher.search(plane, integ, tpl, off, true);
+            let mut m = self.matcher.search(plane, integ, tpl, off, true);
+            if self.have_prev && !(m.valid && m.gamma >= REF_GAMMA) {
+                // The first frame's patch no longer matches well: the previous frame's.
+                let mp = self.matcher.search(plane, integ, ptpl, off, true);
+                if mp.valid && (!m.valid || mp.gamma > m.gamma + REF_SLACK) {
+                    m = mp;
+                }
+            }
             let (dx, dy) = m.offset();
             let at = self.anchors[i];
             let kf = k as f32;

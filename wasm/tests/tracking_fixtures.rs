@@ -28,6 +28,12 @@ fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
     let first = frames.next_frame().expect("a first frame").to_vec();
     let start = reference.filled(0).expect("frame 0 has a face");
     let mut tracker = Tracker::new(RgbaView::new("frame", &first, w, h).unwrap(), &start, params).unwrap();
+    if let (Ok(dir), TrackMode::Stabilized) = (std::env::var("TRACK_DUMP"), mode) {
+        // The head patches picked on the first frame.
+        let hm = talkface::head_motion::HeadMotion::new(&RgbaView::new("frame", &first, w, h).unwrap(), &start);
+        println!("{clip}: {} head patches, half side {}", hm.anchors().len(), hm.patch_half());
+        dump(&format!("{dir}/{clip}-patches.ppm"), &first, w, h, &start, hm.anchors());
+    }
     let mut errs = Vec::new();
     let mut per_point = vec![0.0f32; reference.names.len()];
     let mut i = 1;
@@ -55,11 +61,18 @@ fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
                     .enumerate()
                     .map(|(k, &p)| format!("{}:{:.0}", p.name(), t.points[p].dist(truth[k])))
                     .collect();
+                let h = t.head;
                 eprintln!(
-                    "{clip} {i} mean {:.1} {:?} {}",
+                    "{clip} {i} mean {:.1} {:?} {} head s {:.3} a {:.1}° t ({:.1}, {:.1}) in {}{}",
                     fe / reference.names.len() as f32,
                     t.state,
-                    errs_s.join(" ")
+                    errs_s.join(" "),
+                    h.scale(),
+                    h.angle().to_degrees(),
+                    h.tx,
+                    h.ty,
+                    t.head_inliers,
+                    if t.head_ok { "" } else { " LOST" }
                 );
             }
         }
