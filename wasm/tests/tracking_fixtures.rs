@@ -52,6 +52,11 @@ fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
                 let every: usize = std::env::var("TRACK_DUMP_EVERY").ok().and_then(|v| v.parse().ok()).unwrap_or(10);
                 if i % every == 0 {
                     dump(&format!("{dir}/{clip}-{mode:?}-{i:03}.ppm"), buf, w, h, &t.points, truth);
+                    if let Some(st) = tracker.stabilized_frame() {
+                        let inv = t.head.inverse();
+                        let shape_truth: Vec<talkface::Pt> = truth.iter().map(|&p| inv.apply(p)).collect();
+                        dump(&format!("{dir}/{clip}-stab-{i:03}.ppm"), st, w, h, &t.shape_points, &shape_truth);
+                    }
                 }
             }
             if per_frame {
