@@ -254,57 +254,6 @@ pub fn warp_rgba_into(frame: &RgbaView, sim: &Similarity, r: Rect, out: &mut [u8
     }
 }
 
-/// Catmull–Rom weights for a fractional position `t` ∈ [0, 1).
-#[inline]
-fn cubic_weights(t: f32) -> [f32; 4] {
-    let (t2, t3) = (t * t, t * t * t);
-    [
-        0.5 * (-t3 + 2.0 * t2 - t),
-        0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
-        0.5 * (-3.0 * t3 + 4.0 * t2 + t),
-        0.5 * (t3 - t2),
-    ]
-}
-
-/// As [`warp_rgba_into`] for the green channel only (the channel tracking
-/// reads, §3.5.1), with Catmull–Rom bicubic interpolation: bilinear
-/// interpolation blurs by an amount that changes with the sub-pixel phase,
-/// frame by frame, and the first frame's templates are sharp.
-pub fn warp_green_into(frame: &RgbaView, sim: &Similarity, r: Rect, out: &mut [u8]) {
-    let (w, h) = (frame.width, frame.height);
-    if w < 2 || h < 2 || out.len() < w * h * 4 || frame.data.len() < w * h * 4 {
-        return;
-    }
-    let (x1, y1) = (r.x1.min(w), r.y1.min(h));
-    let (wm, hm) = ((w - 1) as f32, (h - 1) as f32);
-    let d = frame.data;
-    let g = |x: isize, y: isize| -> f32 {
-        let xi = x.clamp(0, w as isize - 1) as usize;
-        let yi = y.clamp(0, h as isize - 1) as usize;
-        d.get((yi * w + xi) * 4 + 1).copied().unwrap_or(0) as f32
-    };
-    for y in r.y0..y1 {
-        let s0 = sim.apply(Pt::new(r.x0 as f32, y as f32));
-        let (du, dv) = (sim.a, sim.b);
-        let row = &mut out[(y * w + r.x0.min(x1)) * 4..(y * w + x1) * 4];
-        for (i, px) in row.chunks_exact_mut(4).enumerate() {
-            let u = s0.x + du * i as f32;
-            let v = s0.y + dv * i as f32;
-            let uf = if u.is_finite() { u.clamp(0.0, wm) } else { 0.0 };
-            let vf = if v.is_finite() { v.clamp(0.0, hm) } else { 0.0 };
-            let (xa, ya) = (uf as isize, vf as isize);
-            let (wx, wy) = (cubic_weights(uf - xa as f32), cubic_weights(vf - ya as f32));
-            let mut acc = 0.0;
-            for (j, wyj) in wy.iter().enumerate() {
-                let yy = ya - 1 + j as isize;
-                let row = wx[0] * g(xa - 1, yy) + wx[1] * g(xa, yy) + wx[2] * g(xa + 1, yy) + wx[3] * g(xa + 2, yy);
-                acc += wyj * row;
-            }
-            px[1] = (acc + 0.5).clamp(0.0, 255.0) as u8;
-        }
-    }
-}
-
 /// Shi–Tomasi score of the patch of half side `half` centred at (cx, cy) of `g`.
 fn corner_score(g: &Plane, cx: usize, cy: usize, half: usize) -> f32 {
     let (w, h) = (g.width, g.height);

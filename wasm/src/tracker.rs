@@ -24,7 +24,7 @@ use crate::closed_mouth::{detect, ClosedMouth};
 use crate::edges::{Rect, DEFAULT_EDGE_THRESHOLD};
 use crate::error::CoreError;
 use crate::frame::{Plane, RgbaView};
-use crate::head_motion::{warp_green_into, HeadMotion, Similarity};
+use crate::head_motion::{warp_rgba_into, HeadMotion, Similarity};
 use crate::mouth_state::{MouthState, StateDetector, DEFAULT_DEAD_BAND};
 use crate::ncc::{Content, Integral, Matcher, Offsets, Template};
 use crate::points::{pixel_scale, MouthPoints, Pt, ALL, N_POINTS, P};
@@ -243,7 +243,7 @@ impl Stabilizer {
 
     fn track(&mut self, frame: RgbaView) -> Result<TrackedFrame, CoreError> {
         let est = self.head.estimate(&frame);
-        warp_green_into(&frame, &est.sim, self.region, &mut self.buf);
+        warp_rgba_into(&frame, &est.sim, self.region, &mut self.buf);
         let view = RgbaView { data: &self.buf, width: frame.width, height: frame.height };
         let t = self.inner.track(view)?;
         let shape = t.points;
@@ -682,8 +682,9 @@ impl Tracker {
     }
 
     /// Stabilized mode: the last frame resampled into the first frame's head
-    /// coordinates (RGBA, frame-sized; only the mouth's surroundings are
-    /// updated), for inspection. `None` in the other modes.
+    /// coordinates (RGBA, frame-sized; only the mouth's surroundings, about
+    /// 1.3 MW0 around the first frame's points, are updated). The shape points
+    /// are its points: compose from this frame with them. `None` in the other modes.
     pub fn stabilized_frame(&self) -> Option<&[u8]> {
         self.stab.as_deref().map(|s| s.buf.as_slice())
     }

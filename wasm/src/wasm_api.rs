@@ -84,7 +84,8 @@ fn track_mode(mode: &str) -> Result<TrackMode, JsError> {
         "robust" | "" => Ok(TrackMode::Robust),
         "thesis" => Ok(TrackMode::Thesis),
         "fixed" => Ok(TrackMode::FixedWindow),
-        other => Err(JsError::new(&format!("unknown tracking mode \"{other}\" (robust, thesis or fixed)"))),
+        "stabilized" => Ok(TrackMode::Stabilized),
+        other => Err(JsError::new(&format!("unknown tracking mode \"{other}\" (robust, stabilized, thesis or fixed)"))),
     }
 }
 
@@ -92,10 +93,15 @@ fn view<'a>(what: &'static str, rgba: &'a [u8], width: u32, height: u32) -> Resu
     RgbaView::new(what, rgba, width as usize, height as usize).map_err(js_err)
 }
 
-/// One tracked frame: points (52 numbers), mouth state, closed-mouth flags, MW0, MH0.
+/// One tracked frame: points (52 numbers), the same points with the head's
+/// motion removed, the head's similarity, mouth state, closed-mouth flags, MW0, MH0.
 #[wasm_bindgen]
 pub struct TrackResult {
     points: Vec<f32>,
+    shape_points: Vec<f32>,
+    head: [f32; 4],
+    head_inliers: u32,
+    head_ok: bool,
     state: u8,
     changed: bool,
     closed: u8,
@@ -107,6 +113,10 @@ impl From<&TrackedFrame> for TrackResult {
     fn from(t: &TrackedFrame) -> Self {
         TrackResult {
             points: t.points.to_flat(),
+            shape_points: t.shape_points.to_flat(),
+            head: [t.head.a, t.head.b, t.head.tx, t.head.ty],
+            head_inliers: t.head_inliers,
+            head_ok: t.head_ok,
             state: match t.state {
                 MouthState::Opening => 0,
                 MouthState::Closing => 1,
@@ -125,6 +135,28 @@ impl TrackResult {
     #[wasm_bindgen(getter)]
     pub fn points(&self) -> Vec<f32> {
         self.points.clone()
+    }
+    /// The points with the head's motion removed, in the reference frame's
+    /// head coordinates (52 numbers; equal to `points` except in "stabilized" mode).
+    #[wasm_bindgen(getter, js_name = shapePoints)]
+    pub fn shape_points(&self) -> Vec<f32> {
+        self.shape_points.clone()
+    }
+    /// The head's similarity [a, b, tx, ty], reference frame → this frame:
+    /// x' = a·x − b·y + tx, y' = b·x + a·y + ty ([1, 0, 0, 0] except in "stabilized" mode).
+    #[wasm_bindgen(getter)]
+    pub fn head(&self) -> Vec<f32> {
+        self.head.to_vec()
+    }
+    /// Head patches that agree with `head` ("stabilized" mode; 0 otherwise).
+    #[wasm_bindgen(getter, js_name = headInliers)]
+    pub fn head_inliers(&self) -> u32 {
+        self.head_inliers
+    }
+    /// False when this frame's head estimate was rejected and the previous one kept.
+    #[wasm_bindgen(getter, js_name = headOk)]
+    pub fn head_ok(&self) -> bool {
+        self.head_ok
     }
     /// 0 = opening, 1 = closing (Alg. 3.1).
     #[wasm_bindgen(getter)]
@@ -295,10 +327,14 @@ impl Session {
     }
 
     /// Tracks a frame and composes its talking frame (read it with `output`/`outputView`).
+    /// In "stabilized" mode the compositor gets the frame resampled into the
+    /// reference frame's head coordinates and the shape points, so only the
+    /// mouth's own movement reaches the photo; in the other modes the frame and its points.
     pub fn process(&mut self, rgba: &[u8]) -> Result<TrackResult, JsError> {
         let (w, h) = (self.tracker.width, self.tracker.height);
         let result = self.tracker.track(rgba)?;
-        self.compositor.compose_into_out(Some(rgba), w, h, &result.points)?;
+        let frame = self.tracker.inner.stabilized_frame().unwrap_or(rgba);
+        self.compositor.compose_into_out(Some(frame), w, h, &result.shape_points)?;
         Ok(result)
     }
 
@@ -313,8 +349,9 @@ impl Session {
     pub fn process_input(&mut self) -> Result<TrackResult, JsError> {
         let (w, h) = (self.tracker.width, self.tracker.height);
         let result = self.tracker.track_input()?;
-        let pts = MouthPoints::from_flat(&result.points).map_err(js_err)?;
-        let img = view("video frame", &self.tracker.input, w, h)?;
+        let pts = MouthPoints::from_flat(&result.shape_points).map_err(js_err)?;
+        let frame = self.tracker.inner.stabilized_frame().unwrap_or(&self.tracker.input);
+        let img = view("video frame", frame, w, h)?;
         self.compositor.inner.compose(img, &pts, &mut self.compositor.out).map_err(js_err)?;
         Ok(result)
     }

@@ -50,7 +50,7 @@ fn no_allocation_after_the_first_frame() {
         frames.push(b);
     }
     let first = first.unwrap();
-    for mode in [TrackMode::FixedWindow, TrackMode::Thesis, TrackMode::Robust] {
+    for mode in [TrackMode::FixedWindow, TrackMode::Thesis, TrackMode::Robust, TrackMode::Stabilized] {
         let params = TrackerParams { mode, ..TrackerParams::default() };
         let mut t = Tracker::new(RgbaView::new("f", &frames[0], w, h).unwrap(), &first, params).unwrap();
         t.track(RgbaView::new("f", &frames[1], w, h).unwrap()).unwrap();

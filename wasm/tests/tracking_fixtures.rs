@@ -156,6 +156,15 @@ fn tracking_on_video_models() {
             robust.mean < fixed.mean && robust.p95 < fixed.p95,
             "{clip}: Robust {robust:?} does not beat FixedWindow {fixed:?}"
         );
+        let stab = get(TrackMode::Stabilized);
+        assert!(
+            stab.mean <= STAB_MARGIN * robust.mean && stab.p95 <= STAB_MARGIN * robust.p95,
+            "{clip}: Stabilized {stab:?} worse than Robust {robust:?} by more than {STAB_MARGIN}×"
+        );
+        assert!(
+            stab.mean < fixed.mean && stab.p95 < fixed.p95,
+            "{clip}: Stabilized {stab:?} does not beat FixedWindow {fixed:?}"
+        );
     }
 }
 
@@ -219,6 +228,12 @@ fn robust_ablation() {
         println!("{row}");
     }
 }
+
+/// Stabilized may be this much worse than Robust (mean and p95) on the
+/// clips: the clips' heads turn out of the image plane and the faces change
+/// expression, which a similarity does not model (measured 1.02 / 1.02 on
+/// d18, 1.04 / 0.91 on d10, 1.16 / 1.11 on d3).
+const STAB_MARGIN: f32 = 1.2;
 
 /// Robust's (clip, mean, p95) bounds: measured × 1.5 (measured 3.85 / 8.39,
 /// 5.42 / 13.23, 5.90 / 16.00 px).

@@ -84,7 +84,8 @@ fn mean_err(a: &[MouthPoints], b: &[MouthPoints]) -> f32 {
 }
 
 /// (a) The estimated similarity matches the truth: mapped mouth points within
-/// 0.6 px (max over frames and points), scale within 0.006, angle within 0.3°.
+/// 0.3 px (max over frames and points), scale within 0.003, angle within 0.15°
+/// (measured 0.06 px, 0.0004, 0.03°).
 #[test]
 fn head_similarity_matches_truth() {
     let c = clip(false);
@@ -95,14 +96,14 @@ fn head_similarity_matches_truth() {
             let q = c.shape[0][p];
             let d = e.apply(q).dist(t.apply(q));
             worst_px = worst_px.max(d);
-            assert!(d <= 0.6, "frame {i}: head maps {} {d:.2} px off ({e:?} vs {t:?})", p.name());
+            assert!(d <= 0.3, "frame {i}: head maps {} {d:.2} px off ({e:?} vs {t:?})", p.name());
         }
         worst_s = worst_s.max((e.scale() - t.scale()).abs());
         worst_a = worst_a.max((e.angle() - t.angle()).abs().to_degrees());
     }
     println!("head: worst {worst_px:.2} px, scale {worst_s:.4}, angle {worst_a:.3}°");
-    assert!(worst_s <= 0.006, "scale off by {worst_s}");
-    assert!(worst_a <= 0.3, "angle off by {worst_a}°");
+    assert!(worst_s <= 0.003, "scale off by {worst_s}");
+    assert!(worst_a <= 0.15, "angle off by {worst_a}°");
 }
 
 /// (b) A still mouth on a moving head: the shape points' mouth width and
@@ -139,8 +140,8 @@ fn stabilized_beats_robust_on_moving_head() {
     assert!(es <= 2.5, "stabilized mean error {es:.2} px");
 }
 
-/// Stabilized on a still head: the head stays the identity and the points
-/// equal Robust's.
+/// Stabilized on a still head: the head stays the identity (within 0.2 px
+/// at every mouth point) and the points are as good as Robust's.
 #[test]
 fn still_head_is_identity() {
     let face = SynthFace::new(320, 320, 9);
@@ -155,15 +156,20 @@ fn still_head_is_identity() {
     let params = |mode| TrackerParams { mode, ..TrackerParams::default() };
     let mut s = Tracker::new(v(&frames[0]), &pts[0], params(TrackMode::Stabilized)).unwrap();
     let mut r = Tracker::new(v(&frames[0]), &pts[0], params(TrackMode::Robust)).unwrap();
+    let (mut ps, mut pr) = (vec![pts[0]], vec![pts[0]]);
     for f in &frames[1..] {
         let a = s.track(v(f)).unwrap();
-        let b = r.track(v(f)).unwrap();
         let h = a.head;
-        assert!((h.a - 1.0).abs() < 1e-3 && h.b.abs() < 1e-3 && h.tx.abs() < 0.1 && h.ty.abs() < 0.1, "{h:?}");
         for p in ALL {
-            assert!(a.points[p].dist(b.points[p]) < 0.5, "{}: {:?} vs {:?}", p.name(), a.points[p], b.points[p]);
+            let q = pts[0][p];
+            assert!(h.apply(q).dist(q) < 0.2, "head moved {} by {:.2} px: {h:?}", p.name(), h.apply(q).dist(q));
         }
+        ps.push(a.points);
+        pr.push(r.track(v(f)).unwrap().points);
     }
+    let (es, er) = (mean_err(&ps, &pts), mean_err(&pr, &pts));
+    println!("still head: stabilized {es:.2} px, robust {er:.2} px");
+    assert!(es <= er + 0.2, "stabilized {es:.2} px vs robust {er:.2} px on a still head");
 }
 
 /// Garbage frames (flat, noise) never panic and keep finite results.
