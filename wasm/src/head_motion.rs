@@ -218,18 +218,19 @@ fn green_at(img: &RgbaView, x: f32, y: f32) -> f32 {
     top + (bot - top) * fy
 }
 
-/// Resamples `frame` into first-frame coordinates over `r` of `out` (an RGBA
-/// buffer of the frame's size): out(x, y) = frame(sim(x, y)), bilinear,
-/// clamped to the frame. Pixels outside `r` are left as they are.
-pub fn warp_rgba_into(frame: &RgbaView, sim: &Similarity, r: Rect, out: &mut [u8]) {
+/// Resamples `frame` over `r` of `out` (an RGBA buffer `out_w` wide):
+/// out(x, y) = frame(sim(x, y)), bilinear, clamped to the frame. Pixels
+/// outside `r` are left as they are.
+pub fn warp_rgba_into(frame: &RgbaView, sim: &Similarity, r: Rect, out: &mut [u8], out_w: usize) {
     let (w, h) = (frame.width, frame.height);
-    if w == 0 || h == 0 || out.len() < w * h * 4 || frame.data.len() < w * h * 4 {
+    if w == 0 || h == 0 || out_w == 0 || frame.data.len() < w * h * 4 {
         return;
     }
-    let (x1, y1) = (r.x1.min(w), r.y1.min(h));
+    let out_h = out.len() / 4 / out_w;
+    let (x1, y1) = (r.x1.min(out_w), r.y1.min(out_h));
     let (wm, hm) = ((w - 1) as f32, (h - 1) as f32);
     for y in r.y0..y1 {
-        let row = &mut out[(y * w + r.x0.min(x1)) * 4..(y * w + x1) * 4];
+        let row = &mut out[(y * out_w + r.x0.min(x1)) * 4..(y * out_w + x1) * 4];
         // sim is affine along the row.
         let s0 = sim.apply(Pt::new(r.x0 as f32, y as f32));
         let (du, dv) = (sim.a, sim.b);

@@ -332,7 +332,7 @@ impl SynthFace {
         let pts = self.render(pose, scratch);
         let view = RgbaView { data: scratch, width: self.width, height: self.height };
         let all = Rect { x0: 0, y0: 0, x1: self.width, y1: self.height };
-        warp_rgba_into(&view, &sim.inverse(), all, out);
+        warp_rgba_into(&view, &sim.inverse(), all, out, self.width);
         sim.apply_points(&pts)
     }
 

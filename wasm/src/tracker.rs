@@ -214,39 +214,54 @@ impl TrackedFrame {
 
 /// Stabilized mode: the head estimator, the inner Robust tracker that sees
 /// the frames resampled into the first frame's head coordinates, and the
-/// resampled frame.
+/// resampled frame. The resampled frame is a canvas with a margin of `pad`
+/// pixels around the first frame's area: when the head moves up or away, the
+/// mouth in first-frame coordinates can reach beyond the frame's border
+/// while it is still inside the frame.
 #[derive(Clone, Debug)]
 struct Stabilizer {
     head: HeadMotion,
     inner: Tracker,
     buf: Vec<u8>,
-    /// Where the frame is resampled (first-frame coordinates): everything the
+    pad: f32,
+    canvas_w: usize,
+    canvas_h: usize,
+    /// Where the frame is resampled (canvas coordinates): everything the
     /// inner tracker can read for a mouth that opens by about one MW0.
     region: Rect,
 }
 
 impl Stabilizer {
     fn new(first: RgbaView, points: &MouthPoints, params: TrackerParams) -> Result<Stabilizer, CoreError> {
-        let inner = Tracker::new(first, points, TrackerParams { mode: TrackMode::Robust, ..params })?;
         let head = HeadMotion::new(&first, points);
         let mw = points.mw0().abs().max(4.0);
-        let b = points_rect(points, 0.0, first.width, first.height);
+        let pad = mw.round().clamp(8.0, 512.0);
+        let (cw, ch) = (first.width + 2 * pad as usize, first.height + 2 * pad as usize);
+        let mut buf = vec![0u8; cw * ch * 4];
+        let to_frame = Similarity { a: 1.0, b: 0.0, tx: -pad, ty: -pad };
+        warp_rgba_into(&first, &to_frame, Rect { x0: 0, y0: 0, x1: cw, y1: ch }, &mut buf, cw);
+        let moved = points.translated(pad, pad);
+        let canvas = RgbaView::new("stabilised frame", &buf, cw, ch)?;
+        let inner = Tracker::new(canvas, &moved, TrackerParams { mode: TrackMode::Robust, ..params })?;
+        let b = points_rect(&moved, 0.0, cw, ch);
         let clip = |v: f32, hi: usize| v.clamp(0.0, hi as f32) as usize;
         let region = Rect {
-            x0: clip(b.x0 as f32 - 1.3 * mw, first.width),
-            y0: clip(b.y0 as f32 - 1.3 * mw, first.height),
-            x1: clip(b.x1 as f32 + 1.3 * mw, first.width),
-            y1: clip(b.y1 as f32 + 1.8 * mw, first.height),
+            x0: clip(b.x0 as f32 - 1.3 * mw, cw),
+            y0: clip(b.y0 as f32 - 1.3 * mw, ch),
+            x1: clip(b.x1 as f32 + 1.3 * mw, cw),
+            y1: clip(b.y1 as f32 + 1.8 * mw, ch),
         };
-        Ok(Stabilizer { head, inner, buf: first.data.to_vec(), region })
+        Ok(Stabilizer { head, inner, buf, pad, canvas_w: cw, canvas_h: ch, region })
     }
 
     fn track(&mut self, frame: RgbaView) -> Result<TrackedFrame, CoreError> {
         let est = self.head.estimate(&frame);
-        warp_rgba_into(&frame, &est.sim, self.region, &mut self.buf);
-        let view = RgbaView { data: &self.buf, width: frame.width, height: frame.height };
+        let p = self.pad;
+        let to_frame = est.sim.then_of(&Similarity { a: 1.0, b: 0.0, tx: -p, ty: -p });
+        warp_rgba_into(&frame, &to_frame, self.region, &mut self.buf, self.canvas_w);
+        let view = RgbaView { data: &self.buf, width: self.canvas_w, height: self.canvas_h };
         let t = self.inner.track(view)?;
-        let shape = t.points;
+        let shape = t.points.translated(-p, -p);
         Ok(TrackedFrame {
             points: est.sim.apply_points(&shape),
             shape_points: shape,
@@ -258,6 +273,17 @@ impl Stabilizer {
             ..t
         })
     }
+}
+
+/// Stabilized mode's last frame in the first frame's head coordinates: an
+/// RGBA canvas with a margin of `pad` pixels on every side (first-frame
+/// point (x, y) is canvas pixel (x + pad, y + pad)).
+#[derive(Clone, Copy, Debug)]
+pub struct StabilizedFrame<'a> {
+    pub rgba: &'a [u8],
+    pub width: usize,
+    pub height: usize,
+    pub pad: f32,
 }
 
 /// Robust mode constants (see [`TrackMode::Robust`]); lengths are in units
@@ -682,11 +708,16 @@ impl Tracker {
     }
 
     /// Stabilized mode: the last frame resampled into the first frame's head
-    /// coordinates (RGBA, frame-sized; only the mouth's surroundings, about
-    /// 1.3 MW0 around the first frame's points, are updated). The shape points
-    /// are its points: compose from this frame with them. `None` in the other modes.
-    pub fn stabilized_frame(&self) -> Option<&[u8]> {
-        self.stab.as_deref().map(|s| s.buf.as_slice())
+    /// coordinates (only the mouth's surroundings, about 1.3 MW0 around the
+    /// first frame's points, are updated). The shape points moved by `pad`
+    /// are its points. `None` in the other modes.
+    pub fn stabilized_frame(&self) -> Option<StabilizedFrame<'_>> {
+        self.stab.as_deref().map(|s| StabilizedFrame {
+            rgba: &s.buf,
+            width: s.canvas_w,
+            height: s.canvas_h,
+            pad: s.pad,
+        })
     }
 
     /// Tracks the next frame.

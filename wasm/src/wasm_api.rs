@@ -294,6 +294,14 @@ impl JsCompositor {
     }
 }
 
+/// The shape points in the stabilised canvas (moved by its margin `pad`).
+/// The compositor compares them with the reference frame's points after
+/// removing the mean drift (`scaling::relative_points`), so the constant
+/// margin does not move the mouth.
+fn stabilized_points(r: &TrackResult, pad: f32) -> Vec<f32> {
+    r.shape_points.iter().map(|v| v + pad).collect()
+}
+
 /// Tracking and composition in one: the photo and its points, the reference
 /// frame and its points; then one call per frame returns the tracked points
 /// and leaves the talking frame in `output`.
@@ -328,13 +336,18 @@ impl Session {
 
     /// Tracks a frame and composes its talking frame (read it with `output`/`outputView`).
     /// In "stabilized" mode the compositor gets the frame resampled into the
-    /// reference frame's head coordinates and the shape points, so only the
-    /// mouth's own movement reaches the photo; in the other modes the frame and its points.
+    /// reference frame's head coordinates and the shape points in it, so only
+    /// the mouth's own movement reaches the photo; in the other modes the frame and its points.
     pub fn process(&mut self, rgba: &[u8]) -> Result<TrackResult, JsError> {
         let (w, h) = (self.tracker.width, self.tracker.height);
         let result = self.tracker.track(rgba)?;
-        let frame = self.tracker.inner.stabilized_frame().unwrap_or(rgba);
-        self.compositor.compose_into_out(Some(frame), w, h, &result.shape_points)?;
+        match self.tracker.inner.stabilized_frame() {
+            Some(st) => {
+                let pts = stabilized_points(&result, st.pad);
+                self.compositor.compose_into_out(Some(st.rgba), st.width as u32, st.height as u32, &pts)?
+            }
+            None => self.compositor.compose_into_out(Some(rgba), w, h, &result.points)?,
+        }
         Ok(result)
     }
 
@@ -349,9 +362,12 @@ impl Session {
     pub fn process_input(&mut self) -> Result<TrackResult, JsError> {
         let (w, h) = (self.tracker.width, self.tracker.height);
         let result = self.tracker.track_input()?;
-        let pts = MouthPoints::from_flat(&result.shape_points).map_err(js_err)?;
-        let frame = self.tracker.inner.stabilized_frame().unwrap_or(&self.tracker.input);
-        let img = view("video frame", frame, w, h)?;
+        let (frame, fw, fh, flat) = match self.tracker.inner.stabilized_frame() {
+            Some(st) => (st.rgba, st.width as u32, st.height as u32, stabilized_points(&result, st.pad)),
+            None => (&self.tracker.input[..], w, h, result.points.clone()),
+        };
+        let pts = MouthPoints::from_flat(&flat).map_err(js_err)?;
+        let img = view("video frame", frame, fw, fh)?;
         self.compositor.inner.compose(img, &pts, &mut self.compositor.out).map_err(js_err)?;
         Ok(result)
     }

@@ -5,6 +5,8 @@ mod common;
 
 use common::{fixtures, have_ffmpeg, load_reference, stats, Frames, Stats};
 use talkface::frame::RgbaView;
+use talkface::head_motion::Similarity;
+use talkface::{Pt, P};
 use talkface::tracker::{RobustOptions, TrackMode, Tracker, TrackerParams};
 
 const CLIPS: [&str; 3] = ["d18", "d10", "d3"];
@@ -38,8 +40,21 @@ fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
     let mut per_point = vec![0.0f32; reference.names.len()];
     let mut i = 1;
     let per_frame = std::env::var("TRACK_DEBUG").is_ok();
+    // The head estimate against the similarity of the reference's rigid
+    // anchors (nose tip, outer eye corners), at the first frame's mouth centre.
+    let anchors = common::load_anchors(&dir.join(format!("reference/{clip}.json")));
+    let centre = Pt::new((start[P::P8_4].x + start[P::P8_3].x) * 0.5, (start[P::P8_1].y + start[P::P8_2].y) * 0.5);
+    let (mut head_errs, mut head_moves) = (Vec::new(), Vec::new());
     while let Some(buf) = frames.next_frame() {
         let t = tracker.track(RgbaView::new("frame", buf, w, h).unwrap()).unwrap();
+        let t_head = t.head;
+        if let (Some(Some(a0)), Some(Some(ai)), TrackMode::Stabilized) = (anchors.first(), anchors.get(i), mode) {
+            let ones = vec![1.0; a0.len()];
+            if let Some(s) = Similarity::fit(a0, ai, &ones) {
+                head_errs.push(s.apply(centre).dist(t_head.apply(centre)));
+                head_moves.push(s.apply(centre).dist(centre));
+            }
+        }
         if let Some(Some(truth)) = reference.frames.get(i) {
             let mut fe = 0.0;
             for (k, &p) in reference.names.iter().enumerate() {
@@ -54,10 +69,17 @@ fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
                     dump(&format!("{dir}/{clip}-{mode:?}-{i:03}.ppm"), buf, w, h, &t.points, truth);
                     if let Some(st) = tracker.stabilized_frame() {
                         let inv = t.head.inverse();
-                        let shape_truth: Vec<talkface::Pt> = truth.iter().map(|&p| inv.apply(p)).collect();
-                        dump(&format!("{dir}/{clip}-stab-{i:03}.ppm"), st, w, h, &t.shape_points, &shape_truth);
+                        let shape_truth: Vec<Pt> =
+                            truth.iter().map(|&p| inv.apply(p)).map(|p| Pt::new(p.x + st.pad, p.y + st.pad)).collect();
+                        let shape = t.shape_points.translated(st.pad, st.pad);
+                        dump(&format!("{dir}/{clip}-stab-{i:03}.ppm"), st.rgba, st.width, st.height, &shape, &shape_truth);
                     }
                 }
+            }
+            if std::env::var("TRACK_CHIN").is_ok() {
+                let k = reference.names.iter().position(|&p| p == P::P2_1).unwrap_or(0);
+                let c = t.shape_points[P::P2_1];
+                eprintln!("{i} chin shape {c:?} image {:?} truth {:?} shape-truth {:?}", t.points[P::P2_1], truth[k], t.head.inverse().apply(truth[k]));
             }
             if per_frame {
                 let errs_s: Vec<String> = reference
@@ -82,6 +104,14 @@ fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
             }
         }
         i += 1;
+    }
+    if !head_errs.is_empty() {
+        let (s, m) = (stats(&mut head_errs), stats(&mut head_moves));
+        println!(
+            "{clip} head vs anchors' similarity at the mouth centre: mean {:.2} p95 {:.2} max {:.2} px \
+             (the anchors move it by mean {:.1}, max {:.1} px)",
+            s.mean, s.p95, s.max, m.mean, m.max
+        );
     }
     if std::env::var("TRACK_POINTS").is_ok() {
         let n = (errs.len() / reference.names.len()).max(1) as f32;

@@ -144,3 +144,21 @@ pub fn stats(errs: &mut [f32]) -> Stats {
     let p95 = errs[((n as f32 * 0.95).ceil() as usize).clamp(1, n) - 1];
     Stats { mean, p95, max: errs[n - 1], n }
 }
+
+/// A clip's rigid anchors per frame (`anchors` of the reference: nose tip and
+/// the outer eye corners), `None` for frames without a face.
+pub fn load_anchors(path: &std::path::Path) -> Vec<Option<Vec<Pt>>> {
+    let text = std::fs::read_to_string(path).expect("reference file");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("valid json");
+    let Some(frames) = v.get("anchors").and_then(|a| a.as_array()) else { return Vec::new() };
+    frames
+        .iter()
+        .map(|f| {
+            let pts: Option<Vec<Pt>> = f.as_array()?.iter().map(|p| {
+                let p = p.as_array()?;
+                Some(Pt::new(p.first()?.as_f64()? as f32, p.get(1)?.as_f64()? as f32))
+            }).collect();
+            pts.filter(|p| !p.is_empty())
+        })
+        .collect()
+}
