@@ -235,7 +235,9 @@ impl Stabilizer {
     fn new(first: RgbaView, points: &MouthPoints, params: TrackerParams) -> Result<Stabilizer, CoreError> {
         let head = HeadMotion::new(&first, points);
         let mw = points.mw0().abs().max(4.0);
-        let pad = mw.round().clamp(8.0, 512.0);
+        // A multiple of 4: the inner tracker's half and quarter resolutions
+        // keep the phase they have on the frame.
+        let pad = (4.0 * (mw / 4.0).round()).clamp(8.0, 512.0);
         let (cw, ch) = (first.width + 2 * pad as usize, first.height + 2 * pad as usize);
         let mut buf = vec![0u8; cw * ch * 4];
         let to_frame = Similarity { a: 1.0, b: 0.0, tx: -pad, ty: -pad };
@@ -260,6 +262,7 @@ impl Stabilizer {
         let to_frame = est.sim.then_of(&Similarity { a: 1.0, b: 0.0, tx: -p, ty: -p });
         warp_rgba_into(&frame, &to_frame, self.region, &mut self.buf, self.canvas_w);
         let view = RgbaView { data: &self.buf, width: self.canvas_w, height: self.canvas_h };
+        self.inner.frame_map = Some((to_frame, frame.width, frame.height));
         let t = self.inner.track(view)?;
         let shape = t.points.translated(-p, -p);
         Ok(TrackedFrame {
@@ -590,6 +593,9 @@ pub struct Tracker {
     ref_radius: i32,
     /// Stabilized mode: everything it needs (boxed: it holds a Tracker).
     stab: Option<Box<Stabilizer>>,
+    /// Stabilized mode's inner tracker: canvas → video frame for this frame,
+    /// and the frame's size (for the frame-border rule, [`TrackMode::Robust`] 7).
+    frame_map: Option<(Similarity, usize, usize)>,
 }
 
 impl Tracker {
@@ -700,6 +706,7 @@ impl Tracker {
             mw_ref,
             ref_radius: ((robust::REF_RADIUS * mw_ref).round() as i32).max(2),
             stab,
+            frame_map: None,
         })
     }
 
@@ -923,7 +930,7 @@ impl Tracker {
     fn match_one(&mut self, p: P, w: PointWindow, pred: Pt, robust: bool) -> Option<Pt> {
         let from = self.prev_pts[p];
         let opts = self.params.robust;
-        if robust && opts.border && inside_share(from, w.content, self.width, self.height) < robust::MIN_INSIDE {
+        if robust && opts.border && self.inside(from, w.content) < robust::MIN_INSIDE {
             return Some(pred);
         }
         let sub = robust && opts.subpixel;
@@ -955,6 +962,21 @@ impl Tracker {
         {
             Some(mr) if mr.gamma >= robust::REF_MIN_GAMMA && mr.gamma + robust::REF_SLACK >= m.gamma => Some(mr.pos),
             _ => Some(m.pos),
+        }
+    }
+
+    /// Share of a window around `at` inside the frame. In Stabilized mode's
+    /// inner tracker `at` is on the stabilised canvas and is mapped to the
+    /// video frame first (the canvas has no border where the frame has one).
+    fn inside(&self, at: Pt, c: Content) -> f32 {
+        match self.frame_map {
+            None => inside_share(at, c, self.width, self.height),
+            Some((s, fw, fh)) => {
+                let k = s.scale();
+                let sc = |v: i32| ((v as f32 * k).round() as i32).max(0);
+                let cs = Content { s_start: sc(c.s_start), s_end: sc(c.s_end), t_start: sc(c.t_start), t_end: sc(c.t_end) };
+                inside_share(s.apply(at), cs, fw, fh)
+            }
         }
     }
 
