@@ -54,9 +54,12 @@ fn bench_ncc(c: &mut Criterion) {
 
 fn bench_track(c: &mut Criterion) {
     let (fr, pts) = frames(40);
-    for (mode, name) in
-        [(TrackMode::Robust, "robust"), (TrackMode::Thesis, "thesis"), (TrackMode::FixedWindow, "fixed")]
-    {
+    for (mode, name) in [
+        (TrackMode::Stabilized, "stabilized"),
+        (TrackMode::Robust, "robust"),
+        (TrackMode::Thesis, "thesis"),
+        (TrackMode::FixedWindow, "fixed"),
+    ] {
         let params = TrackerParams { mode, ..TrackerParams::default() };
         let mut t = Tracker::new(RgbaView::new("f", &fr[0], W, H).unwrap(), &pts[0], params).unwrap();
         let mut i = 1;

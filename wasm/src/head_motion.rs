@@ -212,7 +212,11 @@ fn green_at(img: &RgbaView, x: f32, y: f32) -> f32 {
     let (x0, y0) = (xf as usize, yf as usize);
     let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
     let (fx, fy) = (xf - x0 as f32, yf - y0 as f32);
-    let g = |xx: usize, yy: usize| img.data.get((yy * w + xx) * 4 + 1).copied().unwrap_or(0) as f32;
+    if img.data.len() < w * h * 4 {
+        return 0.0;
+    }
+    // In range: xx < w, yy < h (checked length above).
+    let g = |xx: usize, yy: usize| img.data[(yy * w + xx) * 4 + 1] as f32;
     let top = g(x0, y0) + (g(x1, y0) - g(x0, y0)) * fx;
     let bot = g(x0, y1) + (g(x1, y1) - g(x0, y1)) * fx;
     top + (bot - top) * fy
@@ -244,12 +248,13 @@ pub fn warp_rgba_into(frame: &RgbaView, sim: &Similarity, r: Rect, out: &mut [u8
             let (fx, fy) = (uf - xa as f32, vf - ya as f32);
             let (i00, i01) = ((ya * w + xa) * 4, (ya * w + xb) * 4);
             let (i10, i11) = ((yb * w + xa) * 4, (yb * w + xb) * 4);
+            // In range: xa, xb < w and ya, yb < h, and data holds w·h·4 bytes.
             let d = frame.data;
+            let (p00, p01, p10, p11) = (&d[i00..i00 + 4], &d[i01..i01 + 4], &d[i10..i10 + 4], &d[i11..i11 + 4]);
             for c in 0..4 {
-                let g = |k: usize| d.get(k + c).copied().unwrap_or(0) as f32;
-                let top = g(i00) + (g(i01) - g(i00)) * fx;
-                let bot = g(i10) + (g(i11) - g(i10)) * fx;
-                px[c] = (top + (bot - top) * fy + 0.5).clamp(0.0, 255.0) as u8;
+                let top = p00[c] as f32 + (p01[c] as f32 - p00[c] as f32) * fx;
+                let bot = p10[c] as f32 + (p11[c] as f32 - p10[c] as f32) * fx;
+                px[c] = (top + (bot - top) * fy + 0.5) as u8;
             }
         }
     }
@@ -462,16 +467,22 @@ impl HeadMotion {
         // 1. Two predictions: constant velocity and the previous estimate.
         let vel = self.sim.then_of(&self.prev_sim.inverse());
         let moving = vel.then_of(&self.sim);
-        let mut best: Option<(Similarity, usize, f32)> = None;
+        // 2–3. Coarse, half resolution, from each; the one with more inliers
+        // (then higher γ) goes on.
+        let mut coarse: Option<(Similarity, usize, f32)> = None;
         for pred in [moving, self.sim] {
             if !(pred.is_finite() && in_range(pred.scale())) {
                 continue;
             }
-            // 2–3. Coarse, half resolution.
-            let Some((r, _, _)) = self.pass(frame, &pred, true, self.coarse_range) else { continue };
-            let mut cur = pred.then_of(&r);
+            let Some((r, k, g)) = self.pass(frame, &pred, true, self.coarse_range) else { continue };
+            if coarse.is_none_or(|(_, bk, bg)| k > bk || (k == bk && g > bg)) {
+                coarse = Some((pred.then_of(&r), k, g));
+            }
+        }
+        // 4. Fine, full resolution, twice.
+        let mut best = None;
+        if let Some((mut cur, _, _)) = coarse {
             let (mut inliers, mut gamma) = (0, 0.0);
-            // 4. Fine, full resolution, twice.
             for _ in 0..2 {
                 if let Some((r, k, g)) = self.pass(frame, &cur, false, 2) {
                     cur = cur.then_of(&r);
@@ -479,13 +490,7 @@ impl HeadMotion {
                     gamma = g;
                 }
             }
-            let better = match best {
-                None => true,
-                Some((_, bk, bg)) => inliers > bk || (inliers == bk && gamma > bg),
-            };
-            if better {
-                best = Some((cur, inliers, gamma));
-            }
+            best = Some((cur, inliers, gamma));
         }
         let (cur, inliers, gamma) = best.unwrap_or((self.sim, 0, 0.0));
         let step = cur.then_of(&self.sim.inverse());

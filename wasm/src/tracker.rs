@@ -226,9 +226,6 @@ struct Stabilizer {
     pad: f32,
     canvas_w: usize,
     canvas_h: usize,
-    /// Where the frame is resampled (canvas coordinates): everything the
-    /// inner tracker can read for a mouth that opens by about one MW0.
-    region: Rect,
 }
 
 impl Stabilizer {
@@ -245,22 +242,22 @@ impl Stabilizer {
         let moved = points.translated(pad, pad);
         let canvas = RgbaView::new("stabilised frame", &buf, cw, ch)?;
         let inner = Tracker::new(canvas, &moved, TrackerParams { mode: TrackMode::Robust, ..params })?;
-        let b = points_rect(&moved, 0.0, cw, ch);
-        let clip = |v: f32, hi: usize| v.clamp(0.0, hi as f32) as usize;
-        let region = Rect {
-            x0: clip(b.x0 as f32 - 1.3 * mw, cw),
-            y0: clip(b.y0 as f32 - 1.3 * mw, ch),
-            x1: clip(b.x1 as f32 + 1.3 * mw, cw),
-            y1: clip(b.y1 as f32 + 1.8 * mw, ch),
-        };
-        Ok(Stabilizer { head, inner, buf, pad, canvas_w: cw, canvas_h: ch, region })
+        Ok(Stabilizer { head, inner, buf, pad, canvas_w: cw, canvas_h: ch })
     }
 
     fn track(&mut self, frame: RgbaView) -> Result<TrackedFrame, CoreError> {
         let est = self.head.estimate(&frame);
         let p = self.pad;
         let to_frame = est.sim.then_of(&Similarity { a: 1.0, b: 0.0, tx: -p, ty: -p });
-        warp_rgba_into(&frame, &to_frame, self.region, &mut self.buf, self.canvas_w);
+        // Only what the inner tracker reads this frame (plus a pixel for rounding).
+        let r = self.inner.read_area();
+        let r = Rect {
+            x0: r.x0.saturating_sub(1),
+            y0: r.y0.saturating_sub(1),
+            x1: (r.x1 + 1).min(self.canvas_w),
+            y1: (r.y1 + 1).min(self.canvas_h),
+        };
+        warp_rgba_into(&frame, &to_frame, r, &mut self.buf, self.canvas_w);
         let view = RgbaView { data: &self.buf, width: self.canvas_w, height: self.canvas_h };
         self.inner.frame_map = Some((to_frame, frame.width, frame.height));
         let t = self.inner.track(view)?;
@@ -740,23 +737,7 @@ impl Tracker {
         }
         // Only the area the searches can reach is read; the full-resolution
         // integral images cover only where the points search.
-        let area = if self.params.mode == TrackMode::Robust {
-            // The head region (nose base to upper lip, cheek to cheek) and the
-            // jaw region with their search ranges, and the points' own searches
-            // around positions that may have moved with them.
-            let mw = self.mw_ref;
-            let b = points_rect(&self.prev_pts, 0.0, self.width, self.height);
-            let side = self.local_reach + 0.4 * mw;
-            let clip = |v: f32, hi: usize| v.clamp(0.0, hi as f32) as usize;
-            Rect {
-                x0: clip(b.x0 as f32 - side, self.width),
-                y0: clip(b.y0 as f32 - self.local_reach - 0.75 * mw, self.height),
-                x1: clip(b.x1 as f32 + side, self.width),
-                y1: clip(b.y1 as f32 + self.local_reach + 0.4 * mw, self.height),
-            }
-        } else {
-            points_rect(&self.prev_pts, self.local_reach, self.width, self.height)
-        };
+        let area = self.read_area();
         fill_green(&frame, &mut self.cur, area);
         let prev_pts = self.prev_pts;
         // A frame identical to the previous one around the mouth changes
@@ -962,6 +943,27 @@ impl Tracker {
         {
             Some(mr) if mr.gamma >= robust::REF_MIN_GAMMA && mr.gamma + robust::REF_SLACK >= m.gamma => Some(mr.pos),
             _ => Some(m.pos),
+        }
+    }
+
+    /// The area of the next frame that tracking reads (from the previous points).
+    fn read_area(&self) -> Rect {
+        if self.params.mode == TrackMode::Robust {
+            // The head region (nose base to upper lip, cheek to cheek) and the
+            // jaw region with their search ranges, and the points' own searches
+            // around positions that may have moved with them.
+            let mw = self.mw_ref;
+            let b = points_rect(&self.prev_pts, 0.0, self.width, self.height);
+            let side = self.local_reach + 0.4 * mw;
+            let clip = |v: f32, hi: usize| v.clamp(0.0, hi as f32) as usize;
+            Rect {
+                x0: clip(b.x0 as f32 - side, self.width),
+                y0: clip(b.y0 as f32 - self.local_reach - 0.75 * mw, self.height),
+                x1: clip(b.x1 as f32 + side, self.width),
+                y1: clip(b.y1 as f32 + self.local_reach + 0.4 * mw, self.height),
+            }
+        } else {
+            points_rect(&self.prev_pts, self.local_reach, self.width, self.height)
         }
     }
 
