@@ -24,6 +24,7 @@ use crate::closed_mouth::{detect, ClosedMouth};
 use crate::edges::{Rect, DEFAULT_EDGE_THRESHOLD};
 use crate::error::CoreError;
 use crate::frame::{Plane, RgbaView};
+use crate::head_motion::{warp_rgba_into, HeadMotion, Similarity};
 use crate::mouth_state::{MouthState, StateDetector, DEFAULT_DEAD_BAND};
 use crate::ncc::{Content, Integral, Matcher, Offsets, Template};
 use crate::points::{pixel_scale, MouthPoints, Pt, ALL, N_POINTS, P};
@@ -98,6 +99,16 @@ pub enum TrackMode {
     ///    without them they slide along the contour: 4.0 px mean vs 2.1).
     ///    Output symmetry is `MouthPoints::symmetrized`'s job.
     Robust,
+    /// Robust tracking in the head's coordinates: per frame the head's
+    /// similarity relative to the first frame is estimated from rigid skin
+    /// ([`crate::head_motion`]), the frame is resampled into the first
+    /// frame's head coordinates around the mouth, Robust tracks the mouth
+    /// there, and the points are mapped back. [`TrackedFrame::shape_points`]
+    /// are the points with the head motion removed. The thesis assumes a still
+    /// head (§1.3.2); moving video models are its future work (§6.2).
+    ///
+    /// The robust options apply to the inner Robust tracker.
+    Stabilized,
 }
 
 /// The departures of [`TrackMode::Robust`], each on by default; switching
@@ -172,6 +183,107 @@ pub struct TrackedFrame {
     pub closed: [bool; 3],
     pub mw0: f32,
     pub mh0: f32,
+    /// The points with the head's motion removed, in the first frame's head
+    /// coordinates (Stabilized mode); `points` in the other modes.
+    pub shape_points: MouthPoints,
+    /// The head's similarity, first frame → this frame (Stabilized mode;
+    /// the identity in the other modes).
+    pub head: Similarity,
+    /// Head patches agreeing with `head`, and whether this frame's estimate
+    /// was accepted (else the previous one was kept). 0 / true in the other modes.
+    pub head_inliers: u32,
+    pub head_ok: bool,
+}
+
+impl TrackedFrame {
+    fn plain(points: MouthPoints, state: MouthState, changed: bool, closed: [bool; 3]) -> Self {
+        TrackedFrame {
+            points,
+            state,
+            changed,
+            closed,
+            mw0: 0.0,
+            mh0: 0.0,
+            shape_points: points,
+            head: Similarity::IDENTITY,
+            head_inliers: 0,
+            head_ok: true,
+        }
+    }
+}
+
+/// Stabilized mode: the head estimator, the inner Robust tracker that sees
+/// the frames resampled into the first frame's head coordinates, and the
+/// resampled frame. The resampled frame is a canvas with a margin of `pad`
+/// pixels around the first frame's area: when the head moves up or away, the
+/// mouth in first-frame coordinates can reach beyond the frame's border
+/// while it is still inside the frame.
+#[derive(Clone, Debug)]
+struct Stabilizer {
+    head: HeadMotion,
+    inner: Tracker,
+    buf: Vec<u8>,
+    pad: f32,
+    canvas_w: usize,
+    canvas_h: usize,
+}
+
+impl Stabilizer {
+    fn new(first: RgbaView, points: &MouthPoints, params: TrackerParams) -> Result<Stabilizer, CoreError> {
+        let head = HeadMotion::new(&first, points);
+        let mw = points.mw0().abs().max(4.0);
+        // A multiple of 4: the inner tracker's half and quarter resolutions
+        // keep the phase they have on the frame.
+        let pad = (4.0 * (mw / 4.0).round()).clamp(8.0, 512.0);
+        let (cw, ch) = (first.width + 2 * pad as usize, first.height + 2 * pad as usize);
+        let mut buf = vec![0u8; cw * ch * 4];
+        let to_frame = Similarity { a: 1.0, b: 0.0, tx: -pad, ty: -pad };
+        warp_rgba_into(&first, &to_frame, Rect { x0: 0, y0: 0, x1: cw, y1: ch }, &mut buf, cw);
+        let moved = points.translated(pad, pad);
+        let canvas = RgbaView::new("stabilised frame", &buf, cw, ch)?;
+        let inner = Tracker::new(canvas, &moved, TrackerParams { mode: TrackMode::Robust, ..params })?;
+        Ok(Stabilizer { head, inner, buf, pad, canvas_w: cw, canvas_h: ch })
+    }
+
+    fn track(&mut self, frame: RgbaView) -> Result<TrackedFrame, CoreError> {
+        let est = self.head.estimate(&frame);
+        let p = self.pad;
+        let to_frame = est.sim.then_of(&Similarity { a: 1.0, b: 0.0, tx: -p, ty: -p });
+        // Only what the inner tracker reads this frame (plus a pixel for rounding).
+        let r = self.inner.read_area();
+        let r = Rect {
+            x0: r.x0.saturating_sub(1),
+            y0: r.y0.saturating_sub(1),
+            x1: (r.x1 + 1).min(self.canvas_w),
+            y1: (r.y1 + 1).min(self.canvas_h),
+        };
+        warp_rgba_into(&frame, &to_frame, r, &mut self.buf, self.canvas_w);
+        let view = RgbaView { data: &self.buf, width: self.canvas_w, height: self.canvas_h };
+        self.inner.frame_map = Some((to_frame, frame.width, frame.height));
+        let t = self.inner.track(view)?;
+        let shape = t.points.translated(-p, -p);
+        Ok(TrackedFrame {
+            points: est.sim.apply_points(&shape),
+            shape_points: shape,
+            head: est.sim,
+            head_inliers: est.inliers as u32,
+            head_ok: est.ok,
+            mw0: shape.mw0(),
+            mh0: shape.mh0(),
+            ..t
+        })
+    }
+}
+
+/// Stabilized mode's last frame in the first frame's head coordinates: an
+/// RGBA canvas with a margin of `pad` pixels on every side (first-frame
+/// point (x, y) is canvas pixel (x + pad, y + pad)).
+#[derive(Clone, Copy, Debug)]
+pub struct StabilizedFrame<'a> {
+    pub rgba: &'a [u8],
+    pub width: usize,
+    pub height: usize,
+    pub pad: f32,
 }
 
 /// Robust mode constants (see [`TrackMode::Robust`]); lengths are in units
@@ -476,6 +588,11 @@ pub struct Tracker {
     /// |MW0| of the first frame, and the first-frame template search radius.
     mw_ref: f32,
     ref_radius: i32,
+    /// Stabilized mode: everything it needs (boxed: it holds a Tracker).
+    stab: Option<Box<Stabilizer>>,
+    /// Stabilized mode's inner tracker: canvas → video frame for this frame,
+    /// and the frame's size (for the frame-border rule, [`TrackMode::Robust`] 7).
+    frame_map: Option<(Similarity, usize, usize)>,
 }
 
 impl Tracker {
@@ -556,6 +673,10 @@ impl Tracker {
         let mut quarter = Plane::default();
         downsample(&ref_pyr.half, hr, &mut quarter);
         ref_pyr.quarter = quarter;
+        let stab = match params.mode {
+            TrackMode::Stabilized => Some(Box::new(Stabilizer::new(first, points, params)?)),
+            _ => None,
+        };
         Ok(Tracker {
             params,
             width: w,
@@ -581,11 +702,26 @@ impl Tracker {
             head_abs: (0.0, 0.0),
             mw_ref,
             ref_radius: ((robust::REF_RADIUS * mw_ref).round() as i32).max(2),
+            stab,
+            frame_map: None,
         })
     }
 
     pub fn params(&self) -> &TrackerParams {
         &self.params
+    }
+
+    /// Stabilized mode: the last frame resampled into the first frame's head
+    /// coordinates (only the mouth's surroundings, about 1.3 MW0 around the
+    /// first frame's points, are updated). The shape points moved by `pad`
+    /// are its points. `None` in the other modes.
+    pub fn stabilized_frame(&self) -> Option<StabilizedFrame<'_>> {
+        self.stab.as_deref().map(|s| StabilizedFrame {
+            rgba: &s.buf,
+            width: s.canvas_w,
+            height: s.canvas_h,
+            pad: s.pad,
+        })
     }
 
     /// Tracks the next frame.
@@ -596,25 +732,12 @@ impl Tracker {
                 actual: (frame.width, frame.height),
             });
         }
+        if let Some(st) = self.stab.as_deref_mut() {
+            return st.track(frame);
+        }
         // Only the area the searches can reach is read; the full-resolution
         // integral images cover only where the points search.
-        let area = if self.params.mode == TrackMode::Robust {
-            // The head region (nose base to upper lip, cheek to cheek) and the
-            // jaw region with their search ranges, and the points' own searches
-            // around positions that may have moved with them.
-            let mw = self.mw_ref;
-            let b = points_rect(&self.prev_pts, 0.0, self.width, self.height);
-            let side = self.local_reach + 0.4 * mw;
-            let clip = |v: f32, hi: usize| v.clamp(0.0, hi as f32) as usize;
-            Rect {
-                x0: clip(b.x0 as f32 - side, self.width),
-                y0: clip(b.y0 as f32 - self.local_reach - 0.75 * mw, self.height),
-                x1: clip(b.x1 as f32 + side, self.width),
-                y1: clip(b.y1 as f32 + self.local_reach + 0.4 * mw, self.height),
-            }
-        } else {
-            points_rect(&self.prev_pts, self.local_reach, self.width, self.height)
-        };
+        let area = self.read_area();
         fill_green(&frame, &mut self.cur, area);
         let prev_pts = self.prev_pts;
         // A frame identical to the previous one around the mouth changes
@@ -630,12 +753,9 @@ impl Tracker {
                 detect(&prev_pts, self.closed.max_h)
             };
             return Ok(TrackedFrame {
-                points: prev_pts,
-                state: upd.state,
-                changed: upd.changed,
-                closed,
                 mw0: prev_pts.mw0(),
                 mh0: prev_pts.mh0(),
+                ..TrackedFrame::plain(prev_pts, upd.state, upd.changed, closed)
             });
         }
         let mut out = match self.params.mode {
@@ -647,7 +767,8 @@ impl Tracker {
                 self.integ.build(&self.cur, points_rect(&prev_pts, self.local_reach, self.width, self.height));
                 self.track_chapter3(&frame, false, &prev_pts.0)
             }
-            TrackMode::Robust => {
+            // Stabilized mode returned above (its inner tracker is Robust).
+            TrackMode::Robust | TrackMode::Stabilized => {
                 let hr = downsample(&self.cur, area, &mut self.cur_pyr.half);
                 let qr = downsample(&self.cur_pyr.half, hr, &mut self.cur_pyr.quarter);
                 self.integ_h.build(&self.cur_pyr.half, hr);
@@ -669,6 +790,7 @@ impl Tracker {
         std::mem::swap(&mut self.prev_pyr, &mut self.cur_pyr);
         out.mw0 = out.points.mw0();
         out.mh0 = out.points.mh0();
+        out.shape_points = out.points;
         Ok(out)
     }
 
@@ -693,7 +815,7 @@ impl Tracker {
             }
         }
         let upd = self.detector.update(pts.mw0(), pts.mh0());
-        TrackedFrame { points: pts, state: upd.state, changed: upd.changed, closed: [false; 3], mw0: 0.0, mh0: 0.0 }
+        TrackedFrame::plain(pts, upd.state, upd.changed, [false; 3])
     }
 
     /// Robust mode, steps 1–2: predicted positions from the head's and the
@@ -789,7 +911,7 @@ impl Tracker {
     fn match_one(&mut self, p: P, w: PointWindow, pred: Pt, robust: bool) -> Option<Pt> {
         let from = self.prev_pts[p];
         let opts = self.params.robust;
-        if robust && opts.border && inside_share(from, w.content, self.width, self.height) < robust::MIN_INSIDE {
+        if robust && opts.border && self.inside(from, w.content) < robust::MIN_INSIDE {
             return Some(pred);
         }
         let sub = robust && opts.subpixel;
@@ -821,6 +943,42 @@ impl Tracker {
         {
             Some(mr) if mr.gamma >= robust::REF_MIN_GAMMA && mr.gamma + robust::REF_SLACK >= m.gamma => Some(mr.pos),
             _ => Some(m.pos),
+        }
+    }
+
+    /// The area of the next frame that tracking reads (from the previous points).
+    fn read_area(&self) -> Rect {
+        if self.params.mode == TrackMode::Robust {
+            // The head region (nose base to upper lip, cheek to cheek) and the
+            // jaw region with their search ranges, and the points' own searches
+            // around positions that may have moved with them.
+            let mw = self.mw_ref;
+            let b = points_rect(&self.prev_pts, 0.0, self.width, self.height);
+            let side = self.local_reach + 0.4 * mw;
+            let clip = |v: f32, hi: usize| v.clamp(0.0, hi as f32) as usize;
+            Rect {
+                x0: clip(b.x0 as f32 - side, self.width),
+                y0: clip(b.y0 as f32 - self.local_reach - 0.75 * mw, self.height),
+                x1: clip(b.x1 as f32 + side, self.width),
+                y1: clip(b.y1 as f32 + self.local_reach + 0.4 * mw, self.height),
+            }
+        } else {
+            points_rect(&self.prev_pts, self.local_reach, self.width, self.height)
+        }
+    }
+
+    /// Share of a window around `at` inside the frame. In Stabilized mode's
+    /// inner tracker `at` is on the stabilised canvas and is mapped to the
+    /// video frame first (the canvas has no border where the frame has one).
+    fn inside(&self, at: Pt, c: Content) -> f32 {
+        match self.frame_map {
+            None => inside_share(at, c, self.width, self.height),
+            Some((s, fw, fh)) => {
+                let k = s.scale();
+                let sc = |v: i32| ((v as f32 * k).round() as i32).max(0);
+                let cs = Content { s_start: sc(c.s_start), s_end: sc(c.s_end), t_start: sc(c.t_start), t_end: sc(c.t_end) };
+                inside_share(s.apply(at), cs, fw, fh)
+            }
         }
     }
 
@@ -889,6 +1047,6 @@ impl Tracker {
         }
         // Alg. 3.2–3.4.
         let closed = self.closed.run(frame, &mut pts);
-        TrackedFrame { points: pts, state: upd.state, changed: upd.changed, closed, mw0: 0.0, mh0: 0.0 }
+        TrackedFrame::plain(pts, upd.state, upd.changed, closed)
     }
 }

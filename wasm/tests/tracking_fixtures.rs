@@ -5,11 +5,17 @@ mod common;
 
 use common::{fixtures, have_ffmpeg, load_reference, stats, Frames, Stats};
 use talkface::frame::RgbaView;
+use talkface::head_motion::Similarity;
+use talkface::{Pt, P};
 use talkface::tracker::{RobustOptions, TrackMode, Tracker, TrackerParams};
 
 const CLIPS: [&str; 3] = ["d18", "d10", "d3"];
-const MODES: [(TrackMode, &str); 3] =
-    [(TrackMode::FixedWindow, "fixed"), (TrackMode::Thesis, "thesis"), (TrackMode::Robust, "robust")];
+const MODES: [(TrackMode, &str); 4] = [
+    (TrackMode::FixedWindow, "fixed"),
+    (TrackMode::Thesis, "thesis"),
+    (TrackMode::Robust, "robust"),
+    (TrackMode::Stabilized, "stabilized"),
+];
 
 /// Tracks a clip in one mode; errors over the reference's named points.
 fn run(dir: &std::path::Path, clip: &str, mode: TrackMode) -> Stats {
@@ -24,12 +30,31 @@ fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
     let first = frames.next_frame().expect("a first frame").to_vec();
     let start = reference.filled(0).expect("frame 0 has a face");
     let mut tracker = Tracker::new(RgbaView::new("frame", &first, w, h).unwrap(), &start, params).unwrap();
+    if let (Ok(dir), TrackMode::Stabilized) = (std::env::var("TRACK_DUMP"), mode) {
+        // The head patches picked on the first frame.
+        let hm = talkface::head_motion::HeadMotion::new(&RgbaView::new("frame", &first, w, h).unwrap(), &start);
+        println!("{clip}: {} head patches, half side {}", hm.anchors().len(), hm.patch_half());
+        dump(&format!("{dir}/{clip}-patches.ppm"), &first, w, h, &start, hm.anchors());
+    }
     let mut errs = Vec::new();
     let mut per_point = vec![0.0f32; reference.names.len()];
     let mut i = 1;
     let per_frame = std::env::var("TRACK_DEBUG").is_ok();
+    // The head estimate against the similarity of the reference's rigid
+    // anchors (nose tip, outer eye corners), at the first frame's mouth centre.
+    let anchors = common::load_anchors(&dir.join(format!("reference/{clip}.json")));
+    let centre = Pt::new((start[P::P8_4].x + start[P::P8_3].x) * 0.5, (start[P::P8_1].y + start[P::P8_2].y) * 0.5);
+    let (mut head_errs, mut head_moves) = (Vec::new(), Vec::new());
     while let Some(buf) = frames.next_frame() {
         let t = tracker.track(RgbaView::new("frame", buf, w, h).unwrap()).unwrap();
+        let t_head = t.head;
+        if let (Some(Some(a0)), Some(Some(ai)), TrackMode::Stabilized) = (anchors.first(), anchors.get(i), mode) {
+            let ones = vec![1.0; a0.len()];
+            if let Some(s) = Similarity::fit(a0, ai, &ones) {
+                head_errs.push(s.apply(centre).dist(t_head.apply(centre)));
+                head_moves.push(s.apply(centre).dist(centre));
+            }
+        }
         if let Some(Some(truth)) = reference.frames.get(i) {
             let mut fe = 0.0;
             for (k, &p) in reference.names.iter().enumerate() {
@@ -42,7 +67,19 @@ fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
                 let every: usize = std::env::var("TRACK_DUMP_EVERY").ok().and_then(|v| v.parse().ok()).unwrap_or(10);
                 if i % every == 0 {
                     dump(&format!("{dir}/{clip}-{mode:?}-{i:03}.ppm"), buf, w, h, &t.points, truth);
+                    if let Some(st) = tracker.stabilized_frame() {
+                        let inv = t.head.inverse();
+                        let shape_truth: Vec<Pt> =
+                            truth.iter().map(|&p| inv.apply(p)).map(|p| Pt::new(p.x + st.pad, p.y + st.pad)).collect();
+                        let shape = t.shape_points.translated(st.pad, st.pad);
+                        dump(&format!("{dir}/{clip}-stab-{i:03}.ppm"), st.rgba, st.width, st.height, &shape, &shape_truth);
+                    }
                 }
+            }
+            if std::env::var("TRACK_CHIN").is_ok() {
+                let k = reference.names.iter().position(|&p| p == P::P2_1).unwrap_or(0);
+                let c = t.shape_points[P::P2_1];
+                eprintln!("{i} chin shape {c:?} image {:?} truth {:?} shape-truth {:?}", t.points[P::P2_1], truth[k], t.head.inverse().apply(truth[k]));
             }
             if per_frame {
                 let errs_s: Vec<String> = reference
@@ -51,15 +88,30 @@ fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
                     .enumerate()
                     .map(|(k, &p)| format!("{}:{:.0}", p.name(), t.points[p].dist(truth[k])))
                     .collect();
+                let h = t.head;
                 eprintln!(
-                    "{clip} {i} mean {:.1} {:?} {}",
+                    "{clip} {i} mean {:.1} {:?} {} head s {:.3} a {:.1}° t ({:.1}, {:.1}) in {}{}",
                     fe / reference.names.len() as f32,
                     t.state,
-                    errs_s.join(" ")
+                    errs_s.join(" "),
+                    h.scale(),
+                    h.angle().to_degrees(),
+                    h.tx,
+                    h.ty,
+                    t.head_inliers,
+                    if t.head_ok { "" } else { " LOST" }
                 );
             }
         }
         i += 1;
+    }
+    if !head_errs.is_empty() {
+        let (s, m) = (stats(&mut head_errs), stats(&mut head_moves));
+        println!(
+            "{clip} head vs anchors' similarity at the mouth centre: mean {:.2} p95 {:.2} max {:.2} px \
+             (the anchors move it by mean {:.1}, max {:.1} px)",
+            s.mean, s.p95, s.max, m.mean, m.max
+        );
     }
     if std::env::var("TRACK_POINTS").is_ok() {
         let n = (errs.len() / reference.names.len()).max(1) as f32;
@@ -134,6 +186,15 @@ fn tracking_on_video_models() {
             robust.mean < fixed.mean && robust.p95 < fixed.p95,
             "{clip}: Robust {robust:?} does not beat FixedWindow {fixed:?}"
         );
+        let stab = get(TrackMode::Stabilized);
+        assert!(
+            stab.mean <= STAB_MARGIN * robust.mean && stab.p95 <= STAB_MARGIN * robust.p95,
+            "{clip}: Stabilized {stab:?} worse than Robust {robust:?} by more than {STAB_MARGIN}×"
+        );
+        assert!(
+            stab.mean < fixed.mean && stab.p95 < fixed.p95,
+            "{clip}: Stabilized {stab:?} does not beat FixedWindow {fixed:?}"
+        );
     }
 }
 
@@ -197,6 +258,12 @@ fn robust_ablation() {
         println!("{row}");
     }
 }
+
+/// Stabilized may be this much worse than Robust (mean and p95) on the
+/// clips: the clips' heads turn out of the image plane and the faces change
+/// expression, which a similarity does not model (measured 1.02 / 1.02 on
+/// d18, 1.04 / 0.91 on d10, 1.16 / 1.11 on d3).
+const STAB_MARGIN: f32 = 1.2;
 
 /// Robust's (clip, mean, p95) bounds: measured × 1.5 (measured 3.85 / 8.39,
 /// 5.42 / 13.23, 5.90 / 16.00 px).
