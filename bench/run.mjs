@@ -3,7 +3,7 @@
 // OpenCV.js and a bare WebCodecs transcode, in one run of headless Chromium, plus the native
 // criterion benches. Prints ONE table and writes it as JSON and markdown.
 //
-//   node bench/run.mjs [--smoke] [--rounds N] [--frames N] [--export-rounds N]
+//   node bench/run.mjs [--smoke] [--rounds N] [--frames N] [--export-rounds N] [--no-micro] [--no-export]
 //        [--long-seconds S] [--short-seconds S] [--no-native] [--no-memory] [--out DIR]
 //
 // --smoke: a tiny synthetic clip, 1 round, tiny memory models, no native benches; results go to
@@ -31,7 +31,7 @@ const CHROME_FLAGS = [
 // Arguments
 
 function parseArgs(argv) {
-  const o = { smoke: false, native: true, memory: true, exportRun: true };
+  const o = { smoke: false, native: true, memory: true, exportRun: true, microRun: true };
   const num = (a, v) => {
     const n = Number(v);
     if (!(n > 0)) throw new Error(`${a} needs a positive number`);
@@ -43,6 +43,7 @@ function parseArgs(argv) {
     else if (a === '--no-native') o.native = false;
     else if (a === '--no-memory') o.memory = false;
     else if (a === '--no-export') o.exportRun = false;
+    else if (a === '--no-micro') o.microRun = false;
     else if (a === '--rounds') o.rounds = num(a, argv[++i]);
     else if (a === '--frames') o.frames = num(a, argv[++i]);
     else if (a === '--export-rounds') o.exportRounds = num(a, argv[++i]);
@@ -260,7 +261,9 @@ async function exportOnce(tp, onStart) {
   const m = /(\d+) frames, (\w+).*encoded at ([\d.]+) frames\/s \(compositing ([\d.]+) ms/.exec(text);
   if (!m) throw new Error(`cannot read the export report: ${text}`);
   await d.delete().catch(() => {});
-  return { frames: Number(m[1]), codec: m[2].toLowerCase(), fps: Number(m[3]), composeMs: Number(m[4]), wall: (Date.now() - t0) / 1000, bytes };
+  // Where a frame's time went, in the worker (ms a frame; web/src/job.worker.ts `stages`).
+  const stages = await page.evaluate(() => window.talkfaceDebug?.lastExport?.stages ?? null);
+  return { frames: Number(m[1]), codec: m[2].toLowerCase(), fps: Number(m[3]), composeMs: Number(m[4]), wall: (Date.now() - t0) / 1000, bytes, stages };
 }
 
 async function exportBench(browser, servers, c, o, benchPage, simd, size) {
@@ -288,6 +291,10 @@ async function exportBench(browser, servers, c, o, benchPage, simd, size) {
     const k = r % jobs.length;
     for (const [name, run] of [...jobs.slice(k), ...jobs.slice(0, k)]) runs[name].push(await run());
     say(`export round ${r + 1}/${o.exportRounds}: ${Object.entries(runs).map(([n, x]) => `${n} ${x[x.length - 1].fps.toFixed(1)} fps (${x[x.length - 1].codec})`).join(', ')}`);
+    for (const v of variants) {
+      const st = runs[v][runs[v].length - 1].stages;
+      if (st) say(`  ${v} stages, ms a frame: ${Object.entries(st).map(([k, x]) => `${k} ${x.toFixed(2)}`).join(', ')}`);
+    }
   }
   for (const v of variants) {
     await pages[v].context.close();
@@ -316,6 +323,14 @@ async function memoryRun(servers, c, model) {
   } finally {
     await browser.close().catch(() => {});
   }
+}
+
+/** Width and height of an image file (ffprobe), for runs without the bench page's setup. */
+function imageSize(file) {
+  const r = spawnSync('ffprobe', ['-v', 'error', '-select_streams', 'v:0', '-show_entries', 'stream=width,height', '-of', 'json', file], { encoding: 'utf8' });
+  const s = JSON.parse(r.stdout || '{}').streams?.[0];
+  if (!s) throw new Error(`ffprobe cannot read ${file}`);
+  return { width: s.width, height: s.height };
 }
 
 // ------------------------------------------------------------------------------------------
@@ -459,8 +474,9 @@ async function main() {
     browser = await launch();
     R.browser = `Chromium ${browser.version()}`;
     const bp = await openBench(browser, bench.url);
-    R.micro = await micro(bp, c, o);
-    if (o.exportRun) R.export = await exportBench(browser, servers, c, o, bp, R.micro.info.simd, R.micro.info.photo);
+    if (o.microRun) R.micro = await micro(bp, c, o);
+    const simd = R.micro ? R.micro.info.simd : await bp.evaluate(() => window.bench.simd);
+    if (o.exportRun) R.export = await exportBench(browser, servers, c, o, bp, simd, R.micro ? R.micro.info.photo : imageSize(c.photo.file));
     await browser.close();
     browser = null;
     if (o.memory) {

@@ -12,7 +12,7 @@ function videoBitrate(w, h, fps) {
   return Math.round(Math.max(1_000_000, Math.min(25_000_000, w * h * Math.min(60, fps || 30) * 0.2)));
 }
 
-async function transcode({ url, width, height }) {
+async function transcode({ url, width, height, busyMs = 0 }) {
   const blob = await (await fetch(url)).blob();
   const input = new Input({ formats: [MP4, WEBM], source: new BlobSource(blob) });
   const video = await input.getPrimaryVideoTrack();
@@ -39,9 +39,14 @@ async function transcode({ url, width, height }) {
   await output.start();
   const t0 = performance.now();
   let frames = 0;
+  let decodeWait = 0;
   const videoLoop = async () => {
     const sink = new VideoSampleSink(video);
+    let tq = performance.now();
     for await (const sample of sink.samples()) {
+      decodeWait += performance.now() - tq;
+      // Optional stand-in for talkface's work per frame: the thread is busy this long.
+      if (busyMs > 0) for (const end = performance.now() + busyMs; performance.now() < end;);
       const ts = sample.timestamp;
       const dur = sample.duration || 1 / fps;
       try {
@@ -56,6 +61,7 @@ async function transcode({ url, width, height }) {
         out.close();
       }
       frames++;
+      tq = performance.now();
     }
     videoSource.close();
   };
@@ -81,7 +87,7 @@ async function transcode({ url, width, height }) {
   await output.finalize();
   const seconds = (performance.now() - t0) / 1000;
   input.dispose();
-  return { frames, seconds, fps: frames / seconds, codec, bytes: target.buffer ? target.buffer.byteLength : 0, audio: !!audio };
+  return { frames, seconds, fps: frames / seconds, decodeWaitMs: decodeWait / Math.max(1, frames), busyMs, codec, bytes: target.buffer ? target.buffer.byteLength : 0, audio: !!audio };
 }
 
 self.onmessage = async (e) => {

@@ -36,6 +36,10 @@ export interface EngineTracker {
 export interface EngineCompositor {
   /** Photo-sized RGBA; a view into engine memory, valid until the next call: copy or use at once. */
   compose(frame: Uint8Array, fw: number, fh: number, framePoints: Float32Array): Uint8Array;
+  /** The engine's fw × fh RGBA input buffer (a view into engine memory): fill it, then call `composeInput` before any other engine call. */
+  inputView(fw: number, fh: number): Uint8Array;
+  /** Composes the frame left in `inputView`; the photo-sized RGBA result, as `compose` gives it. */
+  composeInput(fw: number, fh: number, framePoints: Float32Array): Uint8Array;
   free(): void;
 }
 
@@ -113,6 +117,11 @@ export function createCompositor(
   return {
     compose: (f, fw, fh, fp) => {
       c.inputView(fw, fh).set(f);
+      c.composeInput(fw, fh, fp);
+      return c.outputView();
+    },
+    inputView: (fw, fh) => c.inputView(fw, fh),
+    composeInput: (fw, fh, fp) => {
       c.composeInput(fw, fh, fp);
       return c.outputView();
     },

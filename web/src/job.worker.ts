@@ -3,12 +3,13 @@
  * encoding). One worker per job; cancelling terminates it.
  */
 import {
-  AudioSampleSink, AudioSampleSource, BufferTarget, canEncodeAudio, canEncodeVideo, Output, VideoSample,
+  AudioSampleSink, AudioSampleSource, BufferTarget, canEncodeAudio, canEncodeVideo, Output, StreamTarget, VideoSample,
   VideoSampleSource, WebMOutputFormat,
 } from 'mediabunny';
 import { serve, transferring, type JobContext } from './bridge';
-import { createCompositor, createTracker, fapu, loadEngine, type TrackMode } from './engine';
-import { FrameReader, FrameSource, probeVideo } from './video-io';
+import { createCompositor, createTracker, fapu, loadEngine, type EngineCompositor, type TrackMode } from './engine';
+import { createExportFile, type ExportFile } from './export-store';
+import { decodeAhead, FrameCopier, FrameReader, FrameSource, probeVideo } from './video-io';
 
 export interface TrackArgs {
   file: Blob;
@@ -137,112 +138,196 @@ export interface ExportArgs {
   tracks: Float32Array;
   edge: number;
   hEdge: number;
+  /** Name of the export file in OPFS (export-store.ts); the page deletes it on cancel. */
+  outName?: string;
+}
+
+/** Where a frame's time went in the export loop, ms a frame (the bench reports them). */
+export interface ExportStages {
+  /** Waiting for the decoder's next frame. */
+  decode: number;
+  /** Decoded frame → RGBA in the engine's input buffer. */
+  copyIn: number;
+  /** The engine's composition (`composeFrame`). */
+  compose: number;
+  /** Engine output → the VideoFrame handed to the encoder. */
+  copyOut: number;
+  /** Waiting on the encoder's (or the file's) backpressure. */
+  encodeWait: number;
+}
+
+export interface ExportOutput {
+  /** The WebM on disk (OPFS); absent when it was kept in memory (`buffer`). */
+  file?: File;
+  buffer?: ArrayBuffer;
+  sink: 'opfs' | 'memory';
+  bytes: number;
+  mime: string;
+  codec: string;
+  audio: boolean;
+  notes: string[];
+  frames: number;
+  seconds: number;
+  fps: number;
+  composeMsPerFrame: number;
+  stages: ExportStages;
+  /** Why decoded frames went through a canvas rather than `copyTo` (null when they did not). */
+  copyFallback: string | null;
+}
+
+/** Encoded frames the export may have handed to the encoder and not yet seen accepted. */
+const IN_FLIGHT = 2;
+/** Decoded frames waiting for the compositor at most (see `decodeAhead`). */
+const DECODE_AHEAD = 6;
+
+/** The one call of the compositor per exported frame (its input is already in `inputView`). */
+function composeFrame(c: EngineCompositor, fw: number, fh: number, framePoints: Float32Array): Uint8Array {
+  return c.composeInput(fw, fh, framePoints);
 }
 
 async function exportWebm(a: ExportArgs, ctx: JobContext) {
   await loadEngine();
   const v = await probeVideo(a.file);
-  const info = v.info;
-  const { width: pw, height: ph } = a.photo;
-  const n = info.frameCount;
-  const videoCodec = (await canEncodeVideo('vp9', { width: pw, height: ph })) ? 'vp9'
-    : (await canEncodeVideo('vp8', { width: pw, height: ph })) ? 'vp8' : null;
-  if (!videoCodec) throw new Error('This browser cannot encode VP9 or VP8 video at the photo size.');
-  const opus = await canEncodeAudio('opus');
-  const notes: string[] = [];
-  let keepAudio = info.hasAudio;
-  if (!info.hasAudio) notes.push('The video model has no audio: the exported video is silent.');
-  else if (!info.audioDecodable) {
-    keepAudio = false;
-    notes.push(`The video model's audio (${info.audioCodec}) cannot be decoded here: the exported video is silent.`);
-  } else if (!opus) {
-    keepAudio = false;
-    notes.push('This browser cannot encode Opus audio: the exported video is silent.');
-  }
+  let compositor: EngineCompositor | null = null;
+  let store: ExportFile | null = null;
+  let ok = false;
+  try {
+    const info = v.info;
+    const { width: pw, height: ph } = a.photo;
+    const n = info.frameCount;
+    const videoCodec = (await canEncodeVideo('vp9', { width: pw, height: ph })) ? 'vp9'
+      : (await canEncodeVideo('vp8', { width: pw, height: ph })) ? 'vp8' : null;
+    if (!videoCodec) throw new Error('This browser cannot encode VP9 or VP8 video at the photo size.');
+    const opus = await canEncodeAudio('opus');
+    const notes: string[] = [];
+    let keepAudio = info.hasAudio;
+    if (!info.hasAudio) notes.push('The video model has no audio: the exported video is silent.');
+    else if (!info.audioDecodable) {
+      keepAudio = false;
+      notes.push(`The video model's audio (${info.audioCodec}) cannot be decoded here: the exported video is silent.`);
+    } else if (!opus) {
+      keepAudio = false;
+      notes.push('This browser cannot encode Opus audio: the exported video is silent.');
+    }
 
-  const compositor = createCompositor(a.photo.rgba, pw, ph, a.photoPoints, a.refPoints, a.edge, a.hEdge);
-  const reader = new FrameReader(info.width, info.height);
-  const outCanvas = new OffscreenCanvas(pw, ph);
-  const outCtx = outCanvas.getContext('2d');
-  if (!outCtx) throw new Error('no 2D canvas in this worker');
-
-  const frames = new FrameSource(v);
-  const target = new BufferTarget();
-  const output = new Output({ format: new WebMOutputFormat(), target });
-  const videoSource = new VideoSampleSource({
-    codec: videoCodec, bitrate: videoBitrate(pw, ph, info.fps), sizeChangeBehavior: 'deny',
-  });
-  // Made-up timestamps sit on the frame grid; real ones are kept as they are (they may vary).
-  output.addVideoTrack(videoSource, info.timestampsValid ? {} : { frameRate: info.fps });
-  let audioSource: AudioSampleSource | null = null;
-  if (keepAudio && v.audio) {
-    audioSource = new AudioSampleSource({
-      codec: 'opus', bitrate: 96_000,
-      transform: { sampleRate: 48_000, numberOfChannels: Math.min(2, Math.max(1, v.audio.numberOfChannels)) },
+    compositor = createCompositor(a.photo.rgba, pw, ph, a.photoPoints, a.refPoints, a.edge, a.hEdge);
+    const comp = compositor;
+    const copier = new FrameCopier(info.width, info.height);
+    const frames = new FrameSource(v);
+    // The WebM streams into a file on disk; without OPFS it is kept in memory.
+    store = a.outName ? await createExportFile(a.outName) : null;
+    const memory = store ? null : new BufferTarget();
+    const target = store ? new StreamTarget(store.writable) : (memory as BufferTarget);
+    const output = new Output({ format: new WebMOutputFormat(), target });
+    const videoSource = new VideoSampleSource({
+      codec: videoCodec, bitrate: videoBitrate(pw, ph, info.fps), sizeChangeBehavior: 'deny',
     });
-    output.addAudioTrack(audioSource);
-  }
-  await output.start();
-  const ts = info.timestamps;
-  // Video timestamps start at ≥ 0; audio before 0 (encoder priming) is cut, as players do.
-  const shift = -Math.min(0, ts[0]);
-  const t0 = performance.now();
-  let i = 0;
-  let composeMs = 0;
+    // Made-up timestamps sit on the frame grid; real ones are kept as they are (they may vary).
+    output.addVideoTrack(videoSource, info.timestampsValid ? {} : { frameRate: info.fps });
+    let audioSource: AudioSampleSource | null = null;
+    if (keepAudio && v.audio) {
+      audioSource = new AudioSampleSource({
+        codec: 'opus', bitrate: 96_000,
+        transform: { sampleRate: 48_000, numberOfChannels: Math.min(2, Math.max(1, v.audio.numberOfChannels)) },
+      });
+      output.addAudioTrack(audioSource);
+    }
+    await output.start();
+    const ts = info.timestamps;
+    // Video timestamps start at ≥ 0; audio before 0 (encoder priming) is cut, as players do.
+    const shift = -Math.min(0, ts[0]);
+    const frameUs = Math.round(1e6 / info.fps);
+    const t0 = performance.now();
+    let i = 0;
+    const st: ExportStages = { decode: 0, copyIn: 0, compose: 0, copyOut: 0, encodeWait: 0 };
 
-  const videoLoop = async () => {
-    for await (const { index, sample } of frames.frames(0)) {
-      try {
-        const rgba = reader.rgba(sample);
-        const pts = a.tracks.subarray(index * 52, index * 52 + 52);
+    const videoLoop = async () => {
+      // Frames handed to the encoder whose `add` has not resolved yet (mediabunny's backpressure:
+      // it resolves once the encoder queue has room). Up to IN_FLIGHT of them, so that the next
+      // frame is composed while the encoder still has work queued.
+      const inFlight: Promise<void>[] = [];
+      let failed: unknown = null;
+      let tq = performance.now();
+      for await (const { index, sample } of decodeAhead(frames.frames(0), DECODE_AHEAD)) {
+        const q0 = performance.now();
+        st.decode += q0 - tq;
+        let out: VideoSample;
+        try {
+          await copier.copy(sample, () => comp.inputView(info.width, info.height));
+        } finally {
+          sample.close();
+        }
         const c0 = performance.now();
-        const px = compositor.compose(rgba, info.width, info.height, pts);
-        // putImageData copies synchronously, so a view into engine memory is fine here.
-        outCtx.putImageData(new ImageData(new Uint8ClampedArray(px.buffer as ArrayBuffer, px.byteOffset, px.byteLength), pw, ph), 0, 0);
-        composeMs += performance.now() - c0;
-      } finally {
-        sample.close();
+        st.copyIn += c0 - q0;
+        const px = composeFrame(comp, info.width, info.height, a.tracks.subarray(index * 52, index * 52 + 52));
+        const c1 = performance.now();
+        st.compose += c1 - c0;
+        const t = ts[index] + shift;
+        // The one copy out of engine memory: the VideoFrame constructor copies the pixels.
+        const frame = new VideoFrame(px as Uint8Array<ArrayBuffer>, {
+          format: 'RGBX', codedWidth: pw, codedHeight: ph, timestamp: Math.round(t * 1e6), duration: frameUs,
+        });
+        out = new VideoSample(frame, { timestamp: t, duration: 1 / info.fps });
+        const c2 = performance.now();
+        st.copyOut += c2 - c1;
+        const added = videoSource.add(out).finally(() => out.close());
+        inFlight.push(added.catch((e) => {
+          failed ??= e;
+        }));
+        if (inFlight.length >= IN_FLIGHT) await inFlight.shift();
+        if (failed) throw failed;
+        tq = performance.now();
+        st.encodeWait += tq - c2;
+        i++;
+        if (i % 3 === 0 || i === n) ctx.progress(Math.min(i, n), n);
       }
-      const out = new VideoSample(outCanvas, { timestamp: ts[index] + shift, duration: 1 / info.fps });
-      try {
-        await videoSource.add(out);
-      } finally {
-        out.close();
+      await Promise.all(inFlight);
+      if (failed) throw failed;
+      videoSource.close();
+    };
+    const audioLoop = async () => {
+      if (!audioSource || !v.audio) return;
+      const sink = new AudioSampleSink(v.audio);
+      for await (const raw of sink.samples()) {
+        let s = raw;
+        try {
+          const t = s.timestamp + shift;
+          if (t + s.duration <= 0) continue;
+          if (t < 0) s = s.trim(Math.round(-t * s.sampleRate));
+          s.setTimestamp(Math.max(0, t));
+          await audioSource.add(s);
+        } finally {
+          if (s !== raw) s.close();
+          raw.close();
+        }
       }
-      i++;
-      if (i % 3 === 0 || i === n) ctx.progress(Math.min(i, n), n);
+      audioSource.close();
+    };
+    await Promise.all([videoLoop(), audioLoop()]);
+    await output.finalize();
+    const seconds = (performance.now() - t0) / 1000;
+    const per = Math.max(1, i);
+    const stages = Object.fromEntries(Object.entries(st).map(([k, x]) => [k, x / per])) as unknown as ExportStages;
+    const common = {
+      mime: 'video/webm', codec: videoCodec, audio: keepAudio, notes, frames: i, seconds,
+      fps: i / seconds, composeMsPerFrame: st.compose / per, stages, copyFallback: copier.fallback,
+    };
+    let result: ExportOutput;
+    if (store) {
+      const file = await store.finish();
+      result = { ...common, file, sink: 'opfs', bytes: file.size };
+    } else {
+      const buffer = memory?.buffer;
+      if (!buffer) throw new Error('the encoder produced no file');
+      result = { ...common, buffer, sink: 'memory', bytes: buffer.byteLength };
     }
-    videoSource.close();
-  };
-  const audioLoop = async () => {
-    if (!audioSource || !v.audio) return;
-    const sink = new AudioSampleSink(v.audio);
-    for await (const raw of sink.samples()) {
-      let s = raw;
-      try {
-        const t = s.timestamp + shift;
-        if (t + s.duration <= 0) continue;
-        if (t < 0) s = s.trim(Math.round(-t * s.sampleRate));
-        s.setTimestamp(Math.max(0, t));
-        await audioSource.add(s);
-      } finally {
-        if (s !== raw) s.close();
-        raw.close();
-      }
-    }
-    audioSource.close();
-  };
-  await Promise.all([videoLoop(), audioLoop()]);
-  await output.finalize();
-  compositor.free();
-  v.input.dispose();
-  const buffer = target.buffer;
-  if (!buffer) throw new Error('the encoder produced no file');
-  const seconds = (performance.now() - t0) / 1000;
-  return transferring({
-    buffer, mime: 'video/webm', codec: videoCodec, audio: keepAudio, notes, frames: i, seconds,
-    fps: i / seconds, composeMsPerFrame: composeMs / Math.max(1, i),
-  }, [buffer]);
+    ok = true;
+    return transferring(result, result.buffer ? [result.buffer] : []);
+  } finally {
+    compositor?.free();
+    v.input.dispose();
+    if (!ok) await store?.discard();
+  }
 }
 
 /**

@@ -12,7 +12,8 @@ import { faceFileText, orderPoints, parseFaceFile } from './facefile';
 import { Timeline } from './timeline';
 import { openRecorder } from './recorder';
 import { placePoints, warmDetector, type Placement } from './autoplace';
-import type { TrackOutput } from './job.worker';
+import type { ExportArgs, ExportOutput, TrackOutput } from './job.worker';
+import { exportFileName, removeExportFile, sweepExportFiles } from './export-store';
 import type { VideoInfo } from './video-io';
 
 /** Photos larger than this on a side are scaled down (the export has the photo's size; bigger encodes very slowly). */
@@ -759,6 +760,11 @@ async function track(): Promise<void> {
 
 // ---------------------------------------------------------------- export
 
+/** Export files kept for a download in progress: deleted this long after the download starts. */
+const EXPORT_KEEP_MS = 120_000;
+/** The export file being written or downloaded (see export-store.ts); kept out of every sweep. */
+const liveExports = new Set<string>();
+
 async function exportVideo(): Promise<void> {
   if (photoDetect.running) await photoDetect.running;
   if (!S.video || !S.photo || !S.tracks || S.busy) return;
@@ -769,15 +775,30 @@ async function exportVideo(): Promise<void> {
   update();
   const n = S.video.info.frameCount;
   showProgress('export', { done: 0, total: n }, 'exporting');
+  // The last export's file goes now (its download has long started); this one streams to disk.
+  for (const old of liveExports) void removeExportFile(old);
+  liveExports.clear();
+  const outName = exportFileName();
+  liveExports.add(outName);
   job = new WorkerBridge(newJobWorker);
   const name = `${baseName(S.photo.name)}-talking.webm`;
+  let done = false;
   try {
     const photo = { rgba: S.photo.rgba.slice(), width: S.photo.width, height: S.photo.height };
-    const r = await job.call<{ buffer: ArrayBuffer; notes: string[]; codec: string; audio: boolean; fps: number; frames: number; composeMsPerFrame: number }>('export', {
+    const r = await job.call<ExportOutput>('export', {
       file: S.video.file, photo, photoPoints: photoEditor.points.slice(), refPoints: S.refPoints.slice(),
-      tracks: S.tracks.points.slice(), edge: edgeValue(), hEdge: hEdgeValue(),
-    }, [photo.rgba.buffer], (p) => showProgress('export', p, 'exporting'));
-    download(new Blob([r.buffer], { type: 'video/webm' }), name);
+      tracks: S.tracks.points.slice(), edge: edgeValue(), hEdge: hEdgeValue(), outName,
+    } satisfies ExportArgs, [photo.rgba.buffer], (p) => showProgress('export', p, 'exporting'));
+    // A disk-backed File (OPFS) when the worker could stream to disk, else the bytes themselves.
+    download(r.file ?? new Blob([r.buffer as ArrayBuffer], { type: 'video/webm' }), name);
+    done = true;
+    if (r.file) setTimeout(() => {
+      if (liveExports.delete(outName)) void removeExportFile(outName);
+    }, EXPORT_KEEP_MS);
+    const dbg = (window as unknown as { talkfaceDebug?: Record<string, unknown> }).talkfaceDebug;
+    if (dbg) {
+      dbg.lastExport = { fps: r.fps, frames: r.frames, bytes: r.bytes, sink: r.sink, outName: r.file ? outName : null, stages: r.stages, copyFallback: r.copyFallback };
+    }
     const notes = [...r.notes];
     const msg = `Downloaded ${name}: ${r.frames} frames, ${r.codec.toUpperCase()}${r.audio ? ' + Opus' : ', no audio'}, encoded at ${fmt(r.fps)} frames/s (compositing ${fmt(r.composeMsPerFrame)} ms a frame).`;
     say(notes.length ? 'warning' : 'info', notes.length ? `${msg} ${notes.join(' ')}` : msg);
@@ -787,6 +808,11 @@ async function exportVideo(): Promise<void> {
   } finally {
     job?.terminate();
     job = null;
+    if (!done) {
+      // Cancelled or failed: the partial file goes (the terminated worker may hold it a moment).
+      liveExports.delete(outName);
+      void removeExportFile(outName);
+    }
     S.busy = null;
     hideProgress();
     update();
@@ -1327,6 +1353,8 @@ const engineReady = new Promise<void>((r) => (resolveReady = r));
 
 async function main(): Promise<void> {
   wireInputs();
+  // Export files a closed tab left behind (one still being written is locked and stays).
+  void sweepExportFiles(10 * 60_000, liveExports);
   update();
   say('info', 'Loading the engine…');
   try {

@@ -163,6 +163,42 @@ export class FrameReader {
   }
 }
 
+/**
+ * Copies decoded samples as RGBA straight into a buffer the caller names (the engine's input
+ * view): `VideoFrame.copyTo` with `format: 'RGBA'` converts from the decoder's YUV in one pass,
+ * with no canvas in between. Frames that need scaling, rotation or a flip, and browsers whose
+ * `copyTo` cannot convert (it throws), go through a canvas (`FrameReader`) instead.
+ */
+export class FrameCopier {
+  private reader: FrameReader | null = null;
+  /** Why frames go through the canvas (null while `copyTo` is used). */
+  fallback: string | null = null;
+
+  constructor(readonly width: number, readonly height: number) {}
+
+  /** `target` is asked for the destination only when the pixels are ready to be written. */
+  async copy(sample: VideoSample, target: () => Uint8Array): Promise<void> {
+    if (this.fallback === null && this.direct(sample)) {
+      try {
+        await sample.copyTo(target(), { format: 'RGBA', colorSpace: 'srgb' });
+        return;
+      } catch (e) {
+        this.fallback = `copyTo: ${e instanceof Error ? e.message : String(e)}`;
+      }
+    }
+    this.reader ??= new FrameReader(this.width, this.height);
+    const px = this.reader.rgba(sample);
+    target().set(px);
+  }
+
+  /** Can the sample's own pixels be used as they are (no scaling, rotation or flip)? */
+  private direct(s: VideoSample): boolean {
+    const r = s.visibleRect;
+    return s.rotation === 0 && !s.flip && r.width === this.width && r.height === this.height
+      && s.squarePixelWidth === r.width && s.squarePixelHeight === r.height;
+  }
+}
+
 const COMMON_RATES = [23.976, 24, 25, 29.97, 30, 48, 50, 59.94, 60, 90, 120];
 
 /**
@@ -240,6 +276,60 @@ export class FrameSource {
     if (timestampsValid) return this.sink.getSample(ts[i]);
     for await (const f of this.frames(i, i + 1)) return f.sample;
     return null;
+  }
+}
+
+/**
+ * Decodes ahead: pulls frames from `source` into a buffer of up to `depth` while the consumer
+ * works on earlier ones, so that the decoder is fed whenever the thread is free (mediabunny's own
+ * queue holds 4 frames, decoder included). Frames left over when the consumer stops are closed.
+ */
+export async function* decodeAhead(
+  source: AsyncGenerator<{ index: number; sample: VideoSample }>, depth: number,
+): AsyncGenerator<{ index: number; sample: VideoSample }> {
+  const buf: { index: number; sample: VideoSample }[] = [];
+  let ended = false;
+  let error: unknown = null;
+  let stop = false;
+  // Wakers of the consumer (a frame came) and of the producer (room in the buffer).
+  const sig: { wake: (() => void) | null; room: (() => void) | null } = { wake: null, room: null };
+  const producer = (async () => {
+    try {
+      for await (const f of source) {
+        if (stop) {
+          f.sample.close();
+          break;
+        }
+        buf.push(f);
+        sig.wake?.();
+        while (buf.length >= depth && !stop) await new Promise<void>((r) => (sig.room = r));
+      }
+    } catch (e) {
+      error = e;
+    } finally {
+      ended = true;
+      sig.wake?.();
+    }
+  })();
+  try {
+    for (;;) {
+      const f = buf.shift();
+      if (f) {
+        sig.room?.();
+        sig.room = null;
+        yield f;
+        continue;
+      }
+      if (error) throw error;
+      if (ended) return;
+      await new Promise<void>((r) => (sig.wake = r));
+      sig.wake = null;
+    }
+  } finally {
+    stop = true;
+    sig.room?.();
+    await producer;
+    for (const f of buf.splice(0)) f.sample.close();
   }
 }
 
