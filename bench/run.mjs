@@ -9,7 +9,7 @@
 // --smoke: a tiny synthetic clip, 1 round, tiny memory models, no native benches; results go to
 // .cache/bench/smoke.{json,md} (the full run writes bench/results/latest.{json,md}).
 import { spawn, spawnSync } from 'node:child_process';
-import { existsSync, mkdirSync, readFileSync, statSync, writeFileSync } from 'node:fs';
+import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, statSync, writeFileSync } from 'node:fs';
 import { createServer } from 'node:net';
 import os from 'node:os';
 import { dirname, join, resolve } from 'node:path';
@@ -88,7 +88,7 @@ function freePort() {
 
 async function preview(extra, env = {}) {
   const port = await freePort();
-  const child = spawn(process.execPath, [join(ROOT, 'node_modules/vite/bin/vite.js'), 'preview', ...extra, '--host', '127.0.0.1', '--port', String(port), '--strictPort'], {
+  const child = spawn(process.execPath, [join(ROOT, 'node_modules/vite/bin/vite.js'), 'preview', ...extra, '--host', '127.0.0.1', '--port', String(port), '--strictPort', '--bypass-lock'], {
     cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'], env: { ...process.env, ...env },
   });
   let log = '';
@@ -170,9 +170,9 @@ const WASM_HOOK = `(() => { const keep = (self.__benchWasm ||= []); for (const n
  * asks for (both builds share one JS glue), so that the export can be timed with each whatever
  * build the page picks by itself; null leaves the page alone.
  */
-async function openTalkface(browser, server, { hookWasm = false, engine = null } = {}) {
+async function openTalkface(browser, server, { hookWasm = false, engine = null, context: given = null } = {}) {
   const engineBody = engine && readFileSync(join(ROOT, 'web/src/wasm-pkg', engine === 'simd' ? 'talkface_simd_bg.wasm' : 'talkface_bg.wasm'));
-  const context = await browser.newContext({ acceptDownloads: true, viewport: { width: 1280, height: 900 } });
+  const context = given ?? await browser.newContext({ acceptDownloads: true, viewport: { width: 1280, height: 900 } });
   const wasm = new Set();
   const errors = [];
   // The page must not reach out, nor load its built-in example (it would track it meanwhile).
@@ -193,7 +193,7 @@ async function openTalkface(browser, server, { hookWasm = false, engine = null }
     const m = /\/(talkface(_simd)?_bg)[^/]*\.wasm/.exec(r.url());
     if (m) wasm.add(m[2] ? 'simd' : 'plain');
   });
-  const page = await context.newPage();
+  const page = context.pages()[0] ?? await context.newPage();
   page.on('pageerror', (e) => errors.push(String(e.message || e)));
   await page.goto(server.url, { waitUntil: 'load' });
   await page.waitForFunction(() => document.body.dataset.state && !/^\s*loading\b/i.test(document.getElementById('message')?.textContent || ''), null, { timeout: 60000 });
@@ -262,8 +262,11 @@ async function exportOnce(tp, onStart) {
   if (!m) throw new Error(`cannot read the export report: ${text}`);
   await d.delete().catch(() => {});
   // Where a frame's time went, in the worker (ms a frame; web/src/job.worker.ts `stages`).
-  const stages = await page.evaluate(() => window.talkfaceDebug?.lastExport?.stages ?? null);
-  return { frames: Number(m[1]), codec: m[2].toLowerCase(), fps: Number(m[3]), composeMs: Number(m[4]), wall: (Date.now() - t0) / 1000, bytes, stages };
+  const last = await page.evaluate(() => window.talkfaceDebug?.lastExport ?? null);
+  return {
+    frames: Number(m[1]), codec: m[2].toLowerCase(), fps: Number(m[3]), composeMs: Number(m[4]), wall: (Date.now() - t0) / 1000, bytes,
+    stages: last?.stages ?? null, sink: last?.sink ?? 'memory',
+  };
 }
 
 async function exportBench(browser, servers, c, o, benchPage, simd, size) {
@@ -281,11 +284,28 @@ async function exportBench(browser, servers, c, o, benchPage, simd, size) {
   for (const t0 = Date.now(); own.wasm.size === 0 && Date.now() - t0 < 20000; ) await new Promise((r) => setTimeout(r, 100));
   const ownEngine = [...own.wasm];
   await own.context.close();
-  const runs = Object.fromEntries([...variants, 'bare'].map((k) => [k, []]));
+  const runs = Object.fromEntries([...variants, 'bare', 'bare+work', 'bare+work@1ms'].map((k) => [k, []]));
+  const transcode = (busyMs) => benchPage.evaluate((a) => window.bench.transcode(a), { url: `/media/${c.clip.name}`, width: size.width, height: size.height, busyMs });
+  // A stand-in for talkface's own work per frame (copy in + compose + copy out, from the latest
+  // talkface run of the page's engine), spent busy in the bare transcode's thread: once as measured,
+  // once with compose at COMPOSE_GOAL_MS (the issue's compositing target).
+  const latest = () => {
+    for (const v of [...variants].reverse()) {
+      const st = runs[v].at(-1)?.stages;
+      if (st) return st;
+    }
+    return null;
+  };
+  const work = (composeMs) => {
+    const st = latest();
+    return st ? st.copyIn + st.copyOut + (composeMs ?? st.compose) : 2 + (composeMs ?? 5);
+  };
   const jobs = [
     ...variants.map((v) => [v, async () => exportOnce(pages[v])]),
     // Encoded at the export's size (the photo's), so that both encode the same number of pixels.
-    ['bare', async () => benchPage.evaluate((a) => window.bench.transcode(a), { url: `/media/${c.clip.name}`, width: size.width, height: size.height })],
+    ['bare', async () => transcode(0)],
+    ['bare+work', async () => transcode(work())],
+    ['bare+work@1ms', async () => transcode(work(COMPOSE_GOAL_MS))],
   ];
   for (let r = 0; r < o.exportRounds; r++) {
     const k = r % jobs.length;
@@ -302,13 +322,37 @@ async function exportBench(browser, servers, c, o, benchPage, simd, size) {
   return { runs, ownEngine, variants, track: Object.fromEntries(variants.map((v) => [v, pages[v].track.seconds])) };
 }
 
+/** The issue's compositing target (ms a frame); the bench models the export with it. */
+const COMPOSE_GOAL_MS = 1;
+
 // ------------------------------------------------------------------------------------------
 // Memory: a fresh browser per model, sampled while the page exports it
 
+/**
+ * A fresh browser with an on-disk profile under the system temp folder. Playwright's
+ * `browser.newContext()` contexts are off the record, and there Chromium keeps the origin private
+ * file system (where the export streams its WebM) in memory; with a real profile it is on disk,
+ * as for a user.
+ */
+async function launchWithProfile() {
+  const profile = mkdtempSync(join(os.tmpdir(), 'talkface-bench-profile-'));
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: process.env.CHROME || '/usr/bin/chromium', args: CHROME_FLAGS, acceptDownloads: true, viewport: { width: 1280, height: 900 },
+  });
+  return {
+    context, browser: context.browser(), profile,
+    close: async () => {
+      await context.close().catch(() => {});
+      rmSync(profile, { recursive: true, force: true });
+    },
+  };
+}
+
 async function memoryRun(servers, c, model) {
-  const browser = await launch();
+  const run = await launchWithProfile();
+  const { browser } = run;
   try {
-    const tp = await openTalkface(browser, servers.web, { hookWasm: true });
+    const tp = await openTalkface(browser, servers.web, { hookWasm: true, context: run.context });
     await loadAndTrack(tp, { photo: c.photo.file, photoPoints: c.photo.pointsFile, video: model.file, videoPoints: model.pointsFile });
     const sampler = new MemorySampler(browser, servers.web.origin);
     await sampler.open();
@@ -318,10 +362,9 @@ async function memoryRun(servers, c, model) {
     const ex = await exportOnce(tp, async () => sampler.start(300));
     const peak = await sampler.stop();
     await sampler.close();
-    await tp.context.close();
-    return { before, peak, export: ex };
+    return { before, peak, export: ex, profileOnDisk: true };
   } finally {
-    await browser.close().catch(() => {});
+    await run.close();
   }
 }
 
@@ -395,7 +438,14 @@ function buildRows(R, o) {
       row({ id: v === 'plain' ? 'export' : `export-${v}`, label: `Export of ${R.case.clip.label} with ${R.case.photo.label}, the page's reported rate, ${v === 'simd' ? 'SIMD' : 'plain'} engine${mine ? ' (the one the page picks)' : ' (served to the page by the bench)'}`,
         unit: 'frames/s', talkface: tf, peer: bare, peerName: `bare mediabunny decode → draw → encode at the photo's size (${codec} + Opus)`, ratio: tf / bare, ratioName: 'talkface / bare',
         target: '≥ 90 %', met: tf / bare >= 0.9,
-        note: `${e.runs[v][0]?.codec} + Opus; the page composites in ${fmt(median(e.runs[v].map((x) => x.composeMs)))} ms a frame; the page by itself loads the ${e.ownEngine.join('+') || '?'} engine` });
+        note: `${e.runs[v][0]?.codec} + Opus; the page composites in ${fmt(median(e.runs[v].map((x) => x.composeMs)))} ms a frame; ${stagesText(e.runs[v])}; the page by itself loads the ${e.ownEngine.join('+') || '?'} engine` });
+    }
+    if (e.runs['bare+work']?.length) {
+      const w = median(e.runs['bare+work'].map((x) => x.fps));
+      const g = median(e.runs['bare+work@1ms'].map((x) => x.fps));
+      row({ id: 'export-model', label: `Model of the export: the bare transcode with talkface's measured work per frame (${fmt(median(e.runs['bare+work'].map((x) => x.busyMs)), 2)} ms: copy in + compose + copy out) spent busy in its thread, and the same with compose at ${COMPOSE_GOAL_MS} ms (${fmt(median(e.runs['bare+work@1ms'].map((x) => x.busyMs)), 2)} ms); as measured: ${fmt(w)} fps, ${fmt(100 * w / bare, 1)} % of bare`,
+        unit: 'frames/s', talkface: g, peer: bare, peerName: 'bare mediabunny transcode (as above)', ratio: g / bare, ratioName: `modelled, compose at ${COMPOSE_GOAL_MS} ms / bare`,
+        target: '≥ 90 %', met: g / bare >= 0.9 });
     }
   }
   if (R.memory) {
@@ -404,13 +454,15 @@ function buildRows(R, o) {
       const p = x.peak;
       const r = { id, label: `Peak memory exporting a ${x.model.seconds} s ${x.model.width}×${x.model.height} synthetic model (${x.model.frames} frames) with ${R.case.photo.label}`, unit: 'MB',
         talkface: p.total / MB, peer: p.pss / MB, peerName: 'PSS of the renderer processes (page, workers, decoders)',
-        note: `JS heap incl. ArrayBuffers ${fmt(p.js / MB, 1)} MB + wasm ${fmt(p.wasm / MB, 1)} MB, of which the exported WebM itself (${fmt(x.export.bytes / MB, 1)} MB) is held in memory until the download; export ${x.export.fps} fps; ${p.samples} samples` };
+        note: `JS heap incl. ArrayBuffers ${fmt(p.js / MB, 1)} MB + wasm ${fmt(p.wasm / MB, 1)} MB; the exported WebM (${fmt(x.export.bytes / MB, 1)} MB) ${x.export.sink === 'opfs'
+          ? 'streamed to an OPFS file (on disk: the bench gives the browser a real profile under /tmp), no copy in the page'
+          : 'is held in memory until the download'}; export ${x.export.fps} fps; ${p.samples} samples` };
       if (id === 'memory-long') {
         r.ratio = l.peak.total / s.peak.total;
         r.ratioName = 'long / short';
         r.target = '≤ 1.2× and < 500 MB';
         r.met = r.ratio <= 1.2 && l.peak.total < 500 * MB;
-        r.note += `; without the WebM: ${fmt((l.peak.total - l.export.bytes) / MB, 1)} vs ${fmt((s.peak.total - s.export.bytes) / MB, 1)} MB, ${fmt((l.peak.total - l.export.bytes) / (s.peak.total - s.export.bytes), 2)}×`;
+        if (l.export.sink !== 'opfs') r.note += `; without the WebM: ${fmt((l.peak.total - l.export.bytes) / MB, 1)} vs ${fmt((s.peak.total - s.export.bytes) / MB, 1)} MB, ${fmt((l.peak.total - l.export.bytes) / (s.peak.total - s.export.bytes), 2)}×`;
       }
       row(r);
     }
@@ -425,6 +477,13 @@ function buildRows(R, o) {
     row({ id: 'native-compose', label: 'native: compose 512², open mouth (criterion)', unit: 'ms/frame', talkface: n['compose/512x512 open mouth (MW0 100)'] });
   }
   return rows;
+}
+
+/** Median ms a frame of each stage of the page's export loop (web/src/job.worker.ts ExportStages). */
+function stagesText(runs) {
+  const st = runs.map((x) => x.stages).filter(Boolean);
+  if (!st.length) return 'no stage timings';
+  return `per frame: ${Object.keys(st[0]).map((k) => `${k} ${fmt(median(st.map((x) => x[k])), 2)}`).join(', ')} ms`;
 }
 
 function markdown(rows, meta) {
