@@ -785,10 +785,12 @@ async function exportVideo(): Promise<void> {
   let done = false;
   try {
     const photo = { rgba: S.photo.rgba.slice(), width: S.photo.width, height: S.photo.height };
+    // Copies of the page's own arrays, moved (not copied again) to the worker.
+    const tracks = S.tracks.points.slice();
     const r = await job.call<ExportOutput>('export', {
       file: S.video.file, photo, photoPoints: photoEditor.points.slice(), refPoints: S.refPoints.slice(),
-      tracks: S.tracks.points.slice(), edge: edgeValue(), hEdge: hEdgeValue(), outName,
-    } satisfies ExportArgs, [photo.rgba.buffer], (p) => showProgress('export', p, 'exporting'));
+      tracks, edge: edgeValue(), hEdge: hEdgeValue(), outName,
+    } satisfies ExportArgs, [photo.rgba.buffer, tracks.buffer], (p) => showProgress('export', p, 'exporting'));
     // A disk-backed File (OPFS) when the worker could stream to disk, else the bytes themselves.
     download(r.file ?? new Blob([r.buffer as ArrayBuffer], { type: 'video/webm' }), name);
     done = true;

@@ -28,8 +28,15 @@ export interface VideoInfo {
   timestamps: number[];
 }
 
+/**
+ * Bytes of the file each open input keeps cached. Reads are sequential (frames in order, audio
+ * beside them), so a small cache is enough; mediabunny's default (8 MiB) made every open input of
+ * a long file hold 8 MiB, and a page has up to two open at once (media and job workers).
+ */
+const INPUT_CACHE_BYTES = 2 << 20;
+
 export function openInput(blob: Blob): Input {
-  return new Input({ formats: [MP4, WEBM], source: new BlobSource(blob) });
+  return new Input({ formats: [MP4, WEBM], source: new BlobSource(blob, { maxCacheSize: INPUT_CACHE_BYTES }) });
 }
 
 export interface OpenVideo {
