@@ -284,28 +284,11 @@ async function exportBench(browser, servers, c, o, benchPage, simd, size) {
   for (const t0 = Date.now(); own.wasm.size === 0 && Date.now() - t0 < 20000; ) await new Promise((r) => setTimeout(r, 100));
   const ownEngine = [...own.wasm];
   await own.context.close();
-  const runs = Object.fromEntries([...variants, 'bare', 'bare+work', 'bare+work@1ms'].map((k) => [k, []]));
-  const transcode = (busyMs) => benchPage.evaluate((a) => window.bench.transcode(a), { url: `/media/${c.clip.name}`, width: size.width, height: size.height, busyMs });
-  // A stand-in for talkface's own work per frame (copy in + compose + copy out, from the latest
-  // talkface run of the page's engine), spent busy in the bare transcode's thread: once as measured,
-  // once with compose at COMPOSE_GOAL_MS (the issue's compositing target).
-  const latest = () => {
-    for (const v of [...variants].reverse()) {
-      const st = runs[v].at(-1)?.stages;
-      if (st) return st;
-    }
-    return null;
-  };
-  const work = (composeMs) => {
-    const st = latest();
-    return st ? st.copyIn + st.copyOut + (composeMs ?? st.compose) : 2 + (composeMs ?? 5);
-  };
+  const runs = Object.fromEntries([...variants, 'bare'].map((k) => [k, []]));
   const jobs = [
     ...variants.map((v) => [v, async () => exportOnce(pages[v])]),
     // Encoded at the export's size (the photo's), so that both encode the same number of pixels.
-    ['bare', async () => transcode(0)],
-    ['bare+work', async () => transcode(work())],
-    ['bare+work@1ms', async () => transcode(work(COMPOSE_GOAL_MS))],
+    ['bare', async () => benchPage.evaluate((a) => window.bench.transcode(a), { url: `/media/${c.clip.name}`, width: size.width, height: size.height })],
   ];
   for (let r = 0; r < o.exportRounds; r++) {
     const k = r % jobs.length;
@@ -321,9 +304,6 @@ async function exportBench(browser, servers, c, o, benchPage, simd, size) {
   }
   return { runs, ownEngine, variants, track: Object.fromEntries(variants.map((v) => [v, pages[v].track.seconds])) };
 }
-
-/** The issue's compositing target (ms a frame); the bench models the export with it. */
-const COMPOSE_GOAL_MS = 1;
 
 // ------------------------------------------------------------------------------------------
 // Memory: a fresh browser per model, sampled while the page exports it
@@ -439,13 +419,6 @@ function buildRows(R, o) {
         unit: 'frames/s', talkface: tf, peer: bare, peerName: `bare mediabunny decode → draw → encode at the photo's size (${codec} + Opus)`, ratio: tf / bare, ratioName: 'talkface / bare',
         target: '≥ 90 %', met: tf / bare >= 0.9,
         note: `${e.runs[v][0]?.codec} + Opus; the page composites in ${fmt(median(e.runs[v].map((x) => x.composeMs)))} ms a frame; ${stagesText(e.runs[v])}; the page by itself loads the ${e.ownEngine.join('+') || '?'} engine` });
-    }
-    if (e.runs['bare+work']?.length) {
-      const w = median(e.runs['bare+work'].map((x) => x.fps));
-      const g = median(e.runs['bare+work@1ms'].map((x) => x.fps));
-      row({ id: 'export-model', label: `Model of the export: the bare transcode with talkface's measured work per frame (${fmt(median(e.runs['bare+work'].map((x) => x.busyMs)), 2)} ms: copy in + compose + copy out) spent busy in its thread, and the same with compose at ${COMPOSE_GOAL_MS} ms (${fmt(median(e.runs['bare+work@1ms'].map((x) => x.busyMs)), 2)} ms); as measured: ${fmt(w)} fps, ${fmt(100 * w / bare, 1)} % of bare`,
-        unit: 'frames/s', talkface: g, peer: bare, peerName: 'bare mediabunny transcode (as above)', ratio: g / bare, ratioName: `modelled, compose at ${COMPOSE_GOAL_MS} ms / bare`,
-        target: '≥ 90 %', met: g / bare >= 0.9 });
     }
   }
   if (R.memory) {

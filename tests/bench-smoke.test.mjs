@@ -21,7 +21,6 @@ const ROWS = {
   compose: ['talkface', 'peer', 'ratio'],
   'remap-full': ['peer'],
   export: ['talkface', 'peer', 'ratio'],
-  'export-model': ['talkface', 'peer', 'ratio'],
   'memory-short': ['talkface', 'peer'],
   'memory-long': ['talkface', 'peer', 'ratio'],
   'wasm-size': ['talkface', 'simd'],

@@ -12,7 +12,7 @@ function videoBitrate(w, h, fps) {
   return Math.round(Math.max(1_000_000, Math.min(25_000_000, w * h * Math.min(60, fps || 30) * 0.2)));
 }
 
-async function transcode({ url, width, height, busyMs = 0 }) {
+async function transcode({ url, width, height }) {
   const blob = await (await fetch(url)).blob();
   const input = new Input({ formats: [MP4, WEBM], source: new BlobSource(blob) });
   const video = await input.getPrimaryVideoTrack();
@@ -39,51 +39,9 @@ async function transcode({ url, width, height, busyMs = 0 }) {
   await output.start();
   const t0 = performance.now();
   let frames = 0;
-  let decodeWait = 0;
-  // With busyMs > 0 (the model of talkface's export), the loop is shaped like the page's export
-  // (web/src/job.worker.ts): frames decoded ahead (up to DECODE_AHEAD) and up to IN_FLIGHT frames
-  // waiting on the encoder's backpressure, so that only the work per frame differs. With 0 it is
-  // the plain serial transcode, the ceiling.
-  const DECODE_AHEAD = 6;
-  const IN_FLIGHT = 2;
-  const pipelined = busyMs > 0;
   const videoLoop = async () => {
     const sink = new VideoSampleSink(video);
-    const source = sink.samples();
-    const ahead = [];
-    let ended = false;
-    let wake = null;
-    let room = null;
-    const producer = pipelined ? (async () => {
-      for await (const s of source) {
-        ahead.push(s);
-        wake?.();
-        while (ahead.length >= DECODE_AHEAD) await new Promise((r) => (room = r));
-      }
-      ended = true;
-      wake?.();
-    })() : null;
-    const next = async () => {
-      if (!pipelined) {
-        const r = await source.next();
-        return r.done ? null : r.value;
-      }
-      for (;;) {
-        const s = ahead.shift();
-        if (s) {
-          room?.();
-          return s;
-        }
-        if (ended) return null;
-        await new Promise((r) => (wake = r));
-      }
-    };
-    const inFlight = [];
-    let tq = performance.now();
-    for (let sample = await next(); sample; sample = await next()) {
-      decodeWait += performance.now() - tq;
-      // Stand-in for talkface's work per frame: the thread is busy this long.
-      if (busyMs > 0) for (const end = performance.now() + busyMs; performance.now() < end;);
+    for await (const sample of sink.samples()) {
       const ts = sample.timestamp;
       const dur = sample.duration || 1 / fps;
       try {
@@ -92,13 +50,13 @@ async function transcode({ url, width, height, busyMs = 0 }) {
         sample.close();
       }
       const out = new VideoSample(canvas, { timestamp: Math.max(0, ts), duration: dur });
-      inFlight.push(videoSource.add(out).finally(() => out.close()));
-      if (inFlight.length >= (pipelined ? IN_FLIGHT : 1)) await inFlight.shift();
+      try {
+        await videoSource.add(out);
+      } finally {
+        out.close();
+      }
       frames++;
-      tq = performance.now();
     }
-    await Promise.all(inFlight);
-    await producer;
     videoSource.close();
   };
   const audioLoop = async () => {
@@ -123,7 +81,7 @@ async function transcode({ url, width, height, busyMs = 0 }) {
   await output.finalize();
   const seconds = (performance.now() - t0) / 1000;
   input.dispose();
-  return { frames, seconds, fps: frames / seconds, decodeWaitMs: decodeWait / Math.max(1, frames), busyMs, codec, bytes: target.buffer ? target.buffer.byteLength : 0, audio: !!audio };
+  return { frames, seconds, fps: frames / seconds, codec, bytes: target.buffer ? target.buffer.byteLength : 0, audio: !!audio };
 }
 
 self.onmessage = async (e) => {
