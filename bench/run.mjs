@@ -3,13 +3,13 @@
 // OpenCV.js and a bare WebCodecs transcode, in one run of headless Chromium, plus the native
 // criterion benches. Prints ONE table and writes it as JSON and markdown.
 //
-//   node bench/run.mjs [--smoke] [--rounds N] [--frames N] [--export-rounds N]
+//   node bench/run.mjs [--smoke] [--rounds N] [--frames N] [--export-rounds N] [--no-micro] [--no-export]
 //        [--long-seconds S] [--short-seconds S] [--no-native] [--no-memory] [--out DIR]
 //
 // --smoke: a tiny synthetic clip, 1 round, tiny memory models, no native benches; results go to
 // .cache/bench/smoke.{json,md} (the full run writes bench/results/latest.{json,md}).
 import { spawn, spawnSync } from 'node:child_process';
-import { existsSync, mkdirSync, readFileSync, statSync, writeFileSync } from 'node:fs';
+import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, statSync, writeFileSync } from 'node:fs';
 import { createServer } from 'node:net';
 import os from 'node:os';
 import { dirname, join, resolve } from 'node:path';
@@ -31,7 +31,7 @@ const CHROME_FLAGS = [
 // Arguments
 
 function parseArgs(argv) {
-  const o = { smoke: false, native: true, memory: true, exportRun: true };
+  const o = { smoke: false, native: true, memory: true, exportRun: true, microRun: true };
   const num = (a, v) => {
     const n = Number(v);
     if (!(n > 0)) throw new Error(`${a} needs a positive number`);
@@ -43,6 +43,7 @@ function parseArgs(argv) {
     else if (a === '--no-native') o.native = false;
     else if (a === '--no-memory') o.memory = false;
     else if (a === '--no-export') o.exportRun = false;
+    else if (a === '--no-micro') o.microRun = false;
     else if (a === '--rounds') o.rounds = num(a, argv[++i]);
     else if (a === '--frames') o.frames = num(a, argv[++i]);
     else if (a === '--export-rounds') o.exportRounds = num(a, argv[++i]);
@@ -87,7 +88,7 @@ function freePort() {
 
 async function preview(extra, env = {}) {
   const port = await freePort();
-  const child = spawn(process.execPath, [join(ROOT, 'node_modules/vite/bin/vite.js'), 'preview', ...extra, '--host', '127.0.0.1', '--port', String(port), '--strictPort'], {
+  const child = spawn(process.execPath, [join(ROOT, 'node_modules/vite/bin/vite.js'), 'preview', ...extra, '--host', '127.0.0.1', '--port', String(port), '--strictPort', '--bypass-lock'], {
     cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'], env: { ...process.env, ...env },
   });
   let log = '';
@@ -169,9 +170,9 @@ const WASM_HOOK = `(() => { const keep = (self.__benchWasm ||= []); for (const n
  * asks for (both builds share one JS glue), so that the export can be timed with each whatever
  * build the page picks by itself; null leaves the page alone.
  */
-async function openTalkface(browser, server, { hookWasm = false, engine = null } = {}) {
+async function openTalkface(browser, server, { hookWasm = false, engine = null, context: given = null } = {}) {
   const engineBody = engine && readFileSync(join(ROOT, 'web/src/wasm-pkg', engine === 'simd' ? 'talkface_simd_bg.wasm' : 'talkface_bg.wasm'));
-  const context = await browser.newContext({ acceptDownloads: true, viewport: { width: 1280, height: 900 } });
+  const context = given ?? await browser.newContext({ acceptDownloads: true, viewport: { width: 1280, height: 900 } });
   const wasm = new Set();
   const errors = [];
   // The page must not reach out, nor load its built-in example (it would track it meanwhile).
@@ -192,7 +193,7 @@ async function openTalkface(browser, server, { hookWasm = false, engine = null }
     const m = /\/(talkface(_simd)?_bg)[^/]*\.wasm/.exec(r.url());
     if (m) wasm.add(m[2] ? 'simd' : 'plain');
   });
-  const page = await context.newPage();
+  const page = context.pages()[0] ?? await context.newPage();
   page.on('pageerror', (e) => errors.push(String(e.message || e)));
   await page.goto(server.url, { waitUntil: 'load' });
   await page.waitForFunction(() => document.body.dataset.state && !/^\s*loading\b/i.test(document.getElementById('message')?.textContent || ''), null, { timeout: 60000 });
@@ -260,7 +261,12 @@ async function exportOnce(tp, onStart) {
   const m = /(\d+) frames, (\w+).*encoded at ([\d.]+) frames\/s \(compositing ([\d.]+) ms/.exec(text);
   if (!m) throw new Error(`cannot read the export report: ${text}`);
   await d.delete().catch(() => {});
-  return { frames: Number(m[1]), codec: m[2].toLowerCase(), fps: Number(m[3]), composeMs: Number(m[4]), wall: (Date.now() - t0) / 1000, bytes };
+  // Where a frame's time went, in the worker (ms a frame; web/src/job.worker.ts `stages`).
+  const last = await page.evaluate(() => window.talkfaceDebug?.lastExport ?? null);
+  return {
+    frames: Number(m[1]), codec: m[2].toLowerCase(), fps: Number(m[3]), composeMs: Number(m[4]), wall: (Date.now() - t0) / 1000, bytes,
+    stages: last?.stages ?? null, sink: last?.sink ?? 'memory',
+  };
 }
 
 async function exportBench(browser, servers, c, o, benchPage, simd, size) {
@@ -288,6 +294,10 @@ async function exportBench(browser, servers, c, o, benchPage, simd, size) {
     const k = r % jobs.length;
     for (const [name, run] of [...jobs.slice(k), ...jobs.slice(0, k)]) runs[name].push(await run());
     say(`export round ${r + 1}/${o.exportRounds}: ${Object.entries(runs).map(([n, x]) => `${n} ${x[x.length - 1].fps.toFixed(1)} fps (${x[x.length - 1].codec})`).join(', ')}`);
+    for (const v of variants) {
+      const st = runs[v][runs[v].length - 1].stages;
+      if (st) say(`  ${v} stages, ms a frame: ${Object.entries(st).map(([k, x]) => `${k} ${x.toFixed(2)}`).join(', ')}`);
+    }
   }
   for (const v of variants) {
     await pages[v].context.close();
@@ -298,10 +308,31 @@ async function exportBench(browser, servers, c, o, benchPage, simd, size) {
 // ------------------------------------------------------------------------------------------
 // Memory: a fresh browser per model, sampled while the page exports it
 
+/**
+ * A fresh browser with an on-disk profile under the system temp folder. Playwright's
+ * `browser.newContext()` contexts are off the record, and there Chromium keeps the origin private
+ * file system (where the export streams its WebM) in memory; with a real profile it is on disk,
+ * as for a user.
+ */
+async function launchWithProfile() {
+  const profile = mkdtempSync(join(os.tmpdir(), 'talkface-bench-profile-'));
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: process.env.CHROME || '/usr/bin/chromium', args: CHROME_FLAGS, acceptDownloads: true, viewport: { width: 1280, height: 900 },
+  });
+  return {
+    context, browser: context.browser(), profile,
+    close: async () => {
+      await context.close().catch(() => {});
+      rmSync(profile, { recursive: true, force: true });
+    },
+  };
+}
+
 async function memoryRun(servers, c, model) {
-  const browser = await launch();
+  const run = await launchWithProfile();
+  const { browser } = run;
   try {
-    const tp = await openTalkface(browser, servers.web, { hookWasm: true });
+    const tp = await openTalkface(browser, servers.web, { hookWasm: true, context: run.context });
     await loadAndTrack(tp, { photo: c.photo.file, photoPoints: c.photo.pointsFile, video: model.file, videoPoints: model.pointsFile });
     const sampler = new MemorySampler(browser, servers.web.origin);
     await sampler.open();
@@ -311,11 +342,18 @@ async function memoryRun(servers, c, model) {
     const ex = await exportOnce(tp, async () => sampler.start(300));
     const peak = await sampler.stop();
     await sampler.close();
-    await tp.context.close();
-    return { before, peak, export: ex };
+    return { before, peak, export: ex, profileOnDisk: true };
   } finally {
-    await browser.close().catch(() => {});
+    await run.close();
   }
+}
+
+/** Width and height of an image file (ffprobe), for runs without the bench page's setup. */
+function imageSize(file) {
+  const r = spawnSync('ffprobe', ['-v', 'error', '-select_streams', 'v:0', '-show_entries', 'stream=width,height', '-of', 'json', file], { encoding: 'utf8' });
+  const s = JSON.parse(r.stdout || '{}').streams?.[0];
+  if (!s) throw new Error(`ffprobe cannot read ${file}`);
+  return { width: s.width, height: s.height };
 }
 
 // ------------------------------------------------------------------------------------------
@@ -380,7 +418,7 @@ function buildRows(R, o) {
       row({ id: v === 'plain' ? 'export' : `export-${v}`, label: `Export of ${R.case.clip.label} with ${R.case.photo.label}, the page's reported rate, ${v === 'simd' ? 'SIMD' : 'plain'} engine${mine ? ' (the one the page picks)' : ' (served to the page by the bench)'}`,
         unit: 'frames/s', talkface: tf, peer: bare, peerName: `bare mediabunny decode → draw → encode at the photo's size (${codec} + Opus)`, ratio: tf / bare, ratioName: 'talkface / bare',
         target: '≥ 90 %', met: tf / bare >= 0.9,
-        note: `${e.runs[v][0]?.codec} + Opus; the page composites in ${fmt(median(e.runs[v].map((x) => x.composeMs)))} ms a frame; the page by itself loads the ${e.ownEngine.join('+') || '?'} engine` });
+        note: `${e.runs[v][0]?.codec} + Opus; the page composites in ${fmt(median(e.runs[v].map((x) => x.composeMs)))} ms a frame; ${stagesText(e.runs[v])}; the page by itself loads the ${e.ownEngine.join('+') || '?'} engine` });
     }
   }
   if (R.memory) {
@@ -389,13 +427,15 @@ function buildRows(R, o) {
       const p = x.peak;
       const r = { id, label: `Peak memory exporting a ${x.model.seconds} s ${x.model.width}×${x.model.height} synthetic model (${x.model.frames} frames) with ${R.case.photo.label}`, unit: 'MB',
         talkface: p.total / MB, peer: p.pss / MB, peerName: 'PSS of the renderer processes (page, workers, decoders)',
-        note: `JS heap incl. ArrayBuffers ${fmt(p.js / MB, 1)} MB + wasm ${fmt(p.wasm / MB, 1)} MB, of which the exported WebM itself (${fmt(x.export.bytes / MB, 1)} MB) is held in memory until the download; export ${x.export.fps} fps; ${p.samples} samples` };
+        note: `JS heap incl. ArrayBuffers ${fmt(p.js / MB, 1)} MB + wasm ${fmt(p.wasm / MB, 1)} MB; the exported WebM (${fmt(x.export.bytes / MB, 1)} MB) ${x.export.sink === 'opfs'
+          ? 'streamed to an OPFS file (on disk: the bench gives the browser a real profile under /tmp), no copy in the page'
+          : 'is held in memory until the download'}; export ${x.export.fps} fps; ${p.samples} samples` };
       if (id === 'memory-long') {
         r.ratio = l.peak.total / s.peak.total;
         r.ratioName = 'long / short';
         r.target = '≤ 1.2× and < 500 MB';
         r.met = r.ratio <= 1.2 && l.peak.total < 500 * MB;
-        r.note += `; without the WebM: ${fmt((l.peak.total - l.export.bytes) / MB, 1)} vs ${fmt((s.peak.total - s.export.bytes) / MB, 1)} MB, ${fmt((l.peak.total - l.export.bytes) / (s.peak.total - s.export.bytes), 2)}×`;
+        if (l.export.sink !== 'opfs') r.note += `; without the WebM: ${fmt((l.peak.total - l.export.bytes) / MB, 1)} vs ${fmt((s.peak.total - s.export.bytes) / MB, 1)} MB, ${fmt((l.peak.total - l.export.bytes) / (s.peak.total - s.export.bytes), 2)}×`;
       }
       row(r);
     }
@@ -410,6 +450,13 @@ function buildRows(R, o) {
     row({ id: 'native-compose', label: 'native: compose 512², open mouth (criterion)', unit: 'ms/frame', talkface: n['compose/512x512 open mouth (MW0 100)'] });
   }
   return rows;
+}
+
+/** Median ms a frame of each stage of the page's export loop (web/src/job.worker.ts ExportStages). */
+function stagesText(runs) {
+  const st = runs.map((x) => x.stages).filter(Boolean);
+  if (!st.length) return 'no stage timings';
+  return `per frame: ${Object.keys(st[0]).map((k) => `${k} ${fmt(median(st.map((x) => x[k])), 2)}`).join(', ')} ms`;
 }
 
 function markdown(rows, meta) {
@@ -459,8 +506,9 @@ async function main() {
     browser = await launch();
     R.browser = `Chromium ${browser.version()}`;
     const bp = await openBench(browser, bench.url);
-    R.micro = await micro(bp, c, o);
-    if (o.exportRun) R.export = await exportBench(browser, servers, c, o, bp, R.micro.info.simd, R.micro.info.photo);
+    if (o.microRun) R.micro = await micro(bp, c, o);
+    const simd = R.micro ? R.micro.info.simd : await bp.evaluate(() => window.bench.simd);
+    if (o.exportRun) R.export = await exportBench(browser, servers, c, o, bp, simd, R.micro ? R.micro.info.photo : imageSize(c.photo.file));
     await browser.close();
     browser = null;
     if (o.memory) {
