@@ -5,7 +5,8 @@
 // builds what is missing first (scripts/render.sh).
 //
 //   node scripts/render.mjs --photo P --video V [--photo-points A.face.json]
-//        [--video-points B.face.json] --out OUT.webm [--tracks T.json] [--chrome PATH]
+//        [--video-points B.face.json] --out OUT.webm [--tracks T.json] [--mode MODE]
+//        [--chrome PATH]
 //
 // Without a points file the page places the points itself (MediaPipe Face Mesh on the photo and
 // on the video model's first frame); when it finds no face, the run stops with one line asking
@@ -53,8 +54,8 @@ const CHROME_ARGS = [
 ];
 
 export const USAGE = `usage: npm run render -- --photo PHOTO --video VIDEO [--photo-points A.face.json]
-         [--video-points B.face.json] --out OUT.webm [--tracks TRACKS.json] [--chrome PATH]
-         [--timeout SECONDS] [--check]
+         [--video-points B.face.json] --out OUT.webm [--tracks TRACKS.json] [--mode MODE]
+         [--chrome PATH] [--timeout SECONDS] [--check]
 
   --photo PATH         the still photo (JPEG, PNG or WebP; at most 4096×4096)
   --video PATH         the video model (MP4 H.264 or WebM VP8/VP9, with or without audio)
@@ -64,11 +65,17 @@ export const USAGE = `usage: npm run render -- --photo PHOTO --video VIDEO [--ph
                        without it they are placed automatically on that frame
   --out PATH           where to write the talking WebM (VP9/VP8 + Opus)
   --tracks PATH        also write the tracked points per frame (JSON)
+  --mode MODE          the tracking mode of the page's "Tracking" menu: robust (default),
+                       stabilized (robust with head-motion compensation, where the page has it),
+                       thesis, or fixed (the thesis's fixed windows)
   --chrome PATH        the Chromium or Chrome to use (default: found on this machine)
   --timeout SECONDS    give up after this long (default 1800)
   --check              only check the inputs, do not start a browser`;
 
 export class UsageError extends InputError {}
+
+/** Tracking modes `--mode` accepts (values of the page's `#mode-select`); a page build may lack some. */
+export const MODES = ['robust', 'stabilized', 'thesis', 'fixed'];
 
 const OPTIONS = {
   '--photo': 'photo',
@@ -77,6 +84,7 @@ const OPTIONS = {
   '--video-points': 'videoPoints',
   '--out': 'out',
   '--tracks': 'tracks',
+  '--mode': 'mode',
   '--chrome': 'chrome',
   '--timeout': 'timeout',
 };
@@ -113,6 +121,9 @@ export function parseArgs(argv) {
   if (!o.photo) throw new UsageError('--photo is required (see --help)');
   if (!o.video) throw new UsageError('--video is required (see --help)');
   if (!o.out && !o.check) throw new UsageError('--out is required (see --help)');
+  if (o.mode !== undefined && !MODES.includes(o.mode)) {
+    throw new UsageError(`--mode must be one of ${MODES.join(', ')}, not ${JSON.stringify(o.mode)}`);
+  }
   if (o.timeout !== undefined) {
     const t = Number(o.timeout);
     if (!(t > 0)) throw new UsageError(`--timeout must be a positive number of seconds, not ${JSON.stringify(o.timeout)}`);
@@ -438,6 +449,16 @@ async function drivePage(page, o, info, say, deadline) {
     say(`${which === 'photo' ? 'photo' : 'reference frame'}: 26 points placed automatically`);
   };
 
+  // 1b. The tracking mode, before any input (changing it later drops the tracks).
+  const modes = await page.evaluate(() => Array.from(document.querySelectorAll('#mode-select option'), (x) => x.value));
+  if (o.mode) {
+    if (!modes.length) throw new Error('the page has no #mode-select: is dist/ an up-to-date build of talkface?');
+    if (!modes.includes(o.mode)) throw new PageError(`this build of the page has no tracking mode "${o.mode}" (it has ${modes.join(', ')})`);
+    await page.selectOption('#mode-select', o.mode);
+  }
+  const mode = o.mode || (await page.evaluate(() => document.getElementById('mode-select')?.value || ''));
+  if (mode) say(`tracking mode ${mode}`);
+
   // 2. The inputs, each after the one it depends on.
   say(`photo ${basename(o.photo)} (${info.photo ? `${info.photo.width}×${info.photo.height}` : '?'})`);
   await setFile('#photo-input', o.photo, 'photo');
@@ -450,6 +471,9 @@ async function drivePage(page, o, info, say, deadline) {
   let snap = await waitFor('reading the inputs', (s) => ['ready', 'tracking', 'tracked'].includes(s.state), { stallMs: 60000 });
   if (snap.debug.frameCount) say(`${snap.debug.frameCount} frames at ${snap.debug.fps} fps`);
   // 3. Tracking.
+  if (o.mode && (await page.inputValue('#mode-select')) !== o.mode) {
+    throw new Error(`the page changed its tracking mode away from "${o.mode}" while reading the inputs`);
+  }
   const t0 = Date.now();
   if (snap.state === 'ready') await start('#track-button', 'tracking', (x) => x.state === 'tracked', 'tracking');
   snap = await waitFor('tracking', (s) => s.state === 'tracked');

@@ -1,0 +1,544 @@
+#!/usr/bin/env node
+// `npm run eval` (scripts/eval.sh, which builds what is stale first): the fidelity report of
+// issue 4 part 3. For every video model × photo × tracking mode it renders the talking WebM with
+// the batch mode (scripts/render.mjs, `npm run render`), then measures
+//   (a) tracking error: the tracks' named points against the reference landmarks, per point
+//       mean, p95, worst (value, frame), and overall over the 9 named points (once per clip × mode:
+//       tracking does not depend on the photo);
+//   (b) mouth-transfer fidelity: the mouth-opening curve of the rendered WebM against the video
+//       model's own, both measured by the page's detector (web/src/detect, MediaPipe Face Mesh) on
+//       every frame: Pearson correlation and mean absolute difference;
+//   (c) PSNR of every output frame against the photo outside the photo's mouth-and-chin box.
+// Prints a table, writes eval/results/latest.json and latest.html (or --out DIR).
+//
+//   node scripts/eval.mjs [--video PATH [--video-ref REF.json]]… [--photo PATH [--photo-ref REF.json]]…
+//        [--no-fixtures] [--modes fixed,robust,stabilized] [--frames N] [--out DIR] [--chrome PATH]
+//
+// Progress goes to stderr as `[eval] …`; the table to stdout. Bad input: one line `eval: error: …`,
+// exit 2. A render or measurement that fails is recorded in the results and the run exits 1.
+
+import { execFileSync } from 'node:child_process';
+import { existsSync, mkdirSync, readFileSync, readdirSync, rmSync, writeFileSync } from 'node:fs';
+import os from 'node:os';
+import { basename, dirname, extname, join, relative, resolve } from 'node:path';
+import { fileURLToPath, pathToFileURL } from 'node:url';
+import { InputError, checkPhoto, checkVideo } from './render-inputs.mjs';
+import { MODES, PageError, findChrome, oneLine, parseArgs as parseRenderArgs, render } from './render.mjs';
+import { buildHarness, cropInto, probeVideo, rgbaFrames, rgbaImage, startHarness } from '../eval/harness.mjs';
+import {
+  REF_POINTS, meanAbsDiff, mouthBox, openingCurve, pearson, psnrOutside, round, summary, trackingError,
+} from '../eval/metrics.mjs';
+import { htmlReport, textReport } from '../eval/report.mjs';
+
+const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
+const FIXTURES = resolve(ROOT, '../shared/fixtures');
+const FIXTURE_CLIPS = ['d18', 'd10', 'd3'];
+/** Default modes: the thesis's fixed windows, our tracker, our tracker with head-motion compensation. */
+export const DEFAULT_MODES = ['fixed', 'robust', 'stabilized'];
+/** The 26 names in the engine's order (the detector's 52 numbers follow it). */
+const NAMES = [
+  '8.4', '8.6', '8.9', '8.1', '8.10', '8.5', '8.3',
+  'P84_88', '8.8', 'P88_82', '8.2', 'P82_87', '8.7', 'P87_83',
+  '2.4', '2.7', '2.2', '2.6', '2.5', '2.9', '2.3', '2.8',
+  '2.1', '10.8', '10.7', '9.15',
+];
+/** Longest side of an image given to the detector; larger ones are scaled down (as the page does, 640). */
+const DETECT_SIDE = 640;
+
+export const USAGE = `usage: npm run eval -- [--video PATH [--video-ref REF.json]]... [--photo PATH [--photo-ref REF.json]]...
+         [--no-fixtures] [--modes LIST] [--frames N] [--out DIR] [--chrome PATH]
+
+  Without arguments: every clip of ../shared/fixtures/video-models (d18, d10, d3) onto every photo
+  of ../shared/fixtures/photos, in the modes fixed, robust and stabilized, against the reference
+  landmarks of ../shared/fixtures/reference. Skipped (exit 0) when the fixtures are absent.
+
+  --video PATH       also measure this video model (MP4 H.264 or WebM VP8/VP9)
+  --video-ref PATH   reference landmarks of the --video before it: a fixture reference
+                     (reference/<clip>.json format) or a talkface tracks JSON; without one its
+                     tracking error is not measured and its reference frame is placed automatically
+  --photo PATH       also use this photo (JPEG, PNG or WebP)
+  --photo-ref PATH   reference points of the --photo before it (a fixture reference or a
+                     .face.json); without one its points are placed automatically
+  --no-fixtures      only the clips and photos given
+  --modes LIST       tracking modes, comma-separated, from ${MODES.join(', ')} (default ${DEFAULT_MODES.join(',')});
+                     a mode this build of the page lacks is reported as "not available"
+  --frames N         only the first N frames of each video model (re-encoded to H.264 first)
+  --out DIR          where latest.json and latest.html go (default eval/results)
+  --chrome PATH      the Chromium or Chrome to use`;
+
+// ---------------------------------------------------------------------------------------------
+// Arguments and inputs
+
+export function parseArgs(argv) {
+  const o = { videos: [], photos: [], fixtures: true, modes: DEFAULT_MODES, frames: 0, out: join(ROOT, 'eval/results'), chrome: null };
+  const value = (i, a) => {
+    const v = argv[i + 1];
+    if (v === undefined || v.startsWith('--')) throw new InputError(`${a} needs a value`);
+    return v;
+  };
+  for (let i = 0; i < argv.length; i++) {
+    const a = argv[i];
+    if (a === '--help' || a === '-h') o.help = true;
+    else if (a === '--no-fixtures') o.fixtures = false;
+    else if (a === '--video') o.videos.push({ path: value(i++, a), ref: null });
+    else if (a === '--photo') o.photos.push({ path: value(i++, a), ref: null });
+    else if (a === '--video-ref' || a === '--photo-ref') {
+      const list = a === '--video-ref' ? o.videos : o.photos;
+      const v = value(i++, a);
+      const last = list[list.length - 1];
+      if (!last) throw new InputError(`${a} must follow the ${a.replace('-ref', '')} it belongs to`);
+      if (last.ref) throw new InputError(`${a} is given twice for ${last.path}`);
+      last.ref = v;
+    } else if (a === '--modes') {
+      const list = value(i++, a).split(',').map((s) => s.trim()).filter(Boolean);
+      const bad = list.filter((m) => !MODES.includes(m));
+      if (!list.length || bad.length) throw new InputError(`--modes takes modes from ${MODES.join(', ')}, not ${JSON.stringify(bad.join(',') || '')}`);
+      o.modes = [...new Set(list)];
+    } else if (a === '--frames') {
+      const n = Number(value(i++, a));
+      if (!Number.isInteger(n) || n < 2) throw new InputError('--frames needs a whole number of frames, at least 2');
+      o.frames = n;
+    } else if (a === '--out') o.out = resolve(value(i++, a));
+    else if (a === '--chrome') o.chrome = value(i++, a);
+    else throw new InputError(`unknown argument ${JSON.stringify(a)} (see --help)`);
+  }
+  return o;
+}
+
+function readJson(path, what) {
+  if (!existsSync(path)) throw new InputError(`${what} ${path} does not exist`);
+  try {
+    return JSON.parse(readFileSync(path, 'utf8'));
+  } catch (e) {
+    throw new InputError(`${what} ${path} is not valid JSON (${oneLine(e)})`);
+  }
+}
+
+/**
+ * A clip's reference landmarks, normalized to `{ names, frames, face }` (named points only):
+ * a fixture reference (`points` = names, `frames`, `face`) or a talkface tracks JSON.
+ */
+export function loadClipRef(path, video) {
+  const doc = readJson(path, 'reference');
+  if (!doc || !Array.isArray(doc.points) || !Array.isArray(doc.frames) || !doc.frames.length) {
+    throw new InputError(`reference ${path} has no "points" list and "frames" (a fixture reference or a tracks JSON)`);
+  }
+  if (video && doc.width !== undefined && (doc.width !== video.width || doc.height !== video.height)) {
+    throw new InputError(`reference ${path} is for a ${doc.width}×${doc.height} video, but the video is ${video.width}×${video.height}`);
+  }
+  const names = REF_POINTS.filter((n) => doc.points.includes(n));
+  if (!['8.4', '8.3', '8.1', '8.2'].every((n) => names.includes(n))) {
+    throw new InputError(`reference ${path} lacks some of the points 8.4, 8.3, 8.1, 8.2`);
+  }
+  const idx = names.map((n) => doc.points.indexOf(n));
+  const face = doc.frames.map((f, k) => (Array.isArray(doc.face) ? !!doc.face[k] : true) && Array.isArray(f) && f.length === doc.points.length);
+  const frames = doc.frames.map((f, k) => (face[k] ? idx.map((i) => f[i].map(Number)) : null));
+  return { path, names, frames, face, width: doc.width, height: doc.height };
+}
+
+/** A photo's reference points, `{ name: [x, y] }` for the named points it has. */
+export function loadPhotoRef(path, photo) {
+  const doc = readJson(path, 'photo reference');
+  if (!doc || typeof doc.points !== 'object' || Array.isArray(doc.points)) throw new InputError(`photo reference ${path} has no "points" object`);
+  if (photo && (doc.width !== photo.width || doc.height !== photo.height)) {
+    throw new InputError(`photo reference ${path} is for a ${doc.width}×${doc.height} image, but the photo is ${photo.width}×${photo.height}`);
+  }
+  const points = {};
+  for (const n of REF_POINTS) if (Array.isArray(doc.points[n])) points[n] = doc.points[n].map(Number);
+  if (!['8.4', '8.3', '8.1', '8.2'].every((n) => points[n])) throw new InputError(`photo reference ${path} lacks some of the points 8.4, 8.3, 8.1, 8.2`);
+  return points;
+}
+
+const stem = (p) => basename(p, extname(p));
+
+/** The clips and photos to measure, checked. */
+function gatherInputs(o) {
+  const clips = [];
+  const photos = [];
+  const haveFixtures = o.fixtures && existsSync(join(FIXTURES, 'video-models')) && existsSync(join(FIXTURES, 'photos'));
+  if (haveFixtures) {
+    for (const c of FIXTURE_CLIPS) {
+      const path = join(FIXTURES, 'video-models', `${c}.mp4`);
+      const ref = join(FIXTURES, 'reference', `${c}.json`);
+      if (existsSync(path)) clips.push({ path, ref: existsSync(ref) ? ref : null, name: c });
+    }
+    for (const f of readdirSync(join(FIXTURES, 'photos')).sort()) {
+      if (!/\.(jpe?g|png|webp)$/i.test(f)) continue;
+      const ref = join(FIXTURES, 'reference', `${stem(f)}.json`);
+      photos.push({ path: join(FIXTURES, 'photos', f), ref: existsSync(ref) ? ref : null, name: stem(f) });
+    }
+  }
+  for (const v of o.videos) clips.push({ ...v, name: stem(v.path) });
+  for (const p of o.photos) photos.push({ ...p, name: stem(p.path) });
+  const unique = (list) => {
+    const seen = new Map();
+    for (const x of list) {
+      const k = seen.get(x.name) ?? 0;
+      seen.set(x.name, k + 1);
+      if (k) x.name = `${x.name}-${k + 1}`;
+    }
+  };
+  unique(clips);
+  unique(photos);
+  for (const c of clips) {
+    c.info = checkVideo(c.path);
+    c.reference = c.ref ? loadClipRef(c.ref, c.info) : null;
+  }
+  for (const p of photos) {
+    p.info = checkPhoto(p.path);
+    p.reference = p.ref ? loadPhotoRef(p.ref, p.info) : null;
+  }
+  return { clips, photos, haveFixtures };
+}
+
+/** The tracking modes this build of the page offers (its `#mode-select`). */
+function pageModes() {
+  const html = readFileSync(join(ROOT, 'dist/index.html'), 'utf8');
+  const sel = /<select[^>]*id="mode-select"[^>]*>([\s\S]*?)<\/select>/.exec(html);
+  return sel ? [...sel[1].matchAll(/<option[^>]*value="([^"]+)"/g)].map((m) => m[1]) : [];
+}
+
+// ---------------------------------------------------------------------------------------------
+// Measuring
+
+const say = (s) => process.stderr.write(`[eval] ${s}\n`);
+
+/** Named points `{ name: [x, y] }` of one detector result (offset by a crop's origin), or null. */
+function named(r, dx = 0, dy = 0) {
+  if (!r || !r.found) return null;
+  const out = {};
+  for (const n of REF_POINTS) {
+    const i = NAMES.indexOf(n);
+    out[n] = [r.points[2 * i] + dx, r.points[2 * i + 1] + dy];
+  }
+  return out;
+}
+
+function faceFile(path, width, height, points) {
+  writeFileSync(path, `${JSON.stringify({ format: 'talkface.face/1', width, height, points }, null, 1)}\n`);
+  return path;
+}
+
+/** The first `n` frames of a clip, re-encoded to H.264 (nearly lossless) with its audio. */
+function trimClip(src, n, fps, dest) {
+  execFileSync('ffmpeg', ['-v', 'error', '-nostdin', '-y', '-i', src, '-map', '0:v:0', '-map', '0:a:0?', '-frames:v', String(n),
+    '-t', String(n / (fps || 30)), '-c:v', 'libx264', '-preset', 'veryfast', '-crf', '8', '-pix_fmt', 'yuv420p',
+    '-c:a', 'aac', '-b:a', '128k', dest]);
+  return dest;
+}
+
+/** One clip's files: the trimmed copy (--frames), the reference frame's points file. */
+function prepareClip(c, o, work) {
+  const probe = probeVideo(c.path);
+  c.width = probe.width;
+  c.height = probe.height;
+  c.fps = probe.fps;
+  c.media = c.path;
+  if (o.frames && probe.frames > o.frames) {
+    c.media = trimClip(c.path, o.frames, probe.fps, join(work, `${c.name}.trim.mp4`));
+    if (c.reference) {
+      c.reference.frames = c.reference.frames.slice(0, o.frames);
+      c.reference.face = c.reference.face.slice(0, o.frames);
+    }
+  }
+  c.frames = o.frames ? Math.min(o.frames, probe.frames) : probe.frames;
+  c.points = null;
+  if (c.reference && c.reference.face[0]) {
+    const pts = Object.fromEntries(c.reference.names.map((n, k) => [n, c.reference.frames[0][k]]));
+    c.points = faceFile(join(work, `${c.name}.face.json`), c.width, c.height, pts);
+  }
+}
+
+/** The video model's own opening curve, measured by the detector on its frames. */
+async function measureModel(c, harness) {
+  const t0 = Date.now();
+  const res = await harness.detectSequence(rgbaFrames(c.media, c.width, c.height, c.frames), c.width, c.height, { maxSide: DETECT_SIDE });
+  const pts = res.map((r) => named(r));
+  const curve = openingCurve(pts, 0);
+  c.model = {
+    source: 'detector (web/src/detect, Face Mesh tracked over the frames) on the video model\'s frames',
+    frames: res.length,
+    missed: pts.filter((p) => !p).length,
+    mw0: curve.mw0,
+    ratio: curve.ratio,
+    gapPx: curve.gapPx,
+    anchors: res.map((r) => (r.found ? r.anchors : null)),
+  };
+  // The same curve from the reference landmarks, to show how close the two detectors are.
+  if (c.reference && c.reference.names.includes('2.2') && c.reference.names.includes('2.3')) {
+    const rp = c.reference.frames.map((f) => (f ? Object.fromEntries(c.reference.names.map((n, k) => [n, f[k]])) : null));
+    const rc = openingCurve(rp, 0);
+    c.refCurve = { mw0: rc.mw0, ratio: rc.ratio };
+    c.model.vsReference = { pearson: pearson(curve.ratio, rc.ratio), madRatio: meanAbsDiff(curve.ratio, rc.ratio) };
+  }
+  say(`${c.name}: ${res.length} frames of the video model measured in ${((Date.now() - t0) / 1000).toFixed(0)} s`
+    + `${c.model.missed ? `, no face in ${c.model.missed}` : ''}${c.model.vsReference ? `, r = ${c.model.vsReference.pearson.toFixed(3)} against the reference's curve` : ''}`);
+}
+
+/** One photo: its points (reference, else the detector's), its mouth box, the detector's crop. */
+async function preparePhoto(p, harness, work) {
+  const { width: W, height: H } = p.info;
+  p.width = W;
+  p.height = H;
+  const rgba = rgbaImage(p.path, W, H);
+  const [det] = await harness.detectSequence([rgba], W, H, { maxSide: DETECT_SIDE });
+  p.detected = named(det);
+  p.named = p.reference ?? p.detected;
+  if (!p.named) throw new InputError(`no face found in the photo ${p.path}: give --photo-ref`);
+  p.points = p.reference ? faceFile(join(work, `${p.name}.face.json`), W, H, p.reference) : null;
+  p.box = mouthBox(p.named, W, H);
+  // The output's face does not move: the detector sees a fixed square around it (twice the face
+  // mesh's size, as the detector's own second pass), or the whole frame when that is small.
+  if (Math.max(W, H) <= DETECT_SIDE || !det?.found) {
+    p.crop = { x: 0, y: 0, w: W, h: H };
+  } else {
+    const [x0, y0, x1, y1] = det.box;
+    const side = Math.min(W, H, Math.round(2 * Math.max(x1 - x0, y1 - y0)));
+    const x = Math.max(0, Math.min(W - side, Math.round((x0 + x1) / 2 - side / 2)));
+    const y = Math.max(0, Math.min(H - side, Math.round((y0 + y1) / 2 - side / 2)));
+    p.crop = { x, y, w: side, h: side };
+  }
+}
+
+/** Renders one clip × mode × photo; resolves to `{ ok, out, tracks, secs, error }`, never rejects. */
+async function renderOne(job, o, work) {
+  const { clip, mode, photo, wantTracks } = job;
+  const tag = `${clip.name}/${photo.name}/${mode}`;
+  const out = join(work, `${clip.name}.${photo.name}.${mode}.webm`);
+  const tracks = wantTracks ? join(work, `${clip.name}.${mode}.tracks.json`) : null;
+  const args = ['--photo', photo.path, '--video', clip.media, '--out', out, '--mode', mode];
+  if (photo.points) args.push('--photo-points', photo.points);
+  if (clip.points) args.push('--video-points', clip.points);
+  if (tracks) args.push('--tracks', tracks);
+  if (o.chrome) args.push('--chrome', o.chrome);
+  const t0 = Date.now();
+  try {
+    await render(parseRenderArgs(args), (line) => {
+      if (/^warning|tracked in|exported in/.test(line)) say(`render ${tag}: ${line}`);
+    });
+    return { ok: true, out, tracks, secs: (Date.now() - t0) / 1000 };
+  } catch (e) {
+    say(`render ${tag} failed: ${oneLine(e)}`);
+    return { ok: false, error: oneLine(e), page: e instanceof PageError, secs: (Date.now() - t0) / 1000 };
+  }
+}
+
+/** Measures one rendered WebM: its opening curve (detector) and PSNR outside the mouth box. */
+async function measureOutput(job, rendered, harness) {
+  const { clip, photo } = job;
+  const probe = probeVideo(rendered.out);
+  const W = probe.width;
+  const H = probe.height;
+  // The page scales photos above 2048 px down: compare at the output's size.
+  const sx = W / photo.width;
+  const sy = H / photo.height;
+  const ref = rgbaImage(photo.path, W, H);
+  const box = { x0: Math.floor(photo.box.x0 * sx), x1: Math.ceil(photo.box.x1 * sx), y0: Math.floor(photo.box.y0 * sy), y1: Math.ceil(photo.box.y1 * sy) };
+  const crop = {
+    x: Math.round(photo.crop.x * sx), y: Math.round(photo.crop.y * sy),
+    w: Math.min(W, Math.round(photo.crop.w * sx)), h: Math.min(H, Math.round(photo.crop.h * sy)),
+  };
+  crop.x = Math.min(crop.x, W - crop.w);
+  crop.y = Math.min(crop.y, H - crop.h);
+  const whole = crop.w === W && crop.h === H;
+  const cropBuf = whole ? null : Buffer.alloc(crop.w * crop.h * 4);
+  const psnr = [];
+  async function* frames() {
+    for await (const f of rgbaFrames(rendered.out, W, H, clip.frames)) {
+      psnr.push(psnrOutside(f, ref, W, H, box));
+      yield whole ? f : cropInto(f, W, crop.x, crop.y, crop.w, crop.h, cropBuf);
+    }
+  }
+  const res = await harness.detectSequence(frames(), crop.w, crop.h, { maxSide: DETECT_SIDE });
+  const pts = res.map((r) => named(r, crop.x, crop.y));
+  const curve = openingCurve(pts, 0);
+  const n = Math.min(curve.ratio.length, clip.model.ratio.length);
+  const model = clip.model.ratio.slice(0, n);
+  const outRatio = curve.ratio.slice(0, n);
+  const madRatio = meanAbsDiff(model, outRatio);
+  const ps = summary(psnr.map((v) => -v));
+  return {
+    frames: res.length,
+    modelFrames: clip.model.ratio.length,
+    missed: pts.filter((p) => !p).length,
+    pearson: pearson(model, outRatio),
+    madRatio,
+    madPx: madRatio * curve.mw0,
+    mw0: curve.mw0,
+    outputSize: [W, H],
+    box,
+    psnr: { mean: summary(psnr).mean, min: -ps.worst, minFrame: ps.worstFrame },
+    curve: outRatio,
+    gapPx: curve.gapPx.slice(0, n),
+  };
+}
+
+// ---------------------------------------------------------------------------------------------
+// The run
+
+const r2 = (v) => round(v, 2);
+const r4 = (v) => round(v, 4);
+
+export async function runEval(o) {
+  const started = Date.now();
+  const { clips, photos, haveFixtures } = gatherInputs(o);
+  if (!clips.length) {
+    if (!o.videos.length && !o.photos.length) {
+      return { skipped: `${o.fixtures ? `${relative(process.cwd(), FIXTURES) || FIXTURES} is absent and no` : 'no'} --video given: nothing to measure` };
+    }
+    throw new InputError('no video model to measure: give --video PATH');
+  }
+  if (!photos.length) throw new InputError('no photo to use: give --photo PATH');
+  const chrome = findChrome(o.chrome);
+  const offered = pageModes();
+  const modes = o.modes.map((m) => ({ mode: m, available: offered.includes(m) }));
+  for (const m of modes) if (!m.available) say(`mode ${m.mode}: not available in this build of the page (it offers ${offered.join(', ')})`);
+
+  const work = join(ROOT, '.cache/eval/work');
+  rmSync(work, { recursive: true, force: true });
+  mkdirSync(work, { recursive: true });
+  const dist = join(ROOT, '.cache/eval-dist');
+  buildHarness(ROOT, dist);
+  const harness = await startHarness(dist, chrome);
+  let failures = 0;
+  const tracking = [];
+  const transfer = [];
+  try {
+    for (const p of photos) await preparePhoto(p, harness, work);
+    const jobs = [];
+    for (const clip of clips) {
+      for (const m of modes.filter((x) => x.available)) {
+        photos.forEach((photo, k) => jobs.push({ clip, mode: m.mode, photo, wantTracks: k === 0 }));
+      }
+    }
+    for (const c of clips) prepareClip(c, o, work);
+    // Renders run one ahead of the measuring (each in its own browser and server): while one
+    // WebM is measured (and a clip's own curve, before its first WebM), the next one renders.
+    let next = jobs.length ? renderOne(jobs[0], o, work) : null;
+    for (let i = 0; i < jobs.length; i++) {
+      const job = jobs[i];
+      const rendered = await next;
+      next = i + 1 < jobs.length ? renderOne(jobs[i + 1], o, work) : null;
+      const row = { clip: job.clip.name, photo: job.photo.name, mode: job.mode, renderSeconds: r2(rendered.secs) };
+      if (!rendered.ok) {
+        failures++;
+        transfer.push({ ...row, status: 'error', error: rendered.error });
+        if (job.wantTracks) tracking.push({ clip: job.clip.name, mode: job.mode, status: 'error', error: rendered.error });
+        continue;
+      }
+      if (job.wantTracks) {
+        const t = JSON.parse(readFileSync(rendered.tracks, 'utf8'));
+        if (!job.clip.reference) {
+          tracking.push({ clip: job.clip.name, mode: job.mode, status: 'no reference' });
+        } else {
+          const e = trackingError(t, job.clip.reference);
+          tracking.push({
+            clip: job.clip.name, mode: job.mode, status: 'ok', frames: e.frames, framesCompared: e.framesCompared,
+            mean: r2(e.overall.mean), p95: r2(e.overall.p95), worst: r2(e.overall.worst),
+            worstFrame: e.worstFrame.frame, worstFrameMean: r2(e.worstFrame.meanPx),
+            points: Object.fromEntries(Object.entries(e.points).map(([n, s]) => [n, { mean: r2(s.mean), p95: r2(s.p95), worst: r2(s.worst), worstFrame: s.worstFrame }])),
+            perFrameMean: e.perFrameMean,
+          });
+        }
+      }
+      const t0 = Date.now();
+      try {
+        if (!job.clip.model) await measureModel(job.clip, harness);
+        const m = await measureOutput(job, rendered, harness);
+        transfer.push({
+          ...row, status: 'ok', frames: m.frames, missed: m.missed, pearson: r4(m.pearson), madRatio: r4(m.madRatio), madPx: r2(m.madPx),
+          mw0: r2(m.mw0), psnrMean: r2(m.psnr.mean), psnrMin: r2(m.psnr.min), psnrMinFrame: m.psnr.minFrame, box: m.box,
+          measureSeconds: r2((Date.now() - t0) / 1000), curve: m.curve.map(r4),
+        });
+        say(`${row.clip}/${row.photo}/${row.mode}: r = ${m.pearson.toFixed(3)}, MAD ${m.madRatio.toFixed(4)} MW (${m.madPx.toFixed(2)} px), `
+          + `PSNR ${m.psnr.mean.toFixed(1)} dB (min ${m.psnr.min.toFixed(1)}); render ${rendered.secs.toFixed(0)} s, measured in ${((Date.now() - t0) / 1000).toFixed(0)} s`);
+      } catch (e) {
+        failures++;
+        say(`measuring ${row.clip}/${row.photo}/${row.mode} failed: ${oneLine(e)}`);
+        transfer.push({ ...row, status: 'error', error: oneLine(e) });
+      }
+    }
+  } finally {
+    await harness.close();
+  }
+  for (const m of modes.filter((x) => !x.available)) {
+    for (const c of clips) {
+      tracking.push({ clip: c.name, mode: m.mode, status: 'not available' });
+      for (const p of photos) transfer.push({ clip: c.name, photo: p.name, mode: m.mode, status: 'not available' });
+    }
+  }
+  const order = (list) => list.sort((a, b) => clips.findIndex((c) => c.name === a.clip) - clips.findIndex((c) => c.name === b.clip)
+    || (a.photo && b.photo ? photos.findIndex((p) => p.name === a.photo) - photos.findIndex((p) => p.name === b.photo) : 0)
+    || o.modes.indexOf(a.mode) - o.modes.indexOf(b.mode));
+  const rel = (p) => (p ? relative(ROOT, p) : null);
+  return {
+    failures,
+    results: {
+      format: 'talkface.eval/1',
+      date: new Date().toISOString(),
+      seconds: Math.round((Date.now() - started) / 1000),
+      machine: { cpus: os.cpus().length, cpu: os.cpus()[0]?.model ?? '', node: process.version },
+      fixtures: haveFixtures,
+      frameLimit: o.frames || null,
+      definitions: {
+        trackingError: 'Euclidean distance (px, video model pixels) between the tracked point and the reference landmark, per frame with a face in the reference; "overall" pools the 9 named points over all frames.',
+        opening: 'inner-lip gap 2.3.y − 2.2.y (Face Mesh landmarks 14 and 13) divided by the mouth width 8.3.x − 8.4.x at the reference frame (frame 0) of the same sequence; measured by web/src/detect on every frame of the video model and of the rendered WebM.',
+        pearson: 'Pearson correlation of the two opening curves, frame by frame.',
+        madRatio: 'mean absolute difference of the two opening curves, in mouth widths.',
+        madPx: 'madRatio times the output\'s mouth width at frame 0, in output (photo) pixels.',
+        psnr: 'PSNR (dB, R G B) of each output frame against the photo, leaving out the box around the photo\'s named points grown by 0.6 mouth widths left, right and down and 0.5 up.',
+        modelCurve: 'the video model\'s curve is measured by the same detector as the output\'s; the reference landmarks\' curve is shown beside it (vsReference).',
+      },
+      modes: { requested: o.modes, offered, notAvailable: modes.filter((m) => !m.available).map((m) => m.mode) },
+      clips: clips.map((c) => ({
+        name: c.name, path: rel(c.path), width: c.width, height: c.height, fps: round(c.fps, 3), frames: c.frames,
+        reference: rel(c.ref), model: c.model && {
+          source: c.model.source, frames: c.model.frames, missed: c.model.missed, mw0: r2(c.model.mw0),
+          vsReference: c.model.vsReference && { pearson: r4(c.model.vsReference.pearson), madRatio: r4(c.model.vsReference.madRatio) },
+          curve: c.model.ratio.map(r4),
+        },
+        referenceCurve: c.refCurve ? c.refCurve.ratio.map(r4) : null,
+      })),
+      photos: photos.map((p) => ({
+        name: p.name, path: rel(p.path), width: p.width, height: p.height, reference: rel(p.ref),
+        points: p.named && Object.fromEntries(Object.entries(p.named).map(([n, v]) => [n, v.map(r2)])), box: p.box, detectorCrop: p.crop,
+      })),
+      tracking: order(tracking),
+      transfer: order(transfer),
+    },
+  };
+}
+
+async function main() {
+  let o;
+  try {
+    o = parseArgs(process.argv.slice(2));
+  } catch (e) {
+    process.stderr.write(`eval: error: ${oneLine(e)}\n`);
+    return 2;
+  }
+  if (o.help) {
+    console.log(USAGE);
+    return 0;
+  }
+  try {
+    const r = await runEval(o);
+    if (r.skipped) {
+      console.log(`eval: skipped: ${r.skipped}`);
+      return 0;
+    }
+    mkdirSync(o.out, { recursive: true });
+    writeFileSync(join(o.out, 'latest.json'), `${JSON.stringify(r.results, null, 1)}\n`);
+    writeFileSync(join(o.out, 'latest.html'), htmlReport(r.results));
+    process.stdout.write(textReport(r.results));
+    say(`wrote ${relative(process.cwd(), join(o.out, 'latest.json'))} and latest.html in ${r.results.seconds} s`);
+    return r.failures ? 1 : 0;
+  } catch (e) {
+    process.stderr.write(`eval: error: ${oneLine(e)}\n`);
+    return e instanceof InputError ? 2 : 1;
+  }
+}
+
+if (process.argv[1] && import.meta.url === pathToFileURL(resolve(process.argv[1])).href) {
+  main().then((code) => process.exit(code));
+}
