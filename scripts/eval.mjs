@@ -12,13 +12,13 @@
 // Prints a table, writes eval/results/latest.json and latest.html (or --out DIR).
 //
 //   node scripts/eval.mjs [--video PATH [--video-ref REF.json]]… [--photo PATH [--photo-ref REF.json]]…
-//        [--no-fixtures] [--modes fixed,robust,stabilized] [--frames N] [--out DIR] [--chrome PATH]
+//        [--no-fixtures] [--modes fixed,robust,stabilized] [--frames N] [--step K] [--out DIR] [--chrome PATH] [--keep]
 //
 // Progress goes to stderr as `[eval] …`; the table to stdout. Bad input: one line `eval: error: …`,
 // exit 2. A render or measurement that fails is recorded in the results and the run exits 1.
 
 import { execFileSync } from 'node:child_process';
-import { existsSync, mkdirSync, readFileSync, readdirSync, rmSync, writeFileSync } from 'node:fs';
+import { existsSync, mkdirSync, mkdtempSync, readFileSync, readdirSync, rmSync, writeFileSync } from 'node:fs';
 import os from 'node:os';
 import { basename, dirname, extname, join, relative, resolve } from 'node:path';
 import { fileURLToPath, pathToFileURL } from 'node:url';
@@ -42,11 +42,13 @@ const NAMES = [
   '2.4', '2.7', '2.2', '2.6', '2.5', '2.9', '2.3', '2.8',
   '2.1', '10.8', '10.7', '9.15',
 ];
+/** Default --step: the detector on every 2nd output frame (15 a second at 30 fps). */
+export const DEFAULT_STEP = 2;
 /** Longest side of an image given to the detector; larger ones are scaled down (as the page does, 640). */
 const DETECT_SIDE = 640;
 
 export const USAGE = `usage: npm run eval -- [--video PATH [--video-ref REF.json]]... [--photo PATH [--photo-ref REF.json]]...
-         [--no-fixtures] [--modes LIST] [--frames N] [--out DIR] [--chrome PATH]
+         [--no-fixtures] [--modes LIST] [--frames N] [--step K] [--out DIR] [--chrome PATH] [--keep]
 
   Without arguments: every clip of ../shared/fixtures/video-models (d18, d10, d3) onto every photo
   of ../shared/fixtures/photos, in the modes fixed, robust and stabilized, against the reference
@@ -63,14 +65,18 @@ export const USAGE = `usage: npm run eval -- [--video PATH [--video-ref REF.json
   --modes LIST       tracking modes, comma-separated, from ${MODES.join(', ')} (default ${DEFAULT_MODES.join(',')});
                      a mode this build of the page lacks is reported as "not available"
   --frames N         only the first N frames of each video model (re-encoded to H.264 first)
+  --step K           run the detector on every K-th frame of each rendered WebM (default ${DEFAULT_STEP}:
+                     one Face Mesh run costs 0.1–0.4 s here); the video model's own frames and
+                     the PSNR are always measured on every frame
   --out DIR          where latest.json and latest.html go (default eval/results)
-  --chrome PATH      the Chromium or Chrome to use`;
+  --chrome PATH      the Chromium or Chrome to use
+  --keep             keep the rendered WebMs and tracks (in .cache/eval/run-*)`;
 
 // ---------------------------------------------------------------------------------------------
 // Arguments and inputs
 
 export function parseArgs(argv) {
-  const o = { videos: [], photos: [], fixtures: true, modes: DEFAULT_MODES, frames: 0, out: join(ROOT, 'eval/results'), chrome: null };
+  const o = { videos: [], photos: [], fixtures: true, modes: DEFAULT_MODES, frames: 0, step: DEFAULT_STEP, out: join(ROOT, 'eval/results'), chrome: null };
   const value = (i, a) => {
     const v = argv[i + 1];
     if (v === undefined || v.startsWith('--')) throw new InputError(`${a} needs a value`);
@@ -98,8 +104,13 @@ export function parseArgs(argv) {
       const n = Number(value(i++, a));
       if (!Number.isInteger(n) || n < 2) throw new InputError('--frames needs a whole number of frames, at least 2');
       o.frames = n;
+    } else if (a === '--step') {
+      const n = Number(value(i++, a));
+      if (!Number.isInteger(n) || n < 1) throw new InputError('--step needs a whole number, at least 1');
+      o.step = n;
     } else if (a === '--out') o.out = resolve(value(i++, a));
     else if (a === '--chrome') o.chrome = value(i++, a);
+    else if (a === '--keep') o.keep = true;
     else throw new InputError(`unknown argument ${JSON.stringify(a)} (see --help)`);
   }
   return o;
@@ -324,7 +335,7 @@ async function renderOne(job, o, work) {
 }
 
 /** Measures one rendered WebM: its opening curve (detector) and PSNR outside the mouth box. */
-async function measureOutput(job, rendered, harness) {
+async function measureOutput(job, rendered, harness, step) {
   const { clip, photo } = job;
   const probe = probeVideo(rendered.out);
   const W = probe.width;
@@ -343,14 +354,22 @@ async function measureOutput(job, rendered, harness) {
   const whole = crop.w === W && crop.h === H;
   const cropBuf = whole ? null : Buffer.alloc(crop.w * crop.h * 4);
   const psnr = [];
+  const measured = [];
   async function* frames() {
+    let k = 0;
     for await (const f of rgbaFrames(rendered.out, W, H, clip.frames)) {
       psnr.push(psnrOutside(f, ref, W, H, box));
-      yield whole ? f : cropInto(f, W, crop.x, crop.y, crop.w, crop.h, cropBuf);
+      if (k % step === 0) {
+        measured.push(k);
+        yield whole ? f : cropInto(f, W, crop.x, crop.y, crop.w, crop.h, cropBuf);
+      }
+      k++;
     }
   }
   const res = await harness.detectSequence(frames(), crop.w, crop.h, { maxSide: DETECT_SIDE });
-  const pts = res.map((r) => named(r, crop.x, crop.y));
+  // The curve over all frames, NaN where the detector did not run (--step) or found no face.
+  const pts = new Array(psnr.length).fill(null);
+  res.forEach((r, i) => { pts[measured[i]] = named(r, crop.x, crop.y); });
   const curve = openingCurve(pts, 0);
   const n = Math.min(curve.ratio.length, clip.model.ratio.length);
   const model = clip.model.ratio.slice(0, n);
@@ -358,9 +377,10 @@ async function measureOutput(job, rendered, harness) {
   const madRatio = meanAbsDiff(model, outRatio);
   const ps = summary(psnr.map((v) => -v));
   return {
-    frames: res.length,
+    frames: psnr.length,
+    measuredFrames: res.length,
     modelFrames: clip.model.ratio.length,
-    missed: pts.filter((p) => !p).length,
+    missed: res.filter((r) => !r.found).length,
     pearson: pearson(model, outRatio),
     madRatio,
     madPx: madRatio * curve.mw0,
@@ -394,12 +414,19 @@ export async function runEval(o) {
   const modes = o.modes.map((m) => ({ mode: m, available: offered.includes(m) }));
   for (const m of modes) if (!m.available) say(`mode ${m.mode}: not available in this build of the page (it offers ${offered.join(', ')})`);
 
-  const work = join(ROOT, '.cache/eval/work');
-  rmSync(work, { recursive: true, force: true });
-  mkdirSync(work, { recursive: true });
-  const dist = join(ROOT, '.cache/eval-dist');
-  buildHarness(ROOT, dist);
-  const harness = await startHarness(dist, chrome);
+  // Each run has its own folder for the renders (removed at the end unless --keep) and its own
+  // build of the harness page, so that runs side by side do not meet.
+  mkdirSync(join(ROOT, '.cache/eval'), { recursive: true });
+  const work = mkdtempSync(join(ROOT, '.cache/eval/run-'));
+  const dist = join(work, 'harness');
+  let harness;
+  try {
+    buildHarness(ROOT, dist);
+    harness = await startHarness(dist, chrome);
+  } catch (e) {
+    rmSync(work, { recursive: true, force: true });
+    throw e;
+  }
   let failures = 0;
   const tracking = [];
   const transfer = [];
@@ -444,9 +471,9 @@ export async function runEval(o) {
       const t0 = Date.now();
       try {
         if (!job.clip.model) await measureModel(job.clip, harness);
-        const m = await measureOutput(job, rendered, harness);
+        const m = await measureOutput(job, rendered, harness, o.step);
         transfer.push({
-          ...row, status: 'ok', frames: m.frames, missed: m.missed, pearson: r4(m.pearson), madRatio: r4(m.madRatio), madPx: r2(m.madPx),
+          ...row, status: 'ok', frames: m.frames, measuredFrames: m.measuredFrames, missed: m.missed, pearson: r4(m.pearson), madRatio: r4(m.madRatio), madPx: r2(m.madPx),
           mw0: r2(m.mw0), psnrMean: r2(m.psnr.mean), psnrMin: r2(m.psnr.min), psnrMinFrame: m.psnr.minFrame, box: m.box,
           measureSeconds: r2((Date.now() - t0) / 1000), curve: m.curve.map(r4),
         });
@@ -460,6 +487,8 @@ export async function runEval(o) {
     }
   } finally {
     await harness.close();
+    if (o.keep) say(`kept the renders in ${relative(process.cwd(), work)}`);
+    else rmSync(work, { recursive: true, force: true });
   }
   for (const m of modes.filter((x) => !x.available)) {
     for (const c of clips) {
@@ -480,9 +509,10 @@ export async function runEval(o) {
       machine: { cpus: os.cpus().length, cpu: os.cpus()[0]?.model ?? '', node: process.version },
       fixtures: haveFixtures,
       frameLimit: o.frames || null,
+      step: o.step,
       definitions: {
         trackingError: 'Euclidean distance (px, video model pixels) between the tracked point and the reference landmark, per frame with a face in the reference; "overall" pools the 9 named points over all frames.',
-        opening: 'inner-lip gap 2.3.y − 2.2.y (Face Mesh landmarks 14 and 13) divided by the mouth width 8.3.x − 8.4.x at the reference frame (frame 0) of the same sequence; measured by web/src/detect on every frame of the video model and of the rendered WebM.',
+        opening: 'inner-lip gap 2.3.y − 2.2.y (Face Mesh landmarks 14 and 13) divided by the mouth width 8.3.x − 8.4.x at the reference frame (frame 0) of the same sequence; measured by web/src/detect on every frame of the video model and on every `step`-th frame of the rendered WebM (Face Mesh tracking the face from one measured frame to the next); the curves are compared on the frames measured on both sides.',
         pearson: 'Pearson correlation of the two opening curves, frame by frame.',
         madRatio: 'mean absolute difference of the two opening curves, in mouth widths.',
         madPx: 'madRatio times the output\'s mouth width at frame 0, in output (photo) pixels.',

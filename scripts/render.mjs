@@ -225,7 +225,8 @@ async function startServer() {
   let lastErr = '';
   for (let attempt = 0; attempt < 3; attempt++) {
     const port = await freePort();
-    const child = spawn(process.execPath, [vite, 'preview', '--host', '127.0.0.1', '--port', String(port), '--strictPort'], {
+    // --bypass-lock: renders side by side (npm run eval next to npm test) each have their own port.
+    const child = spawn(process.execPath, [vite, 'preview', '--host', '127.0.0.1', '--port', String(port), '--strictPort', '--bypass-lock'], {
       cwd: ROOT,
       stdio: ['ignore', 'pipe', 'pipe'],
     });
