@@ -375,6 +375,9 @@ async function measureOutput(job, rendered, harness, step) {
   const model = clip.model.ratio.slice(0, n);
   const outRatio = curve.ratio.slice(0, n);
   const madRatio = meanAbsDiff(model, outRatio);
+  // The engine moves the photo's mouth as the model's moved since the reference frame (scaling.rs):
+  // the same difference on the two curves' changes since frame 0 leaves out their rest openings.
+  const madDelta = meanAbsDiff(model.map((v) => v - model[0]), outRatio.map((v) => v - outRatio[0]));
   const ps = summary(psnr.map((v) => -v));
   return {
     frames: psnr.length,
@@ -384,6 +387,8 @@ async function measureOutput(job, rendered, harness, step) {
     pearson: pearson(model, outRatio),
     madRatio,
     madPx: madRatio * curve.mw0,
+    madDelta,
+    madDeltaPx: madDelta * curve.mw0,
     mw0: curve.mw0,
     outputSize: [W, H],
     box,
@@ -474,6 +479,7 @@ export async function runEval(o) {
         const m = await measureOutput(job, rendered, harness, o.step);
         transfer.push({
           ...row, status: 'ok', frames: m.frames, measuredFrames: m.measuredFrames, missed: m.missed, pearson: r4(m.pearson), madRatio: r4(m.madRatio), madPx: r2(m.madPx),
+          madDelta: r4(m.madDelta), madDeltaPx: r2(m.madDeltaPx),
           mw0: r2(m.mw0), psnrMean: r2(m.psnr.mean), psnrMin: r2(m.psnr.min), psnrMinFrame: m.psnr.minFrame, box: m.box,
           measureSeconds: r2((Date.now() - t0) / 1000), curve: m.curve.map(r4),
         });
@@ -516,6 +522,7 @@ export async function runEval(o) {
         pearson: 'Pearson correlation of the two opening curves, frame by frame.',
         madRatio: 'mean absolute difference of the two opening curves, in mouth widths.',
         madPx: 'madRatio times the output\'s mouth width at frame 0, in output (photo) pixels.',
+        madDelta: 'the same on the changes of the two curves since the reference frame (each minus its frame-0 value): the engine moves the photo\'s mouth as the model\'s moved since that frame, so this leaves out the difference between the two mouths\' rest openings (madDeltaPx in output pixels).',
         psnr: 'PSNR (dB, R G B) of each output frame against the photo, leaving out the box around the photo\'s named points grown by 0.6 mouth widths left, right and down and 0.5 up.',
         modelCurve: 'the video model\'s curve is measured by the same detector as the output\'s; the reference landmarks\' curve is shown beside it (vsReference).',
       },

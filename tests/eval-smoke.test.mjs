@@ -11,6 +11,7 @@ import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { findChrome } from '../scripts/render.mjs';
+import { mouthBox, openingCurve, pearson, psnrOutside, quantile, summary, trackingError } from '../eval/metrics.mjs';
 
 const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 const EX = join(ROOT, 'public/example');
@@ -42,6 +43,34 @@ function oneError(r, re) {
   assert.match(lines[0], /^eval: error: /);
   assert.match(lines[0], re);
 }
+
+test('the measures on known values', () => {
+  assert.equal(pearson([1, 2, 3, 4], [2, 4, 6, 8]), 1);
+  assert.ok(Math.abs(pearson([1, 2, 3, 4], [8, 6, 4, 2]) + 1) < 1e-12);
+  assert.equal(pearson([1, NaN, 3, 4, 5], [1, 100, 3, 4, 5.5]), pearson([1, 3, 4, 5], [1, 3, 4, 5.5]), 'NaN pairs left out');
+  assert.ok(Math.abs(pearson([1, 3, 4, 5], [1, 3, 4, 5.5]) - 0.99531) < 1e-5);
+  assert.ok(Number.isNaN(pearson([1, 1, 1], [1, 2, 3])), 'no spread: NaN');
+  assert.equal(quantile([0, 10], 0.95), 9.5);
+  assert.deepEqual(summary([1, 5, NaN, 3]), { mean: 3, p95: 4.8, worst: 5, worstFrame: 1, n: 3 });
+  const tracks = { points: ['8.4', '8.3', '8.1', '8.2'], frames: [[[0, 0], [10, 0], [5, -2], [5, 2]], [[3, 4], [10, 0], [5, -2], [5, 2]]] };
+  const ref = { names: ['8.4', '8.3'], frames: [[[0, 0], [10, 0]], [[0, 0], [10, 0]]], face: [true, true] };
+  const e = trackingError(tracks, ref);
+  assert.equal(e.points['8.4'].worst, 5);
+  assert.equal(e.points['8.4'].worstFrame, 1);
+  assert.equal(e.overall.mean, 5 / 4);
+  assert.equal(e.worstFrame.frame, 1);
+  const c = openingCurve([{ '8.4': [0, 0], '8.3': [50, 0], '2.2': [25, 0], '2.3': [25, 1] }, null, { '8.4': [0, 0], '8.3': [40, 0], '2.2': [25, 0], '2.3': [25, 10] }]);
+  assert.equal(c.mw0, 50);
+  assert.deepEqual(c.ratio.map((v) => (Number.isNaN(v) ? 'NaN' : v)), [0.02, 'NaN', 0.2]);
+  const box = mouthBox({ '8.4': [10, 20], '8.3': [30, 20], '8.1': [20, 15], '2.1': [20, 40] }, 100, 100);
+  assert.deepEqual(box, { x0: 0, x1: 42, y0: 5, y1: 52 });
+  const a = new Uint8Array(4 * 4 * 4).fill(100);
+  const b = Uint8Array.from(a);
+  b[0] = 0; // pixel (0, 0) differs: inside the box it does not count
+  assert.equal(psnrOutside(a, b, 4, 4, { x0: 0, x1: 1, y0: 0, y1: 1 }), Infinity);
+  const p = psnrOutside(a, b, 4, 4, null);
+  assert.ok(Math.abs(p - 10 * Math.log10((255 * 255 * 48) / 10000)) < 1e-9, `PSNR ${p}`);
+});
 
 test('bad arguments and inputs: one eval: error: line, exit 2; nothing to measure: a clean skip', () => {
   oneError(evalCli(['--frobnicate']), /unknown argument "--frobnicate"/);
