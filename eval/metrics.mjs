@@ -111,13 +111,15 @@ export function trackingError(tracks, ref) {
 /**
  * Mouth-opening curve from named points per frame (`pts[f]` = `{ '2.2': [x, y], … }` or null):
  * the inner-lip gap 2.3.y − 2.2.y, divided by the mouth width 8.3.x − 8.4.x of frame `refFrame`.
- * Returns `{ gapPx, ratio, mw0 }`.
+ * Returns `{ gapPx, ratio, mw0, outer }` (`outer`: the outer-lip height 8.2.y − 8.1.y / the same width).
  */
 export function openingCurve(pts, refFrame = 0) {
   const at = pts[refFrame];
   const mw0 = at ? at['8.3'][0] - at['8.4'][0] : NaN;
   const gapPx = pts.map((p) => (p ? p['2.3'][1] - p['2.2'][1] : NaN));
-  return { mw0, gapPx, ratio: gapPx.map((g) => g / mw0) };
+  // The outer-lip height 8.2.y − 8.1.y, a second view (it includes the lips' thickness).
+  const outer = pts.map((p) => (p && p['8.2'] && p['8.1'] ? (p['8.2'][1] - p['8.1'][1]) / mw0 : NaN));
+  return { mw0, gapPx, ratio: gapPx.map((g) => g / mw0), outer };
 }
 
 /**

@@ -272,6 +272,7 @@ async function measureModel(c, harness) {
     missed: pts.filter((p) => !p).length,
     mw0: curve.mw0,
     ratio: curve.ratio,
+    outer: curve.outer,
     gapPx: curve.gapPx,
     anchors: res.map((r) => (r.found ? r.anchors : null)),
   };
@@ -385,6 +386,7 @@ async function measureOutput(job, rendered, harness, step) {
     modelFrames: clip.model.ratio.length,
     missed: res.filter((r) => !r.found).length,
     pearson: pearson(model, outRatio),
+    pearsonOuter: pearson(clip.model.outer.slice(0, n), curve.outer.slice(0, n)),
     madRatio,
     madPx: madRatio * curve.mw0,
     madDelta,
@@ -478,7 +480,8 @@ export async function runEval(o) {
         if (!job.clip.model) await measureModel(job.clip, harness);
         const m = await measureOutput(job, rendered, harness, o.step);
         transfer.push({
-          ...row, status: 'ok', frames: m.frames, measuredFrames: m.measuredFrames, missed: m.missed, pearson: r4(m.pearson), madRatio: r4(m.madRatio), madPx: r2(m.madPx),
+          ...row, status: 'ok', frames: m.frames, measuredFrames: m.measuredFrames, missed: m.missed, pearson: r4(m.pearson),
+          pearsonOuter: r4(m.pearsonOuter), madRatio: r4(m.madRatio), madPx: r2(m.madPx),
           madDelta: r4(m.madDelta), madDeltaPx: r2(m.madDeltaPx),
           mw0: r2(m.mw0), psnrMean: r2(m.psnr.mean), psnrMin: r2(m.psnr.min), psnrMinFrame: m.psnr.minFrame, box: m.box,
           measureSeconds: r2((Date.now() - t0) / 1000), curve: m.curve.map(r4),
@@ -520,6 +523,7 @@ export async function runEval(o) {
         trackingError: 'Euclidean distance (px, video model pixels) between the tracked point and the reference landmark, per frame with a face in the reference; "overall" pools the 9 named points over all frames.',
         opening: 'inner-lip gap 2.3.y − 2.2.y (Face Mesh landmarks 14 and 13) divided by the mouth width 8.3.x − 8.4.x at the reference frame (frame 0) of the same sequence; measured by web/src/detect on every frame of the video model and on every `step`-th frame of the rendered WebM (Face Mesh tracking the face from one measured frame to the next); the curves are compared on the frames measured on both sides.',
         pearson: 'Pearson correlation of the two opening curves, frame by frame.',
+        pearsonOuter: 'the same for the outer-lip height 8.2.y − 8.1.y (Face Mesh 17 and 0) over the same mouth width: a second view, less sensitive to how the detector reads the inner contour of a re-shaped mouth.',
         madRatio: 'mean absolute difference of the two opening curves, in mouth widths.',
         madPx: 'madRatio times the output\'s mouth width at frame 0, in output (photo) pixels.',
         madDelta: 'the same on the changes of the two curves since the reference frame (each minus its frame-0 value): the engine moves the photo\'s mouth as the model\'s moved since that frame, so this leaves out the difference between the two mouths\' rest openings (madDeltaPx in output pixels).',
