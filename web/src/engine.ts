@@ -17,10 +17,15 @@ const SIMD_PROBE = new Uint8Array([
 /** True where the engine's +simd128 build runs (scripts/build-wasm.sh); else the plain build loads. */
 export const engineSimd = WebAssembly.validate(SIMD_PROBE);
 
-export type TrackMode = 'robust' | 'thesis' | 'fixed';
+/** `stabilized` (the default) removes the head's motion first; `robust` estimates it as a shift only; `thesis` and `fixed` are chapter 3 and its fixed-window baseline. */
+export type TrackMode = 'stabilized' | 'robust' | 'thesis' | 'fixed';
 
 export interface TrackStep {
-  points: Float32Array; // 52 numbers
+  points: Float32Array; // 52 numbers, image coordinates
+  /** The points with the head's motion since the reference frame removed (= points outside `stabilized`). */
+  shape: Float32Array;
+  /** The head's similarity [a, b, tx, ty], reference frame → this frame. */
+  head: Float32Array;
   state: number; // 0 opening, 1 closing
   changed: boolean;
   closed: number; // bit0..2 = closed-mouth shapes S1..S3
@@ -35,11 +40,11 @@ export interface EngineTracker {
 
 export interface EngineCompositor {
   /** Photo-sized RGBA; a view into engine memory, valid until the next call: copy or use at once. */
-  compose(frame: Uint8Array, fw: number, fh: number, framePoints: Float32Array): Uint8Array;
+  compose(frame: Uint8Array, fw: number, fh: number, framePoints: Float32Array, shapePoints?: Float32Array): Uint8Array;
   /** The engine's fw × fh RGBA input buffer (a view into engine memory): fill it, then call `composeInput` before any other engine call. */
   inputView(fw: number, fh: number): Uint8Array;
   /** Composes the frame left in `inputView`; the photo-sized RGBA result, as `compose` gives it. */
-  composeInput(fw: number, fh: number, framePoints: Float32Array): Uint8Array;
+  composeInput(fw: number, fh: number, framePoints: Float32Array, shapePoints?: Float32Array): Uint8Array;
   free(): void;
 }
 
@@ -99,7 +104,7 @@ export function createTracker(
       t.inputView().set(frame); // straight into engine memory, one copy less
       const r = t.trackInput();
       try {
-        return { points: r.points.slice(), state: r.state, changed: r.changed, closed: r.closed, mw0: r.mw0, mh0: r.mh0 };
+        return { points: r.points.slice(), shape: r.shapePoints.slice(), head: r.head.slice(), state: r.state, changed: r.changed, closed: r.closed, mw0: r.mw0, mh0: r.mh0 };
       } finally {
         r.free();
       }
@@ -115,14 +120,14 @@ export function createCompositor(
   const c = new wasm.Compositor(photo, pw, ph, photoPoints, firstFramePoints, edgeThreshold, hEdge);
   // Fewer copies: the frame goes straight into wasm memory, the result is read from there.
   return {
-    compose: (f, fw, fh, fp) => {
+    compose: (f, fw, fh, fp, sp) => {
       c.inputView(fw, fh).set(f);
-      c.composeInput(fw, fh, fp);
+      c.composeInput(fw, fh, fp, sp);
       return c.outputView();
     },
     inputView: (fw, fh) => c.inputView(fw, fh),
-    composeInput: (fw, fh, fp) => {
-      c.composeInput(fw, fh, fp);
+    composeInput: (fw, fh, fp, sp) => {
+      c.composeInput(fw, fh, fp, sp);
       return c.outputView();
     },
     free: () => c.free(),

@@ -15,6 +15,7 @@ import { placePoints, warmDetector, type Placement } from './autoplace';
 import type { ExportArgs, ExportOutput, TrackOutput } from './job.worker';
 import { exportFileName, removeExportFile, sweepExportFiles } from './export-store';
 import type { VideoInfo } from './video-io';
+import type { TrackMode } from './engine';
 
 /** Photos larger than this on a side are scaled down (the export has the photo's size; bigger encodes very slowly). */
 export const MAX_PHOTO_SIDE = 2048;
@@ -739,7 +740,7 @@ async function track(): Promise<void> {
       file: S.video.file, refIndex: S.refIndex, refPoints: S.refPoints, mode: modeValue(), edge: edgeValue(),
     }, [], (p) => showProgress('track', p, 'tracking'));
     S.tracks = out;
-    media?.send('setTracks', { points: out.points.slice() });
+    media?.send('setTracks', { points: out.points.slice(), shape: out.shape.slice() });
     timeline.series = out;
     const secs = (performance.now() - t0) / 1000;
     const lost = out.states.length - out.decoded;
@@ -787,10 +788,11 @@ async function exportVideo(): Promise<void> {
     const photo = { rgba: S.photo.rgba.slice(), width: S.photo.width, height: S.photo.height };
     // Copies of the page's own arrays, moved (not copied again) to the worker.
     const tracks = S.tracks.points.slice();
+    const shape = S.tracks.shape.slice();
     const r = await job.call<ExportOutput>('export', {
       file: S.video.file, photo, photoPoints: photoEditor.points.slice(), refPoints: S.refPoints.slice(),
-      tracks, edge: edgeValue(), hEdge: hEdgeValue(), outName,
-    } satisfies ExportArgs, [photo.rgba.buffer, tracks.buffer], (p) => showProgress('export', p, 'exporting'));
+      tracks, shape, edge: edgeValue(), hEdge: hEdgeValue(), outName,
+    } satisfies ExportArgs, [photo.rgba.buffer, tracks.buffer, shape.buffer], (p) => showProgress('export', p, 'exporting'));
     // A disk-backed File (OPFS) when the worker could stream to disk, else the bytes themselves.
     download(r.file ?? new Blob([r.buffer as ArrayBuffer], { type: 'video/webm' }), name);
     done = true;
@@ -826,19 +828,28 @@ function tracksJson(): void {
   const t = S.tracks;
   const n = t.states.length;
   const r2 = (v: number) => Math.round(v * 100) / 100;
-  const frames: number[][][] = [];
-  for (let i = 0; i < n; i++) {
-    const f: number[][] = [];
-    for (let k = 0; k < 26; k++) f.push([r2(t.points[i * 52 + 2 * k]), r2(t.points[i * 52 + 2 * k + 1])]);
-    frames.push(f);
-  }
+  const perFrame = (xy: Float32Array): number[][][] => {
+    const frames: number[][][] = [];
+    for (let i = 0; i < n; i++) {
+      const f: number[][] = [];
+      for (let k = 0; k < 26; k++) f.push([r2(xy[i * 52 + 2 * k]), r2(xy[i * 52 + 2 * k + 1])]);
+      frames.push(f);
+    }
+    return frames;
+  };
+  const r5 = (v: number) => Math.round(v * 1e5) / 1e5;
+  const head: number[][] = [];
+  for (let i = 0; i < n; i++) head.push(Array.from(t.head.subarray(i * 4, i * 4 + 4), r5));
   const doc = {
     points: S.model.names,
     fps: S.video.info.fps,
     width: S.video.info.width,
     height: S.video.info.height,
     referenceFrame: S.refIndex,
-    frames,
+    mode: t.mode,
+    frames: perFrame(t.points),
+    shapeFrames: perFrame(t.shape),
+    head,
     states: Array.from(t.states, (s) => (s === 1 ? 'closing' : 'opening')),
     closedShapes: Array.from(t.closed),
     mw0: Array.from(t.mw0, r2),
@@ -1006,8 +1017,8 @@ const timeline = new Timeline($<HTMLCanvasElement>('chart'), (f) => {
 
 // ---------------------------------------------------------------- misc helpers
 
-function modeValue(): 'robust' | 'thesis' | 'fixed' {
-  return $<HTMLSelectElement>('mode-select').value as 'robust' | 'thesis' | 'fixed';
+function modeValue(): TrackMode {
+  return $<HTMLSelectElement>('mode-select').value as TrackMode;
 }
 function edgeValue(): number {
   const v = Number($<HTMLInputElement>('edge-input').value);

@@ -17,6 +17,7 @@ let photo: { rgba: Uint8Array; width: number; height: number } | null = null;
 let compositor: EngineCompositor | null = null;
 let composerKey: { photoPoints: Float32Array; refPoints: Float32Array; edge: number; hEdge: number } | null = null;
 let tracks: Float32Array | null = null; // frameCount × 52
+let shapes: Float32Array | null = null; // the same with the head's motion removed (or null: = tracks)
 let playGen = 0;
 let clockIndex = 0;
 let clockWaiter: (() => void) | null = null;
@@ -25,6 +26,11 @@ function framePoints(i: number): Float32Array | null {
   if (!tracks || !open) return null;
   if ((i + 1) * 52 > tracks.length) return null;
   return tracks.subarray(i * 52, (i + 1) * 52);
+}
+
+function shapePoints(i: number): Float32Array | undefined {
+  if (!shapes || !tracks || (i + 1) * 52 > shapes.length) return undefined;
+  return shapes.subarray(i * 52, (i + 1) * 52);
 }
 
 function ensureCompositor(): EngineCompositor | null {
@@ -50,7 +56,7 @@ async function composeBitmap(rgba: Uint8Array, i: number): Promise<ImageBitmap |
   try {
     const c = ensureCompositor();
     if (!c) return null;
-    out = c.compose(rgba, reader.width, reader.height, pts);
+    out = c.compose(rgba, reader.width, reader.height, pts, framePoints(i) ? shapePoints(i) : undefined);
     composeError = null;
   } catch (e) {
     composeError = e instanceof Error ? e.message : String(e);
@@ -87,6 +93,7 @@ serve({
     sink = new FrameSource(open);
     reader = new FrameReader(open.info.width, open.info.height);
     tracks = null;
+    shapes = null;
     resetCompositor();
     return { info: open.info };
   },
@@ -185,8 +192,9 @@ serve({
     resetCompositor();
   },
 
-  setTracks(args: { points: Float32Array | null }) {
+  setTracks(args: { points: Float32Array | null; shape?: Float32Array | null }) {
     tracks = args.points;
+    shapes = args.shape ?? null;
   },
 
   clock(args: { index: number }) {
