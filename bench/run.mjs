@@ -4,6 +4,7 @@
 // criterion benches. Prints ONE table and writes it as JSON and markdown.
 //
 //   node bench/run.mjs [--smoke] [--rounds N] [--frames N] [--export-rounds N] [--no-micro] [--no-export]
+//        [--alt-dist DIR]  (also time the export of another build of the page, e.g. another branch's dist/)
 //        [--long-seconds S] [--short-seconds S] [--no-native] [--no-memory] [--out DIR]
 //
 // --smoke: a tiny synthetic clip, 1 round, tiny memory models, no native benches; results go to
@@ -44,6 +45,7 @@ function parseArgs(argv) {
     else if (a === '--no-memory') o.memory = false;
     else if (a === '--no-export') o.exportRun = false;
     else if (a === '--no-micro') o.microRun = false;
+    else if (a === '--alt-dist') o.altDist = resolve(argv[++i]);
     else if (a === '--rounds') o.rounds = num(a, argv[++i]);
     else if (a === '--frames') o.frames = num(a, argv[++i]);
     else if (a === '--export-rounds') o.exportRounds = num(a, argv[++i]);
@@ -271,10 +273,11 @@ async function exportOnce(tp, onStart) {
 
 async function exportBench(browser, servers, c, o, benchPage, simd, size) {
   // The page as it is (it picks its engine build itself), then with each build served to it.
-  const variants = simd ? ['plain', 'simd'] : ['plain'];
+  const variants = [...(simd ? ['plain', 'simd'] : ['plain']), ...(servers.alt ? ['alt'] : [])];
   const pages = {};
   for (const v of variants) {
-    pages[v] = await openTalkface(browser, servers.web, { engine: v });
+    // 'alt': the other build (--alt-dist), with the engine it picks itself.
+    pages[v] = v === 'alt' ? await openTalkface(browser, servers.alt) : await openTalkface(browser, servers.web, { engine: v });
     say(`talkface page (${v} engine): loading ${c.clip.label} and ${c.photo.label}, tracking`);
     const tr = await loadAndTrack(pages[v], { photo: c.photo.file, photoPoints: c.photo.pointsFile, video: c.clip.file, videoPoints: c.clip.pointsFile });
     say(`tracked in ${tr.seconds.toFixed(1)} s`);
@@ -415,7 +418,8 @@ function buildRows(R, o) {
     for (const v of e.variants) {
       const tf = median(e.runs[v].map((x) => x.fps));
       const mine = e.ownEngine.length === 1 && e.ownEngine[0] === v;
-      row({ id: v === 'plain' ? 'export' : `export-${v}`, label: `Export of ${R.case.clip.label} with ${R.case.photo.label}, the page's reported rate, ${v === 'simd' ? 'SIMD' : 'plain'} engine${mine ? ' (the one the page picks)' : ' (served to the page by the bench)'}`,
+      const engineText = v === 'alt' ? `the build in ${o.altDist} with the engine it picks` : `${v === 'simd' ? 'SIMD' : 'plain'} engine${mine ? ' (the one the page picks)' : ' (served to the page by the bench)'}`;
+      row({ id: v === 'plain' ? 'export' : `export-${v}`, label: `Export of ${R.case.clip.label} with ${R.case.photo.label}, the page's reported rate, ${engineText}`,
         unit: 'frames/s', talkface: tf, peer: bare, peerName: `bare mediabunny decode → draw → encode at the photo's size (${codec} + Opus)`, ratio: tf / bare, ratioName: 'talkface / bare',
         target: '≥ 90 %', met: tf / bare >= 0.9,
         note: `${e.runs[v][0]?.codec} + Opus; the page composites in ${fmt(median(e.runs[v].map((x) => x.composeMs)))} ms a frame; ${stagesText(e.runs[v])}; the page by itself loads the ${e.ownEngine.join('+') || '?'} engine` });
@@ -500,7 +504,8 @@ async function main() {
   }
   const web = await preview([]);
   const bench = await preview(['--config', 'bench/vite.config.mjs'], { BENCH_MEDIA_DIR: join(CACHE, 'media') });
-  const servers = { web, bench };
+  const alt = o.altDist ? await preview(['--outDir', o.altDist]) : null;
+  const servers = { web, bench, alt };
   let browser;
   try {
     browser = await launch();
@@ -529,6 +534,7 @@ async function main() {
     if (browser) await browser.close().catch(() => {});
     web.stop();
     bench.stop();
+    alt?.stop();
   }
   if (o.native) R.native = nativeBench();
   const meta = {
