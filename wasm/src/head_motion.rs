@@ -2,34 +2,51 @@
 //! translation) in each frame relative to the first frame of the video model,
 //! estimated from skin that does not move when speaking.
 //!
-//! The thesis assumes a still head (§1.3.2) and lists moving video models as
-//! future work (§6.2); a nod, a turn in the image plane or a step towards the
-//! camera otherwise reads as mouth movement.
+//! The thesis assumes a face towards the camera whose head does not move
+//! quickly (§1.3.2 (2), (3)) and asks for better feature point tracking as
+//! future work (§6.2 (4)); a nod, a turn in the image plane or a step towards
+//! the camera otherwise reads as mouth movement.
 //!
 //! On the first frame, [`HeadMotion::new`] picks up to [`MAX_PATCHES`]
 //! textured patches (Shi–Tomasi score, the smaller eigenvalue of the green
 //! gradient's structure tensor, on a grid) in the rigid part of the face
-//! around the mouth: nose, nostrils, cheeks at nose level and up towards the
-//! eyes — never the lips, jaw or chin (everything from a little above the
-//! upper lip down is excluded). Per frame ([`HeadMotion::estimate`]):
+//! around the mouth: the nose's lower half, the nostrils and the cheeks
+//! beside them, ±0.95 MW0 from the mid-line, up to 0.55 MW0 above the nose
+//! base. Never the lips, jaw or chin (the zone ends 0.2 MW0 above the upper
+//! lip), nor the eyes (they blink and look around; on the clips they are
+//! 0.75–0.85 MW0 above the nose base). Per frame ([`HeadMotion::estimate`]):
 //!
-//! 1. the prediction is the previous similarity moved on by the last frame's
-//!    change (constant velocity);
-//! 2. the frame is resampled into the first frame's head coordinates through
-//!    the prediction (bilinear, around the patches only), at half resolution,
-//!    and each first-frame patch is searched by γ ([`crate::ncc`]) over
-//!    ±[`COARSE_RANGE`] MW0: because the frame is resampled and the templates
-//!    are the first frame's, the estimate does not drift and rotation or scale
-//!    does not weaken the match;
+//! 1. two predictions: the previous similarity moved on by the last frame's
+//!    change (constant velocity), and the previous similarity itself;
+//! 2. for each, the frame is resampled into the first frame's head
+//!    coordinates through it (bilinear, around the patches only) at half
+//!    resolution, and each first-frame patch is searched by γ
+//!    ([`crate::ncc`]) over ±[`COARSE_RANGE`] MW0. Because the frame is
+//!    resampled and the templates are the first frame's, the estimate does
+//!    not drift, and rotation or scale does not weaken the match. A patch
+//!    whose first-frame template no longer matches well (γ < 0.8:
+//!    expressions, turns out of the image plane) uses the previous accepted
+//!    frame's patch, resampled the same way, when that matches better;
 //! 3. a similarity is fitted to the patch displacements robustly: every pair
-//!    of patches proposes one (the exact two-point solution; with at most 16
-//!    patches that is at most 120 hypotheses, so no random sampling is
-//!    needed), the one with most inliers wins, then least squares over its
-//!    inliers, twice;
+//!    of patches proposes one (the exact two-point solution; with at most 14
+//!    patches that is at most 91 hypotheses, so no random sampling is
+//!    needed), the one with most inliers (residual ≤ 0.025 MW0) wins, then
+//!    least squares over its inliers, twice. The prediction with more inliers
+//!    goes on;
 //! 4. steps 2–3 again at full resolution, ±2 px with sub-pixel peaks, twice.
 //!
-//! A frame with fewer than [`MIN_INLIERS`] inliers (or an implausible scale)
-//! keeps the previous estimate and reports `ok = false`.
+//! A frame with fewer than [`MIN_INLIERS`] inliers (or fewer than
+//! [`MIN_SHARE`] of the patches), an implausible scale, or a change from the
+//! previous frame beyond 6 % in scale or 0.1 rad in rotation keeps the
+//! previous estimate and reports `ok = false`.
+//!
+//! Measured: on synthetic clips (rotation ±8°, scale 0.9–1.1, translation up
+//! to 12 px) the estimate maps the mouth within 0.06 px of the truth. On the
+//! real clips there is no ground truth for the head; against the similarity
+//! of the reference's rigid anchors (nose tip, outer eye corners, which are
+//! themselves noisy and move differently from the mouth when the head turns
+//! out of plane) it differs at the mouth centre by 3.1 / 5.9 / 7.8 px mean on
+//! d18 / d10 / d3, where those anchors move the mouth centre by 4 / 24 / 48 px.
 //!
 //! After [`HeadMotion::new`], `estimate` allocates nothing.
 
@@ -379,7 +396,10 @@ impl HeadMotion {
         for y in 0..h / 2 {
             for x in 0..w / 2 {
                 half_plane.data[y * (w / 2) + x] = 0.25
-                    * (g.get(2 * x, 2 * y) + g.get(2 * x + 1, 2 * y) + g.get(2 * x, 2 * y + 1) + g.get(2 * x + 1, 2 * y + 1));
+                    * (g.get(2 * x, 2 * y)
+                        + g.get(2 * x + 1, 2 * y)
+                        + g.get(2 * x, 2 * y + 1)
+                        + g.get(2 * x + 1, 2 * y + 1));
             }
         }
         let mut tpl = Vec::with_capacity(anchors.len());
@@ -550,7 +570,13 @@ impl HeadMotion {
 
     /// One search-and-fit pass through `sim`: the residual similarity in
     /// first-frame coordinates, the inlier count and their mean γ.
-    fn pass(&mut self, frame: &RgbaView, sim: &Similarity, coarse: bool, range: i32) -> Option<(Similarity, usize, f32)> {
+    fn pass(
+        &mut self,
+        frame: &RgbaView,
+        sim: &Similarity,
+        coarse: bool,
+        range: i32,
+    ) -> Option<(Similarity, usize, f32)> {
         let k = if coarse { 2usize } else { 1 };
         let r = self.resample(frame, sim, coarse);
         if coarse {

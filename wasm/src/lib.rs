@@ -12,6 +12,7 @@ pub mod points;
 // Tracking (thesis ch. 3).
 pub mod closed_mouth;
 pub mod edges;
+/// Head motion for moving video models (§1.3.2 assumes a head that does not move quickly; §6.2 (4)).
 pub mod head_motion;
 pub mod mouth_state;
 pub mod ncc;

@@ -326,7 +326,13 @@ impl SynthFace {
     /// bilinear, clamped at the border. `scratch` holds the picture before the
     /// move (resized when needed). Returns the exact points moved by `sim`.
     /// With the identity the output equals `render`'s.
-    pub fn render_similar(&self, pose: &MouthPose, sim: &Similarity, scratch: &mut Vec<u8>, out: &mut [u8]) -> MouthPoints {
+    pub fn render_similar(
+        &self,
+        pose: &MouthPose,
+        sim: &Similarity,
+        scratch: &mut Vec<u8>,
+        out: &mut [u8],
+    ) -> MouthPoints {
         let n = self.width * self.height * 4;
         scratch.resize(n, 0);
         let pts = self.render(pose, scratch);

@@ -12,10 +12,15 @@
 //! green separates lips from skin and teeth best, and the thesis does not say
 //! which channel its matching used.
 //!
-//! Three modes ([`TrackMode`]): `FixedWindow` (the baseline), `Thesis`
-//! (chapter 3 as written) and `Robust` (the default; its departures from the
+//! Four modes ([`TrackMode`]): `FixedWindow` (the baseline), `Thesis`
+//! (chapter 3 as written), `Robust` (the default; its departures from the
 //! thesis, with the reason and the measured effect of each, are listed on
-//! [`TrackMode::Robust`]).
+//! [`TrackMode::Robust`]) and `Stabilized` (Robust in the head's coordinates:
+//! the thesis assumes a head facing the camera that does not move quickly,
+//! §1.3.2 (2)–(3), and asks for better tracking as future work, §6.2 (4);
+//! see [`TrackMode::Stabilized`]). Every mode reports the
+//! points in image coordinates and, in [`TrackedFrame::shape_points`], with
+//! the head's motion removed (the same points except in Stabilized mode).
 //!
 //! Buffers (planes, pyramids, integral images, templates, the γ map, the edge
 //! image) are reused: after the first tracked frame, tracking allocates nothing.
@@ -99,19 +104,43 @@ pub enum TrackMode {
     ///    without them they slide along the contour: 4.0 px mean vs 2.1).
     ///    Output symmetry is `MouthPoints::symmetrized`'s job.
     Robust,
-    /// Robust tracking in the head's coordinates: per frame the head's
+    /// Robust tracking in the head's coordinates. Per frame: the head's
     /// similarity relative to the first frame is estimated from rigid skin
-    /// ([`crate::head_motion`]), the frame is resampled into the first
-    /// frame's head coordinates around the mouth, Robust tracks the mouth
-    /// there, and the points are mapped back. [`TrackedFrame::shape_points`]
-    /// are the points with the head motion removed. The thesis assumes a still
-    /// head (§1.3.2); moving video models are its future work (§6.2).
+    /// (nose and cheeks, [`crate::head_motion`]); the frame is resampled
+    /// through it into the first frame's head coordinates around the mouth
+    /// (bilinear, on a canvas with a margin of about one MW0 so that the
+    /// mouth may leave the frame's area there); Robust tracks the mouth on
+    /// that canvas (its frame-border rule maps windows back to the frame);
+    /// the points are mapped back. [`TrackedFrame::shape_points`] are the
+    /// points without the head's motion and [`TrackedFrame::head`] the
+    /// similarity. A nod, a turn in the image plane or a step towards the
+    /// camera no longer reads as mouth movement: on a synthetic clip whose
+    /// face turns by ±8° and scales by 0.9–1.1 with a still mouth, MW0 / MH0
+    /// of the shape points stay within 0.05 px of the first frame's (Robust's
+    /// points: 8 px); with the mouth talking, the error falls from 3.2 px
+    /// (Robust) to 1.9 px (`tests/tracking_head.rs`).
     ///
-    /// The robust options apply to the inner Robust tracker.
+    /// On the real clips (mean / p95 / max px over the 9 reference points,
+    /// `cargo test --release --test tracking_fixtures -- --nocapture`), where
+    /// the heads also turn out of the image plane and the faces change
+    /// expression (neither is a similarity), it is level with Robust:
+    ///
+    /// | | d18 | d10 | d3 |
+    /// |---|---|---|---|
+    /// | Stabilized | 3.97 / 9.5 / 14.5 | 5.75 / 13.9 / 22.8 | 5.58 / 14.0 / 23.6 |
+    /// | Robust | 3.85 / 8.4 / 14.4 | 5.42 / 13.2 / 21.3 | 5.90 / 16.0 / 23.7 |
+    ///
+    /// Per point (mean px; 8.4 8.3 8.1 8.2 2.2 2.3 8.9 8.10 2.1): d18 4.3 4.0
+    /// 2.9 4.7 2.9 5.2 3.0 2.7 6.0; d10 4.2 5.0 5.7 4.8 5.8 11.0 4.9 4.2 6.1;
+    /// d3 8.1 3.3 5.1 4.4 5.7 4.3 5.5 4.2 9.6.
+    ///
+    /// The robust options apply to the inner Robust tracker. Cost: about
+    /// 3–6× Robust per frame (the head's patch searches dominate).
     Stabilized,
 }
 
-/// The departures of [`TrackMode::Robust`], each on by default; switching
+/// The departures of [`TrackMode::Robust`] (also used by
+/// [`TrackMode::Stabilized`]'s inner tracker), each on by default; switching
 /// one off measures what it brings (numbers 1–8 as on [`TrackMode::Robust`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RobustOptions {
@@ -976,7 +1005,8 @@ impl Tracker {
             Some((s, fw, fh)) => {
                 let k = s.scale();
                 let sc = |v: i32| ((v as f32 * k).round() as i32).max(0);
-                let cs = Content { s_start: sc(c.s_start), s_end: sc(c.s_end), t_start: sc(c.t_start), t_end: sc(c.t_end) };
+                let cs =
+                    Content { s_start: sc(c.s_start), s_end: sc(c.s_end), t_start: sc(c.t_start), t_end: sc(c.t_end) };
                 inside_share(s.apply(at), cs, fw, fh)
             }
         }

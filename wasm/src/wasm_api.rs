@@ -196,7 +196,14 @@ pub struct JsTracker {
 impl JsTracker {
     /// Starts from the reference frame's RGBA and its 26 points.
     #[wasm_bindgen(constructor)]
-    pub fn new(rgba: &[u8], width: u32, height: u32, points: &[f32], mode: &str, edge_threshold: f32) -> Result<JsTracker, JsError> {
+    pub fn new(
+        rgba: &[u8],
+        width: u32,
+        height: u32,
+        points: &[f32],
+        mode: &str,
+        edge_threshold: f32,
+    ) -> Result<JsTracker, JsError> {
         let first = view("reference frame", rgba, width, height)?;
         let pts = MouthPoints::from_flat(points).map_err(js_err)?;
         let params = TrackerParams { edge_threshold, mode: track_mode(mode)?, ..TrackerParams::default() };
@@ -286,7 +293,13 @@ impl JsCompositor {
 }
 
 impl JsCompositor {
-    fn compose_into_out(&mut self, frame: Option<&[u8]>, width: u32, height: u32, frame_points: &[f32]) -> Result<(), JsError> {
+    fn compose_into_out(
+        &mut self,
+        frame: Option<&[u8]>,
+        width: u32,
+        height: u32,
+        frame_points: &[f32],
+    ) -> Result<(), JsError> {
         let pts = MouthPoints::from_flat(frame_points).map_err(js_err)?;
         let data = frame.unwrap_or(&self.input);
         let img = RgbaView::new("video frame", data, width as usize, height as usize).map_err(js_err)?;

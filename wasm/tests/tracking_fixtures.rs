@@ -6,8 +6,8 @@ mod common;
 use common::{fixtures, have_ffmpeg, load_reference, stats, Frames, Stats};
 use talkface::frame::RgbaView;
 use talkface::head_motion::Similarity;
-use talkface::{Pt, P};
 use talkface::tracker::{RobustOptions, TrackMode, Tracker, TrackerParams};
+use talkface::{Pt, P};
 
 const CLIPS: [&str; 3] = ["d18", "d10", "d3"];
 const MODES: [(TrackMode, &str); 4] = [
@@ -72,14 +72,16 @@ fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
                         let shape_truth: Vec<Pt> =
                             truth.iter().map(|&p| inv.apply(p)).map(|p| Pt::new(p.x + st.pad, p.y + st.pad)).collect();
                         let shape = t.shape_points.translated(st.pad, st.pad);
-                        dump(&format!("{dir}/{clip}-stab-{i:03}.ppm"), st.rgba, st.width, st.height, &shape, &shape_truth);
+                        dump(
+                            &format!("{dir}/{clip}-stab-{i:03}.ppm"),
+                            st.rgba,
+                            st.width,
+                            st.height,
+                            &shape,
+                            &shape_truth,
+                        );
                     }
                 }
-            }
-            if std::env::var("TRACK_CHIN").is_ok() {
-                let k = reference.names.iter().position(|&p| p == P::P2_1).unwrap_or(0);
-                let c = t.shape_points[P::P2_1];
-                eprintln!("{i} chin shape {c:?} image {:?} truth {:?} shape-truth {:?}", t.points[P::P2_1], truth[k], t.head.inverse().apply(truth[k]));
             }
             if per_frame {
                 let errs_s: Vec<String> = reference
@@ -261,8 +263,8 @@ fn robust_ablation() {
 
 /// Stabilized may be this much worse than Robust (mean and p95) on the
 /// clips: the clips' heads turn out of the image plane and the faces change
-/// expression, which a similarity does not model (measured 1.02 / 1.02 on
-/// d18, 1.04 / 0.91 on d10, 1.16 / 1.11 on d3).
+/// expression, which a similarity does not model (measured 1.03 / 1.13 on
+/// d18, 1.06 / 1.05 on d10, 0.95 / 0.88 on d3).
 const STAB_MARGIN: f32 = 1.2;
 
 /// Robust's (clip, mean, p95) bounds: measured × 1.5 (measured 3.85 / 8.39,

@@ -32,8 +32,7 @@ struct Clip {
 
 fn clip(still_mouth: bool) -> Clip {
     let face = SynthFace::new(W, W, 5);
-    let poses =
-        if still_mouth { vec![MouthPose::default(); N] } else { face.schedule(ScheduleKind::OpenClose, N) };
+    let poses = if still_mouth { vec![MouthPose::default(); N] } else { face.schedule(ScheduleKind::OpenClose, N) };
     let centre = face.points(&MouthPose::default())[talkface::P::P9_15];
     let mut scratch = Vec::new();
     let mut c = Clip { frames: Vec::new(), truth: Vec::new(), shape: Vec::new(), sims: Vec::new() };
@@ -113,9 +112,8 @@ fn head_similarity_matches_truth() {
 fn still_mouth_on_moving_head_stays_still() {
     let c = clip(true);
     let (mw, mh) = (c.truth[0].mw0(), c.truth[0].mh0());
-    let dev = |pts: &[MouthPoints]| {
-        pts.iter().map(|m| (m.mw0() - mw).abs().max((m.mh0() - mh).abs())).fold(0.0f32, f32::max)
-    };
+    let dev =
+        |pts: &[MouthPoints]| pts.iter().map(|m| (m.mw0() - mw).abs().max((m.mh0() - mh).abs())).fold(0.0f32, f32::max);
     let s = track(&c, TrackMode::Stabilized);
     let r = track(&c, TrackMode::Robust);
     let (ds, dr) = (dev(&s.shape), dev(&r.shape));

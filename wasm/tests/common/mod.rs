@@ -154,10 +154,14 @@ pub fn load_anchors(path: &std::path::Path) -> Vec<Option<Vec<Pt>>> {
     frames
         .iter()
         .map(|f| {
-            let pts: Option<Vec<Pt>> = f.as_array()?.iter().map(|p| {
-                let p = p.as_array()?;
-                Some(Pt::new(p.first()?.as_f64()? as f32, p.get(1)?.as_f64()? as f32))
-            }).collect();
+            let pts: Option<Vec<Pt>> = f
+                .as_array()?
+                .iter()
+                .map(|p| {
+                    let p = p.as_array()?;
+                    Some(Pt::new(p.first()?.as_f64()? as f32, p.get(1)?.as_f64()? as f32))
+                })
+                .collect();
             pts.filter(|p| !p.is_empty())
         })
         .collect()
