@@ -31,7 +31,8 @@ import {
 import { htmlReport, textReport } from '../eval/report.mjs';
 
 const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
-const FIXTURES = resolve(ROOT, '../shared/fixtures');
+/** The fixtures; $TALKFACE_FIXTURES overrides the folder (to try a clone without them). */
+const FIXTURES = resolve(ROOT, process.env.TALKFACE_FIXTURES || '../shared/fixtures');
 const FIXTURE_CLIPS = ['d18', 'd10', 'd3'];
 /** Default modes: the thesis's fixed windows, our tracker, our tracker with head-motion compensation. */
 export const DEFAULT_MODES = ['fixed', 'robust', 'stabilized'];
@@ -111,6 +112,7 @@ export function parseArgs(argv) {
     } else if (a === '--out') o.out = resolve(value(i++, a));
     else if (a === '--chrome') o.chrome = value(i++, a);
     else if (a === '--keep') o.keep = true;
+    else if (a === '--parse-only') o.parseOnly = true; // scripts/eval.sh: refuse bad arguments before building
     else throw new InputError(`unknown argument ${JSON.stringify(a)} (see --help)`);
   }
   return o;
@@ -562,6 +564,7 @@ async function main() {
     console.log(USAGE);
     return 0;
   }
+  if (o.parseOnly) return 0;
   try {
     const r = await runEval(o);
     if (r.skipped) {

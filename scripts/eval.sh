@@ -9,7 +9,10 @@ for a in "$@"; do
   case "$a" in --help|-h) exec node scripts/eval.mjs "$@" ;; esac
 done
 
-bash scripts/setup.sh >&2
+# Refuse bad arguments at once, before installing or building anything.
+node scripts/eval.mjs --parse-only "$@"
+
+bash scripts/setup.sh browser >&2
 
 stale() {
   [ -f dist/index.html ] || return 0

@@ -31,8 +31,10 @@ const skip = !has('ffmpeg') || !has('ffprobe') ? 'ffmpeg is not installed'
     : !existsSync(join(ROOT, 'dist/index.html')) ? 'dist/ is not built (npm test builds it)'
       : !existsSync(join(EX, 'model.webm')) ? 'no built-in example' : false;
 
-function evalCli(args) {
-  const r = spawnSync(process.execPath, [join(ROOT, 'scripts/eval.mjs'), ...args], { cwd: ROOT, encoding: 'utf8', timeout: 300_000 });
+function evalCli(args, env = {}) {
+  const r = spawnSync(process.execPath, [join(ROOT, 'scripts/eval.mjs'), ...args], {
+    cwd: ROOT, encoding: 'utf8', timeout: 300_000, env: { ...process.env, ...env },
+  });
   return { code: r.status, stdout: r.stdout || '', stderr: r.stderr || '' };
 }
 
@@ -84,6 +86,9 @@ test('bad arguments and inputs: one eval: error: line, exit 2; nothing to measur
   const skipped = evalCli(['--no-fixtures']);
   assert.equal(skipped.code, 0, skipped.stderr);
   assert.match(skipped.stdout, /^eval: skipped: no --video given: nothing to measure/);
+  const absent = evalCli([], { TALKFACE_FIXTURES: join(TMP, 'no-fixtures') });
+  assert.equal(absent.code, 0, absent.stderr);
+  assert.match(absent.stdout, /^eval: skipped: .*no-fixtures is absent and no --video given: nothing to measure/);
   const help = evalCli(['--help']);
   assert.equal(help.code, 0);
   assert.match(help.stdout, /--video-ref/);
