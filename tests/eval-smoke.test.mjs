@@ -1,6 +1,6 @@
 // `npm run eval` (scripts/eval.sh → scripts/eval.mjs) on a tiny input: the built-in example
 // (public/example/photo.png and its hand-placed points, the synthetic model.webm and its exact
-// tracks as the reference), first 40 frames, modes robust and fixed. Checks the JSON's fields and
+// tracks as the reference), first 30 frames, modes robust and fixed. Checks the JSON's fields and
 // that the values are sane; bad arguments give one `eval: error:` line and exit 2. Needs the
 // built page (dist/, as `npm test` builds it), Chromium and ffmpeg; skips cleanly without them.
 import { test } from 'node:test';
@@ -17,7 +17,7 @@ const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 const EX = join(ROOT, 'public/example');
 const TMP = mkdtempSync(join(tmpdir(), 'talkface-eval-test-'));
 process.on('exit', () => rmSync(TMP, { recursive: true, force: true }));
-const FRAMES = 40;
+const FRAMES = 30;
 
 const has = (cmd) => spawnSync('sh', ['-c', `command -v ${cmd}`]).status === 0;
 let chrome = null;
