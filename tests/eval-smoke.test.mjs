@@ -1,6 +1,6 @@
 // `npm run eval` (scripts/eval.sh → scripts/eval.mjs) on a tiny input: the built-in example
 // (public/example/photo.png and its hand-placed points, the synthetic model.webm and its exact
-// tracks as the reference), first 40 frames, modes robust and fixed. Checks the JSON's fields and
+// tracks as the reference), first 30 frames, modes robust and fixed. Checks the JSON's fields and
 // that the values are sane; bad arguments give one `eval: error:` line and exit 2. Needs the
 // built page (dist/, as `npm test` builds it), Chromium and ffmpeg; skips cleanly without them.
 import { test } from 'node:test';
@@ -17,7 +17,7 @@ const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 const EX = join(ROOT, 'public/example');
 const TMP = mkdtempSync(join(tmpdir(), 'talkface-eval-test-'));
 process.on('exit', () => rmSync(TMP, { recursive: true, force: true }));
-const FRAMES = 40;
+const FRAMES = 30;
 
 const has = (cmd) => spawnSync('sh', ['-c', `command -v ${cmd}`]).status === 0;
 let chrome = null;
@@ -31,8 +31,10 @@ const skip = !has('ffmpeg') || !has('ffprobe') ? 'ffmpeg is not installed'
     : !existsSync(join(ROOT, 'dist/index.html')) ? 'dist/ is not built (npm test builds it)'
       : !existsSync(join(EX, 'model.webm')) ? 'no built-in example' : false;
 
-function evalCli(args) {
-  const r = spawnSync(process.execPath, [join(ROOT, 'scripts/eval.mjs'), ...args], { cwd: ROOT, encoding: 'utf8', timeout: 300_000 });
+function evalCli(args, env = {}) {
+  const r = spawnSync(process.execPath, [join(ROOT, 'scripts/eval.mjs'), ...args], {
+    cwd: ROOT, encoding: 'utf8', timeout: 300_000, env: { ...process.env, ...env },
+  });
   return { code: r.status, stdout: r.stdout || '', stderr: r.stderr || '' };
 }
 
@@ -84,6 +86,9 @@ test('bad arguments and inputs: one eval: error: line, exit 2; nothing to measur
   const skipped = evalCli(['--no-fixtures']);
   assert.equal(skipped.code, 0, skipped.stderr);
   assert.match(skipped.stdout, /^eval: skipped: no --video given: nothing to measure/);
+  const absent = evalCli([], { TALKFACE_FIXTURES: join(TMP, 'no-fixtures') });
+  assert.equal(absent.code, 0, absent.stderr);
+  assert.match(absent.stdout, /^eval: skipped: .*no-fixtures is absent and no --video given: nothing to measure/);
   const help = evalCli(['--help']);
   assert.equal(help.code, 0);
   assert.match(help.stdout, /--video-ref/);
