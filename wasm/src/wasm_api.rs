@@ -6,6 +6,7 @@ use wasm_bindgen::prelude::*;
 use crate::compose::{Canvas, ComposeParams, Compositor};
 use crate::error::CoreError;
 use crate::frame::RgbaView;
+use crate::head_motion::Similarity;
 use crate::mouth_state::MouthState;
 use crate::points::{self, MouthPoints, Pt, P};
 use crate::tracker::{TrackMode, TrackedFrame, Tracker, TrackerParams};
@@ -267,18 +268,18 @@ impl JsCompositor {
     }
 
     /// Composes one talking frame from a video frame and its points; returns the photo-sized RGBA.
-    /// `shape_points` (optional, 52 numbers): the frame's points with the head's motion removed,
-    /// in the reference frame's coordinates; they drive the mouth's shape, while `frame_points`
-    /// say where the inner mouth is sampled in the frame.
+    /// `head` (optional, `TrackResult.head`: [a, b, tx, ty], reference frame → this frame): the
+    /// mouth's shape then comes from the points with the head's motion undone (the tracker's
+    /// shape points), while `frame_points` still say where the inner mouth is sampled.
     pub fn compose(
         &mut self,
         frame: &[u8],
         width: u32,
         height: u32,
         frame_points: &[f32],
-        shape_points: Option<Box<[f32]>>,
+        head: Option<Box<[f32]>>,
     ) -> Result<Vec<u8>, JsError> {
-        self.compose_into_out(Some(frame), width, height, frame_points, shape_points.as_deref())?;
+        self.compose_into_out(Some(frame), width, height, frame_points, head.as_deref())?;
         Ok(self.canvas.data().to_vec())
     }
 
@@ -291,16 +292,16 @@ impl JsCompositor {
     }
 
     /// Composes from the frame written into `inputView()`; the result is in `outputView()`.
-    /// `shape_points` as in `compose`.
+    /// `head` as in `compose`.
     #[wasm_bindgen(js_name = composeInput)]
     pub fn compose_input(
         &mut self,
         width: u32,
         height: u32,
         frame_points: &[f32],
-        shape_points: Option<Box<[f32]>>,
+        head: Option<Box<[f32]>>,
     ) -> Result<(), JsError> {
-        self.compose_into_out(None, width, height, frame_points, shape_points.as_deref())
+        self.compose_into_out(None, width, height, frame_points, head.as_deref())
     }
 
     /// A view of the last composed frame in wasm memory (valid until the next call).
@@ -318,17 +319,28 @@ impl JsCompositor {
         width: u32,
         height: u32,
         frame_points: &[f32],
-        shape_points: Option<&[f32]>,
+        head: Option<&[f32]>,
     ) -> Result<(), JsError> {
         let pts = MouthPoints::from_flat(frame_points).map_err(js_err)?;
-        let shape = match shape_points {
-            Some(s) => MouthPoints::from_flat(s).map_err(js_err)?,
+        let shape = match head {
+            Some(h) => head_similarity(h)?.inverse().apply_points(&pts),
             None => pts,
         };
         let data = frame.unwrap_or(&self.input);
         let img = RgbaView::new("video frame", data, width as usize, height as usize).map_err(js_err)?;
         self.inner.compose_to(img, &pts, &shape, &mut self.canvas).map(|_| ()).map_err(js_err)
     }
+}
+
+/// A head transform from JS ([a, b, tx, ty]); refused unless finite with a plausible scale.
+fn head_similarity(h: &[f32]) -> Result<Similarity, JsError> {
+    let [a, b, tx, ty] = <[f32; 4]>::try_from(h)
+        .map_err(|_| JsError::new(&format!("the head transform needs 4 numbers [a, b, tx, ty], got {}", h.len())))?;
+    let sim = Similarity { a, b, tx, ty };
+    if !sim.is_finite() || !(0.1..=10.0).contains(&sim.scale()) {
+        return Err(JsError::new("the head transform is not finite or scales by less than 0.1 or more than 10"));
+    }
+    Ok(sim)
 }
 
 /// Tracking and composition in one: the photo and its points, the reference
@@ -370,8 +382,7 @@ impl Session {
     pub fn process(&mut self, rgba: &[u8]) -> Result<TrackResult, JsError> {
         let (w, h) = (self.tracker.width, self.tracker.height);
         let result = self.tracker.track(rgba)?;
-        self.compositor
-            .compose_into_out(Some(rgba), w, h, &result.points, Some(&result.shape_points))?;
+        self.compositor.compose_into_out(Some(rgba), w, h, &result.points, Some(&result.head[..]))?;
         Ok(result)
     }
 

@@ -22,9 +22,7 @@ export type TrackMode = 'stabilized' | 'robust' | 'thesis' | 'fixed';
 
 export interface TrackStep {
   points: Float32Array; // 52 numbers, image coordinates
-  /** The points with the head's motion since the reference frame removed (= points outside `stabilized`). */
-  shape: Float32Array;
-  /** The head's similarity [a, b, tx, ty], reference frame → this frame. */
+  /** The head's similarity [a, b, tx, ty], reference frame → this frame (the identity outside `stabilized`). */
   head: Float32Array;
   state: number; // 0 opening, 1 closing
   changed: boolean;
@@ -40,11 +38,12 @@ export interface EngineTracker {
 
 export interface EngineCompositor {
   /** Photo-sized RGBA; a view into engine memory, valid until the next call: copy or use at once. */
-  compose(frame: Uint8Array, fw: number, fh: number, framePoints: Float32Array, shapePoints?: Float32Array): Uint8Array;
+  /** `head` (a frame's `TrackStep.head`): the mouth's shape comes from the points with the head's motion undone. */
+  compose(frame: Uint8Array, fw: number, fh: number, framePoints: Float32Array, head?: Float32Array): Uint8Array;
   /** The engine's fw × fh RGBA input buffer (a view into engine memory): fill it, then call `composeInput` before any other engine call. */
   inputView(fw: number, fh: number): Uint8Array;
   /** Composes the frame left in `inputView`; the photo-sized RGBA result, as `compose` gives it. */
-  composeInput(fw: number, fh: number, framePoints: Float32Array, shapePoints?: Float32Array): Uint8Array;
+  composeInput(fw: number, fh: number, framePoints: Float32Array, head?: Float32Array): Uint8Array;
   free(): void;
 }
 
@@ -104,7 +103,7 @@ export function createTracker(
       t.inputView().set(frame); // straight into engine memory, one copy less
       const r = t.trackInput();
       try {
-        return { points: r.points.slice(), shape: r.shapePoints.slice(), head: r.head.slice(), state: r.state, changed: r.changed, closed: r.closed, mw0: r.mw0, mh0: r.mh0 };
+        return { points: r.points.slice(), head: r.head.slice(), state: r.state, changed: r.changed, closed: r.closed, mw0: r.mw0, mh0: r.mh0 };
       } finally {
         r.free();
       }
@@ -120,14 +119,14 @@ export function createCompositor(
   const c = new wasm.Compositor(photo, pw, ph, photoPoints, firstFramePoints, edgeThreshold, hEdge);
   // Fewer copies: the frame goes straight into wasm memory, the result is read from there.
   return {
-    compose: (f, fw, fh, fp, sp) => {
+    compose: (f, fw, fh, fp, head) => {
       c.inputView(fw, fh).set(f);
-      c.composeInput(fw, fh, fp, sp);
+      c.composeInput(fw, fh, fp, head);
       return c.outputView();
     },
     inputView: (fw, fh) => c.inputView(fw, fh),
-    composeInput: (fw, fh, fp, sp) => {
-      c.composeInput(fw, fh, fp, sp);
+    composeInput: (fw, fh, fp, head) => {
+      c.composeInput(fw, fh, fp, head);
       return c.outputView();
     },
     free: () => c.free(),

@@ -21,9 +21,8 @@ export interface TrackArgs {
 
 export interface TrackOutput {
   points: Float32Array; // frameCount × 52
-  /** The points with the head's motion removed (frameCount × 52; see `TrackStep.shape`). */
-  shape: Float32Array;
-  /** The head's similarity per frame (frameCount × 4; see `TrackStep.head`). */
+  /** The head's similarity per frame (frameCount × 4; see `TrackStep.head`): with it the
+   * compositor undoes the head's motion, 16 bytes a frame instead of a second set of points. */
   head: Float32Array;
   states: Uint8Array;
   closed: Uint8Array;
@@ -49,15 +48,14 @@ async function track(a: TrackArgs, ctx: JobContext) {
     const n = ts.length;
     const ref = Math.max(0, Math.min(n - 1, a.refIndex | 0));
     const out: TrackOutput = {
-      points: new Float32Array(n * 52), shape: new Float32Array(n * 52), head: new Float32Array(n * 4), states: new Uint8Array(n), closed: new Uint8Array(n),
+      points: new Float32Array(n * 52), head: new Float32Array(n * 4), states: new Uint8Array(n), closed: new Uint8Array(n),
       changed: new Uint8Array(n), mw0: new Float32Array(n), mh0: new Float32Array(n), decoded: 0, mode: a.mode,
     };
     const put = (
-      i: number, p: Float32Array, shape: Float32Array, head: ArrayLike<number>,
+      i: number, p: Float32Array, head: ArrayLike<number>,
       state: number, closed: number, changed: boolean, mw: number, mh: number,
     ) => {
       out.points.set(p, i * 52);
-      out.shape.set(shape, i * 52);
       out.head.set(head, i * 4);
       out.states[i] = state;
       out.closed[i] = closed;
@@ -85,10 +83,10 @@ async function track(a: TrackArgs, ctx: JobContext) {
         if (i === ref) {
           refRgba = rgba.slice();
           tracker = createTracker(refRgba, w, h, a.refPoints, a.mode, a.edge);
-          put(i, a.refPoints, a.refPoints, IDENTITY_HEAD, 0, 0, false, fapu.mw0(a.refPoints), fapu.mh0(a.refPoints));
+          put(i, a.refPoints, IDENTITY_HEAD, 0, 0, false, fapu.mw0(a.refPoints), fapu.mh0(a.refPoints));
         } else if (tracker) {
           const r = tracker.track(rgba);
-          put(i, r.points, r.shape, r.head, r.state, r.closed, r.changed, r.mw0, r.mh0);
+          put(i, r.points, r.head, r.state, r.closed, r.changed, r.mw0, r.mh0);
         }
         decoded++;
         i++;
@@ -102,7 +100,6 @@ async function track(a: TrackArgs, ctx: JobContext) {
     for (; i < n; i++) {
       // Frames listed but not decodable: keep the last points.
       out.points.copyWithin(i * 52, (i - 1) * 52, i * 52);
-      out.shape.copyWithin(i * 52, (i - 1) * 52, i * 52);
       out.head.copyWithin(i * 4, (i - 1) * 4, i * 4);
       out.states[i] = out.states[i - 1];
       out.mw0[i] = out.mw0[i - 1];
@@ -128,11 +125,10 @@ async function track(a: TrackArgs, ctx: JobContext) {
           const rgba = block[k - start];
           if (rgba) {
             const r = back.track(rgba);
-            put(k, r.points, r.shape, r.head, r.state, r.closed, r.changed, r.mw0, r.mh0);
+            put(k, r.points, r.head, r.state, r.closed, r.changed, r.mw0, r.mh0);
             decoded++;
           } else {
             out.points.copyWithin(k * 52, (k + 1) * 52, (k + 2) * 52);
-            out.shape.copyWithin(k * 52, (k + 1) * 52, (k + 2) * 52);
             out.head.copyWithin(k * 4, (k + 1) * 4, (k + 2) * 4);
           }
           tick();
@@ -142,7 +138,7 @@ async function track(a: TrackArgs, ctx: JobContext) {
       back.free();
     }
     out.decoded = decoded;
-    return transferring(out, [out.points.buffer, out.shape.buffer, out.head.buffer, out.states.buffer, out.closed.buffer, out.changed.buffer, out.mw0.buffer, out.mh0.buffer]);
+    return transferring(out, [out.points.buffer, out.head.buffer, out.states.buffer, out.closed.buffer, out.changed.buffer, out.mw0.buffer, out.mh0.buffer]);
   } finally {
     v.input.dispose();
   }
@@ -154,8 +150,8 @@ export interface ExportArgs {
   photoPoints: Float32Array;
   refPoints: Float32Array;
   tracks: Float32Array;
-  /** The tracks with the head's motion removed (`TrackOutput.shape`): they shape the mouth; absent = `tracks`. */
-  shape?: Float32Array;
+  /** The head's similarity per frame (`TrackOutput.head`); absent = the head never moved. */
+  head?: Float32Array;
   edge: number;
   hEdge: number;
   /** Name of the export file in OPFS (export-store.ts); the page deletes it on cancel. */
@@ -202,9 +198,9 @@ const DECODE_AHEAD = 6;
 
 /** The one call of the compositor per exported frame (its input is already in `inputView`). */
 function composeFrame(
-  c: EngineCompositor, fw: number, fh: number, framePoints: Float32Array, shapePoints: Float32Array | undefined,
+  c: EngineCompositor, fw: number, fh: number, framePoints: Float32Array, head: Float32Array | undefined,
 ): Uint8Array {
-  return c.composeInput(fw, fh, framePoints, shapePoints);
+  return c.composeInput(fw, fh, framePoints, head);
 }
 
 async function exportWebm(a: ExportArgs, ctx: JobContext) {
@@ -283,7 +279,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
         st.copyIn += c0 - q0;
         const px = composeFrame(
           comp, info.width, info.height, a.tracks.subarray(index * 52, index * 52 + 52),
-          a.shape?.subarray(index * 52, index * 52 + 52),
+          a.head?.subarray(index * 4, index * 4 + 4),
         );
         const c1 = performance.now();
         st.compose += c1 - c0;

@@ -740,7 +740,7 @@ async function track(): Promise<void> {
       file: S.video.file, refIndex: S.refIndex, refPoints: S.refPoints, mode: modeValue(), edge: edgeValue(),
     }, [], (p) => showProgress('track', p, 'tracking'));
     S.tracks = out;
-    media?.send('setTracks', { points: out.points.slice(), shape: out.shape.slice() });
+    media?.send('setTracks', { points: out.points.slice(), head: out.head.slice() });
     timeline.series = out;
     const secs = (performance.now() - t0) / 1000;
     const lost = out.states.length - out.decoded;
@@ -788,11 +788,11 @@ async function exportVideo(): Promise<void> {
     const photo = { rgba: S.photo.rgba.slice(), width: S.photo.width, height: S.photo.height };
     // Copies of the page's own arrays, moved (not copied again) to the worker.
     const tracks = S.tracks.points.slice();
-    const shape = S.tracks.shape.slice();
+    const head = S.tracks.head.slice();
     const r = await job.call<ExportOutput>('export', {
       file: S.video.file, photo, photoPoints: photoEditor.points.slice(), refPoints: S.refPoints.slice(),
-      tracks, shape, edge: edgeValue(), hEdge: hEdgeValue(), outName,
-    } satisfies ExportArgs, [photo.rgba.buffer, tracks.buffer, shape.buffer], (p) => showProgress('export', p, 'exporting'));
+      tracks, head, edge: edgeValue(), hEdge: hEdgeValue(), outName,
+    } satisfies ExportArgs, [photo.rgba.buffer, tracks.buffer, head.buffer], (p) => showProgress('export', p, 'exporting'));
     // A disk-backed File (OPFS) when the worker could stream to disk, else the bytes themselves.
     download(r.file ?? new Blob([r.buffer as ArrayBuffer], { type: 'video/webm' }), name);
     done = true;
@@ -848,7 +848,6 @@ function tracksJson(): void {
     referenceFrame: S.refIndex,
     mode: t.mode,
     frames: perFrame(t.points),
-    shapeFrames: perFrame(t.shape),
     head,
     states: Array.from(t.states, (s) => (s === 1 ? 'closing' : 'opening')),
     closedShapes: Array.from(t.closed),

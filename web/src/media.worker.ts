@@ -17,7 +17,7 @@ let photo: { rgba: Uint8Array; width: number; height: number } | null = null;
 let compositor: EngineCompositor | null = null;
 let composerKey: { photoPoints: Float32Array; refPoints: Float32Array; edge: number; hEdge: number } | null = null;
 let tracks: Float32Array | null = null; // frameCount × 52
-let shapes: Float32Array | null = null; // the same with the head's motion removed (or null: = tracks)
+let heads: Float32Array | null = null; // frameCount × 4, the head's similarity (or null: never moved)
 let playGen = 0;
 let clockIndex = 0;
 let clockWaiter: (() => void) | null = null;
@@ -28,9 +28,9 @@ function framePoints(i: number): Float32Array | null {
   return tracks.subarray(i * 52, (i + 1) * 52);
 }
 
-function shapePoints(i: number): Float32Array | undefined {
-  if (!shapes || !tracks || (i + 1) * 52 > shapes.length) return undefined;
-  return shapes.subarray(i * 52, (i + 1) * 52);
+function headOf(i: number): Float32Array | undefined {
+  if (!heads || !tracks || (i + 1) * 4 > heads.length) return undefined;
+  return heads.subarray(i * 4, (i + 1) * 4);
 }
 
 function ensureCompositor(): EngineCompositor | null {
@@ -56,7 +56,7 @@ async function composeBitmap(rgba: Uint8Array, i: number): Promise<ImageBitmap |
   try {
     const c = ensureCompositor();
     if (!c) return null;
-    out = c.compose(rgba, reader.width, reader.height, pts, framePoints(i) ? shapePoints(i) : undefined);
+    out = c.compose(rgba, reader.width, reader.height, pts, framePoints(i) ? headOf(i) : undefined);
     composeError = null;
   } catch (e) {
     composeError = e instanceof Error ? e.message : String(e);
@@ -93,7 +93,7 @@ serve({
     sink = new FrameSource(open);
     reader = new FrameReader(open.info.width, open.info.height);
     tracks = null;
-    shapes = null;
+    heads = null;
     resetCompositor();
     return { info: open.info };
   },
@@ -192,9 +192,9 @@ serve({
     resetCompositor();
   },
 
-  setTracks(args: { points: Float32Array | null; shape?: Float32Array | null }) {
+  setTracks(args: { points: Float32Array | null; head?: Float32Array | null }) {
     tracks = args.points;
-    shapes = args.shape ?? null;
+    heads = args.head ?? null;
   },
 
   clock(args: { index: number }) {
