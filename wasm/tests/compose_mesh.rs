@@ -5,21 +5,8 @@ mod compose_support;
 
 use compose_support::*;
 use talkface::compose::{ComposeInfo, ComposeParams, Compositor};
-use talkface::points::{fit_to_box, MouthPoints};
+use talkface::points::MouthPoints;
 use talkface::{Pt, RgbaView, P};
-
-const PW: usize = 320;
-const PH: usize = 320;
-const VW: usize = 400;
-const VH: usize = 360;
-
-fn photo_points() -> MouthPoints {
-    fit_to_box(120.0, 200.0, 200.0, 226.0).unwrap() // MW0 80
-}
-
-fn video_first() -> MouthPoints {
-    fit_to_box(150.0, 150.0, 270.0, 182.0).unwrap() // MW0 120
-}
 
 fn compositor(photo: &[u8], exact: bool) -> Compositor {
     let view = RgbaView::new("photo", photo, PW, PH).unwrap();

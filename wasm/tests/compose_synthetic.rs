@@ -8,19 +8,6 @@ use talkface::edges::Rect;
 use talkface::points::{fit_to_box, MouthPoints, N_POINTS};
 use talkface::{CoreError, Pt, RgbaView, P};
 
-const PW: usize = 320;
-const PH: usize = 320;
-const VW: usize = 400;
-const VH: usize = 360;
-
-fn photo_points() -> MouthPoints {
-    fit_to_box(120.0, 200.0, 200.0, 226.0).unwrap() // MW0 80
-}
-
-fn video_first() -> MouthPoints {
-    fit_to_box(150.0, 150.0, 270.0, 182.0).unwrap() // MW0 120, another aspect ratio
-}
-
 fn compositor(photo: &[u8], params: ComposeParams) -> Compositor {
     let view = RgbaView::new("photo", photo, PW, PH).unwrap();
     Compositor::new(view, &photo_points(), &video_first(), params).unwrap()

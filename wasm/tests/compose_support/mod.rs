@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use talkface::edges::Rect;
-use talkface::points::MouthPoints;
+use talkface::points::{fit_to_box, MouthPoints};
 use talkface::{Pt, P};
 
 pub struct Rng(pub u64);
@@ -223,4 +223,22 @@ pub fn dump(name: &str, img: &[u8], w: usize, h: usize) {
             let _ = buf.save(path);
         }
     }
+}
+
+/// The synthetic scene of the compose tests: a 320² photo with an 80 px
+/// mouth and a 400×360 video whose first frame has a 120 px mouth of
+/// another aspect ratio.
+pub const PW: usize = 320;
+pub const PH: usize = 320;
+pub const VW: usize = 400;
+pub const VH: usize = 360;
+
+/// The photo's points in the synthetic scene (MW0 80).
+pub fn photo_points() -> MouthPoints {
+    fit_to_box(120.0, 200.0, 200.0, 226.0).unwrap()
+}
+
+/// The video's first-frame points in the synthetic scene (MW0 120).
+pub fn video_first() -> MouthPoints {
+    fit_to_box(150.0, 150.0, 270.0, 182.0).unwrap()
 }
