@@ -123,6 +123,26 @@ export function openingCurve(pts, refFrame = 0) {
 }
 
 /**
+ * The head's scale per frame relative to frame `refFrame`: the distance between the outer eye
+ * corners (Face Mesh 33 and 263; `anchors[f]` = [nose x, y, left eye x, y, right eye x, y] or
+ * null) over the same distance at `refFrame`; NaN where a frame has no anchors.
+ */
+export function headScale(anchors, refFrame = 0) {
+  const eyes = (a) => (a ? Math.hypot(a[4] - a[2], a[5] - a[3]) : NaN);
+  const d0 = eyes(anchors[refFrame]);
+  return anchors.map((a) => eyes(a) / d0);
+}
+
+/**
+ * An opening curve with the head's scale taken out: `ratio[f] / scale[f]`. A step towards the
+ * camera enlarges the inner-lip gap and the eye distance alike, so this is what the mouth itself
+ * did (issue 4: "a step towards the camera must not read as the mouth opening").
+ */
+export function headFree(ratio, scale) {
+  return ratio.map((v, f) => (Number.isFinite(scale[f]) && scale[f] > 0 ? v / scale[f] : NaN));
+}
+
+/**
  * Box around the photo's mouth and chin: the bounding box of its named points, grown by 0.6 of
  * the mouth width left, right and down (the chin drops) and 0.5 up — the box the page's own
  * export test uses (tests/ui-path.test.mjs) — clipped to the image.

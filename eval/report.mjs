@@ -23,13 +23,13 @@ export function textReport(r) {
   L.push('');
   L.push('Mouth transfer: opening = inner-lip gap / mouth width at the reference frame, detector on the model and on the output;');
   L.push('PSNR of the output against the photo outside its mouth-and-chin box');
-  L.push(`${pad('clip', 8)}${pad('photo', 16)}${pad('mode', 12)}${lpad('r', 7)}${lpad('r outer', 8)}${lpad('MAD MW', 9)}${lpad('MAD px', 8)}${lpad('MADΔ MW', 9)}${lpad('PSNR', 7)}${lpad('min', 7)}${lpad('measured', 10)}${lpad('no face', 9)}`);
+  L.push(`${pad('clip', 8)}${pad('photo', 16)}${pad('mode', 12)}${lpad('r', 7)}${lpad('r head', 8)}${lpad('r outer', 8)}${lpad('MAD MW', 9)}${lpad('MAD px', 8)}${lpad('MADΔ MW', 9)}${lpad('PSNR', 7)}${lpad('min', 7)}${lpad('measured', 10)}${lpad('no face', 9)}`);
   for (const t of r.transfer) {
     if (t.status !== 'ok') {
       L.push(`${pad(t.clip, 8)}${pad(t.photo, 16)}${pad(t.mode, 12)}  ${t.status}${t.error ? `: ${t.error}` : ''}`);
       continue;
     }
-    L.push(`${pad(t.clip, 8)}${pad(t.photo, 16)}${pad(t.mode, 12)}${lpad(fmt(t.pearson, 3), 7)}${lpad(fmt(t.pearsonOuter, 3), 8)}${lpad(fmt(t.madRatio, 4), 9)}${lpad(fmt(t.madPx), 8)}${lpad(fmt(t.madDelta, 4), 9)}`
+    L.push(`${pad(t.clip, 8)}${pad(t.photo, 16)}${pad(t.mode, 12)}${lpad(fmt(t.pearson, 3), 7)}${lpad(fmt(t.pearsonHead, 3), 8)}${lpad(fmt(t.pearsonOuter, 3), 8)}${lpad(fmt(t.madRatio, 4), 9)}${lpad(fmt(t.madPx), 8)}${lpad(fmt(t.madDelta, 4), 9)}`
       + `${lpad(fmt(t.psnrMean, 1), 7)}${lpad(fmt(t.psnrMin, 1), 7)}${lpad(`${t.measuredFrames ?? t.frames}/${t.frames}`, 10)}${lpad(t.missed, 9)}`);
   }
   const models = r.clips.filter((c) => c.model?.vsReference);
@@ -122,15 +122,15 @@ export function htmlReport(r) {
   h.push('<p>Targets of issue 4: mean ≤ 2 px, p95 ≤ 5 px (red when missed).</p>');
 
   h.push('<h2>(b) Mouth transfer and (c) PSNR outside the mouth box</h2>');
-  h.push('<table><tr><th class="l">clip</th><th class="l">photo</th><th class="l">mode</th><th>Pearson r</th><th>r, outer lips</th><th>MAD (mouth widths)</th><th>MAD (px)</th><th>MAD of the change since frame 0 (mouth widths / px)</th>'
+  h.push('<table><tr><th class="l">clip</th><th class="l">photo</th><th class="l">mode</th><th>Pearson r</th><th>r, head scale out</th><th>r, outer lips</th><th>MAD (mouth widths)</th><th>MAD (px)</th><th>MAD of the change since frame 0 (mouth widths / px)</th>'
     + '<th>PSNR mean (dB)</th><th>PSNR min (dB) @frame</th><th>frames measured / all</th><th>no face</th></tr>');
   for (const t of r.transfer) {
     h.push(`<tr><td class="l">${esc(t.clip)}</td><td class="l">${esc(t.photo)}</td><td class="l">${esc(t.mode)}</td>`);
     if (t.status !== 'ok') {
-      h.push(`<td class="l na" colspan="9">${esc(t.status)}${t.error ? `: ${esc(t.error)}` : ''}</td></tr>`);
+      h.push(`<td class="l na" colspan="10">${esc(t.status)}${t.error ? `: ${esc(t.error)}` : ''}</td></tr>`);
       continue;
     }
-    h.push(`<td class="${t.pearson < 0.9 ? 'bad' : ''}">${fmt(t.pearson, 3)}</td><td>${fmt(t.pearsonOuter, 3)}</td><td>${fmt(t.madRatio, 4)}</td><td>${fmt(t.madPx)}</td><td>${fmt(t.madDelta, 4)} / ${fmt(t.madDeltaPx)}</td>`
+    h.push(`<td class="${t.pearson < 0.9 ? 'bad' : ''}">${fmt(t.pearson, 3)}</td><td class="${t.pearsonHead < 0.9 ? 'bad' : ''}">${fmt(t.pearsonHead, 3)}</td><td>${fmt(t.pearsonOuter, 3)}</td><td>${fmt(t.madRatio, 4)}</td><td>${fmt(t.madPx)}</td><td>${fmt(t.madDelta, 4)} / ${fmt(t.madDeltaPx)}</td>`
       + `<td>${fmt(t.psnrMean, 1)}</td><td>${fmt(t.psnrMin, 1)} @${t.psnrMinFrame}</td><td>${t.measuredFrames ?? t.frames} / ${t.frames}</td><td>${t.missed}</td></tr>`);
   }
   h.push('</table><p>Target of issue 4: r ≥ 0.9 (red when missed).</p>');

@@ -26,7 +26,7 @@ import { InputError, checkPhoto, checkVideo } from './render-inputs.mjs';
 import { MODES, PageError, findChrome, oneLine, parseArgs as parseRenderArgs, render } from './render.mjs';
 import { buildHarness, cropInto, probeVideo, rgbaFrames, rgbaImage, startHarness } from '../eval/harness.mjs';
 import {
-  REF_POINTS, meanAbsDiff, mouthBox, openingCurve, pearson, psnrOutside, round, summary, trackingError,
+  REF_POINTS, headFree, headScale, meanAbsDiff, mouthBox, openingCurve, pearson, psnrOutside, round, summary, trackingError,
 } from '../eval/metrics.mjs';
 import { htmlReport, textReport } from '../eval/report.mjs';
 
@@ -278,6 +278,7 @@ async function measureModel(c, harness) {
     gapPx: curve.gapPx,
     anchors: res.map((r) => (r.found ? r.anchors : null)),
   };
+  c.model.ratioHead = headFree(curve.ratio, headScale(c.model.anchors, 0));
   // The same curve from the reference landmarks, to show how close the two detectors are.
   if (c.reference && c.reference.names.includes('2.2') && c.reference.names.includes('2.3')) {
     const rp = c.reference.frames.map((f) => (f ? Object.fromEntries(c.reference.names.map((n, k) => [n, f[k]])) : null));
@@ -372,12 +373,19 @@ async function measureOutput(job, rendered, harness, step) {
   const res = await harness.detectSequence(frames(), crop.w, crop.h, { maxSide: DETECT_SIDE });
   // The curve over all frames, NaN where the detector did not run (--step) or found no face.
   const pts = new Array(psnr.length).fill(null);
-  res.forEach((r, i) => { pts[measured[i]] = named(r, crop.x, crop.y); });
+  const anchors = new Array(psnr.length).fill(null);
+  res.forEach((r, i) => {
+    pts[measured[i]] = named(r, crop.x, crop.y);
+    anchors[measured[i]] = r.found ? r.anchors : null;
+  });
   const curve = openingCurve(pts, 0);
   const n = Math.min(curve.ratio.length, clip.model.ratio.length);
   const model = clip.model.ratio.slice(0, n);
   const outRatio = curve.ratio.slice(0, n);
   const madRatio = meanAbsDiff(model, outRatio);
+  // The same with each side's head scale taken out (the photo's head is still; the model's is not).
+  const modelHead = clip.model.ratioHead.slice(0, n);
+  const outHead = headFree(outRatio, headScale(anchors.slice(0, n), 0));
   // The engine moves the photo's mouth as the model's moved since the reference frame (scaling.rs):
   // the same difference on the two curves' changes since frame 0 leaves out their rest openings.
   const madDelta = meanAbsDiff(model.map((v) => v - model[0]), outRatio.map((v) => v - outRatio[0]));
@@ -389,6 +397,8 @@ async function measureOutput(job, rendered, harness, step) {
     missed: res.filter((r) => !r.found).length,
     pearson: pearson(model, outRatio),
     pearsonOuter: pearson(clip.model.outer.slice(0, n), curve.outer.slice(0, n)),
+    pearsonHead: pearson(modelHead, outHead),
+    madHead: meanAbsDiff(modelHead, outHead),
     madRatio,
     madPx: madRatio * curve.mw0,
     madDelta,
@@ -483,12 +493,12 @@ export async function runEval(o) {
         const m = await measureOutput(job, rendered, harness, o.step);
         transfer.push({
           ...row, status: 'ok', frames: m.frames, measuredFrames: m.measuredFrames, missed: m.missed, pearson: r4(m.pearson),
-          pearsonOuter: r4(m.pearsonOuter), madRatio: r4(m.madRatio), madPx: r2(m.madPx),
+          pearsonOuter: r4(m.pearsonOuter), pearsonHead: r4(m.pearsonHead), madHead: r4(m.madHead), madRatio: r4(m.madRatio), madPx: r2(m.madPx),
           madDelta: r4(m.madDelta), madDeltaPx: r2(m.madDeltaPx),
           mw0: r2(m.mw0), psnrMean: r2(m.psnr.mean), psnrMin: r2(m.psnr.min), psnrMinFrame: m.psnr.minFrame, box: m.box,
           measureSeconds: r2((Date.now() - t0) / 1000), curve: m.curve.map(r4),
         });
-        say(`${row.clip}/${row.photo}/${row.mode}: r = ${m.pearson.toFixed(3)}, MAD ${m.madRatio.toFixed(4)} MW (${m.madPx.toFixed(2)} px), `
+        say(`${row.clip}/${row.photo}/${row.mode}: r = ${m.pearson.toFixed(3)}, head-free r = ${m.pearsonHead.toFixed(3)}, MAD ${m.madRatio.toFixed(4)} MW (${m.madPx.toFixed(2)} px), `
           + `PSNR ${m.psnr.mean.toFixed(1)} dB (min ${m.psnr.min.toFixed(1)}); render ${rendered.secs.toFixed(0)} s, measured in ${((Date.now() - t0) / 1000).toFixed(0)} s`);
       } catch (e) {
         failures++;
@@ -525,6 +535,8 @@ export async function runEval(o) {
         trackingError: 'Euclidean distance (px, video model pixels) between the tracked point and the reference landmark, per frame with a face in the reference; "overall" pools the 9 named points over all frames.',
         opening: 'inner-lip gap 2.3.y − 2.2.y (Face Mesh landmarks 14 and 13) divided by the mouth width 8.3.x − 8.4.x at the reference frame (frame 0) of the same sequence; measured by web/src/detect on every frame of the video model and on every `step`-th frame of the rendered WebM (Face Mesh tracking the face from one measured frame to the next); the curves are compared on the frames measured on both sides.',
         pearson: 'Pearson correlation of the two opening curves, frame by frame.',
+        pearsonHead: 'the same with each curve divided by its own head scale (outer eye-corner distance, Face Mesh 33–263, over frame 0\'s): a step towards the camera or away from it no longer counts as opening; the measure for head-motion compensation.',
+        madHead: 'mean absolute difference of the two head-free curves, in mouth widths.',
         pearsonOuter: 'the same for the outer-lip height 8.2.y − 8.1.y (Face Mesh 17 and 0) over the same mouth width: a second view, less sensitive to how the detector reads the inner contour of a re-shaped mouth.',
         madRatio: 'mean absolute difference of the two opening curves, in mouth widths.',
         madPx: 'madRatio times the output\'s mouth width at frame 0, in output (photo) pixels.',
@@ -539,6 +551,7 @@ export async function runEval(o) {
           source: c.model.source, frames: c.model.frames, missed: c.model.missed, mw0: r2(c.model.mw0),
           vsReference: c.model.vsReference && { pearson: r4(c.model.vsReference.pearson), madRatio: r4(c.model.vsReference.madRatio) },
           curve: c.model.ratio.map(r4),
+          curveHead: c.model.ratioHead.map(r4),
         },
         referenceCurve: c.refCurve ? c.refCurve.ratio.map(r4) : null,
       })),

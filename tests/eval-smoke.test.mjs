@@ -11,7 +11,7 @@ import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { findChrome } from '../scripts/render.mjs';
-import { mouthBox, openingCurve, pearson, psnrOutside, quantile, summary, trackingError } from '../eval/metrics.mjs';
+import { headFree, headScale, mouthBox, openingCurve, pearson, psnrOutside, quantile, summary, trackingError } from '../eval/metrics.mjs';
 
 const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 const EX = join(ROOT, 'public/example');
@@ -64,6 +64,10 @@ test('the measures on known values', () => {
   const c = openingCurve([{ '8.4': [0, 0], '8.3': [50, 0], '2.2': [25, 0], '2.3': [25, 1] }, null, { '8.4': [0, 0], '8.3': [40, 0], '2.2': [25, 0], '2.3': [25, 10] }]);
   assert.equal(c.mw0, 50);
   assert.deepEqual(c.ratio.map((v) => (Number.isNaN(v) ? 'NaN' : v)), [0.02, 'NaN', 0.2]);
+  // A step towards the camera: eyes 60 → 90 px apart, the gap 1.5× as wide; head-free, nothing changed.
+  const scale = headScale([[0, 0, 10, 0, 70, 0], [0, 0, 0, 5, 90, 5], null]);
+  assert.deepEqual(scale.map((v) => (Number.isNaN(v) ? 'NaN' : v)), [1, 1.5, 'NaN']);
+  assert.deepEqual(headFree([0.2, 0.3, 0.2], scale).map((v) => (Number.isNaN(v) ? 'NaN' : Math.round(v * 1e9) / 1e9)), [0.2, 0.2, 'NaN']);
   const box = mouthBox({ '8.4': [10, 20], '8.3': [30, 20], '8.1': [20, 15], '2.1': [20, 40] }, 100, 100);
   assert.deepEqual(box, { x0: 0, x1: 42, y0: 5, y1: 52 });
   const a = new Uint8Array(4 * 4 * 4).fill(100);
@@ -138,6 +142,7 @@ test('eval of the built-in example: the fields are there and the values are sane
     assert.equal(t.measuredFrames, FRAMES / j.step, 'the detector ran on every step-th frame');
     assert.equal(t.curve.length, FRAMES);
     assert.ok(Number.isFinite(t.pearson) && t.pearson >= -1 && t.pearson <= 1, `${mode}: r = ${t.pearson}`);
+    assert.ok(Number.isFinite(t.pearsonHead) && t.pearsonHead >= -1 && t.pearsonHead <= 1, `${mode}: head-free r = ${t.pearsonHead}`);
     assert.ok(Number.isFinite(t.madRatio) && t.madRatio >= 0 && Number.isFinite(t.madPx), `${mode}: MAD ${t.madRatio}`);
     assert.ok(t.psnrMean > 30 && t.psnrMin > 30, `${mode}: PSNR outside the mouth ${t.psnrMean} dB (min ${t.psnrMin})`);
     assert.ok(t.psnrMin <= t.psnrMean);
