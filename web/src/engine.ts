@@ -17,7 +17,7 @@ const SIMD_PROBE = new Uint8Array([
 /** True where the engine's +simd128 build runs (scripts/build-wasm.sh); else the plain build loads. */
 export const engineSimd = WebAssembly.validate(SIMD_PROBE);
 
-/** `stabilized` (the default) removes the head's motion first; `robust` estimates it as a shift only; `thesis` and `fixed` are chapter 3 and its fixed-window baseline. */
+/** `robust` (the default) estimates the head's motion as a shift; `stabilized` as a similarity (turn, scale) removed before tracking; `thesis` and `fixed` are chapter 3 and its fixed-window baseline. */
 export type TrackMode = 'stabilized' | 'robust' | 'thesis' | 'fixed';
 
 export interface TrackStep {
