@@ -161,6 +161,9 @@ pub struct RobustOptions {
     pub border: bool,
     /// 8: 2.2, 2.3 and 8.2 searched freely (else balanced at 8.1.x as §3.3.4).
     pub free_midline: bool,
+    /// 9: the lower lip's mid-line thickness (8.2.y − 2.3.y) near the first
+    /// frame's, and 2.3 between 2.2 and 8.2.
+    pub lip_thickness: bool,
 }
 
 impl Default for RobustOptions {
@@ -174,6 +177,7 @@ impl Default for RobustOptions {
             plausibility: true,
             border: true,
             free_midline: true,
+            lip_thickness: true,
         }
     }
 }
@@ -343,6 +347,9 @@ mod robust {
     pub const CORNER_ABOVE_LOWER: f32 = 0.04;
     /// … and their height difference within this of the peaks' tilt.
     pub const CORNER_ROLL_TOL: f32 = 0.08;
+    /// The lower lip's thickness at the mid-line stays within this share of
+    /// the first frame's (either way).
+    pub const LOWER_LIP_TOL: f32 = 0.3;
 }
 
 /// Robust mode: how far (first-frame MW0) a point may be from its first-frame
@@ -582,6 +589,25 @@ fn plausible_corners(m: &mut MouthPoints) {
             m[P::P8_3].y -= fix;
             m[P::P8_4].y += fix;
         }
+    }
+}
+
+/// Robust mode 9: the inner lower lip 2.3 at about the first frame's lip
+/// thickness `lower0` above 8.2 (within [`robust::LOWER_LIP_TOL`]), and
+/// between 2.2 and 8.2. The lower lip's outer contour (lip against skin) is
+/// a steadier match than its inner one, where the cavity and the teeth
+/// appear and vanish (§3.1.2).
+fn consistent_lower_lip(m: &mut MouthPoints, lower0: f32) {
+    if !(lower0.is_finite() && lower0 > 0.0) {
+        return;
+    }
+    let lip = m[P::P8_2].y;
+    let tol = robust::LOWER_LIP_TOL;
+    let (thick, thin) = (lip - lower0 * (1.0 + tol), lip - lower0 * (1.0 - tol));
+    let y = m[P::P2_3].y.clamp(thick, thin);
+    let y = y.max(m[P::P2_2].y).min(lip);
+    if y.is_finite() {
+        m[P::P2_3].y = y;
     }
 }
 
@@ -1068,6 +1094,10 @@ impl Tracker {
         if robust && opts.plausibility {
             self.clamp_to_head(&mut pts);
             plausible_corners(&mut pts);
+        }
+        if robust && opts.lip_thickness {
+            let lower0 = self.ref_pts[P::P8_2].y - self.ref_pts[P::P2_3].y;
+            consistent_lower_lip(&mut pts, lower0);
         }
         if robust && opts.free_midline {
             // 8.2 keeps its own x.

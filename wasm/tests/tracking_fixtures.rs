@@ -240,7 +240,7 @@ fn robust_ablation() {
         return;
     }
     let all = RobustOptions::default();
-    let variants: [(&str, RobustOptions); 9] = [
+    let variants: [(&str, RobustOptions); 10] = [
         ("all on", all),
         ("1 no head motion", RobustOptions { head_motion: false, ..all }),
         ("2 no jaw motion", RobustOptions { jaw_motion: false, ..all }),
@@ -250,6 +250,7 @@ fn robust_ablation() {
         ("6 no plausibility", RobustOptions { plausibility: false, ..all }),
         ("7 no border rule", RobustOptions { border: false, ..all }),
         ("8 midline balanced", RobustOptions { free_midline: false, ..all }),
+        ("9 no lip thickness", RobustOptions { lip_thickness: false, ..all }),
     ];
     for (name, robust) in variants {
         let mut row = format!("{name:<20}");
