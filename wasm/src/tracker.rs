@@ -53,15 +53,16 @@ pub enum TrackMode {
     ///
     /// | | d18 | d10 | d3 |
     /// |---|---|---|---|
-    /// | all on | 3.85 / 8.4 | 5.42 / 13.2 | 5.90 / 16.0 |
-    /// | without 1 | 3.74 / 8.5 | 21.8 / 40.8 | 28.9 / 68.4 |
-    /// | without 2 | 6.00 / 27.5 | 5.61 / 16.0 | 6.19 / 17.3 |
-    /// | without 3 | 4.92 / 11.9 | 10.2 / 22.6 | 6.40 / 17.6 |
-    /// | without 4 | 4.43 / 10.8 | 5.60 / 15.0 | 6.43 / 17.0 |
-    /// | without 5 | 4.49 / 9.5 | 8.96 / 17.9 | 6.42 / 16.8 |
-    /// | without 6 | 4.15 / 9.0 | 6.24 / 16.9 | 7.69 / 36.6 |
-    /// | without 7 | 3.85 / 8.4 | 5.42 / 13.2 | 6.27 / 17.3 |
-    /// | without 8 | 3.62 / 8.2 | 5.44 / 13.4 | 6.25 / 16.8 |
+    /// | all on | 3.82 / 8.4 | 4.66 / 11.5 | 5.91 / 15.8 |
+    /// | without 1 | 3.73 / 8.5 | 22.2 / 40.7 | 29.0 / 68.4 |
+    /// | without 2 | 5.63 / 27.2 | 5.51 / 15.8 | 6.06 / 16.7 |
+    /// | without 3 | 4.56 / 11.3 | 9.54 / 21.0 | 6.29 / 17.2 |
+    /// | without 4 | 4.42 / 10.8 | 4.68 / 11.3 | 6.35 / 16.8 |
+    /// | without 5 | 4.54 / 9.6 | 8.91 / 17.8 | 6.41 / 16.4 |
+    /// | without 6 | 4.13 / 9.1 | 5.98 / 14.2 | 7.68 / 37.0 |
+    /// | without 7 | 3.82 / 8.4 | 4.66 / 11.5 | 6.30 / 17.2 |
+    /// | without 8 | 3.60 / 8.2 | 5.05 / 12.7 | 6.16 / 16.6 |
+    /// | without 9 | 3.85 / 8.4 | 5.42 / 13.2 | 5.90 / 16.0 |
     /// | (FixedWindow) | 10.2 / 32.9 | 24.6 / 49.0 | 26.7 / 48.0 |
     ///
     /// 1. **Head motion first.** A large region (nose base to upper lip,
@@ -103,6 +104,14 @@ pub enum TrackMode {
     ///    define where along the lips they are (on the synthetic clip
     ///    without them they slide along the contour: 4.0 px mean vs 2.1).
     ///    Output symmetry is `MouthPoints::symmetrized`'s job.
+    /// 9. **Lip thickness.** After matching, the inner mid-line points keep
+    ///    the first frame's lip thicknesses within ±30 %: 2.2.y − 8.1.y and
+    ///    8.2.y − 2.3.y, and 2.3 stays between 2.2 and 8.2. The inner contour
+    ///    borders the cavity and teeth, which appear and vanish (§3.1.2); the
+    ///    outer contour borders skin and matches steadily. On d10, after the
+    ///    head moves up, 2.3 slid ~10 px down onto the lower lip (mean 10.5
+    ///    px); with the rule 4.3 px (Stabilized 11.0 → 4.1). ±15 % or ±20 %
+    ///    measured no better. Closed mouths are still Alg. 3.4's (run after).
     Robust,
     /// Robust tracking in the head's coordinates. Per frame: the head's
     /// similarity relative to the first frame is estimated from rigid skin
@@ -127,12 +136,12 @@ pub enum TrackMode {
     ///
     /// | | d18 | d10 | d3 |
     /// |---|---|---|---|
-    /// | Stabilized | 3.97 / 9.5 / 14.5 | 5.75 / 13.9 / 22.8 | 5.58 / 14.0 / 23.6 |
-    /// | Robust | 3.85 / 8.4 / 14.4 | 5.42 / 13.2 / 21.3 | 5.90 / 16.0 / 23.7 |
+    /// | Stabilized | 3.97 / 9.5 / 14.5 | 4.98 / 11.2 / 22.8 | 5.37 / 13.2 / 23.6 |
+    /// | Robust | 3.82 / 8.4 / 14.4 | 4.66 / 11.5 / 21.2 | 5.91 / 15.8 / 24.3 |
     ///
     /// Per point (mean px; 8.4 8.3 8.1 8.2 2.2 2.3 8.9 8.10 2.1): d18 4.3 4.0
-    /// 2.9 4.7 2.9 5.2 3.0 2.7 6.0; d10 4.2 5.0 5.7 4.8 5.8 11.0 4.9 4.2 6.1;
-    /// d3 8.1 3.3 5.1 4.4 5.7 4.3 5.5 4.2 9.6.
+    /// 2.9 4.7 3.0 5.1 3.0 2.7 6.0; d10 4.2 5.0 5.7 4.8 5.8 4.1 4.9 4.2 6.2;
+    /// d3 8.1 3.3 5.1 4.4 5.2 3.6 5.5 4.2 9.0.
     ///
     /// The robust options apply to the inner Robust tracker. Cost: about
     /// 3–6× Robust per frame (the head's patch searches dominate).
@@ -141,7 +150,7 @@ pub enum TrackMode {
 
 /// The departures of [`TrackMode::Robust`] (also used by
 /// [`TrackMode::Stabilized`]'s inner tracker), each on by default; switching
-/// one off measures what it brings (numbers 1–8 as on [`TrackMode::Robust`]).
+/// one off measures what it brings (numbers 1–9 as on [`TrackMode::Robust`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RobustOptions {
     /// 1: head motion first.
@@ -161,8 +170,8 @@ pub struct RobustOptions {
     pub border: bool,
     /// 8: 2.2, 2.3 and 8.2 searched freely (else balanced at 8.1.x as §3.3.4).
     pub free_midline: bool,
-    /// 9: the lower lip's mid-line thickness (8.2.y − 2.3.y) near the first
-    /// frame's, and 2.3 between 2.2 and 8.2.
+    /// 9: the lips' mid-line thicknesses (2.2.y − 8.1.y, 8.2.y − 2.3.y) near
+    /// the first frame's, and 2.3 between 2.2 and 8.2.
     pub lip_thickness: bool,
 }
 
@@ -350,6 +359,8 @@ mod robust {
     /// The lower lip's thickness at the mid-line stays within this share of
     /// the first frame's (either way).
     pub const LOWER_LIP_TOL: f32 = 0.3;
+    /// Likewise for the upper lip (2.2.y − 8.1.y).
+    pub const UPPER_LIP_TOL: f32 = 0.3;
 }
 
 /// Robust mode: how far (first-frame MW0) a point may be from its first-frame
@@ -608,6 +619,19 @@ fn consistent_lower_lip(m: &mut MouthPoints, lower0: f32) {
     let y = y.max(m[P::P2_2].y).min(lip);
     if y.is_finite() {
         m[P::P2_3].y = y;
+    }
+}
+
+/// Robust mode 9: the inner upper lip 2.2 at about the first frame's upper
+/// lip thickness `upper0` below 8.1 (within [`robust::UPPER_LIP_TOL`]).
+fn consistent_upper_lip(m: &mut MouthPoints, upper0: f32) {
+    if !(upper0.is_finite() && upper0 > 0.0) {
+        return;
+    }
+    let (top, tol) = (m[P::P8_1].y, robust::UPPER_LIP_TOL);
+    let y = m[P::P2_2].y.clamp(top + upper0 * (1.0 - tol), top + upper0 * (1.0 + tol));
+    if y.is_finite() {
+        m[P::P2_2].y = y;
     }
 }
 
@@ -1097,6 +1121,8 @@ impl Tracker {
         }
         if robust && opts.lip_thickness {
             let lower0 = self.ref_pts[P::P8_2].y - self.ref_pts[P::P2_3].y;
+            let upper0 = self.ref_pts[P::P2_2].y - self.ref_pts[P::P8_1].y;
+            consistent_upper_lip(&mut pts, upper0);
             consistent_lower_lip(&mut pts, lower0);
         }
         if robust && opts.free_midline {

@@ -264,10 +264,10 @@ fn robust_ablation() {
 
 /// Stabilized may be this much worse than Robust (mean and p95) on the
 /// clips: the clips' heads turn out of the image plane and the faces change
-/// expression, which a similarity does not model (measured 1.03 / 1.13 on
-/// d18, 1.06 / 1.05 on d10, 0.95 / 0.88 on d3).
+/// expression, which a similarity does not model (measured 1.04 / 1.13 on
+/// d18, 1.07 / 0.97 on d10, 0.91 / 0.84 on d3).
 const STAB_MARGIN: f32 = 1.2;
 
-/// Robust's (clip, mean, p95) bounds: measured × 1.5 (measured 3.85 / 8.39,
-/// 5.42 / 13.23, 5.90 / 16.00 px).
-const ROBUST_BOUNDS: [(&str, f32, f32); 3] = [("d18", 5.8, 12.6), ("d10", 8.1, 19.8), ("d3", 8.9, 24.0)];
+/// Robust's (clip, mean, p95) bounds: measured × 1.5 (measured 3.82 / 8.39,
+/// 4.66 / 11.49, 5.91 / 15.78 px).
+const ROBUST_BOUNDS: [(&str, f32, f32); 3] = [("d18", 5.7, 12.6), ("d10", 7.0, 17.2), ("d3", 8.9, 23.7)];
