@@ -110,8 +110,9 @@ fn main() {
                 (Some(a), Some(b)) => (b - a) as f64 / 1e6 / rounds as f64,
                 _ => f64::NAN,
             };
+            let hash = out.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
             println!(
-                "{name}{}: {cpu:.3} ms/frame on the CPU ({ms:.3} wall); region {:?}, {:?}",
+                "{name}{}: {cpu:.3} ms/frame on the CPU ({ms:.3} wall); output {hash:016x}; region {:?}, {:?}",
                 if exact { " (exact map)" } else { "" },
                 info.region,
                 c.last_map_stats()

@@ -237,6 +237,10 @@ pub struct Compositor {
     inside: Vec<u8>,
     /// The coarsest nodes of the composed map over R1 (see [`Raster`]).
     grid: Vec<Node>,
+    /// Edge-midpoint nodes at even window pixels, shared by neighbouring
+    /// cells: (frame stamp, node); an entry is valid when its stamp is `stamp`.
+    shared: Vec<(u32, Node)>,
+    stamp: u32,
     /// Identifies this compositor's canvases.
     id: u64,
     /// Fade of the reduced division per window pixel.
@@ -356,6 +360,8 @@ impl Compositor {
             label: vec![0; n],
             inside: vec![0; n],
             grid: Vec::with_capacity((win.width() / MAP_CELL + 2) * (win.height() / MAP_CELL + 2)),
+            shared: vec![(0, Node::default()); shared_width(win) * (win.height() / 2 + MAP_CELL)],
+            stamp: 0,
             id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             fade: vec![1.0; n],
             edges: Vec::with_capacity(n),
@@ -647,6 +653,8 @@ impl Compositor {
                 ref inside,
                 ref label,
                 ref mut grid,
+                ref mut shared,
+                ref mut stamp,
                 params,
                 ..
             } = *self;
@@ -672,8 +680,16 @@ impl Compositor {
                     teeth_weight,
                 },
             };
+            *stamp = stamp.wrapping_add(1);
+            if *stamp == 0 {
+                shared.iter_mut().for_each(|e| e.0 = 0);
+                *stamp = 1;
+            }
             let mut ras = Raster {
                 map: &map,
+                shared,
+                stamp: *stamp,
+                sw: shared_width(win),
                 stats: MapStats::default(),
                 vbuf,
                 fade,
@@ -1072,6 +1088,10 @@ struct Raster<'m, 'a> {
     fade: &'m mut [f32],
     ww: usize,
     r1: Rect,
+    shared: &'m mut [(u32, Node)],
+    stamp: u32,
+    /// Row length of `shared`.
+    sw: usize,
 }
 
 #[inline]
@@ -1090,7 +1110,37 @@ fn lerp2(a: (f32, f32), b: (f32, f32), t: f32) -> (f32, f32) {
     (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t)
 }
 
+/// Row length of [`Compositor::shared`] for the window `win`.
+fn shared_width(win: Rect) -> usize {
+    win.width() / 2 + MAP_CELL
+}
+
 impl Raster<'_, '_> {
+    /// The exact node at (x, y) (see [`Map::node`]), evaluated once per frame
+    /// at even pixels: a cell's right and bottom midpoints are its
+    /// neighbours' left and top ones, and both are warm-started from the
+    /// same corner node, so sharing them changes no result.
+    fn shared_node(&mut self, x: i32, y: i32, near: &Node) -> Node {
+        // Relative to R1's corner, where the cells start.
+        let (rx, ry) = (x - self.r1.x0 as i32, y - self.r1.y0 as i32);
+        let slot = if rx >= 0 && ry >= 0 && rx % 2 == 0 && ry % 2 == 0 && ((rx / 2) as usize) < self.sw {
+            Some((ry / 2) as usize * self.sw + (rx / 2) as usize)
+        } else {
+            None
+        };
+        if let Some(e) = slot.and_then(|i| self.shared.get(i)) {
+            if e.0 == self.stamp {
+                return e.1;
+            }
+        }
+        let n = self.map.node(x, y, near);
+        self.stats.nodes += 1;
+        if let Some(e) = slot.and_then(|i| self.shared.get_mut(i)) {
+            *e = (self.stamp, n);
+        }
+        n
+    }
+
     #[inline(always)]
     fn store(&mut self, i: usize, c: [u8; 4]) {
         if let Some(o) = self.vbuf.get_mut(i * 4..i * 4 + 4) {
@@ -1135,10 +1185,14 @@ impl Raster<'_, '_> {
         }
         let h = g / 2;
         let m = self.map;
-        let tm = m.node(cx + h, cy, &c[0]);
-        let lm = m.node(cx, cy + h, &c[0]);
+        let (tm, lm) = if g == 2 {
+            self.stats.nodes += 2;
+            (m.node(cx + h, cy, &c[0]), m.node(cx, cy + h, &c[0]))
+        } else {
+            (self.shared_node(cx + h, cy, &c[0]), self.shared_node(cx, cy + h, &c[0]))
+        };
         let ce = m.node(cx + h, cy + h, &tm);
-        self.stats.nodes += 3;
+        self.stats.nodes += 1;
         if g == 2 {
             self.put(cx, cy, &c[0]);
             self.put(cx + 1, cy, &tm);
@@ -1146,9 +1200,8 @@ impl Raster<'_, '_> {
             self.put(cx + 1, cy + 1, &ce);
             return;
         }
-        let rm = m.node(cx + g, cy + h, &c[1]);
-        let bm = m.node(cx + h, cy + g, &c[2]);
-        self.stats.nodes += 2;
+        let rm = self.shared_node(cx + g, cy + h, &c[1]);
+        let bm = self.shared_node(cx + h, cy + g, &c[2]);
         let err = |get: fn(&Node) -> (f32, f32)| {
             let mid = |a: &Node, b: &Node| (get(a), get(b));
             let (a, b) = mid(&c[0], &c[3]);
