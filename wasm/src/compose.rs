@@ -1323,15 +1323,29 @@ fn paint(img: &mut [u8], ww: usize, win: Rect, d: &DstQuad, r: Rect, tag: u8, fi
             span_in(d, gy, win.x0, r)
         };
         let row = &mut img[y * ww..(y + 1) * ww];
-        for x in x0..x1 {
-            let edge = !(sure || convex) || x < x0 + 2 || x + 2 >= x1;
-            if edge && !d.covers((x + win.x0) as f32, gy) {
+        // Inner pixels of a span need no test: set them by slices.
+        let (m0, m1) = if sure || convex {
+            ((x0 + 2).min(x1), x1.saturating_sub(2).max(x0 + 2).min(x1))
+        } else {
+            (x1, x1)
+        };
+        for x in (x0..m0).chain(m1..x1) {
+            if !d.covers((x + win.x0) as f32, gy) {
                 continue;
             }
             if first_wins && row[x] != 0 {
                 continue;
             }
             row[x] = tag;
+        }
+        if let Some(mid) = row.get_mut(m0..m1) {
+            if first_wins {
+                for c in mid.iter_mut() {
+                    *c = if *c != 0 { *c } else { tag };
+                }
+            } else {
+                mid.fill(tag);
+            }
         }
     }
 }

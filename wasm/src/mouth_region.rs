@@ -146,9 +146,12 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
     let cap = width.ceil() as u16 + 1;
     let cap2 = cap * cap;
     // Row pass: horizontal distance to the nearest removed pixel, capped, then squared.
+    // Each row also keeps its longest run of far pixels (row distance ≥ cap) as [a, b).
     dist.clear();
-    dist.resize(w * h + w, 0);
-    let (rows, scratch) = dist.split_at_mut(w * h);
+    dist.resize(w * h + w + 2 * h, 0);
+    let (rows, rest) = dist.split_at_mut(w * h);
+    let (scratch, runs) = rest.split_at_mut(w);
+    let small = w <= u16::MAX as usize;
     for y in 0..h {
         let row = &mut rows[y * w..(y + 1) * w];
         let mut d = 0u16;
@@ -161,41 +164,71 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
             *r = d;
         }
         let mut d = 0u16;
-        for r in row.iter_mut().rev() {
+        let (mut best, mut end) = ((0u16, 0u16), None::<usize>);
+        for (x, r) in row.iter_mut().enumerate().rev() {
             d = if *r > 0 { (d + 1).min(cap) } else { 0 };
             *r = (*r).min(d);
             *r *= *r;
+            if *r >= cap2 && small {
+                let e = *end.get_or_insert(x + 1);
+                if e - x > (best.1 - best.0) as usize {
+                    best = (x as u16, e as u16);
+                }
+            } else {
+                end = None;
+            }
         }
+        runs[2 * y] = best.0;
+        runs[2 * y + 1] = best.1;
     }
     // Column pass: d²(x, y) = min over |dy| < cap of dy² + row²(x, y+dy);
-    // rows beyond R1 count as removed (row distance 0).
+    // rows beyond R1 count as removed (row distance 0). Where every row of
+    // the window is far, the pixel is far: only the rest is computed.
     alpha.clear();
     alpha.resize(w * h, 0.0);
+    let reach = cap as usize - 1;
     for y in 0..h {
-        scratch.copy_from_slice(&rows[y * w..(y + 1) * w]);
-        for dy in 1..cap as usize {
-            let dy2 = (dy * dy) as u16;
-            for yy in [y.checked_sub(dy), (y + dy < h).then_some(y + dy)] {
-                match yy {
-                    Some(yy) => {
-                        for (o, &r) in scratch.iter_mut().zip(&rows[yy * w..(yy + 1) * w]) {
-                            *o = (*o).min(dy2 + r);
+        let (mut a, mut b) = (0usize, 0usize);
+        if y >= reach && y + reach < h {
+            a = 0;
+            b = w;
+            for yy in y - reach..=y + reach {
+                a = a.max(runs[2 * yy] as usize);
+                b = b.min(runs[2 * yy + 1] as usize);
+            }
+            if a >= b {
+                (a, b) = (0, 0);
+            }
+        }
+        let arow = &mut alpha[y * w..(y + 1) * w];
+        arow[a..b].fill(1.0);
+        for (x0, x1) in [(0, a), (b, w)] {
+            let sc = &mut scratch[x0..x1];
+            sc.copy_from_slice(&rows[y * w + x0..y * w + x1]);
+            for dy in 1..cap as usize {
+                let dy2 = (dy * dy) as u16;
+                for yy in [y.checked_sub(dy), (y + dy < h).then_some(y + dy)] {
+                    match yy {
+                        Some(yy) => {
+                            for (o, &r) in sc.iter_mut().zip(&rows[yy * w + x0..yy * w + x1]) {
+                                *o = (*o).min(dy2 + r);
+                            }
                         }
-                    }
-                    None => {
-                        for o in scratch.iter_mut() {
-                            *o = (*o).min(dy2);
+                        None => {
+                            for o in sc.iter_mut() {
+                                *o = (*o).min(dy2);
+                            }
                         }
                     }
                 }
             }
-        }
-        for (a, &s) in alpha[y * w..(y + 1) * w].iter_mut().zip(scratch.iter()) {
-            *a = if s >= cap2 {
-                1.0
-            } else {
-                (((s as f32).sqrt() - 0.5) / width).clamp(0.0, 1.0)
-            };
+            for (a, &s) in arow[x0..x1].iter_mut().zip(sc.iter()) {
+                *a = if s >= cap2 {
+                    1.0
+                } else {
+                    (((s as f32).sqrt() - 0.5) / width).clamp(0.0, 1.0)
+                };
+            }
         }
     }
 }
