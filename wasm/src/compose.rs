@@ -93,7 +93,7 @@ use crate::quads::{
     N_MOUTH_QUADS, N_SCALING_QUADS, TEETH,
 };
 use crate::scaling::{clamp_scale, inner_gap, mouth_scale, relative_points, target_points, MouthScale, REDUCE_BELOW};
-use crate::warp::{sample_bilinear_u8, sample_inner_u32, DstQuad};
+use crate::warp::{sample_bilinear_u8, DstQuad};
 
 /// V's quads: the 27 of §4.1.1 and the apron below them.
 const N_V: usize = N_MOUTH_QUADS + N_MOUTH_APRON;
@@ -1110,6 +1110,29 @@ fn lerp2(a: (f32, f32), b: (f32, f32), t: f32) -> (f32, f32) {
     (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t)
 }
 
+/// [`crate::warp::sample_inner_u32`] at a position in 16.16 fixed point (rounded to
+/// 1/256 px as there); 0 outside `data`.
+#[inline(always)]
+fn sample_fixed(data: &[u8], w: usize, x: i32, y: i32) -> u32 {
+    let (xi, yi) = ((x >> 16) as usize, (y >> 16) as usize);
+    let fx = (((x & 0xFFFF) + 128) >> 8) as u32;
+    let fy = (((y & 0xFFFF) + 128) >> 8) as u32;
+    let i = (yi * w + xi) * 4;
+    let j = i + w * 4;
+    let (Some(a), Some(b)) = (data.get(i..i + 8), data.get(j..j + 8)) else {
+        return 0;
+    };
+    let px = |s: &[u8], k: usize| u32::from_le_bytes([s[k], s[k + 1], s[k + 2], s[k + 3]]);
+    let (p00, p10, p01, p11) = (px(a, 0), px(a, 4), px(b, 0), px(b, 4));
+    const M: u32 = 0x00FF_00FF;
+    let lerp = |p: u32, q: u32, f: u32| -> u32 {
+        let lo = ((p & M) * (256 - f) + (q & M) * f + 0x0080_0080) >> 8;
+        let hi = (((p >> 8) & M) * (256 - f) + ((q >> 8) & M) * f + 0x0080_0080) >> 8;
+        (lo & M) | ((hi & M) << 8)
+    };
+    lerp(lerp(p00, p10, fx), lerp(p01, p11, fx), fy)
+}
+
 /// Row length of [`Compositor::shared`] for the window `win`.
 fn shared_width(win: Rect) -> usize {
     win.width() / 2 + MAP_CELL
@@ -1264,21 +1287,24 @@ impl Raster<'_, '_> {
                 let inner = n.iter().all(|c| c.s.0 >= 0.0 && c.s.1 >= 0.0 && c.s.0 < pw && c.s.1 < ph);
                 let tags = &self.map.tag[row..row + self.ww];
                 let vrow = &mut self.vbuf[row * 4..(row + self.ww) * 4];
+                // The row's positions in 16.16 fixed point (inner cells).
+                let fix = |v: f32| (v * 65536.0).round() as i32;
+                let (lx, ly, fdx, fdy) = (fix(l.0), fix(l.1), fix(dx), fix(dy));
                 for x in x0..x1 {
                     let xu = x as usize;
                     if tags[xu] == 0 {
                         continue;
                     }
-                    let t = (x - cx) as f32;
-                    let (sx, sy) = (l.0 + dx * t, l.1 + dy * t);
                     let c = if inner {
-                        sample_inner_u32(photo.data, photo.width, sx, sy).to_le_bytes()
+                        let t = x - cx;
+                        sample_fixed(photo.data, photo.width, lx + fdx * t, ly + fdy * t).to_le_bytes()
                     } else {
-                        sample_bilinear_u8(photo, sx, sy)
+                        let t = (x - cx) as f32;
+                        sample_bilinear_u8(photo, l.0 + dx * t, l.1 + dy * t)
                     };
                     vrow[xu * 4..xu * 4 + 4].copy_from_slice(&c);
                     if reduced {
-                        self.fade[row + xu] = fl + df * t;
+                        self.fade[row + xu] = fl + df * (x - cx) as f32;
                     }
                 }
                 self.stats.interpolated += (x0..x1).filter(|&x| tags[x as usize] != 0).count();
