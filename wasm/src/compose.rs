@@ -772,10 +772,10 @@ impl Compositor {
                 (3.0 * self.ps).round().max(1.0) as usize
             };
             mouth_region::fill_and_smooth(&self.bprime, w1, h1, k, &mut self.keep);
-            for y in 0..h1 {
-                for x in 0..w1 {
-                    let i = y * w1 + x;
-                    self.keep[i] &= (self.inside[(y + r1.y0) * ww + x + r1.x0] != 0) as u8;
+            for (y, krow) in self.keep.chunks_exact_mut(w1.max(1)).take(h1).enumerate() {
+                let row = (y + r1.y0) * ww + r1.x0;
+                for (k, &t) in krow.iter_mut().zip(&self.inside[row..row + w1]) {
+                    *k &= (t != 0) as u8;
                 }
             }
         } else {

@@ -154,13 +154,11 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
     let small = w <= u16::MAX as usize;
     for y in 0..h {
         let row = &mut rows[y * w..(y + 1) * w];
+        // Pixels beyond `keep` count as removed (`rows` starts at 0).
+        let krow = keep.get(y * w..).unwrap_or(&[]);
         let mut d = 0u16;
-        for (x, r) in row.iter_mut().enumerate() {
-            d = if keep.get(y * w + x).is_some_and(|&v| v != 0) {
-                (d + 1).min(cap)
-            } else {
-                0
-            };
+        for (r, &k) in row.iter_mut().zip(krow) {
+            d = if k != 0 { (d + 1).min(cap) } else { 0 };
             *r = d;
         }
         let mut d = 0u16;
