@@ -93,7 +93,7 @@ use crate::quads::{
     N_MOUTH_QUADS, N_SCALING_QUADS, TEETH,
 };
 use crate::scaling::{clamp_scale, inner_gap, mouth_scale, relative_points, target_points, MouthScale, REDUCE_BELOW};
-use crate::warp::{sample_bilinear_u8, sample_inner_u32, DstQuad};
+use crate::warp::{sample_bilinear_u8, DstQuad};
 
 /// V's quads: the 27 of §4.1.1 and the apron below them.
 const N_V: usize = N_MOUTH_QUADS + N_MOUTH_APRON;
@@ -237,6 +237,10 @@ pub struct Compositor {
     inside: Vec<u8>,
     /// The coarsest nodes of the composed map over R1 (see [`Raster`]).
     grid: Vec<Node>,
+    /// Edge-midpoint nodes at even window pixels, shared by neighbouring
+    /// cells: (frame stamp, node); an entry is valid when its stamp is `stamp`.
+    shared: Vec<(u32, Node)>,
+    stamp: u32,
     /// Identifies this compositor's canvases.
     id: u64,
     /// Fade of the reduced division per window pixel.
@@ -356,6 +360,8 @@ impl Compositor {
             label: vec![0; n],
             inside: vec![0; n],
             grid: Vec::with_capacity((win.width() / MAP_CELL + 2) * (win.height() / MAP_CELL + 2)),
+            shared: vec![(0, Node::default()); shared_width(win) * (win.height() / 2 + MAP_CELL)],
+            stamp: 0,
             id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             fade: vec![1.0; n],
             edges: Vec::with_capacity(n),
@@ -647,6 +653,8 @@ impl Compositor {
                 ref inside,
                 ref label,
                 ref mut grid,
+                ref mut shared,
+                ref mut stamp,
                 params,
                 ..
             } = *self;
@@ -672,8 +680,16 @@ impl Compositor {
                     teeth_weight,
                 },
             };
+            *stamp = stamp.wrapping_add(1);
+            if *stamp == 0 {
+                shared.iter_mut().for_each(|e| e.0 = 0);
+                *stamp = 1;
+            }
             let mut ras = Raster {
                 map: &map,
+                shared,
+                stamp: *stamp,
+                sw: shared_width(win),
                 stats: MapStats::default(),
                 vbuf,
                 fade,
@@ -756,10 +772,10 @@ impl Compositor {
                 (3.0 * self.ps).round().max(1.0) as usize
             };
             mouth_region::fill_and_smooth(&self.bprime, w1, h1, k, &mut self.keep);
-            for y in 0..h1 {
-                for x in 0..w1 {
-                    let i = y * w1 + x;
-                    self.keep[i] &= (self.inside[(y + r1.y0) * ww + x + r1.x0] != 0) as u8;
+            for (y, krow) in self.keep.chunks_exact_mut(w1.max(1)).take(h1).enumerate() {
+                let row = (y + r1.y0) * ww + r1.x0;
+                for (k, &t) in krow.iter_mut().zip(&self.inside[row..row + w1]) {
+                    *k &= (t != 0) as u8;
                 }
             }
         } else {
@@ -1072,6 +1088,10 @@ struct Raster<'m, 'a> {
     fade: &'m mut [f32],
     ww: usize,
     r1: Rect,
+    shared: &'m mut [(u32, Node)],
+    stamp: u32,
+    /// Row length of `shared`.
+    sw: usize,
 }
 
 #[inline]
@@ -1090,7 +1110,60 @@ fn lerp2(a: (f32, f32), b: (f32, f32), t: f32) -> (f32, f32) {
     (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t)
 }
 
+/// [`crate::warp::sample_inner_u32`] at a position in 16.16 fixed point (rounded to
+/// 1/256 px as there); 0 outside `data`.
+#[inline(always)]
+fn sample_fixed(data: &[u8], w: usize, x: i32, y: i32) -> u32 {
+    let (xi, yi) = ((x >> 16) as usize, (y >> 16) as usize);
+    let fx = (((x & 0xFFFF) + 128) >> 8) as u32;
+    let fy = (((y & 0xFFFF) + 128) >> 8) as u32;
+    let i = (yi * w + xi) * 4;
+    let j = i + w * 4;
+    let (Some(a), Some(b)) = (data.get(i..i + 8), data.get(j..j + 8)) else {
+        return 0;
+    };
+    let px = |s: &[u8], k: usize| u32::from_le_bytes([s[k], s[k + 1], s[k + 2], s[k + 3]]);
+    let (p00, p10, p01, p11) = (px(a, 0), px(a, 4), px(b, 0), px(b, 4));
+    const M: u32 = 0x00FF_00FF;
+    let lerp = |p: u32, q: u32, f: u32| -> u32 {
+        let lo = ((p & M) * (256 - f) + (q & M) * f + 0x0080_0080) >> 8;
+        let hi = (((p >> 8) & M) * (256 - f) + ((q >> 8) & M) * f + 0x0080_0080) >> 8;
+        (lo & M) | ((hi & M) << 8)
+    };
+    lerp(lerp(p00, p10, fx), lerp(p01, p11, fx), fy)
+}
+
+/// Row length of [`Compositor::shared`] for the window `win`.
+fn shared_width(win: Rect) -> usize {
+    win.width() / 2 + MAP_CELL
+}
+
 impl Raster<'_, '_> {
+    /// The exact node at (x, y) (see [`Map::node`]), evaluated once per frame
+    /// at even pixels: a cell's right and bottom midpoints are its
+    /// neighbours' left and top ones, and both are warm-started from the
+    /// same corner node, so sharing them changes no result.
+    fn shared_node(&mut self, x: i32, y: i32, near: &Node) -> Node {
+        // Relative to R1's corner, where the cells start.
+        let (rx, ry) = (x - self.r1.x0 as i32, y - self.r1.y0 as i32);
+        let slot = if rx >= 0 && ry >= 0 && rx % 2 == 0 && ry % 2 == 0 && ((rx / 2) as usize) < self.sw {
+            Some((ry / 2) as usize * self.sw + (rx / 2) as usize)
+        } else {
+            None
+        };
+        if let Some(e) = slot.and_then(|i| self.shared.get(i)) {
+            if e.0 == self.stamp {
+                return e.1;
+            }
+        }
+        let n = self.map.node(x, y, near);
+        self.stats.nodes += 1;
+        if let Some(e) = slot.and_then(|i| self.shared.get_mut(i)) {
+            *e = (self.stamp, n);
+        }
+        n
+    }
+
     #[inline(always)]
     fn store(&mut self, i: usize, c: [u8; 4]) {
         if let Some(o) = self.vbuf.get_mut(i * 4..i * 4 + 4) {
@@ -1135,10 +1208,14 @@ impl Raster<'_, '_> {
         }
         let h = g / 2;
         let m = self.map;
-        let tm = m.node(cx + h, cy, &c[0]);
-        let lm = m.node(cx, cy + h, &c[0]);
+        let (tm, lm) = if g == 2 {
+            self.stats.nodes += 2;
+            (m.node(cx + h, cy, &c[0]), m.node(cx, cy + h, &c[0]))
+        } else {
+            (self.shared_node(cx + h, cy, &c[0]), self.shared_node(cx, cy + h, &c[0]))
+        };
         let ce = m.node(cx + h, cy + h, &tm);
-        self.stats.nodes += 3;
+        self.stats.nodes += 1;
         if g == 2 {
             self.put(cx, cy, &c[0]);
             self.put(cx + 1, cy, &tm);
@@ -1146,9 +1223,8 @@ impl Raster<'_, '_> {
             self.put(cx + 1, cy + 1, &ce);
             return;
         }
-        let rm = m.node(cx + g, cy + h, &c[1]);
-        let bm = m.node(cx + h, cy + g, &c[2]);
-        self.stats.nodes += 2;
+        let rm = self.shared_node(cx + g, cy + h, &c[1]);
+        let bm = self.shared_node(cx + h, cy + g, &c[2]);
         let err = |get: fn(&Node) -> (f32, f32)| {
             let mid = |a: &Node, b: &Node| (get(a), get(b));
             let (a, b) = mid(&c[0], &c[3]);
@@ -1211,21 +1287,24 @@ impl Raster<'_, '_> {
                 let inner = n.iter().all(|c| c.s.0 >= 0.0 && c.s.1 >= 0.0 && c.s.0 < pw && c.s.1 < ph);
                 let tags = &self.map.tag[row..row + self.ww];
                 let vrow = &mut self.vbuf[row * 4..(row + self.ww) * 4];
+                // The row's positions in 16.16 fixed point (inner cells).
+                let fix = |v: f32| (v * 65536.0).round() as i32;
+                let (lx, ly, fdx, fdy) = (fix(l.0), fix(l.1), fix(dx), fix(dy));
                 for x in x0..x1 {
                     let xu = x as usize;
                     if tags[xu] == 0 {
                         continue;
                     }
-                    let t = (x - cx) as f32;
-                    let (sx, sy) = (l.0 + dx * t, l.1 + dy * t);
                     let c = if inner {
-                        sample_inner_u32(photo.data, photo.width, sx, sy).to_le_bytes()
+                        let t = x - cx;
+                        sample_fixed(photo.data, photo.width, lx + fdx * t, ly + fdy * t).to_le_bytes()
                     } else {
-                        sample_bilinear_u8(photo, sx, sy)
+                        let t = (x - cx) as f32;
+                        sample_bilinear_u8(photo, l.0 + dx * t, l.1 + dy * t)
                     };
                     vrow[xu * 4..xu * 4 + 4].copy_from_slice(&c);
                     if reduced {
-                        self.fade[row + xu] = fl + df * t;
+                        self.fade[row + xu] = fl + df * (x - cx) as f32;
                     }
                 }
                 self.stats.interpolated += (x0..x1).filter(|&x| tags[x as usize] != 0).count();
@@ -1270,15 +1349,29 @@ fn paint(img: &mut [u8], ww: usize, win: Rect, d: &DstQuad, r: Rect, tag: u8, fi
             span_in(d, gy, win.x0, r)
         };
         let row = &mut img[y * ww..(y + 1) * ww];
-        for x in x0..x1 {
-            let edge = !(sure || convex) || x < x0 + 2 || x + 2 >= x1;
-            if edge && !d.covers((x + win.x0) as f32, gy) {
+        // Inner pixels of a span need no test: set them by slices.
+        let (m0, m1) = if sure || convex {
+            ((x0 + 2).min(x1), x1.saturating_sub(2).max(x0 + 2).min(x1))
+        } else {
+            (x1, x1)
+        };
+        for x in (x0..m0).chain(m1..x1) {
+            if !d.covers((x + win.x0) as f32, gy) {
                 continue;
             }
             if first_wins && row[x] != 0 {
                 continue;
             }
             row[x] = tag;
+        }
+        if let Some(mid) = row.get_mut(m0..m1) {
+            if first_wins {
+                for c in mid.iter_mut() {
+                    *c = if *c != 0 { *c } else { tag };
+                }
+            } else {
+                mid.fill(tag);
+            }
         }
     }
 }
