@@ -1117,20 +1117,7 @@ fn sample_fixed(data: &[u8], w: usize, x: i32, y: i32) -> u32 {
     let (xi, yi) = ((x >> 16) as usize, (y >> 16) as usize);
     let fx = (((x & 0xFFFF) + 128) >> 8) as u32;
     let fy = (((y & 0xFFFF) + 128) >> 8) as u32;
-    let i = (yi * w + xi) * 4;
-    let j = i + w * 4;
-    let (Some(a), Some(b)) = (data.get(i..i + 8), data.get(j..j + 8)) else {
-        return 0;
-    };
-    let px = |s: &[u8], k: usize| u32::from_le_bytes([s[k], s[k + 1], s[k + 2], s[k + 3]]);
-    let (p00, p10, p01, p11) = (px(a, 0), px(a, 4), px(b, 0), px(b, 4));
-    const M: u32 = 0x00FF_00FF;
-    let lerp = |p: u32, q: u32, f: u32| -> u32 {
-        let lo = ((p & M) * (256 - f) + (q & M) * f + 0x0080_0080) >> 8;
-        let hi = (((p >> 8) & M) * (256 - f) + ((q >> 8) & M) * f + 0x0080_0080) >> 8;
-        (lo & M) | ((hi & M) << 8)
-    };
-    lerp(lerp(p00, p10, fx), lerp(p01, p11, fx), fy)
+    crate::warp::sample_u32_at(data, w, xi, yi, fx, fy)
 }
 
 /// Row length of [`Compositor::shared`] for the window `win`.

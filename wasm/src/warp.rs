@@ -123,6 +123,13 @@ pub fn sample_inner_u32(data: &[u8], w: usize, x: f32, y: f32) -> u32 {
     let (xi, yi) = (x as usize, y as usize);
     let fx = ((x - xi as f32) * 256.0 + 0.5) as u32;
     let fy = ((y - yi as f32) * 256.0 + 0.5) as u32;
+    sample_u32_at(data, w, xi, yi, fx, fy)
+}
+
+/// The four-channel bilinear sample of [`sample_inner_u32`] at pixel (`xi`, `yi`) with
+/// fractions `fx`, `fy` in 1/256 px; 0 when the 2×2 block is outside `data`.
+#[inline(always)]
+pub fn sample_u32_at(data: &[u8], w: usize, xi: usize, yi: usize, fx: u32, fy: u32) -> u32 {
     let i = (yi * w + xi) * 4;
     let j = i + w * 4;
     let (Some(a), Some(b)) = (data.get(i..i + 8), data.get(j..j + 8)) else {
