@@ -1451,22 +1451,7 @@ fn local_rect(q: &Quad, win: &Rect) -> Option<Rect> {
 fn span_in(d: &DstQuad, gy: f32, win_x0: usize, r: Rect) -> (usize, usize) {
     match d.row_span(gy) {
         None => (r.x0, r.x1),
-        Some((lo, hi)) => {
-            if lo.is_nan() || hi.is_nan() || lo > hi {
-                return (r.x0, r.x0);
-            }
-            let lo = (lo - win_x0 as f32 - 1.0).ceil();
-            let hi = (hi - win_x0 as f32 + 1.0).floor() + 1.0;
-            let clip = |v: f32| {
-                if v.is_nan() {
-                    r.x0
-                } else {
-                    (v.max(r.x0 as f32).min(r.x1 as f32)) as usize
-                }
-            };
-            let (a, b) = (clip(lo), clip(hi));
-            (a, b.max(a))
-        }
+        Some((lo, hi)) => span_of(lo, hi, win_x0, r),
     }
 }
 
