@@ -34,8 +34,8 @@ const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 /** The fixtures; $TALKFACE_FIXTURES overrides the folder (to try a clone without them). */
 const FIXTURES = resolve(ROOT, process.env.TALKFACE_FIXTURES || '../shared/fixtures');
 const FIXTURE_CLIPS = ['d18', 'd10', 'd3'];
-/** Default modes: the thesis's fixed windows, our tracker, our tracker with head-motion compensation. */
-export const DEFAULT_MODES = ['fixed', 'robust', 'stabilized'];
+/** Default modes: the thesis's fixed windows, our tracker, guided by the face detector, with head-motion compensation. */
+export const DEFAULT_MODES = ['fixed', 'robust', 'guided', 'stabilized'];
 /** The 26 names in the engine's order (the detector's 52 numbers follow it). */
 const NAMES = [
   '8.4', '8.6', '8.9', '8.1', '8.10', '8.5', '8.3',
@@ -52,7 +52,7 @@ export const USAGE = `usage: npm run eval -- [--video PATH [--video-ref REF.json
          [--no-fixtures] [--modes LIST] [--frames N] [--step K] [--out DIR] [--chrome PATH] [--keep]
 
   Without arguments: every clip of ../shared/fixtures/video-models (d18, d10, d3) onto every photo
-  of ../shared/fixtures/photos, in the modes fixed, robust and stabilized, against the reference
+  of ../shared/fixtures/photos, in the modes ${DEFAULT_MODES.join(', ')}, against the reference
   landmarks of ../shared/fixtures/reference. Skipped (exit 0) when the fixtures are absent.
 
   --video PATH       also measure this video model (MP4 H.264 or WebM VP8/VP9)
@@ -65,6 +65,9 @@ export const USAGE = `usage: npm run eval -- [--video PATH [--video-ref REF.json
   --no-fixtures      only the clips and photos given
   --modes LIST       tracking modes, comma-separated, from ${MODES.join(', ')} (default ${DEFAULT_MODES.join(',')});
                      a mode this build of the page lacks is reported as "not available"
+  --start FROM       where the video model's reference-frame points come from: "placed" (default:
+                     the page's automatic placement, as a user starts) or "reference" (the
+                     reference landmarks' frame 0, filled from the template; see eval/README.md)
   --frames N         only the first N frames of each video model (re-encoded to H.264 first)
   --step K           run the detector on every K-th frame of each rendered WebM (default ${DEFAULT_STEP}:
                      one Face Mesh run costs 0.1–0.4 s here); the video model's own frames and
@@ -77,7 +80,7 @@ export const USAGE = `usage: npm run eval -- [--video PATH [--video-ref REF.json
 // Arguments and inputs
 
 export function parseArgs(argv) {
-  const o = { videos: [], photos: [], fixtures: true, modes: DEFAULT_MODES, frames: 0, step: DEFAULT_STEP, out: join(ROOT, 'eval/results'), chrome: null };
+  const o = { videos: [], photos: [], fixtures: true, modes: DEFAULT_MODES, start: 'placed', frames: 0, step: DEFAULT_STEP, out: join(ROOT, 'eval/results'), chrome: null };
   const value = (i, a) => {
     const v = argv[i + 1];
     if (v === undefined || v.startsWith('--')) throw new InputError(`${a} needs a value`);
@@ -101,6 +104,10 @@ export function parseArgs(argv) {
       const bad = list.filter((m) => !MODES.includes(m));
       if (!list.length || bad.length) throw new InputError(`--modes takes modes from ${MODES.join(', ')}, not ${JSON.stringify(bad.join(',') || '')}`);
       o.modes = [...new Set(list)];
+    } else if (a === '--start') {
+      const v = value(i++, a);
+      if (v !== 'placed' && v !== 'reference') throw new InputError(`--start takes "placed" or "reference", not ${JSON.stringify(v)}`);
+      o.start = v;
     } else if (a === '--frames') {
       const n = Number(value(i++, a));
       if (!Number.isInteger(n) || n < 2) throw new InputError('--frames needs a whole number of frames, at least 2');
@@ -256,7 +263,7 @@ function prepareClip(c, o, work) {
   }
   c.frames = o.frames ? Math.min(o.frames, probe.frames) : probe.frames;
   c.points = null;
-  if (c.reference && c.reference.face[0]) {
+  if (o.start === 'reference' && c.reference && c.reference.face[0]) {
     const pts = Object.fromEntries(c.reference.names.map((n, k) => [n, c.reference.frames[0][k]]));
     c.points = faceFile(join(work, `${c.name}.face.json`), c.width, c.height, pts);
   }
@@ -531,6 +538,7 @@ export async function runEval(o) {
       fixtures: haveFixtures,
       frameLimit: o.frames || null,
       step: o.step,
+      start: o.start,
       definitions: {
         trackingError: 'Euclidean distance (px, video model pixels) between the tracked point and the reference landmark, per frame with a face in the reference; "overall" pools the 9 named points over all frames.',
         opening: 'inner-lip gap 2.3.y − 2.2.y (Face Mesh landmarks 14 and 13) divided by the mouth width 8.3.x − 8.4.x at the reference frame (frame 0) of the same sequence; measured by web/src/detect on every frame of the video model and on every `step`-th frame of the rendered WebM (Face Mesh tracking the face from one measured frame to the next); the curves are compared on the frames measured on both sides.',

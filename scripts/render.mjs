@@ -66,6 +66,7 @@ export const USAGE = `usage: npm run render -- --photo PHOTO --video VIDEO [--ph
   --out PATH           where to write the talking WebM (VP9/VP8 + Opus)
   --tracks PATH        also write the tracked points per frame (JSON)
   --mode MODE          the tracking mode of the page's "Tracking" menu: robust (default),
+                       guided (robust pulled towards the face detector's points on every frame),
                        stabilized (robust with head-motion compensation, where the page has it),
                        thesis, or fixed (the thesis's fixed windows)
   --chrome PATH        the Chromium or Chrome to use (default: found on this machine)
@@ -75,7 +76,7 @@ export const USAGE = `usage: npm run render -- --photo PHOTO --video VIDEO [--ph
 export class UsageError extends InputError {}
 
 /** Tracking modes `--mode` accepts (values of the page's `#mode-select`); a page build may lack some. */
-export const MODES = ['robust', 'stabilized', 'thesis', 'fixed'];
+export const MODES = ['robust', 'guided', 'stabilized', 'thesis', 'fixed'];
 
 const OPTIONS = {
   '--photo': 'photo',

@@ -14,6 +14,8 @@ pub mod closed_mouth;
 pub mod edges;
 /// Head motion for moving video models (§1.3.2 assumes a head that does not move quickly; §6.2 (4)).
 pub mod head_motion;
+/// Detector-guided tracking (§6.2 (1): automatic detection of the feature points).
+pub mod guide;
 pub mod mouth_state;
 pub mod ncc;
 pub mod synth;

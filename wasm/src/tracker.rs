@@ -29,6 +29,7 @@ use crate::closed_mouth::{detect, ClosedMouth};
 use crate::edges::{Rect, DEFAULT_EDGE_THRESHOLD};
 use crate::error::CoreError;
 use crate::frame::{Plane, RgbaView};
+use crate::guide::{Guide, GuideParams, GuideUse};
 use crate::head_motion::{warp_rgba_into, HeadMotion, Similarity};
 use crate::mouth_state::{MouthState, StateDetector, DEFAULT_DEAD_BAND};
 use crate::ncc::{Content, Integral, Matcher, Offsets, Template};
@@ -235,6 +236,9 @@ pub struct TrackedFrame {
     /// was accepted (else the previous one was kept). 0 / true in the other modes.
     pub head_inliers: u32,
     pub head_ok: bool,
+    /// What [`Tracker::track_guided`] did with the frame's detection
+    /// (`Missing` from [`Tracker::track`]).
+    pub guide: GuideUse,
 }
 
 impl TrackedFrame {
@@ -250,6 +254,7 @@ impl TrackedFrame {
             head: Similarity::IDENTITY,
             head_inliers: 0,
             head_ok: true,
+            guide: GuideUse::Missing,
         }
     }
 }
@@ -672,6 +677,8 @@ pub struct Tracker {
     /// Stabilized mode's inner tracker: canvas → video frame for this frame,
     /// and the frame's size (for the frame-border rule, [`TrackMode::Robust`] 7).
     frame_map: Option<(Similarity, usize, usize)>,
+    /// Detector-guided tracking ([`Tracker::set_guide`]).
+    guide: Option<Guide>,
 }
 
 impl Tracker {
@@ -783,7 +790,69 @@ impl Tracker {
             ref_radius: ((robust::REF_RADIUS * mw_ref).round() as i32).max(2),
             stab,
             frame_map: None,
+            guide: None,
         })
+    }
+
+    /// Switches on detector-guided tracking ([`crate::guide`]): from now on
+    /// [`Tracker::track_guided`] pulls the points towards a face detector's.
+    /// `detected` is the detector's result on the first frame (the frame the
+    /// tracker started from), `None` when it found no face there. Not in
+    /// Stabilized mode, whose points live in the head's coordinates.
+    pub fn set_guide(&mut self, params: GuideParams, detected: Option<&MouthPoints>) -> Result<(), CoreError> {
+        if self.stab.is_some() {
+            return Err(CoreError::Parameter("detector guidance works with the robust, thesis and fixed modes, not stabilized".into()));
+        }
+        self.guide = Some(Guide::new(params, &self.ref_pts, detected));
+        Ok(())
+    }
+
+    /// [`Tracker::track`], then the fusion with the detector's points for
+    /// this frame ([`crate::guide`]); the fused points are where the next
+    /// frame's search starts. Without [`Tracker::set_guide`] (or with
+    /// `detected` `None`) it is `track`.
+    ///
+    /// Against the fixtures' reference landmarks (MediaPipe Face Mesh in
+    /// Python), with Face Mesh in the page as the detector (its points on
+    /// every frame cached from the eval's harness page; `TRACK_GUIDES=dir
+    /// cargo test --release --test tracking_fixtures guided_gains`), mean /
+    /// p95 px over the 9 named points. Started from the detector's own
+    /// frame-0 points, as the page's automatic placement starts
+    /// (`TRACK_START_DETECTED=1`):
+    ///
+    /// | gain | d18 | d10 | d3 |
+    /// |---|---|---|---|
+    /// | 0 (Robust) | 3.97 / 10.1 | 6.27 / 13.8 | 5.92 / 15.9 |
+    /// | 0.5 | 1.10 / 2.36 | 2.06 / 4.51 | 1.71 / 4.05 |
+    /// | 0.7 | 0.96 / 1.66 | 1.47 / 2.80 | 1.44 / 2.56 |
+    /// | **0.85** | 0.90 / 1.29 | 1.15 / 1.83 | 1.30 / 1.91 |
+    /// | 1 (detector alone) | 0.87 / 1.12 | 1.02 / 1.23 | 1.20 / 1.48 |
+    ///
+    /// Started from the reference's frame 0 instead (Face Mesh's untracked
+    /// first run, 2–5 px off its later frames; the offset keeps that error):
+    /// 0.77 / 3.87, 1.97 / 3.02, 2.06 / 4.79 at 0.85 (Robust 3.82 / 8.39,
+    /// 4.66 / 11.5, 5.91 / 15.8). What is left at gain 1 is the two Face
+    /// Mesh implementations' disagreement (a constant 0.6–0.9 px, see
+    /// web/src/detect). The gain is below 1 so that NCC's frame-to-frame
+    /// motion still smooths the detector's jitter, which this reference
+    /// (the same model) cannot show; on the synthetic clip with a noisy,
+    /// biased detector (`tests/tracking_guided.rs`) 0.85 gives 0.98 px,
+    /// against 2.20 for Robust and 1.91 for the detector alone.
+    pub fn track_guided(&mut self, frame: RgbaView, detected: Option<&MouthPoints>) -> Result<TrackedFrame, CoreError> {
+        let mut out = self.track(frame)?;
+        let Some(g) = self.guide.as_mut() else {
+            return Ok(out);
+        };
+        let (fused, used) = g.fuse(&out.points, detected);
+        out.guide = used;
+        if used == GuideUse::Used {
+            out.points = fused;
+            out.shape_points = fused;
+            out.mw0 = fused.mw0();
+            out.mh0 = fused.mh0();
+            self.prev_pts = fused;
+        }
+        Ok(out)
     }
 
     pub fn params(&self) -> &TrackerParams {

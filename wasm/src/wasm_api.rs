@@ -9,6 +9,7 @@ use crate::frame::RgbaView;
 use crate::head_motion::Similarity;
 use crate::mouth_state::MouthState;
 use crate::points::{self, MouthPoints, Pt, P};
+use crate::guide::{GuideParams, GuideUse};
 use crate::tracker::{TrackMode, TrackedFrame, Tracker, TrackerParams};
 
 fn js_err(e: CoreError) -> JsError {
@@ -108,6 +109,7 @@ pub struct TrackResult {
     closed: u8,
     mw0: f32,
     mh0: f32,
+    guide: u8,
 }
 
 impl From<&TrackedFrame> for TrackResult {
@@ -126,6 +128,11 @@ impl From<&TrackedFrame> for TrackResult {
             closed: t.closed.iter().enumerate().map(|(i, &c)| (c as u8) << i).sum(),
             mw0: t.mw0,
             mh0: t.mh0,
+            guide: match t.guide {
+                GuideUse::Missing => 0,
+                GuideUse::Rejected => 1,
+                GuideUse::Used => 2,
+            },
         }
     }
 }
@@ -182,6 +189,21 @@ impl TrackResult {
     pub fn mh0(&self) -> f32 {
         self.mh0
     }
+    /// The detector's points for this frame (`trackInputGuided`): 0 = none,
+    /// 1 = too far from the tracked points (ignored), 2 = used.
+    #[wasm_bindgen(getter)]
+    pub fn guide(&self) -> u8 {
+        self.guide
+    }
+}
+
+/// A detector's 26 points for one frame: 52 finite numbers, or none (an
+/// empty array or any non-finite number means the detector found no face).
+fn detection(xy: &[f32]) -> Result<Option<MouthPoints>, JsError> {
+    if xy.is_empty() || !xy.iter().all(|v| v.is_finite()) {
+        return Ok(None);
+    }
+    MouthPoints::from_flat(xy).map(Some).map_err(js_err)
 }
 
 /// Frame-to-frame tracker of the 26 points through a video model (thesis ch. 3).
@@ -233,6 +255,26 @@ impl JsTracker {
     pub fn track_input(&mut self) -> Result<TrackResult, JsError> {
         let frame = view("video frame", &self.input, self.width, self.height)?;
         self.inner.track(frame).map(|t| TrackResult::from(&t)).map_err(js_err)
+    }
+
+    /// Detector-guided tracking from now on: `detected` is a face
+    /// detector's 26 points on the reference frame (empty when it found no
+    /// face there), `gain` in [0, 1] how strongly each frame's detection
+    /// pulls (see the engine's `guide` module). Not in "stabilized" mode.
+    #[wasm_bindgen(js_name = setGuide)]
+    pub fn set_guide(&mut self, detected: &[f32], gain: f32) -> Result<(), JsError> {
+        let d = detection(detected)?;
+        let params = GuideParams { gain, ..GuideParams::default() };
+        self.inner.set_guide(params, d.as_ref()).map_err(js_err)
+    }
+
+    /// `trackInput` with the detector's 26 points on this frame (empty or
+    /// non-finite when it found no face).
+    #[wasm_bindgen(js_name = trackInputGuided)]
+    pub fn track_input_guided(&mut self, detected: &[f32]) -> Result<TrackResult, JsError> {
+        let d = detection(detected)?;
+        let frame = view("video frame", &self.input, self.width, self.height)?;
+        self.inner.track_guided(frame, d.as_ref()).map(|t| TrackResult::from(&t)).map_err(js_err)
     }
 }
 

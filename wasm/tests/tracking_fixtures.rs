@@ -5,6 +5,7 @@ mod common;
 
 use common::{fixtures, have_ffmpeg, load_reference, stats, Frames, Stats};
 use talkface::frame::RgbaView;
+use talkface::guide::GuideParams;
 use talkface::head_motion::Similarity;
 use talkface::tracker::{RobustOptions, TrackMode, Tracker, TrackerParams};
 use talkface::{Pt, P};
@@ -23,13 +24,29 @@ fn run(dir: &std::path::Path, clip: &str, mode: TrackMode) -> Stats {
 }
 
 fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
+    run_guided(dir, clip, params, None)
+}
+
+/// Detections per frame (`None` where the detector found no face).
+type Detections = Vec<Option<talkface::MouthPoints>>;
+
+fn run_guided(dir: &std::path::Path, clip: &str, params: TrackerParams, guide: Option<(GuideParams, &Detections)>) -> Stats {
     let mode = params.mode;
     let reference = load_reference(&dir.join(format!("reference/{clip}.json")));
     let (w, h) = (reference.width, reference.height);
     let mut frames = Frames::open(&dir.join(format!("video-models/{clip}.mp4")), w, h).expect("ffmpeg starts");
     let first = frames.next_frame().expect("a first frame").to_vec();
-    let start = reference.filled(0).expect("frame 0 has a face");
+    let mut start = reference.filled(0).expect("frame 0 has a face");
+    if let (Some((_, d)), Ok(_)) = (guide, std::env::var("TRACK_START_DETECTED")) {
+        // The detector's own first-frame points as the user's (the reference's frame 0 is
+        // Face Mesh's untracked first run, 2–5 px off its later frames).
+        start = d.first().copied().flatten().expect("a detection on frame 0");
+    }
     let mut tracker = Tracker::new(RgbaView::new("frame", &first, w, h).unwrap(), &start, params).unwrap();
+    let detected = |i: usize| guide.and_then(|(_, d)| d.get(i).copied().flatten());
+    if let Some((gp, _)) = guide {
+        tracker.set_guide(gp, detected(0).as_ref()).unwrap();
+    }
     if let (Ok(dir), TrackMode::Stabilized) = (std::env::var("TRACK_DUMP"), mode) {
         // The head patches picked on the first frame.
         let hm = talkface::head_motion::HeadMotion::new(&RgbaView::new("frame", &first, w, h).unwrap(), &start);
@@ -46,7 +63,7 @@ fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
     let centre = Pt::new((start[P::P8_4].x + start[P::P8_3].x) * 0.5, (start[P::P8_1].y + start[P::P8_2].y) * 0.5);
     let (mut head_errs, mut head_moves) = (Vec::new(), Vec::new());
     while let Some(buf) = frames.next_frame() {
-        let t = tracker.track(RgbaView::new("frame", buf, w, h).unwrap()).unwrap();
+        let t = tracker.track_guided(RgbaView::new("frame", buf, w, h).unwrap(), detected(i).as_ref()).unwrap();
         let t_head = t.head;
         if let (Some(Some(a0)), Some(Some(ai)), TrackMode::Stabilized) = (anchors.first(), anchors.get(i), mode) {
             let ones = vec![1.0; a0.len()];
@@ -226,6 +243,46 @@ fn first_frame_again_is_unchanged() {
                 }
             }
         }
+    }
+}
+
+/// With TRACK_GUIDES=dir (files `{clip}.json`: `{"frames": [[52 numbers] | null, …]}`, a face
+/// detector's 26 points per frame, e.g. Face Mesh from the eval's harness page): detector-guided
+/// Robust tracking at several gains.
+#[test]
+fn guided_gains() {
+    let Ok(gdir) = std::env::var("TRACK_GUIDES") else { return };
+    let Some(dir) = fixtures() else { return };
+    if !have_ffmpeg() {
+        return;
+    }
+    let gains: Vec<f32> = std::env::var("TRACK_GAINS")
+        .ok()
+        .map(|v| v.split(',').filter_map(|g| g.parse().ok()).collect())
+        .unwrap_or_else(|| vec![0.0, 0.3, 0.5, 0.7, 0.85, 1.0]);
+    for clip in CLIPS {
+        let path = std::path::Path::new(&gdir).join(format!("{clip}.json"));
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            println!("{clip}: no {}", path.display());
+            continue;
+        };
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let det: Detections = v["frames"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| {
+                let xy: Vec<f32> = f.as_array()?.iter().filter_map(|x| x.as_f64()).map(|x| x as f32).collect();
+                talkface::MouthPoints::from_flat(&xy).ok()
+            })
+            .collect();
+        let mut row = format!("{clip}:");
+        for &gain in &gains {
+            let gp = GuideParams { gain, ..GuideParams::default() };
+            let s = run_guided(&dir, clip, TrackerParams::default(), Some((gp, &det)));
+            row += &format!("  g{gain:.2} {:5.2}/{:5.2}/{:5.1}", s.mean, s.p95, s.max);
+        }
+        println!("{row}");
     }
 }
 

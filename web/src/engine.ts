@@ -17,8 +17,24 @@ const SIMD_PROBE = new Uint8Array([
 /** True where the engine's +simd128 build runs (scripts/build-wasm.sh); else the plain build loads. */
 export const engineSimd = WebAssembly.validate(SIMD_PROBE);
 
-/** `robust` (the default) estimates the head's motion as a shift; `stabilized` as a similarity (turn, scale) removed before tracking; `thesis` and `fixed` are chapter 3 and its fixed-window baseline. */
-export type TrackMode = 'stabilized' | 'robust' | 'thesis' | 'fixed';
+/**
+ * `robust` (the default) estimates the head's motion as a shift; `guided` is robust pulled
+ * frame by frame towards the face detector's points (the engine's `guide` module; the page runs
+ * the detector first, guide-pass.ts); `stabilized` removes the head's similarity (turn, scale)
+ * before tracking; `thesis` and `fixed` are chapter 3 and its fixed-window baseline.
+ */
+export type TrackMode = 'guided' | 'stabilized' | 'robust' | 'thesis' | 'fixed';
+
+/** Detector guidance for `createTracker` in `guided` mode. */
+export interface TrackerGuide {
+  /** The detector's 52 numbers on the reference frame (NaN or empty: no face there). */
+  reference: Float32Array;
+  /** How strongly each frame's detection pulls, in [0, 1] (the engine's `GuideParams::gain`). */
+  gain: number;
+}
+
+/** The engine's default gain (wasm/src/guide.rs `GuideParams::default`). */
+export const GUIDE_GAIN = 0.85;
 
 export interface TrackStep {
   points: Float32Array; // 52 numbers, image coordinates
@@ -29,10 +45,13 @@ export interface TrackStep {
   closed: number; // bit0..2 = closed-mouth shapes S1..S3
   mw0: number;
   mh0: number;
+  /** `guided` mode: 0 no detection on this frame, 1 detection too far off (ignored), 2 used. */
+  guide: number;
 }
 
 export interface EngineTracker {
-  track(rgba: Uint8Array): TrackStep;
+  /** `detected`: the detector's 52 numbers on this frame (`guided` mode; NaN: no face). */
+  track(rgba: Uint8Array, detected?: Float32Array): TrackStep;
   free(): void;
 }
 
@@ -94,16 +113,25 @@ export const fapu = {
   mh0: (p: Float32Array): number => p[21] - p[5], // 8.2.y − 8.9.y
 };
 
+const NO_DETECTION = new Float32Array(0);
+
 export function createTracker(
   rgba: Uint8Array, width: number, height: number, points: Float32Array, mode: TrackMode, edgeThreshold: number,
+  guide?: TrackerGuide,
 ): EngineTracker {
-  const t = new wasm.Tracker(rgba, width, height, points, mode, edgeThreshold);
+  if (mode === 'guided' && !guide) throw new Error('guided tracking needs the detector\'s points');
+  const t = new wasm.Tracker(rgba, width, height, points, mode === 'guided' ? 'robust' : mode, edgeThreshold);
+  const guided = mode === 'guided' && !!guide;
+  if (guided) t.setGuide(guide.reference, guide.gain);
   return {
-    track(frame) {
+    track(frame, detected) {
       t.inputView().set(frame); // straight into engine memory, one copy less
-      const r = t.trackInput();
+      const r = guided ? t.trackInputGuided(detected ?? NO_DETECTION) : t.trackInput();
       try {
-        return { points: r.points.slice(), head: r.head.slice(), state: r.state, changed: r.changed, closed: r.closed, mw0: r.mw0, mh0: r.mh0 };
+        return {
+          points: r.points.slice(), head: r.head.slice(), state: r.state, changed: r.changed, closed: r.closed,
+          mw0: r.mw0, mh0: r.mh0, guide: r.guide,
+        };
       } finally {
         r.free();
       }

@@ -7,7 +7,9 @@ import {
   VideoSampleSource, WebMOutputFormat,
 } from 'mediabunny';
 import { serve, transferring, type JobContext } from './bridge';
-import { createCompositor, createTracker, fapu, loadEngine, type EngineCompositor, type TrackMode } from './engine';
+import {
+  createCompositor, createTracker, fapu, GUIDE_GAIN, loadEngine, type EngineCompositor, type TrackerGuide, type TrackMode,
+} from './engine';
 import { createExportFile, type ExportFile } from './export-store';
 import { decodeAhead, FrameCopier, FrameReader, FrameSource, probeVideo } from './video-io';
 
@@ -17,6 +19,10 @@ export interface TrackArgs {
   refPoints: Float32Array;
   mode: TrackMode;
   edge: number;
+  /** `guided` mode: the detector's points on every frame (frameCount × 52, NaN: no face; guide-pass.ts). */
+  guide?: Float32Array;
+  /** `guided` mode: the engine's gain (default `GUIDE_GAIN`). */
+  guideGain?: number;
 }
 
 export interface TrackOutput {
@@ -33,6 +39,9 @@ export interface TrackOutput {
   decoded: number;
   /** The tracking mode that made these tracks. */
   mode: TrackMode;
+  /** `guided` mode: frames whose detection pulled the points, and frames whose detection was ignored (too far off). */
+  guidedFrames: number;
+  guideRejected: number;
 }
 
 /** The head's similarity of the reference frame itself. */
@@ -50,6 +59,18 @@ async function track(a: TrackArgs, ctx: JobContext) {
     const out: TrackOutput = {
       points: new Float32Array(n * 52), head: new Float32Array(n * 4), states: new Uint8Array(n), closed: new Uint8Array(n),
       changed: new Uint8Array(n), mw0: new Float32Array(n), mh0: new Float32Array(n), decoded: 0, mode: a.mode,
+      guidedFrames: 0, guideRejected: 0,
+    };
+    if (a.mode === 'guided' && !(a.guide && a.guide.length === n * 52)) {
+      throw new Error(`guided tracking needs the detector's points for all ${n} frames`);
+    }
+    const detected = (i: number): Float32Array | undefined => a.guide?.subarray(i * 52, i * 52 + 52);
+    const guide: TrackerGuide | undefined = a.mode === 'guided'
+      ? { reference: detected(ref) ?? new Float32Array(0), gain: a.guideGain ?? GUIDE_GAIN }
+      : undefined;
+    const counted = (g: number) => {
+      if (g === 2) out.guidedFrames++;
+      else if (g === 1) out.guideRejected++;
     };
     const put = (
       i: number, p: Float32Array, head: ArrayLike<number>,
@@ -82,10 +103,11 @@ async function track(a: TrackArgs, ctx: JobContext) {
         const rgba = reader.rgba(sample);
         if (i === ref) {
           refRgba = rgba.slice();
-          tracker = createTracker(refRgba, w, h, a.refPoints, a.mode, a.edge);
+          tracker = createTracker(refRgba, w, h, a.refPoints, a.mode, a.edge, guide);
           put(i, a.refPoints, IDENTITY_HEAD, 0, 0, false, fapu.mw0(a.refPoints), fapu.mh0(a.refPoints));
         } else if (tracker) {
-          const r = tracker.track(rgba);
+          const r = tracker.track(rgba, detected(i));
+          counted(r.guide);
           put(i, r.points, r.head, r.state, r.closed, r.changed, r.mw0, r.mh0);
         }
         decoded++;
@@ -109,7 +131,7 @@ async function track(a: TrackArgs, ctx: JobContext) {
 
     // Backward: ref−1 … 0, decoded in blocks (decoding runs forward only).
     if (ref > 0) {
-      const back = createTracker(refRgba, w, h, a.refPoints, a.mode, a.edge);
+      const back = createTracker(refRgba, w, h, a.refPoints, a.mode, a.edge, guide);
       let end = ref; // exclusive
       while (end > 0) {
         const start = Math.max(0, end - BLOCK);
@@ -124,7 +146,8 @@ async function track(a: TrackArgs, ctx: JobContext) {
         for (let k = end - 1; k >= start; k--) {
           const rgba = block[k - start];
           if (rgba) {
-            const r = back.track(rgba);
+            const r = back.track(rgba, detected(k));
+            counted(r.guide);
             put(k, r.points, r.head, r.state, r.closed, r.changed, r.mw0, r.mh0);
             decoded++;
           } else {

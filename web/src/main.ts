@@ -15,7 +15,8 @@ import { placePoints, warmDetector, type Placement } from './autoplace';
 import type { ExportArgs, ExportOutput, TrackOutput } from './job.worker';
 import { exportFileName, removeExportFile, sweepExportFiles } from './export-store';
 import type { VideoInfo } from './video-io';
-import type { TrackMode } from './engine';
+import { GUIDE_GAIN, type TrackMode } from './engine';
+import { detectEveryFrame, GuideUnavailableError, type GuidePass } from './guide-pass';
 
 /** Photos larger than this on a side are scaled down (the export has the photo's size; bigger encodes very slowly). */
 export const MAX_PHOTO_SIDE = 2048;
@@ -37,6 +38,14 @@ const pointsBridge = new WorkerBridge(newPointsWorker);
 let media: WorkerBridge | null = null;
 let job: WorkerBridge | null = null;
 let probing: WorkerBridge | null = null;
+/** Guided tracking's detector pass on this thread (before the tracking job starts). */
+let guiding: GuidePass | null = null;
+
+/** Stops the running job (and guided tracking's detector pass). */
+function stopJob(): void {
+  guiding?.terminate();
+  job?.terminate();
+}
 
 // ---------------------------------------------------------------- state
 
@@ -732,20 +741,48 @@ async function track(): Promise<void> {
   player.pause();
   const t0 = performance.now();
   S.busy = 'track';
-  job = new WorkerBridge(newJobWorker);
   update();
-  showProgress('track', { done: 0, total: S.video.info.frameCount }, 'tracking');
+  let mode = modeValue();
+  let guide: Float32Array | undefined;
+  let fallback = '';
   try {
+    if (mode === 'guided') {
+      const video = S.video;
+      showProgress('track', { done: 0, total: video.info.frameCount }, 'finding the face in every frame');
+      guiding = detectEveryFrame(video.file, (done, total) => showProgress('track', { done, total }, 'finding the face in every frame'));
+      try {
+        const g = await guiding.result;
+        if (g.found === 0) {
+          mode = 'robust';
+          fallback = 'The face detector found no face in the video model, so it was tracked without guidance (robust).';
+        } else {
+          guide = g.points;
+        }
+      } catch (e) {
+        if (!(e instanceof GuideUnavailableError)) throw e;
+        mode = 'robust';
+        fallback = `The face detector cannot run here (${e.message}), so the video model was tracked without guidance (robust).`;
+      } finally {
+        guiding = null;
+      }
+      if (S.video !== video) throw new CancelledError();
+    }
+    job = new WorkerBridge(newJobWorker);
+    showProgress('track', { done: 0, total: S.video.info.frameCount }, 'tracking');
     const out = await job.call<TrackOutput>('track', {
-      file: S.video.file, refIndex: S.refIndex, refPoints: S.refPoints, mode: modeValue(), edge: edgeValue(),
-    }, [], (p) => showProgress('track', p, 'tracking'));
+      file: S.video.file, refIndex: S.refIndex, refPoints: S.refPoints, mode, edge: edgeValue(), guide, guideGain: GUIDE_GAIN,
+    }, guide ? [guide.buffer] : [], (p) => showProgress('track', p, 'tracking'));
     S.tracks = out;
     media?.send('setTracks', { points: out.points.slice(), head: out.head.slice() });
     timeline.series = out;
     const secs = (performance.now() - t0) / 1000;
     const lost = out.states.length - out.decoded;
-    if (lost > 0) say('warning', `Tracked ${out.states.length} frames, but ${lost} could not be decoded and repeat their neighbour's points.`);
-    else say('info', `Tracked ${out.states.length} frames in ${fmt(secs)} s. Scrub the timeline to check the points, then play or download.`);
+    const guided = out.mode === 'guided'
+      ? ` The face detector guided ${out.guidedFrames} of ${out.states.length - 1} frames${out.guideRejected ? ` (${out.guideRejected} detections too far from the tracked mouth were ignored)` : ''}.`
+      : '';
+    if (lost > 0) say('warning', `Tracked ${out.states.length} frames, but ${lost} could not be decoded and repeat their neighbour's points.${guided}`);
+    else if (fallback) say('warning', `Tracked ${out.states.length} frames in ${fmt(secs)} s. ${fallback}`);
+    else say('info', `Tracked ${out.states.length} frames in ${fmt(secs)} s.${guided} Scrub the timeline to check the points, then play or download.`);
   } catch (e) {
     if (e instanceof CancelledError) say('info', 'Tracking cancelled.');
     else say('error', `Tracking failed: ${errText(e)}`);
@@ -1075,7 +1112,7 @@ function update(): void {
 /** Runs `fn` once the engine is up and any example load has stopped (user input wins over the example). */
 function afterExample(fn: () => void): void {
   exampleToken++;
-  if (S.example && S.busy) job?.terminate();
+  if (S.example && S.busy) stopJob();
   void Promise.all([engineReady, exampleLoading]).then(fn);
 }
 
@@ -1157,7 +1194,7 @@ function wireInputs(): void {
   $('track-button').addEventListener('click', () => void track());
   $('export-button').addEventListener('click', () => void exportVideo());
   $('tracks-button').addEventListener('click', tracksJson);
-  cancelButton.addEventListener('click', () => (job ?? probing)?.terminate());
+  cancelButton.addEventListener('click', () => (guiding ?? job ?? probing)?.terminate());
   $('play-button').addEventListener('click', () => player.toggle());
   $('prev-button').addEventListener('click', () => step(-1));
   $('next-button').addEventListener('click', () => step(1));
@@ -1237,7 +1274,7 @@ function wireInputs(): void {
 
 /** Terminates the running job and lets its clean-up run. */
 async function cancelJob(): Promise<void> {
-  job?.terminate();
+  stopJob();
   await new Promise((r) => setTimeout(r, 0));
 }
 
@@ -1284,7 +1321,7 @@ function clearVideo(): void {
 
 function startOwn(): void {
   exampleToken++;
-  if (S.busy) job?.terminate();
+  if (S.busy) stopJob();
   clearPhoto();
   clearVideo();
   S.example = false;

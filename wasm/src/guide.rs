@@ -1,0 +1,192 @@
+//! Detector-guided tracking: a face detector's points, frame by frame, pull
+//! the NCC tracker back onto the face.
+//!
+//! The thesis tracks frame to frame by NCC (ch. 3) and names automatic
+//! detection of the feature points as future work (§6.2 (1)). Frame-to-frame
+//! matching is precise from one frame to the next but drifts: on the real
+//! clips the Robust tracker's error grows to 5–13 px by the last frame, and a
+//! frame-to-frame method cannot notice. A landmark detector (MediaPipe Face
+//! Mesh in the page) has no memory, so it does not drift, but it jitters and
+//! may miss a face. This module fuses the two, per point, as a complementary
+//! filter:
+//!
+//! `fused = tracked + gain · ((detected + offset) − tracked)`
+//!
+//! where `tracked` is the NCC result from the previous fused points (so the
+//! fusion feeds back into the tracking) and `offset` is the difference
+//! between the user's points and the detector's on the reference frame. The
+//! offset keeps the user's placement: a point the user dragged 2 px below
+//! the detector's lip line stays 2 px below it. The user's points are the
+//! definition of the mouth model (§2.1); the detector only says how they move.
+//!
+//! A detection far from the tracked points (mean distance over the 26
+//! points above `reject` × MW0: another face, a lost face) is ignored for
+//! that frame, as is a frame without one; the NCC result stands.
+//!
+//! Not in the thesis: the gain is our choice (see [`GuideParams::default`]).
+
+use crate::points::{MouthPoints, Pt, N_POINTS};
+
+/// How strongly the detector's points pull.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuideParams {
+    /// Share of the gap between the tracked and the detected point closed
+    /// each frame, in [0, 1]: 0 is pure NCC tracking, 1 the detector alone.
+    pub gain: f32,
+    /// A detection whose mean distance from the tracked points exceeds this
+    /// many MW0 (the reference frame's mouth width) is ignored.
+    pub reject: f32,
+}
+
+impl Default for GuideParams {
+    /// Gain 0.85 and rejection at 0.35 MW0, chosen on the fixture clips
+    /// against their reference landmarks: see the table on
+    /// [`crate::tracker::Tracker::track_guided`].
+    fn default() -> Self {
+        GuideParams { gain: 0.85, reject: 0.35 }
+    }
+}
+
+/// The fusion's state: the reference offset, once known.
+#[derive(Clone, Debug)]
+pub struct Guide {
+    params: GuideParams,
+    /// User's point − detector's point, per point; `None` until a frame with
+    /// a detection has been seen.
+    offset: Option<[Pt; N_POINTS]>,
+    mw_ref: f32,
+}
+
+/// What [`Guide::fuse`] did with a frame's detection.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GuideUse {
+    /// No detection for this frame.
+    Missing,
+    /// The detection was too far from the tracked points.
+    Rejected,
+    /// The points were pulled towards it.
+    Used,
+}
+
+impl Guide {
+    /// `reference`: the user's points on the reference frame; `detected`:
+    /// the detector's points there, if it found the face. Parameters out of
+    /// range are clamped (gain to [0, 1], rejection to ≥ 0.05 MW0).
+    pub fn new(params: GuideParams, reference: &MouthPoints, detected: Option<&MouthPoints>) -> Guide {
+        let gain = if params.gain.is_finite() { params.gain.clamp(0.0, 1.0) } else { GuideParams::default().gain };
+        let reject = if params.reject.is_finite() { params.reject.max(0.05) } else { GuideParams::default().reject };
+        let offset = detected.filter(|d| usable(d)).map(|d| {
+            let mut o = [Pt::new(0.0, 0.0); N_POINTS];
+            for (k, o) in o.iter_mut().enumerate() {
+                *o = Pt::new(reference.0[k].x - d.0[k].x, reference.0[k].y - d.0[k].y);
+            }
+            o
+        });
+        Guide { params: GuideParams { gain, reject }, offset, mw_ref: reference.mw0().abs().max(4.0) }
+    }
+
+    pub fn params(&self) -> GuideParams {
+        self.params
+    }
+
+    /// The fused points for this frame from the NCC result `tracked` and the
+    /// detector's `detected` (source pixels, same order as `tracked`).
+    /// Without a reference detection the first usable one sets the offset
+    /// (its frame keeps the tracked points).
+    pub fn fuse(&mut self, tracked: &MouthPoints, detected: Option<&MouthPoints>) -> (MouthPoints, GuideUse) {
+        let Some(d) = detected.filter(|d| usable(d)) else {
+            return (*tracked, GuideUse::Missing);
+        };
+        let Some(offset) = self.offset else {
+            let mut o = [Pt::new(0.0, 0.0); N_POINTS];
+            for (k, o) in o.iter_mut().enumerate() {
+                *o = Pt::new(tracked.0[k].x - d.0[k].x, tracked.0[k].y - d.0[k].y);
+            }
+            self.offset = Some(o);
+            return (*tracked, GuideUse::Used);
+        };
+        let mut target = [Pt::new(0.0, 0.0); N_POINTS];
+        let mut gap = 0.0;
+        for k in 0..N_POINTS {
+            target[k] = Pt::new(d.0[k].x + offset[k].x, d.0[k].y + offset[k].y);
+            gap += target[k].dist(tracked.0[k]);
+        }
+        if !(gap / N_POINTS as f32 <= self.params.reject * self.mw_ref) {
+            return (*tracked, GuideUse::Rejected);
+        }
+        let g = self.params.gain;
+        let mut out = *tracked;
+        for (q, t) in out.0.iter_mut().zip(target.iter()) {
+            if q.is_finite() {
+                *q = Pt::new(q.x + g * (t.x - q.x), q.y + g * (t.y - q.y));
+            } else {
+                *q = *t;
+            }
+        }
+        (out, GuideUse::Used)
+    }
+}
+
+/// A detection with 26 finite points.
+fn usable(d: &MouthPoints) -> bool {
+    d.0.iter().all(|p| p.is_finite())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::points::TEMPLATE;
+
+    fn pts(dx: f32, dy: f32) -> MouthPoints {
+        let mut m = MouthPoints([Pt::new(0.0, 0.0); N_POINTS]);
+        for (p, &(x, y)) in m.0.iter_mut().zip(TEMPLATE.iter()) {
+            *p = Pt::new(x * 50.0 + 200.0 + dx, y * 50.0 + 200.0 + dy);
+        }
+        m
+    }
+
+    #[test]
+    fn gain_closes_that_share_of_the_gap() {
+        let reference = pts(0.0, 0.0);
+        // The detector sees the reference 1 px to the right of the user's points.
+        let mut g = Guide::new(GuideParams { gain: 0.5, reject: 1.0 }, &reference, Some(&pts(1.0, 0.0)));
+        // Tracked 4 px low; detector says the mouth moved 2 px right.
+        let (f, u) = g.fuse(&pts(0.0, 4.0), Some(&pts(3.0, 0.0)));
+        assert_eq!(u, GuideUse::Used);
+        for (q, r) in f.0.iter().zip(reference.0.iter()) {
+            assert!((q.x - (r.x + 1.0)).abs() < 1e-4, "x {} vs {}", q.x, r.x + 1.0);
+            assert!((q.y - (r.y + 2.0)).abs() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn far_or_missing_or_broken_detections_leave_the_tracked_points() {
+        let reference = pts(0.0, 0.0);
+        let mut g = Guide::new(GuideParams::default(), &reference, Some(&reference));
+        let tracked = pts(1.0, 1.0);
+        assert_eq!(g.fuse(&tracked, None), (tracked, GuideUse::Missing));
+        // MW0 is about 100 px here: 60 px away is another face.
+        assert_eq!(g.fuse(&tracked, Some(&pts(60.0, 0.0))), (tracked, GuideUse::Rejected));
+        let mut broken = pts(0.0, 0.0);
+        broken.0[3] = Pt::new(f32::NAN, 0.0);
+        assert_eq!(g.fuse(&tracked, Some(&broken)), (tracked, GuideUse::Missing));
+    }
+
+    #[test]
+    fn without_a_reference_detection_the_first_one_sets_the_offset() {
+        let reference = pts(0.0, 0.0);
+        let mut g = Guide::new(GuideParams { gain: 1.0, reject: 1.0 }, &reference, None);
+        let (f, u) = g.fuse(&pts(2.0, 0.0), Some(&pts(5.0, 0.0)));
+        assert_eq!((f, u), (pts(2.0, 0.0), GuideUse::Used));
+        // Gain 1: the detection plus the offset (−3 px) from then on.
+        let (f, _) = g.fuse(&pts(9.0, 0.0), Some(&pts(6.0, 1.0)));
+        assert!(f.0.iter().zip(pts(3.0, 1.0).0.iter()).all(|(a, b)| a.dist(*b) < 1e-4));
+    }
+
+    #[test]
+    fn out_of_range_parameters_are_clamped() {
+        let r = pts(0.0, 0.0);
+        let g = Guide::new(GuideParams { gain: 7.0, reject: f32::NAN }, &r, None);
+        assert_eq!(g.params(), GuideParams { gain: 1.0, reject: GuideParams::default().reject });
+    }
+}

@@ -1,0 +1,127 @@
+//! Detector-guided tracking (`talkface::guide`) on a synthetic clip with exact
+//! truth: the head turns, scales and sways (Robust drifts), and a simulated
+//! detector reports the truth with a constant bias, seeded noise, missing
+//! frames and two frames on another face.
+
+mod common;
+
+use common::stats;
+use talkface::frame::RgbaView;
+use talkface::guide::{GuideParams, GuideUse};
+use talkface::head_motion::Similarity;
+use talkface::points::{MouthPoints, Pt, ALL};
+use talkface::synth::{ScheduleKind, SynthFace};
+use talkface::tracker::{TrackMode, Tracker, TrackerParams};
+
+const W: usize = 400;
+const N: usize = 70;
+/// The simulated detector: noise amplitude (px, uniform in ±NOISE per axis), constant bias.
+const NOISE: f32 = 1.0;
+const BIAS: (f32, f32) = (1.5, -1.0);
+/// Frames where the detector sees another face (80 px to the right).
+const WRONG: [usize; 2] = [23, 51];
+
+fn head(i: usize, centre: Pt) -> Similarity {
+    let t = i as f32;
+    let tau = std::f32::consts::TAU;
+    let angle = 6f32.to_radians() * (tau * t / 40.0).sin();
+    let scale = 1.0 + 0.08 * (tau * t / 56.0).sin();
+    let (dx, dy) = (10.0 * (tau * t / 48.0).sin(), 7.0 * (tau * t / 36.0).sin());
+    Similarity::about(centre, scale, angle, dx, dy)
+}
+
+/// A small xorshift: fixed-seed noise in [−1, 1].
+struct Noise(u64);
+impl Noise {
+    fn next(&mut self) -> f32 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        ((self.0 >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
+    }
+}
+
+fn detection(truth: &MouthPoints, i: usize, noise: &mut Noise) -> Option<MouthPoints> {
+    if i % 17 == 5 {
+        return None; // the detector missed this frame
+    }
+    let shift = if WRONG.contains(&i) { 80.0 } else { 0.0 };
+    let mut d = *truth;
+    for p in d.0.iter_mut() {
+        *p = Pt::new(p.x + BIAS.0 + shift + NOISE * noise.next(), p.y + BIAS.1 + NOISE * noise.next());
+    }
+    Some(d)
+}
+
+struct Result {
+    tracked: f32,
+    detector: f32,
+    used: usize,
+    rejected: usize,
+    missing: usize,
+}
+
+fn run(gain: Option<f32>) -> Result {
+    let face = SynthFace::new(W, W, 5);
+    let poses = face.schedule(ScheduleKind::Talking, N);
+    let centre = face.points(&poses[0])[talkface::P::P9_15];
+    let mut scratch = Vec::new();
+    let mut buf = vec![0u8; W * W * 4];
+    let mut noise = Noise(0x9e37_79b9_7f4a_7c15);
+    let first = face.render_similar(&poses[0], &head(0, centre), &mut scratch, &mut buf);
+    let params = TrackerParams { mode: TrackMode::Robust, ..TrackerParams::default() };
+    let mut t = Tracker::new(RgbaView::new("f", &buf, W, W).unwrap(), &first, params).unwrap();
+    let d0 = detection(&first, 0, &mut noise);
+    if let Some(g) = gain {
+        t.set_guide(GuideParams { gain: g, ..GuideParams::default() }, d0.as_ref()).unwrap();
+    }
+    let (mut errs, mut det_errs) = (Vec::new(), Vec::new());
+    let (mut used, mut rejected, mut missing) = (0, 0, 0);
+    for (i, pose) in poses.iter().enumerate().skip(1) {
+        let truth = face.render_similar(pose, &head(i, centre), &mut scratch, &mut buf);
+        let det = detection(&truth, i, &mut noise);
+        let r = t.track_guided(RgbaView::new("f", &buf, W, W).unwrap(), det.as_ref()).unwrap();
+        match r.guide {
+            GuideUse::Used => used += 1,
+            GuideUse::Rejected => rejected += 1,
+            GuideUse::Missing => missing += 1,
+        }
+        for p in ALL {
+            errs.push(r.points[p].dist(truth[p]));
+            if let (Some(d), false) = (det, WRONG.contains(&i)) {
+                det_errs.push(d[p].dist(truth[p]));
+            }
+        }
+    }
+    Result { tracked: stats(&mut errs).mean, detector: stats(&mut det_errs).mean, used, rejected, missing }
+}
+
+#[test]
+fn guidance_removes_the_drift_and_ignores_wrong_detections() {
+    let robust = run(None);
+    let guided = run(Some(GuideParams::default().gain));
+    println!(
+        "synthetic, head turning ±6°, scale ±8 %: robust {:.2} px, guided {:.2} px, detector alone {:.2} px \
+         (bias {BIAS:?}, noise ±{NOISE}); detections used {}, rejected {}, missing {}",
+        robust.tracked, guided.tracked, guided.detector, guided.used, guided.rejected, guided.missing
+    );
+    assert_eq!(robust.used, 0);
+    assert_eq!(guided.rejected, WRONG.len(), "the two frames on another face are ignored");
+    assert_eq!(guided.missing, (1..N).filter(|i| i % 17 == 5).count());
+    assert_eq!(guided.used + guided.rejected + guided.missing, N - 1);
+    // The detector's bias is taken out by the first frame's offset; its noise is
+    // partly smoothed by the NCC motion.
+    assert!(guided.tracked < 0.6 * guided.detector, "guided {:.2} vs detector {:.2}", guided.tracked, guided.detector);
+    assert!(guided.tracked < 0.5 * robust.tracked, "guided {:.2} vs robust {:.2}", guided.tracked, robust.tracked);
+}
+
+#[test]
+fn gain_zero_is_robust_and_stabilized_refuses_guidance() {
+    assert_eq!(run(Some(0.0)).tracked, run(None).tracked);
+    let face = SynthFace::new(W, W, 5);
+    let mut buf = vec![0u8; W * W * 4];
+    let pts = face.render(&face.schedule(ScheduleKind::Talking, 2)[0], &mut buf);
+    let params = TrackerParams { mode: TrackMode::Stabilized, ..TrackerParams::default() };
+    let mut t = Tracker::new(RgbaView::new("f", &buf, W, W).unwrap(), &pts, params).unwrap();
+    assert!(t.set_guide(GuideParams::default(), Some(&pts)).is_err());
+}
