@@ -242,6 +242,9 @@ async function loadAndTrack(tp, { photo, photoPoints, video, videoPoints }) {
   await page.waitForFunction(() => window.talkfaceDebug, null, { timeout: 300000 });
   await giveFile(page, '#photo-points-input', photoPoints, /Loaded photo points/);
   await giveFile(page, '#video-points-input', videoPoints, /Loaded reference-frame points/);
+  // Robust tracking: the rows measure the export, and guided tracking (the page's default) would
+  // first run Face Mesh on every frame (about 15 min for the 5-minute memory model here).
+  await page.selectOption('#mode-select', 'robust');
   const t0 = Date.now();
   await page.click('#track-button');
   await page.waitForFunction(() => document.body.dataset.state === 'tracked', null, { timeout: 1800000 });

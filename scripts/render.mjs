@@ -65,8 +65,8 @@ export const USAGE = `usage: npm run render -- --photo PHOTO --video VIDEO [--ph
                        without it they are placed automatically on that frame
   --out PATH           where to write the talking WebM (VP9/VP8 + Opus)
   --tracks PATH        also write the tracked points per frame (JSON)
-  --mode MODE          the tracking mode of the page's "Tracking" menu: robust (default),
-                       guided (robust pulled towards the face detector's points on every frame),
+  --mode MODE          the tracking mode of the page's "Tracking" menu: guided (default: robust
+                       pulled towards the face detector's points on every frame), robust,
                        stabilized (robust with head-motion compensation, where the page has it),
                        thesis, or fixed (the thesis's fixed windows)
   --chrome PATH        the Chromium or Chrome to use (default: found on this machine)

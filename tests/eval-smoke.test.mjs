@@ -101,15 +101,16 @@ test('bad arguments and inputs: one eval: error: line, exit 2; nothing to measur
 test('eval of the built-in example: the fields are there and the values are sane', { skip, timeout: 300_000 }, () => {
   const out = join(TMP, 'results');
   const r = evalCli(['--no-fixtures', '--video', join(EX, 'model.webm'), '--video-ref', join(EX, 'model.tracks.json'),
-    '--photo', join(EX, 'photo.png'), '--photo-ref', join(EX, 'photo.face.json'), '--modes', 'robust,fixed',
-    '--frames', String(FRAMES), '--out', out]);
+    '--photo', join(EX, 'photo.png'), '--photo-ref', join(EX, 'photo.face.json'), '--modes', 'robust,guided,fixed',
+    '--start', 'reference', '--frames', String(FRAMES), '--out', out]);
   assert.equal(r.code, 0, `eval failed:\n${r.stdout}\n${r.stderr}`);
   assert.match(r.stdout, /Tracking error against the reference landmarks/);
   assert.match(r.stdout, /^model +photo +robust +\d\.\d{3} /m, 'a transfer row for robust');
   const j = JSON.parse(readFileSync(join(out, 'latest.json'), 'utf8'));
   assert.equal(j.format, 'talkface.eval/1');
   assert.equal(j.frameLimit, FRAMES);
-  assert.deepEqual(j.modes.requested, ['robust', 'fixed']);
+  assert.deepEqual(j.modes.requested, ['robust', 'guided', 'fixed']);
+  assert.equal(j.start, 'reference');
   assert.equal(j.clips.length, 1);
   const clip = j.clips[0];
   assert.equal(clip.frames, FRAMES);
@@ -118,7 +119,7 @@ test('eval of the built-in example: the fields are there and the values are sane
   assert.ok(clip.model.vsReference.pearson > 0.9, `model curve vs its exact opening: r = ${clip.model.vsReference.pearson}`);
 
   const track = Object.fromEntries(j.tracking.map((t) => [t.mode, t]));
-  for (const mode of ['robust', 'fixed']) {
+  for (const mode of ['robust', 'guided', 'fixed']) {
     const t = track[mode];
     assert.equal(t.status, 'ok', `${mode}: ${t.error ?? t.status}`);
     assert.equal(t.frames, FRAMES);
@@ -134,8 +135,11 @@ test('eval of the built-in example: the fields are there and the values are sane
   assert.ok(track.robust.mean < 4, `robust tracking mean ${track.robust.mean} px on the synthetic model`);
   // --mode reaches the page: the two modes track differently.
   assert.notDeepEqual(track.robust.perFrameMean, track.fixed.perFrameMean, 'robust and fixed gave the same tracks');
+  // Guided: the detector's points reached the tracker (the synthetic face is a face to Face Mesh).
+  assert.notDeepEqual(track.robust.perFrameMean, track.guided.perFrameMean, 'guided and robust gave the same tracks');
+  assert.ok(track.guided.mean < 4, `guided tracking mean ${track.guided.mean} px on the synthetic model`);
 
-  for (const mode of ['robust', 'fixed']) {
+  for (const mode of ['robust', 'guided', 'fixed']) {
     const t = j.transfer.find((x) => x.mode === mode);
     assert.equal(t.status, 'ok', `${mode}: ${t.error ?? t.status}`);
     assert.equal(t.frames, FRAMES);

@@ -142,7 +142,7 @@ test('bad arguments: one clear line, exit 2', () => {
   assert.equal(r1.code, 2);
   assertOneClearError(render(['--photo', 'a.png', '--video', 'b.mp4', '--out', 'o.webm', '--frobnicate']), /unknown argument "--frobnicate"/);
   assertOneClearError(render(['--photo', 'a.png', '--video', 'b.mp4', '--out']), /--out needs a value/);
-  assertOneClearError(render(['--photo', 'a.png', '--video', 'b.mp4', '--out', 'o.webm', '--mode', 'sideways']), /--mode must be one of robust, stabilized, thesis, fixed/);
+  assertOneClearError(render(['--photo', 'a.png', '--video', 'b.mp4', '--out', 'o.webm', '--mode', 'sideways']), /--mode must be one of robust, guided, stabilized, thesis, fixed/);
   const help = render(['--help']);
   assert.equal(help.code, 0);
   assert.match(help.stdout, /--photo-points/);

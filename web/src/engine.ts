@@ -18,10 +18,11 @@ const SIMD_PROBE = new Uint8Array([
 export const engineSimd = WebAssembly.validate(SIMD_PROBE);
 
 /**
- * `robust` (the default) estimates the head's motion as a shift; `guided` is robust pulled
- * frame by frame towards the face detector's points (the engine's `guide` module; the page runs
- * the detector first, guide-pass.ts); `stabilized` removes the head's similarity (turn, scale)
- * before tracking; `thesis` and `fixed` are chapter 3 and its fixed-window baseline.
+ * `robust` (the engine's default) estimates the head's motion as a shift; `guided` (the page's
+ * default) is robust pulled frame by frame towards the face detector's points (the engine's
+ * `guide` module; the page runs the detector first, guide-pass.ts); `stabilized` removes the
+ * head's similarity (turn, scale) before tracking; `thesis` and `fixed` are chapter 3 and its
+ * fixed-window baseline.
  */
 export type TrackMode = 'guided' | 'stabilized' | 'robust' | 'thesis' | 'fixed';
 

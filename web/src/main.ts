@@ -728,7 +728,8 @@ function invalidateTracks(): void {
 
 // ---------------------------------------------------------------- tracking
 
-async function track(): Promise<void> {
+/** `only`: this mode instead of the Tracking menu's (the built-in example tracks as `robust`). */
+async function track(only?: TrackMode): Promise<void> {
   if (!S.video || S.busy) return;
   if (!S.refPoints && frameDetect.running) {
     await frameDetect.running;
@@ -742,7 +743,7 @@ async function track(): Promise<void> {
   const t0 = performance.now();
   S.busy = 'track';
   update();
-  let mode = modeValue();
+  let mode = only ?? modeValue();
   let guide: Float32Array | undefined;
   let fallback = '';
   try {
@@ -1389,7 +1390,9 @@ async function loadExample(): Promise<void> {
   const intro = 'This is the built-in example: a photo and a synthetic talking video model. Press Play, scrub the timeline, download the WebM — or start with your own files.';
   say('info', intro);
   if (pp && vp && !S.busy) {
-    await track();
+    // Robust: the synthetic model tracks in a second that way; guided would first run the face
+    // detector on its 218 frames (half a minute on a machine without a GPU).
+    await track('robust');
     if (S.example && !stale() && messageEl.dataset.level !== 'error') say('info', intro);
   }
 }
