@@ -22,12 +22,7 @@ const BIAS: (f32, f32) = (1.5, -1.0);
 const WRONG: [usize; 2] = [23, 51];
 
 fn head(i: usize, centre: Pt) -> Similarity {
-    let t = i as f32;
-    let tau = std::f32::consts::TAU;
-    let angle = 6f32.to_radians() * (tau * t / 40.0).sin();
-    let scale = 1.0 + 0.08 * (tau * t / 56.0).sin();
-    let (dx, dy) = (10.0 * (tau * t / 48.0).sin(), 7.0 * (tau * t / 36.0).sin());
-    Similarity::about(centre, scale, angle, dx, dy)
+    common::swaying_head(i, centre, 6.0, 0.08, (10.0, 7.0))
 }
 
 /// A small xorshift: fixed-seed noise in [−1, 1].

@@ -2,6 +2,8 @@
 //! face moves by a known similarity per frame (rotation up to ±8°, scale
 //! 0.9–1.1, translation up to ~12 px), with exact truth.
 
+mod common;
+
 use talkface::frame::RgbaView;
 use talkface::head_motion::Similarity;
 use talkface::points::{MouthPoints, Pt, ALL};
@@ -11,15 +13,9 @@ use talkface::tracker::{TrackMode, Tracker, TrackerParams};
 const W: usize = 400;
 const N: usize = 70;
 
-/// The head's similarity in frame `i` (identity at 0): a nod-like rotation,
-/// a step towards and away from the camera, a sway.
+/// The head's similarity in frame `i` (identity at 0): ±8°, scale 0.9–1.1, sway 12 × 8 px.
 fn head(i: usize, centre: Pt) -> Similarity {
-    let t = i as f32;
-    let tau = std::f32::consts::TAU;
-    let angle = 8f32.to_radians() * (tau * t / 40.0).sin();
-    let scale = 1.0 + 0.1 * (tau * t / 56.0).sin();
-    let (dx, dy) = (12.0 * (tau * t / 48.0).sin(), 8.0 * (tau * t / 36.0).sin());
-    Similarity::about(centre, scale, angle, dx, dy)
+    common::swaying_head(i, centre, 8.0, 0.1, (12.0, 8.0))
 }
 
 struct Clip {

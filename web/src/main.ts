@@ -1258,6 +1258,11 @@ function wireInputs(): void {
       e.preventDefault();
       step(1);
     } else if (e.key === 'Escape') {
+      // Escape cancels a running job as the Cancel button does, else it leaves the box mode.
+      if (!cancelButton.hidden) {
+        (guiding ?? job ?? probing)?.terminate();
+        return;
+      }
       photoEditor?.inBoxMode && photoEditor.startBox();
       frameEditor?.inBoxMode && frameEditor.startBox();
     }

@@ -6,7 +6,20 @@ use std::io::Read;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 
+use talkface::head_motion::Similarity;
 use talkface::points::{fill_from_partial, MouthPoints, Pt, P};
+
+/// A moving head for synthetic clips: the similarity of frame `i` (identity at 0) about
+/// `centre`, a nod-like rotation of up to `degrees`, a step towards and away from the camera
+/// (scale 1 ± `scale`), a sway of up to `shift` px.
+pub fn swaying_head(i: usize, centre: Pt, degrees: f32, scale: f32, shift: (f32, f32)) -> Similarity {
+    let t = i as f32;
+    let tau = std::f32::consts::TAU;
+    let angle = degrees.to_radians() * (tau * t / 40.0).sin();
+    let k = 1.0 + scale * (tau * t / 56.0).sin();
+    let (dx, dy) = (shift.0 * (tau * t / 48.0).sin(), shift.1 * (tau * t / 36.0).sin());
+    Similarity::about(centre, k, angle, dx, dy)
+}
 
 /// `<repo>/../shared/fixtures`, or `None` (with a printed reason) when absent.
 pub fn fixtures() -> Option<PathBuf> {
