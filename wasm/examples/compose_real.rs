@@ -1,0 +1,178 @@
+//! Times the compositor on the bench's real inputs, natively: the woman-frontal
+//! photo driven by the first frames of d10 (MediaPipe reference points, where the
+//! bench tracks them), composed into a canvas as the wasm Compositor does.
+//!
+//! `cargo run --release -p talkface --example compose_real [rounds] [frames]`
+//!
+//! Prints the thread-CPU time per frame, how the map was evaluated, the mesh
+//! against the exact map (PSNR over each frame's region, worst and mean), and a
+//! hash of all outputs. With `TALKFACE_RAW=path` the composed frames are
+//! written there (raw RGBA, one after the other) to compare two builds.
+//! Skips when `../shared/fixtures` is absent.
+use std::io::{Read, Write};
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+use talkface::compose::{ComposeParams, Compositor, MapStats};
+use talkface::points::{fill_from_partial, MouthPoints};
+use talkface::{Pt, RgbaView, P};
+
+fn cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+fn filled(named: &[(String, f32, f32)]) -> Option<MouthPoints> {
+    let given: Vec<(P, Pt)> = named
+        .iter()
+        .filter_map(|(n, x, y)| P::from_name(n).map(|p| (p, Pt::new(*x, *y))))
+        .collect();
+    fill_from_partial(&given).ok()
+}
+
+fn psnr(a: &[u8], b: &[u8], w: usize, r: talkface::edges::Rect) -> f64 {
+    let (mut se, mut n) = (0.0f64, 0usize);
+    for y in r.y0..r.y1 {
+        for x in r.x0..r.x1 {
+            for c in 0..3 {
+                let k = (y * w + x) * 4 + c;
+                let d = a[k] as f64 - b[k] as f64;
+                se += d * d;
+                n += 1;
+            }
+        }
+    }
+    if se == 0.0 || n == 0 {
+        return f64::INFINITY;
+    }
+    10.0 * (255.0f64 * 255.0 / (se / n as f64)).log10()
+}
+
+fn main() {
+    let rounds: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(20);
+    let count: usize = std::env::args().nth(2).and_then(|a| a.parse().ok()).unwrap_or(60);
+    let fx = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures");
+    if !fx.is_dir() {
+        println!("skipping: ../shared/fixtures is absent");
+        return;
+    }
+    let json = |p: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(fx.join(p)).unwrap()).unwrap()
+    };
+    let img = image::open(fx.join("photos/woman-frontal.jpg")).unwrap().to_rgba8();
+    let (pw, ph) = (img.width() as usize, img.height() as usize);
+    let photo = img.into_raw();
+    let wf = json("reference/woman-frontal.json");
+    let named: Vec<(String, f32, f32)> = wf["points"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .map(|(k, v)| (k.clone(), v[0].as_f64().unwrap() as f32, v[1].as_f64().unwrap() as f32))
+        .collect();
+    let pp = filled(&named).unwrap();
+    let clip = json("reference/d10.json");
+    let (vw, vh) = (clip["width"].as_u64().unwrap() as usize, clip["height"].as_u64().unwrap() as usize);
+    let names: Vec<String> = clip["points"].as_array().unwrap().iter().map(|v| v.as_str().unwrap().to_string()).collect();
+    let pts: Vec<Option<MouthPoints>> = clip["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(clip["face"].as_array().unwrap())
+        .map(|(f, face)| {
+            if face.as_i64() != Some(1) {
+                return None;
+            }
+            let named: Vec<(String, f32, f32)> = names
+                .iter()
+                .zip(f.as_array()?)
+                .map(|(n, p)| (n.clone(), p[0].as_f64().unwrap_or(f64::NAN) as f32, p[1].as_f64().unwrap_or(f64::NAN) as f32))
+                .collect();
+            filled(&named)
+        })
+        .collect();
+    let first = pts.iter().flatten().next().copied().unwrap();
+    let mut child = Command::new("ffmpeg")
+        .args(["-v", "error", "-i"])
+        .arg(fx.join("video-models/d10.mp4"))
+        .args(["-frames:v", &count.to_string(), "-f", "rawvideo", "-pix_fmt", "rgba", "-"])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdout = child.stdout.take().unwrap();
+    let mut frames = Vec::new();
+    loop {
+        let mut f = vec![0u8; vw * vh * 4];
+        if stdout.read_exact(&mut f).is_err() {
+            break;
+        }
+        frames.push(f);
+    }
+    let _ = child.wait();
+    let used: Vec<(usize, MouthPoints)> = (1..frames.len()).filter_map(|i| pts.get(i).copied().flatten().map(|p| (i, p))).collect();
+
+    let view = RgbaView::new("photo", &photo, pw, ph).unwrap();
+    let mut fast = Compositor::new(view, &pp, &first, ComposeParams::default()).unwrap();
+    let mut exact = Compositor::new(view, &pp, &first, ComposeParams { exact_map: true, ..ComposeParams::default() }).unwrap();
+    let mut canvas = fast.canvas();
+
+    // Quality and stats, once.
+    let mut out_e = vec![0u8; pw * ph * 4];
+    let (mut worst, mut sum, mut n) = (f64::INFINITY, 0.0, 0);
+    let mut st = MapStats::default();
+    let mut hash = 0xcbf2_9ce4_8422_2325u64;
+    let mut raw = std::env::var("TALKFACE_RAW").ok().map(|p| std::fs::File::create(p).unwrap());
+    for &(i, p) in &used {
+        let fv = RgbaView::new("frame", &frames[i], vw, vh).unwrap();
+        let info = fast.compose_to(fv, &p, &p, &mut canvas).unwrap();
+        let s = fast.last_map_stats();
+        st.nodes += s.nodes;
+        st.exact += s.exact;
+        st.interpolated += s.interpolated;
+        exact.compose(fv, &p, &mut out_e).unwrap();
+        let q = psnr(canvas.data(), &out_e, pw, info.region);
+        worst = worst.min(q);
+        if q.is_finite() {
+            sum += q;
+            n += 1;
+        }
+        hash = canvas.data().iter().fold(hash, |h, &b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
+        if let Some(f) = raw.as_mut() {
+            f.write_all(canvas.data()).unwrap();
+        }
+    }
+    let k = used.len().max(1);
+    println!(
+        "{} frames: mesh vs exact {worst:.1} dB worst, {:.1} mean; per frame: {} nodes, {} exact, {} interpolated (photo position); hash {hash:016x}",
+        used.len(),
+        sum / n.max(1) as f64,
+        st.nodes / k,
+        st.exact / k,
+        st.interpolated / k
+    );
+
+    // Timing: as the wasm Compositor, into a canvas.
+    let mut best = f64::INFINITY;
+    let mut all = Vec::new();
+    for _ in 0..rounds {
+        let t0 = Instant::now();
+        let c0 = cpu_ns();
+        for &(i, p) in &used {
+            let fv = RgbaView::new("frame", &frames[i], vw, vh).unwrap();
+            fast.compose_to(fv, &p, &p, &mut canvas).unwrap();
+        }
+        let wall = t0.elapsed().as_secs_f64() * 1e3 / k as f64;
+        let cpu = match (c0, cpu_ns()) {
+            (Some(a), Some(b)) => (b - a) as f64 / 1e6 / k as f64,
+            _ => wall,
+        };
+        best = best.min(cpu);
+        all.push(cpu);
+    }
+    all.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    println!(
+        "cpu ms/frame: min {best:.3}, median {:.3}, max {:.3}",
+        all[all.len() / 2],
+        all[all.len() - 1]
+    );
+}
