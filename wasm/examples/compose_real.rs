@@ -122,10 +122,16 @@ fn main() {
     let mut st = MapStats::default();
     let mut hash = 0xcbf2_9ce4_8422_2325u64;
     let mut raw = std::env::var("TALKFACE_RAW").ok().map(|p| std::fs::File::create(p).unwrap());
+    let mut cmp = std::env::var("TALKFACE_CMP").ok().map(|p| std::fs::File::open(p).unwrap());
+    let mut reference = vec![0u8; pw * ph * 4];
+    let (mut cworst, mut csum, mut cn) = (f64::INFINITY, 0.0, 0);
     for &(i, p) in &used {
         let fv = RgbaView::new("frame", &frames[i], vw, vh).unwrap();
         let info = fast.compose_to(fv, &p, &p, &mut canvas).unwrap();
         let s = fast.last_map_stats();
+        if std::env::var("TALKFACE_VERBOSE").is_ok() {
+            println!("frame {i}: region {:?} teeth weight {:.2}: {s:?}", info.region, info.teeth_weight);
+        }
         st.nodes += s.nodes;
         st.exact += s.exact;
         st.interpolated += s.interpolated;
@@ -140,6 +146,15 @@ fn main() {
         if let Some(f) = raw.as_mut() {
             f.write_all(canvas.data()).unwrap();
         }
+        if let Some(f) = cmp.as_mut() {
+            f.read_exact(&mut reference).unwrap();
+            let q = psnr(canvas.data(), &reference, pw, info.region);
+            cworst = cworst.min(q);
+            if q.is_finite() {
+                csum += q;
+                cn += 1;
+            }
+        }
     }
     let k = used.len().max(1);
     println!(
@@ -151,6 +166,9 @@ fn main() {
         st.interpolated / k
     );
 
+    if cmp.is_some() {
+        println!("against TALKFACE_CMP: {cworst:.1} dB worst, {:.1} mean over the finite ones", csum / cn.max(1) as f64);
+    }
     // Timing: as the wasm Compositor, into a canvas.
     let mut best = f64::INFINITY;
     let mut all = Vec::new();

@@ -901,6 +901,22 @@ struct Sources<'a> {
 }
 
 impl Sources<'_> {
+    /// The label of the window pixel nearest (x, y): `label_at(x.round(), y.round())`
+    /// without `round` (a library call in wasm and on baseline x86-64).
+    #[inline]
+    fn label_near(&self, x: f32, y: f32) -> usize {
+        let (lx, ly) = (x - self.win.x0 as f32 + 0.5, y - self.win.y0 as f32 + 0.5);
+        if !(lx >= 0.0 && ly >= 0.0) {
+            return 0;
+        }
+        // Truncation is the floor here.
+        let (lx, ly) = (lx as usize, ly as usize);
+        if lx >= self.win.width() || ly >= self.win.height() {
+            return 0;
+        }
+        self.label[ly * self.win.width() + lx] as usize
+    }
+
     #[inline]
     fn label_at(&self, x: f32, y: f32) -> usize {
         let (lx, ly) = (x - self.win.x0 as f32, y - self.win.y0 as f32);
@@ -919,7 +935,7 @@ impl Sources<'_> {
     #[inline]
     fn locate(&self, x: f32, y: f32, guess: LastHit) -> Option<(usize, (f32, f32))> {
         let mut found = None;
-        let l = self.label_at(x.round(), y.round());
+        let l = self.label_near(x, y);
         if l > 0 {
             let guess = (guess.quad as usize == l).then_some(guess.uv);
             found = self.vdst[l - 1].hit_near(x, y, guess).map(|uv| (l - 1, uv));
@@ -984,17 +1000,29 @@ impl Sources<'_> {
     #[inline]
     fn shade(&self, s: (f32, f32), f: (f32, f32), w: f32) -> [u8; 4] {
         if !(w > 0.0) {
-            return sample_bilinear_u8(&self.photo, s.0, s.1);
+            return sample(&self.photo, s);
         }
-        let fc = sample_bilinear_u8(&self.frame, f.0, f.1);
+        let fc = sample(&self.frame, f);
         if w >= 1.0 {
             return fc;
         }
-        let pc = sample_bilinear_u8(&self.photo, s.0, s.1);
+        let pc = sample(&self.photo, s);
         [0, 1, 2, 3].map(|c| {
             let (p, q) = (pc[c] as f32, fc[c] as f32);
             (p + (q - p) * w + 0.5).clamp(0.0, 255.0) as u8
         })
+    }
+}
+
+/// Bilinear sample at `p`: the four-channel fixed-point sampler where the
+/// 2×2 block lies inside `img` (as in the interpolated cells), the clamping one elsewhere.
+#[inline(always)]
+fn sample(img: &RgbaView, p: (f32, f32)) -> [u8; 4] {
+    let (pw, ph) = (img.width as f32 - 1.0, img.height as f32 - 1.0);
+    if p.0 >= 0.0 && p.1 >= 0.0 && p.0 < pw && p.1 < ph {
+        crate::warp::sample_inner_u32(img.data, img.width, p.0, p.1).to_le_bytes()
+    } else {
+        sample_bilinear_u8(img, p.0, p.1)
     }
 }
 
@@ -1255,6 +1283,7 @@ impl Raster<'_, '_> {
         let (y0, y1) = (cy.max(r.y0 as i32), (cy + h).min(r.y1 as i32));
         let inv = 1.0 / h as f32;
         let reduced = self.map.reduced;
+        let mut row_guess = n[0].hit;
         for y in y0..y1 {
             let ty = (y - cy) as f32 * inv;
             let row = y as usize * self.ww;
@@ -1275,7 +1304,11 @@ impl Raster<'_, '_> {
                 let tags = &self.map.tag[row..row + self.ww];
                 let vrow = &mut self.vbuf[row * 4..(row + self.ww) * 4];
                 // The row's positions in 16.16 fixed point (inner cells).
-                let fix = |v: f32| (v * 65536.0).round() as i32;
+                // (Rounded half away from zero, as `round`, which is a library call in wasm.)
+                let fix = |v: f32| {
+                    let t = v as f64 * 65536.0;
+                    (t + 0.5f64.copysign(t)) as i32
+                };
                 let (lx, ly, fdx, fdy) = (fix(l.0), fix(l.1), fix(dx), fix(dy));
                 for x in x0..x1 {
                     let xu = x as usize;
@@ -1299,7 +1332,9 @@ impl Raster<'_, '_> {
                 let l = lerp2(n[0].r, n[2].r, ty);
                 let rr = lerp2(n[1].r, n[3].r, ty);
                 let (dx, dy) = ((rr.0 - l.0) * inv, (rr.1 - l.1) * inv);
-                let mut guess = LastHit::default();
+                // Each row's first lookup starts from the row above's.
+                let mut guess = row_guess;
+                let mut first = true;
                 for x in x0..x1 {
                     let i = row + x as usize;
                     if self.map.tag[i] == 0 {
@@ -1308,6 +1343,10 @@ impl Raster<'_, '_> {
                     let t = (x - cx) as f32;
                     let (hit, (s, f, w)) = self.map.src.at(l.0 + dx * t, l.1 + dy * t, guess);
                     guess = hit;
+                    if first {
+                        row_guess = hit;
+                        first = false;
+                    }
                     let c = self.map.src.shade(s, f, w);
                     self.store(i, c);
                     self.stats.teeth += 1;
