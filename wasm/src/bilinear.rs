@@ -343,13 +343,25 @@ impl InverseBilinear {
     /// preimage near `[0,1]²` is unique, so it is the same answer.
     #[inline]
     pub fn refine(&self, u0: f32, v0: f32, x: f32, y: f32) -> Option<(f32, f32)> {
+        // Two steps without branching (a guess a pixel away converges to
+        // float precision in two), then one check.
+        self.refine_n::<2>(u0, v0, x, y)
+    }
+
+    /// [`InverseBilinear::refine`] with one Newton step, for a start that is
+    /// already close (an interpolation of nearby solutions).
+    #[inline]
+    pub fn refine1(&self, u0: f32, v0: f32, x: f32, y: f32) -> Option<(f32, f32)> {
+        self.refine_n::<1>(u0, v0, x, y)
+    }
+
+    #[inline]
+    fn refine_n<const N: usize>(&self, u0: f32, v0: f32, x: f32, y: f32) -> Option<(f32, f32)> {
         // In f32, relative to vertex A so that the numbers stay small.
         let [a, b, c, e, f, g] = self.k32;
         let (x, y) = ((x as f64 - self.k.d) as f32, (y as f64 - self.k.h) as f32);
         let (mut u, mut v) = (u0, v0);
-        // Two steps without branching (a guess a pixel away converges to
-        // float precision in two), then one check.
-        for _ in 0..2 {
+        for _ in 0..N {
             let uv = u * v;
             let (rx, ry) = (a * uv + b * u + c * v - x, e * uv + f * u + g * v - y);
             let (jux, juy) = (a * v + b, e * v + f);
@@ -513,6 +525,26 @@ mod tests {
         );
         let (u, v) = q.inverse(Pt::new(0.25, 0.75));
         assert!((u - 0.25).abs() < 1e-6 && (v - 0.75).abs() < 1e-6);
+    }
+
+    #[test]
+    fn one_newton_step_from_an_interpolated_start() {
+        // A skewed quad about 40 × 30 px: the mean of two solutions 8 px
+        // apart is close enough for one step; a start far off is refused, not
+        // returned unconverged.
+        let q = Quad::new(
+            Pt::new(100.0, 200.0),
+            Pt::new(141.0, 195.0),
+            Pt::new(146.0, 233.0),
+            Pt::new(97.0, 226.0),
+        );
+        let inv = InverseBilinear::new(&q);
+        let (a, b) = (inv.map(110.0, 210.0), inv.map(118.0, 210.0));
+        let start = ((a.0 + b.0) * 0.5, (a.1 + b.1) * 0.5);
+        let exact = inv.map(114.0, 210.0);
+        let (u, v) = inv.refine1(start.0, start.1, 114.0, 210.0).expect("one step suffices");
+        assert!((u - exact.0).abs() < 1e-4 && (v - exact.1).abs() < 1e-4, "{u} {v} vs {exact:?}");
+        assert_eq!(inv.refine1(0.95, 0.95, 114.0, 210.0), None);
     }
 
     #[test]

@@ -933,12 +933,12 @@ impl Sources<'_> {
     /// V's quad and (u, v) at (x, y), `None` outside V's division. `guess`
     /// is a nearby lookup's result (the start of the Newton step).
     #[inline]
-    fn locate(&self, x: f32, y: f32, guess: LastHit) -> Option<(usize, (f32, f32))> {
+    fn locate(&self, x: f32, y: f32, guess: LastHit, predicted: bool) -> Option<(usize, (f32, f32))> {
         let mut found = None;
         let l = self.label_near(x, y);
         if l > 0 {
             let guess = (guess.quad as usize == l).then_some(guess.uv);
-            found = self.vdst[l - 1].hit_near(x, y, guess).map(|uv| (l - 1, uv));
+            found = self.vdst[l - 1].hit_near_from(x, y, guess, predicted).map(|uv| (l - 1, uv));
         }
         if found.is_none() {
             let mut first = if l > 0 { Some(l - 1) } else { None };
@@ -969,10 +969,16 @@ impl Sources<'_> {
     /// this lookup's result for the next one's guess.
     #[inline]
     fn at(&self, x: f32, y: f32, guess: LastHit) -> (LastHit, Place) {
+        self.at_from(x, y, guess, false)
+    }
+
+    /// [`Sources::at`]; `predicted`: the guess is an interpolation of nearby lookups.
+    #[inline]
+    fn at_from(&self, x: f32, y: f32, guess: LastHit, predicted: bool) -> (LastHit, Place) {
         if !(x.is_finite() && y.is_finite()) {
             return (LastHit::default(), ((0.0, 0.0), (0.0, 0.0), 0.0));
         }
-        let Some((j, (u, v))) = self.locate(x, y, guess) else {
+        let Some((j, (u, v))) = self.locate(x, y, guess, predicted) else {
             return (LastHit::default(), ((x, y), (x, y), 0.0));
         };
         let hit = LastHit {
@@ -1063,6 +1069,12 @@ impl Map<'_> {
     /// The exact composed map at window pixel (x, y); `near` is a nearby
     /// node, whose solutions start the Newton steps.
     fn node(&self, x: i32, y: i32, near: &Node) -> Node {
+        self.node_from(x, y, near, false)
+    }
+
+    /// [`Map::node`]; `predicted`: `near` holds an interpolation of nearby
+    /// nodes' solutions (see [`predict`]), from which one Newton step is tried first.
+    fn node_from(&self, x: i32, y: i32, near: &Node, predicted: bool) -> Node {
         let gx = (x + self.win.x0 as i32) as f32;
         let gy = (y + self.win.y0 as i32) as f32;
         let k = self.tag_at(x, y);
@@ -1076,8 +1088,11 @@ impl Map<'_> {
         }
         let d = &self.tdst[k - 1];
         let (u, v) = if near.k as usize == k && d.inv.is_regular() {
-            d.inv
-                .refine(near.uv.0, near.uv.1, gx, gy)
+            let (u0, v0) = near.uv;
+            predicted
+                .then(|| d.inv.refine1(u0, v0, gx, gy))
+                .flatten()
+                .or_else(|| d.inv.refine(u0, v0, gx, gy))
                 .unwrap_or_else(|| d.inv.map(gx, gy))
         } else {
             d.inv.map(gx, gy)
@@ -1089,7 +1104,7 @@ impl Map<'_> {
         } else {
             1.0
         };
-        let (hit, (s, f, w)) = self.src.at(rx, ry, near.hit);
+        let (hit, (s, f, w)) = self.src.at_from(rx, ry, near.hit, predicted);
         Node {
             uv: (u, v),
             hit,
@@ -1102,6 +1117,21 @@ impl Map<'_> {
             fade,
         }
     }
+}
+
+/// A start for the Newton steps of the node midway between `a` and `b`:
+/// `a` with the mean of their (u, v) where both lie in the same quads.
+#[inline]
+fn predict(a: &Node, b: &Node) -> Node {
+    let mid = |p: (f32, f32), q: (f32, f32)| ((p.0 + q.0) * 0.5, (p.1 + q.1) * 0.5);
+    let mut p = *a;
+    if a.k == b.k {
+        p.uv = mid(a.uv, b.uv);
+    }
+    if a.hit.quad == b.hit.quad {
+        p.hit.uv = mid(a.hit.uv, b.hit.uv);
+    }
+    p
 }
 
 /// Rasterises the composed map into V″ by an adaptive mesh (see the module
@@ -1171,7 +1201,7 @@ impl Raster<'_, '_> {
                 return e.1;
             }
         }
-        let n = self.map.node(x, y, near);
+        let n = self.map.node_from(x, y, near, true);
         self.stats.nodes += 1;
         if let Some(e) = slot.and_then(|i| self.shared.get_mut(i)) {
             *e = (self.stamp, n);
@@ -1225,11 +1255,17 @@ impl Raster<'_, '_> {
         let m = self.map;
         let (tm, lm) = if g == 2 {
             self.stats.nodes += 2;
-            (m.node(cx + h, cy, &c[0]), m.node(cx, cy + h, &c[0]))
+            (
+                m.node_from(cx + h, cy, &predict(&c[0], &c[1]), true),
+                m.node_from(cx, cy + h, &predict(&c[0], &c[2]), true),
+            )
         } else {
-            (self.shared_node(cx + h, cy, &c[0]), self.shared_node(cx, cy + h, &c[0]))
+            (
+                self.shared_node(cx + h, cy, &predict(&c[0], &c[1])),
+                self.shared_node(cx, cy + h, &predict(&c[0], &c[2])),
+            )
         };
-        let ce = m.node(cx + h, cy + h, &tm);
+        let ce = m.node_from(cx + h, cy + h, &predict(&tm, &predict(&c[2], &c[3])), true);
         self.stats.nodes += 1;
         if g == 2 {
             self.put(cx, cy, &c[0]);
@@ -1238,8 +1274,8 @@ impl Raster<'_, '_> {
             self.put(cx + 1, cy + 1, &ce);
             return;
         }
-        let rm = self.shared_node(cx + g, cy + h, &c[1]);
-        let bm = self.shared_node(cx + h, cy + g, &c[2]);
+        let rm = self.shared_node(cx + g, cy + h, &predict(&c[1], &c[3]));
+        let bm = self.shared_node(cx + h, cy + g, &predict(&c[2], &c[3]));
         let err = |get: fn(&Node) -> (f32, f32)| {
             let mid = |a: &Node, b: &Node| (get(a), get(b));
             let (a, b) = mid(&c[0], &c[3]);

@@ -219,11 +219,23 @@ impl DstQuad {
     /// convex, only when it lands in `[0,1]²`; otherwise the full solve decides).
     #[inline]
     pub fn hit_near(&self, x: f32, y: f32, guess: Option<(f32, f32)>) -> Option<(f32, f32)> {
+        self.hit_near_from(x, y, guess, false)
+    }
+
+    /// [`DstQuad::hit_near`]; with `predicted` the guess is an interpolation
+    /// of nearby solutions, and one Newton step is tried first.
+    #[inline]
+    pub fn hit_near_from(&self, x: f32, y: f32, guess: Option<(f32, f32)>, predicted: bool) -> Option<(f32, f32)> {
         let Some((u0, v0)) = guess else { return self.hit(x, y) };
         if !self.covers(x, y) {
             return None;
         }
-        if let Some((u, v)) = self.inv.refine(u0, v0, x, y) {
+        let solved = if predicted {
+            self.inv.refine1(u0, v0, x, y).or_else(|| self.inv.refine(u0, v0, x, y))
+        } else {
+            self.inv.refine(u0, v0, x, y)
+        };
+        if let Some((u, v)) = solved {
             let t = UV_TOL;
             if u >= -t && u <= 1.0 + t && v >= -t && v <= 1.0 + t {
                 return Some((u, v));
