@@ -31,9 +31,18 @@
 //!   frame's position and the lip fade are exact at each pixel. The cell test
 //!   is a heuristic (a kink between check points could escape it); the
 //!   tests compare the mesh with the exact map (`ComposeParams::exact_map`)
-//!   on the synthetic scenes: 55–88 dB on a drawn face and ≥ 30 dB on pure
-//!   noise, where every 0.1 px shows. Sampling is fixed point (positions to
-//!   1/256 px, within one level of the float sampler, whole pixels exact).
+//!   on the synthetic scenes: 54–88 dB on a drawn face (≥ 45 asserted) and
+//!   30–84 dB on pure noise (≥ 30), where every 0.1 px shows; on the bench's
+//!   inputs (woman-frontal driven by 59 frames of d10,
+//!   `examples/compose_real.rs`) 47.6 dB on the worst frame, 59 dB on
+//!   average. Every path samples with the same four-channel fixed-point
+//!   sampler (positions to 1/256 px, within one level of a float bilinear
+//!   sample, whole pixels exact), so the mesh differs from the exact map
+//!   only in positions. The nodes' Newton steps start from the mean of
+//!   their neighbours' solutions. Where the time goes (native, those
+//!   inputs, about 1.1 ms a frame): three quarters in the map, mostly exact
+//!   nodes; V's 31 quads cut R1 into pieces of about 20 px, so most 16 px
+//!   cells straddle a kink of the map and split down to 4 or 2 px.
 //! * **V in photo coordinates, relative to the first frame**
 //!   ([`crate::scaling::relative_points`]): V's mouth is the photo's moved as
 //!   the video's moved since its first frame (head drift removed), so at the
