@@ -1003,7 +1003,9 @@ impl Sources<'_> {
             // into the photo's, which anti-aliases the lip edge.
             let k = self.vdst[j].inv.coeffs();
             let (tvx, tvy) = (k.a * u + k.c, k.e * u + k.g);
-            let edge_px = v.min(1.0 - v).max(0.0) * (tvx * tvx + tvy * tvy).sqrt();
+            // min(v, 1 − v), at least 0 (0 for NaN), by comparisons: `f64::min` is a library call in wasm.
+            let m = if v < 1.0 - v { v } else { 1.0 - v };
+            let edge_px = if m > 0.0 { m } else { 0.0 } * (tvx * tvx + tvy * tvy).sqrt();
             let w = self.teeth_weight * (edge_px as f32 / TEETH_EDGE_PX).clamp(0.0, 1.0);
             let (fx, fy) = self.frame_quads[j].eval(u, v);
             return (hit, (s, (fx as f32, fy as f32), w));
@@ -1164,11 +1166,35 @@ struct Raster<'m, 'a> {
 #[inline]
 fn dev(a: (f32, f32), b: (f32, f32), c: (f32, f32)) -> f32 {
     let (mx, my) = ((b.0 + c.0) * 0.5, (b.1 + c.1) * 0.5);
-    let d = (a.0 - mx).abs().max((a.1 - my).abs());
-    if d.is_nan() {
-        f32::INFINITY
+    let (dx, dy) = ((a.0 - mx).abs(), (a.1 - my).abs());
+    // Comparisons rather than `f32::max`, a library call in wasm; NaN in either is infinite.
+    if dx >= dy {
+        dx
+    } else if dy > dx {
+        dy
     } else {
-        d
+        f32::INFINITY
+    }
+}
+
+/// The larger of `a` and `b`, keeping `a` when `b` is NaN (a comparison:
+/// `f32::max` is a library call in wasm).
+#[inline(always)]
+fn fmax(a: f32, b: f32) -> f32 {
+    if b > a {
+        b
+    } else {
+        a
+    }
+}
+
+/// The smaller of `a` and `b`, keeping `a` when `b` is NaN.
+#[inline(always)]
+fn fmin(a: f32, b: f32) -> f32 {
+    if b < a {
+        b
+    } else {
+        a
     }
 }
 
@@ -1289,17 +1315,16 @@ impl Raster<'_, '_> {
             let mid = |a: &Node, b: &Node| (get(a), get(b));
             let (a, b) = mid(&c[0], &c[3]);
             let (d, e) = mid(&c[1], &c[2]);
-            dev(get(&tm), get(&c[0]), get(&c[1]))
-                .max(dev(get(&lm), get(&c[0]), get(&c[2])))
-                .max(dev(get(&rm), get(&c[1]), get(&c[3])))
-                .max(dev(get(&bm), get(&c[2]), get(&c[3])))
-                .max(dev(get(&ce), ((a.0 + b.0) * 0.5, (a.1 + b.1) * 0.5), ((d.0 + e.0) * 0.5, (d.1 + e.1) * 0.5)))
+            let m = fmax(dev(get(&tm), get(&c[0]), get(&c[1])), dev(get(&lm), get(&c[0]), get(&c[2])));
+            let m = fmax(m, dev(get(&rm), get(&c[1]), get(&c[3])));
+            let m = fmax(m, dev(get(&bm), get(&c[2]), get(&c[3])));
+            fmax(m, dev(get(&ce), ((a.0 + b.0) * 0.5, (a.1 + b.1) * 0.5), ((d.0 + e.0) * 0.5, (d.1 + e.1) * 0.5)))
         };
         let all = [&c[0], &c[1], &c[2], &c[3], &tm, &lm, &rm, &bm, &ce];
         let teethy = m.teeth_box.is_some_and(|b| {
             let mut rb = (f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY);
             for n in all {
-                rb = (rb.0.min(n.r.0), rb.1.min(n.r.1), rb.2.max(n.r.0), rb.3.max(n.r.1));
+                rb = (fmin(rb.0, n.r.0), fmin(rb.1, n.r.1), fmax(rb.2, n.r.0), fmax(rb.3, n.r.1));
             }
             all.iter().any(|n| n.teeth) || !(rb.2 < b.0 || rb.0 > b.2 || rb.3 < b.1 || rb.1 > b.3)
         });
@@ -1479,9 +1504,9 @@ fn convex_row_span(q: &Quad, y: f32) -> (f32, f32) {
         let dd = sign * ey;
         let c = sign * (ex * (y - a.y) + ey * a.x);
         if dd > 1e-9 {
-            hi = hi.min(c / dd);
+            hi = fmin(hi, c / dd);
         } else if dd < -1e-9 {
-            lo = lo.max(c / dd);
+            lo = fmax(lo, c / dd);
         } else if c < 0.0 {
             return (1.0, 0.0);
         }
@@ -1500,7 +1525,7 @@ fn span_of(lo: f32, hi: f32, win_x0: usize, r: Rect) -> (usize, usize) {
         if v.is_nan() {
             r.x0
         } else {
-            (v.max(r.x0 as f32).min(r.x1 as f32)) as usize
+            fmin(fmax(v, r.x0 as f32), r.x1 as f32) as usize
         }
     };
     let (a, b) = (clip(lo), clip(hi));

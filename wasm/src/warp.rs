@@ -259,10 +259,13 @@ impl DstQuad {
         for e in &self.edges {
             // e0·x + e1·y + e2 ≥ −tol
             let rhs = -EDGE_REJECT_PX - e[1] * y - e[2];
+            // (Comparisons rather than `f32::max`/`min`, library calls in wasm.)
             if e[0] > 1e-9 {
-                lo = lo.max(rhs / e[0]);
+                let t = rhs / e[0];
+                lo = if t > lo { t } else { lo };
             } else if e[0] < -1e-9 {
-                hi = hi.min(rhs / e[0]);
+                let t = rhs / e[0];
+                hi = if t < hi { t } else { hi };
             } else if rhs > 0.0 {
                 return Some((1.0, 0.0));
             }
@@ -275,9 +278,10 @@ impl DstQuad {
     #[inline]
     pub fn covers(&self, x: f32, y: f32) -> bool {
         if self.inv.is_regular() {
-            let d = |e: &[f32; 3]| e[0] * x + e[1] * y + e[2];
+            // (Comparisons rather than `f32::min`, a library call in wasm; NaN is outside.)
+            let d = |e: &[f32; 3]| e[0] * x + e[1] * y + e[2] >= -EDGE_REJECT_PX;
             let [e0, e1, e2, e3] = &self.edges;
-            d(e0).min(d(e1)).min(d(e2).min(d(e3))) >= -EDGE_REJECT_PX
+            d(e0) & d(e1) & d(e2) & d(e3)
         } else {
             self.quad.polygon_contains(x, y)
         }
