@@ -31,9 +31,18 @@
 //!   frame's position and the lip fade are exact at each pixel. The cell test
 //!   is a heuristic (a kink between check points could escape it); the
 //!   tests compare the mesh with the exact map (`ComposeParams::exact_map`)
-//!   on the synthetic scenes: 55–88 dB on a drawn face and ≥ 30 dB on pure
-//!   noise, where every 0.1 px shows. Sampling is fixed point (positions to
-//!   1/256 px, within one level of the float sampler, whole pixels exact).
+//!   on the synthetic scenes: 54–88 dB on a drawn face (≥ 45 asserted) and
+//!   30–84 dB on pure noise (≥ 30), where every 0.1 px shows; on the bench's
+//!   inputs (woman-frontal driven by 59 frames of d10,
+//!   `examples/compose_real.rs`) 47.6 dB on the worst frame, 59 dB on
+//!   average. Every path samples with the same four-channel fixed-point
+//!   sampler (positions to 1/256 px, within one level of a float bilinear
+//!   sample, whole pixels exact), so the mesh differs from the exact map
+//!   only in positions. The nodes' Newton steps start from the mean of
+//!   their neighbours' solutions. Where the time goes (native, those
+//!   inputs, about 1.1 ms a frame): three quarters in the map, mostly exact
+//!   nodes; V's 31 quads cut R1 into pieces of about 20 px, so most 16 px
+//!   cells straddle a kink of the map and split down to 4 or 2 px.
 //! * **V in photo coordinates, relative to the first frame**
 //!   ([`crate::scaling::relative_points`]): V's mouth is the photo's moved as
 //!   the video's moved since its first frame (head drift removed), so at the
@@ -901,6 +910,22 @@ struct Sources<'a> {
 }
 
 impl Sources<'_> {
+    /// The label of the window pixel nearest (x, y): `label_at(x.round(), y.round())`
+    /// without `round` (a library call in wasm and on baseline x86-64).
+    #[inline]
+    fn label_near(&self, x: f32, y: f32) -> usize {
+        let (lx, ly) = (x - self.win.x0 as f32 + 0.5, y - self.win.y0 as f32 + 0.5);
+        if !(lx >= 0.0 && ly >= 0.0) {
+            return 0;
+        }
+        // Truncation is the floor here.
+        let (lx, ly) = (lx as usize, ly as usize);
+        if lx >= self.win.width() || ly >= self.win.height() {
+            return 0;
+        }
+        self.label[ly * self.win.width() + lx] as usize
+    }
+
     #[inline]
     fn label_at(&self, x: f32, y: f32) -> usize {
         let (lx, ly) = (x - self.win.x0 as f32, y - self.win.y0 as f32);
@@ -917,12 +942,12 @@ impl Sources<'_> {
     /// V's quad and (u, v) at (x, y), `None` outside V's division. `guess`
     /// is a nearby lookup's result (the start of the Newton step).
     #[inline]
-    fn locate(&self, x: f32, y: f32, guess: LastHit) -> Option<(usize, (f32, f32))> {
+    fn locate(&self, x: f32, y: f32, guess: LastHit, predicted: bool) -> Option<(usize, (f32, f32))> {
         let mut found = None;
-        let l = self.label_at(x.round(), y.round());
+        let l = self.label_near(x, y);
         if l > 0 {
             let guess = (guess.quad as usize == l).then_some(guess.uv);
-            found = self.vdst[l - 1].hit_near(x, y, guess).map(|uv| (l - 1, uv));
+            found = self.vdst[l - 1].hit_near_from(x, y, guess, predicted).map(|uv| (l - 1, uv));
         }
         if found.is_none() {
             let mut first = if l > 0 { Some(l - 1) } else { None };
@@ -953,10 +978,16 @@ impl Sources<'_> {
     /// this lookup's result for the next one's guess.
     #[inline]
     fn at(&self, x: f32, y: f32, guess: LastHit) -> (LastHit, Place) {
+        self.at_from(x, y, guess, false)
+    }
+
+    /// [`Sources::at`]; `predicted`: the guess is an interpolation of nearby lookups.
+    #[inline]
+    fn at_from(&self, x: f32, y: f32, guess: LastHit, predicted: bool) -> (LastHit, Place) {
         if !(x.is_finite() && y.is_finite()) {
             return (LastHit::default(), ((0.0, 0.0), (0.0, 0.0), 0.0));
         }
-        let Some((j, (u, v))) = self.locate(x, y, guess) else {
+        let Some((j, (u, v))) = self.locate(x, y, guess, predicted) else {
             return (LastHit::default(), ((x, y), (x, y), 0.0));
         };
         let hit = LastHit {
@@ -972,7 +1003,9 @@ impl Sources<'_> {
             // into the photo's, which anti-aliases the lip edge.
             let k = self.vdst[j].inv.coeffs();
             let (tvx, tvy) = (k.a * u + k.c, k.e * u + k.g);
-            let edge_px = v.min(1.0 - v).max(0.0) * (tvx * tvx + tvy * tvy).sqrt();
+            // min(v, 1 − v), at least 0 (0 for NaN), by comparisons: `f64::min` is a library call in wasm.
+            let m = if v < 1.0 - v { v } else { 1.0 - v };
+            let edge_px = if m > 0.0 { m } else { 0.0 } * (tvx * tvx + tvy * tvy).sqrt();
             let w = self.teeth_weight * (edge_px as f32 / TEETH_EDGE_PX).clamp(0.0, 1.0);
             let (fx, fy) = self.frame_quads[j].eval(u, v);
             return (hit, (s, (fx as f32, fy as f32), w));
@@ -984,17 +1017,29 @@ impl Sources<'_> {
     #[inline]
     fn shade(&self, s: (f32, f32), f: (f32, f32), w: f32) -> [u8; 4] {
         if !(w > 0.0) {
-            return sample_bilinear_u8(&self.photo, s.0, s.1);
+            return sample(&self.photo, s);
         }
-        let fc = sample_bilinear_u8(&self.frame, f.0, f.1);
+        let fc = sample(&self.frame, f);
         if w >= 1.0 {
             return fc;
         }
-        let pc = sample_bilinear_u8(&self.photo, s.0, s.1);
+        let pc = sample(&self.photo, s);
         [0, 1, 2, 3].map(|c| {
             let (p, q) = (pc[c] as f32, fc[c] as f32);
             (p + (q - p) * w + 0.5).clamp(0.0, 255.0) as u8
         })
+    }
+}
+
+/// Bilinear sample at `p`: the four-channel fixed-point sampler where the
+/// 2×2 block lies inside `img` (as in the interpolated cells), the clamping one elsewhere.
+#[inline(always)]
+fn sample(img: &RgbaView, p: (f32, f32)) -> [u8; 4] {
+    let (pw, ph) = (img.width as f32 - 1.0, img.height as f32 - 1.0);
+    if p.0 >= 0.0 && p.1 >= 0.0 && p.0 < pw && p.1 < ph {
+        crate::warp::sample_inner_u32(img.data, img.width, p.0, p.1).to_le_bytes()
+    } else {
+        sample_bilinear_u8(img, p.0, p.1)
     }
 }
 
@@ -1035,6 +1080,12 @@ impl Map<'_> {
     /// The exact composed map at window pixel (x, y); `near` is a nearby
     /// node, whose solutions start the Newton steps.
     fn node(&self, x: i32, y: i32, near: &Node) -> Node {
+        self.node_from(x, y, near, false)
+    }
+
+    /// [`Map::node`]; `predicted`: `near` holds an interpolation of nearby
+    /// nodes' solutions (see [`predict`]), from which one Newton step is tried first.
+    fn node_from(&self, x: i32, y: i32, near: &Node, predicted: bool) -> Node {
         let gx = (x + self.win.x0 as i32) as f32;
         let gy = (y + self.win.y0 as i32) as f32;
         let k = self.tag_at(x, y);
@@ -1048,8 +1099,11 @@ impl Map<'_> {
         }
         let d = &self.tdst[k - 1];
         let (u, v) = if near.k as usize == k && d.inv.is_regular() {
-            d.inv
-                .refine(near.uv.0, near.uv.1, gx, gy)
+            let (u0, v0) = near.uv;
+            predicted
+                .then(|| d.inv.refine1(u0, v0, gx, gy))
+                .flatten()
+                .or_else(|| d.inv.refine(u0, v0, gx, gy))
                 .unwrap_or_else(|| d.inv.map(gx, gy))
         } else {
             d.inv.map(gx, gy)
@@ -1061,7 +1115,7 @@ impl Map<'_> {
         } else {
             1.0
         };
-        let (hit, (s, f, w)) = self.src.at(rx, ry, near.hit);
+        let (hit, (s, f, w)) = self.src.at_from(rx, ry, near.hit, predicted);
         Node {
             uv: (u, v),
             hit,
@@ -1074,6 +1128,21 @@ impl Map<'_> {
             fade,
         }
     }
+}
+
+/// A start for the Newton steps of the node midway between `a` and `b`:
+/// `a` with the mean of their (u, v) where both lie in the same quads.
+#[inline]
+fn predict(a: &Node, b: &Node) -> Node {
+    let mid = |p: (f32, f32), q: (f32, f32)| ((p.0 + q.0) * 0.5, (p.1 + q.1) * 0.5);
+    let mut p = *a;
+    if a.k == b.k {
+        p.uv = mid(a.uv, b.uv);
+    }
+    if a.hit.quad == b.hit.quad {
+        p.hit.uv = mid(a.hit.uv, b.hit.uv);
+    }
+    p
 }
 
 /// Rasterises the composed map into V″ by an adaptive mesh (see the module
@@ -1097,11 +1166,35 @@ struct Raster<'m, 'a> {
 #[inline]
 fn dev(a: (f32, f32), b: (f32, f32), c: (f32, f32)) -> f32 {
     let (mx, my) = ((b.0 + c.0) * 0.5, (b.1 + c.1) * 0.5);
-    let d = (a.0 - mx).abs().max((a.1 - my).abs());
-    if d.is_nan() {
-        f32::INFINITY
+    let (dx, dy) = ((a.0 - mx).abs(), (a.1 - my).abs());
+    // Comparisons rather than `f32::max`, a library call in wasm; NaN in either is infinite.
+    if dx >= dy {
+        dx
+    } else if dy > dx {
+        dy
     } else {
-        d
+        f32::INFINITY
+    }
+}
+
+/// The larger of `a` and `b`, keeping `a` when `b` is NaN (a comparison:
+/// `f32::max` is a library call in wasm).
+#[inline(always)]
+fn fmax(a: f32, b: f32) -> f32 {
+    if b > a {
+        b
+    } else {
+        a
+    }
+}
+
+/// The smaller of `a` and `b`, keeping `a` when `b` is NaN.
+#[inline(always)]
+fn fmin(a: f32, b: f32) -> f32 {
+    if b < a {
+        b
+    } else {
+        a
     }
 }
 
@@ -1143,7 +1236,7 @@ impl Raster<'_, '_> {
                 return e.1;
             }
         }
-        let n = self.map.node(x, y, near);
+        let n = self.map.node_from(x, y, near, true);
         self.stats.nodes += 1;
         if let Some(e) = slot.and_then(|i| self.shared.get_mut(i)) {
             *e = (self.stamp, n);
@@ -1197,11 +1290,17 @@ impl Raster<'_, '_> {
         let m = self.map;
         let (tm, lm) = if g == 2 {
             self.stats.nodes += 2;
-            (m.node(cx + h, cy, &c[0]), m.node(cx, cy + h, &c[0]))
+            (
+                m.node_from(cx + h, cy, &predict(&c[0], &c[1]), true),
+                m.node_from(cx, cy + h, &predict(&c[0], &c[2]), true),
+            )
         } else {
-            (self.shared_node(cx + h, cy, &c[0]), self.shared_node(cx, cy + h, &c[0]))
+            (
+                self.shared_node(cx + h, cy, &predict(&c[0], &c[1])),
+                self.shared_node(cx, cy + h, &predict(&c[0], &c[2])),
+            )
         };
-        let ce = m.node(cx + h, cy + h, &tm);
+        let ce = m.node_from(cx + h, cy + h, &predict(&tm, &predict(&c[2], &c[3])), true);
         self.stats.nodes += 1;
         if g == 2 {
             self.put(cx, cy, &c[0]);
@@ -1210,23 +1309,22 @@ impl Raster<'_, '_> {
             self.put(cx + 1, cy + 1, &ce);
             return;
         }
-        let rm = self.shared_node(cx + g, cy + h, &c[1]);
-        let bm = self.shared_node(cx + h, cy + g, &c[2]);
+        let rm = self.shared_node(cx + g, cy + h, &predict(&c[1], &c[3]));
+        let bm = self.shared_node(cx + h, cy + g, &predict(&c[2], &c[3]));
         let err = |get: fn(&Node) -> (f32, f32)| {
             let mid = |a: &Node, b: &Node| (get(a), get(b));
             let (a, b) = mid(&c[0], &c[3]);
             let (d, e) = mid(&c[1], &c[2]);
-            dev(get(&tm), get(&c[0]), get(&c[1]))
-                .max(dev(get(&lm), get(&c[0]), get(&c[2])))
-                .max(dev(get(&rm), get(&c[1]), get(&c[3])))
-                .max(dev(get(&bm), get(&c[2]), get(&c[3])))
-                .max(dev(get(&ce), ((a.0 + b.0) * 0.5, (a.1 + b.1) * 0.5), ((d.0 + e.0) * 0.5, (d.1 + e.1) * 0.5)))
+            let m = fmax(dev(get(&tm), get(&c[0]), get(&c[1])), dev(get(&lm), get(&c[0]), get(&c[2])));
+            let m = fmax(m, dev(get(&rm), get(&c[1]), get(&c[3])));
+            let m = fmax(m, dev(get(&bm), get(&c[2]), get(&c[3])));
+            fmax(m, dev(get(&ce), ((a.0 + b.0) * 0.5, (a.1 + b.1) * 0.5), ((d.0 + e.0) * 0.5, (d.1 + e.1) * 0.5)))
         };
         let all = [&c[0], &c[1], &c[2], &c[3], &tm, &lm, &rm, &bm, &ce];
         let teethy = m.teeth_box.is_some_and(|b| {
             let mut rb = (f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY);
             for n in all {
-                rb = (rb.0.min(n.r.0), rb.1.min(n.r.1), rb.2.max(n.r.0), rb.3.max(n.r.1));
+                rb = (fmin(rb.0, n.r.0), fmin(rb.1, n.r.1), fmax(rb.2, n.r.0), fmax(rb.3, n.r.1));
             }
             all.iter().any(|n| n.teeth) || !(rb.2 < b.0 || rb.0 > b.2 || rb.3 < b.1 || rb.1 > b.3)
         });
@@ -1255,6 +1353,7 @@ impl Raster<'_, '_> {
         let (y0, y1) = (cy.max(r.y0 as i32), (cy + h).min(r.y1 as i32));
         let inv = 1.0 / h as f32;
         let reduced = self.map.reduced;
+        let mut row_guess = n[0].hit;
         for y in y0..y1 {
             let ty = (y - cy) as f32 * inv;
             let row = y as usize * self.ww;
@@ -1275,7 +1374,11 @@ impl Raster<'_, '_> {
                 let tags = &self.map.tag[row..row + self.ww];
                 let vrow = &mut self.vbuf[row * 4..(row + self.ww) * 4];
                 // The row's positions in 16.16 fixed point (inner cells).
-                let fix = |v: f32| (v * 65536.0).round() as i32;
+                // (Rounded half away from zero, as `round`, which is a library call in wasm.)
+                let fix = |v: f32| {
+                    let t = v as f64 * 65536.0;
+                    (t + 0.5f64.copysign(t)) as i32
+                };
                 let (lx, ly, fdx, fdy) = (fix(l.0), fix(l.1), fix(dx), fix(dy));
                 for x in x0..x1 {
                     let xu = x as usize;
@@ -1299,7 +1402,9 @@ impl Raster<'_, '_> {
                 let l = lerp2(n[0].r, n[2].r, ty);
                 let rr = lerp2(n[1].r, n[3].r, ty);
                 let (dx, dy) = ((rr.0 - l.0) * inv, (rr.1 - l.1) * inv);
-                let mut guess = LastHit::default();
+                // Each row's first lookup starts from the row above's.
+                let mut guess = row_guess;
+                let mut first = true;
                 for x in x0..x1 {
                     let i = row + x as usize;
                     if self.map.tag[i] == 0 {
@@ -1308,6 +1413,10 @@ impl Raster<'_, '_> {
                     let t = (x - cx) as f32;
                     let (hit, (s, f, w)) = self.map.src.at(l.0 + dx * t, l.1 + dy * t, guess);
                     guess = hit;
+                    if first {
+                        row_guess = hit;
+                        first = false;
+                    }
                     let c = self.map.src.shade(s, f, w);
                     self.store(i, c);
                     self.stats.teeth += 1;
@@ -1395,9 +1504,9 @@ fn convex_row_span(q: &Quad, y: f32) -> (f32, f32) {
         let dd = sign * ey;
         let c = sign * (ex * (y - a.y) + ey * a.x);
         if dd > 1e-9 {
-            hi = hi.min(c / dd);
+            hi = fmin(hi, c / dd);
         } else if dd < -1e-9 {
-            lo = lo.max(c / dd);
+            lo = fmax(lo, c / dd);
         } else if c < 0.0 {
             return (1.0, 0.0);
         }
@@ -1416,7 +1525,7 @@ fn span_of(lo: f32, hi: f32, win_x0: usize, r: Rect) -> (usize, usize) {
         if v.is_nan() {
             r.x0
         } else {
-            (v.max(r.x0 as f32).min(r.x1 as f32)) as usize
+            fmin(fmax(v, r.x0 as f32), r.x1 as f32) as usize
         }
     };
     let (a, b) = (clip(lo), clip(hi));
