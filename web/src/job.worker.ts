@@ -195,6 +195,40 @@ export interface ExportOutput {
 const IN_FLIGHT = 2;
 /** Decoded frames waiting for the compositor at most (see `decodeAhead`). */
 const DECODE_AHEAD = 6;
+/**
+ * Seconds the audio may run ahead of the video handed to the encoder. Unpaced, the audio loop
+ * (decode, resample, Opus) finishes the whole track in the export's first seconds: the muxer then
+ * queues every encoded audio packet until the video reaches it (O(length) memory), and the
+ * resampler's buffers all become garbage at once (a 5-minute model's export peaked there).
+ */
+const AUDIO_LEAD = 1;
+
+/** The timestamp of the last video frame handed to the encoder, for the audio loop to wait on. */
+class VideoClock {
+  private at = -Infinity;
+  private done = false;
+  private waiters: (() => void)[] = [];
+
+  advance(t: number): void {
+    this.at = t;
+    this.wake();
+  }
+
+  /** No more video (finished or failed): nothing waits any longer. */
+  finish(): void {
+    this.done = true;
+    this.wake();
+  }
+
+  /** Resolves once the video has reached `t` (or ended). */
+  async reach(t: number): Promise<void> {
+    while (!this.done && this.at < t) await new Promise<void>((r) => this.waiters.push(r));
+  }
+
+  private wake(): void {
+    for (const w of this.waiters.splice(0)) w();
+  }
+}
 
 /** The one call of the compositor per exported frame (its input is already in `inputView`). */
 function composeFrame(
@@ -244,9 +278,13 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
     output.addVideoTrack(videoSource, info.timestampsValid ? {} : { frameRate: info.fps });
     let audioSource: AudioSampleSource | null = null;
     if (keepAudio && v.audio) {
+      // Opus at 48 kHz, mono or stereo: resampled only when the model's audio is not that already
+      // (mediabunny's resampler copies every sample through JS buffers).
+      const channels = v.audio.numberOfChannels;
+      const ready = v.audio.sampleRate === 48_000 && channels >= 1 && channels <= 2;
       audioSource = new AudioSampleSource({
         codec: 'opus', bitrate: 96_000,
-        transform: { sampleRate: 48_000, numberOfChannels: Math.min(2, Math.max(1, v.audio.numberOfChannels)) },
+        ...(ready ? {} : { transform: { sampleRate: 48_000, numberOfChannels: Math.min(2, Math.max(1, channels)) } }),
       });
       output.addAudioTrack(audioSource);
     }
@@ -258,6 +296,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
     const t0 = performance.now();
     let i = 0;
     const st: ExportStages = { decode: 0, copyIn: 0, compose: 0, copyOut: 0, encodeWait: 0 };
+    const clock = new VideoClock();
 
     const videoLoop = async () => {
       // Frames handed to the encoder whose `add` has not resolved yet (mediabunny's backpressure:
@@ -292,6 +331,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
         const c2 = performance.now();
         st.copyOut += c2 - c1;
         const added = videoSource.add(out).finally(() => out.close());
+        clock.advance(t);
         inFlight.push(added.catch((e) => {
           failed ??= e;
         }));
@@ -306,6 +346,13 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
       if (failed) throw failed;
       videoSource.close();
     };
+    const pacedVideoLoop = async () => {
+      try {
+        await videoLoop();
+      } finally {
+        clock.finish();
+      }
+    };
     const audioLoop = async () => {
       if (!audioSource || !v.audio) return;
       const sink = new AudioSampleSink(v.audio);
@@ -316,6 +363,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
           if (t + s.duration <= 0) continue;
           if (t < 0) s = s.trim(Math.round(-t * s.sampleRate));
           s.setTimestamp(Math.max(0, t));
+          await clock.reach(t - AUDIO_LEAD);
           await audioSource.add(s);
         } finally {
           if (s !== raw) s.close();
@@ -324,7 +372,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
       }
       audioSource.close();
     };
-    await Promise.all([videoLoop(), audioLoop()]);
+    await Promise.all([pacedVideoLoop(), audioLoop()]);
     await output.finalize();
     const seconds = (performance.now() - t0) / 1000;
     const per = Math.max(1, i);
