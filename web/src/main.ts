@@ -740,7 +740,10 @@ async function track(): Promise<void> {
       file: S.video.file, refIndex: S.refIndex, refPoints: S.refPoints, mode: modeValue(), edge: edgeValue(),
     }, [], (p) => showProgress('track', p, 'tracking'));
     S.tracks = out;
-    media?.send('setTracks', { points: out.points.slice(), head: out.head.slice() });
+    // The preview's own copy, moved rather than cloned (a clone would leave the slice as garbage).
+    const points = out.points.slice();
+    const head = out.head.slice();
+    media?.send('setTracks', { points, head }, [points.buffer, head.buffer]);
     timeline.series = out;
     const secs = (performance.now() - t0) / 1000;
     const lost = out.states.length - out.decoded;
