@@ -28,8 +28,6 @@ export class MemorySampler {
     this.peak = { js: 0, wasm: 0, total: 0, pss: 0 };
     this.samples = 0;
     this.running = false;
-    /** Set by the caller from `retainedNow()` (run.mjs: once, at the export's last frame). */
-    this.retained = null;
   }
 
   async open() {
@@ -122,12 +120,20 @@ export class MemorySampler {
     return { js, wasm, total: js + wasm, targets: per.length };
   }
 
-  /** Samples every `ms` until stop(). */
-  start(ms = 300) {
+  /**
+   * Samples every `ms` until stop(). `retainedWhen` (optional, async → boolean) is asked after
+   * each sample; the first time it says yes, `retainedNow()` is measured once into `this.retained`
+   * (its GC lowers the samples after it, never the ones before).
+   */
+  start(ms = 300, retainedWhen = null) {
     this.running = true;
+    this.retained = null;
     this.loop = (async () => {
       for (let i = 0; this.running; i++) {
         await this.sample().catch(() => {});
+        if (retainedWhen && !this.retained && await retainedWhen().catch(() => false)) {
+          this.retained = await this.retainedNow().catch(() => null);
+        }
         await new Promise((r) => setTimeout(r, ms));
       }
     })();

@@ -342,31 +342,13 @@ async function memoryRun(servers, c, model) {
     await sampler.sample();
     const before = { ...sampler.peak };
     sampler.peak = { js: 0, wasm: 0, total: 0, pss: 0 };
-    // Retained memory: measured once, after a forced GC of every target, when the page shows the
-    // last frame handed to the encoder (the job worker is still there, finishing the file). A
-    // watcher of its own polls for that moment, so the GC can lower only the samples of the
-    // file's last moments, and the 300 ms samples go on as they would without it.
-    let watching = true;
-    let watcher = null;
-    const watch = async () => {
-      while (watching) {
-        const last = await tp.page.evaluate(() => {
-          const p = document.getElementById('progress');
-          return !p.hidden && p.dataset.task === 'export' && p.max > 1 && p.value >= p.max;
-        }).catch(() => false);
-        if (last) {
-          sampler.retained = await sampler.retainedNow().catch(() => null);
-          return;
-        }
-        await new Promise((r) => setTimeout(r, 20));
-      }
-    };
-    const ex = await exportOnce(tp, async () => {
-      sampler.start(300);
-      watcher = watch();
+    // Retained memory: measured once, after a forced GC, when the export has passed 90 % of its
+    // frames (the job worker is still there; what the export holds for the model's length is).
+    const late = async () => tp.page.evaluate(() => {
+      const p = document.getElementById('progress');
+      return !p.hidden && p.dataset.task === 'export' && p.value >= 0.9 * p.max;
     });
-    watching = false;
-    await watcher;
+    const ex = await exportOnce(tp, async () => sampler.start(300, late));
     const peak = await sampler.stop();
     await sampler.close();
     return { before, peak, export: ex, profileOnDisk: true };
