@@ -1,5 +1,5 @@
 // Peak memory of a page and its workers while it works, through the browser's DevTools
-// protocol (and, once, what they retain after a forced GC): JS heap (used + ArrayBuffer backing stores, Runtime.getHeapUsage) of the page and of
+// protocol: JS heap (used + ArrayBuffer backing stores, Runtime.getHeapUsage) of the page and of
 // every worker, wasm memories (recorded by a hook the run prepends to the worker scripts; wasm
 // memory is not in the heap figures), and the proportional set size (PSS) of the renderer processes (/proc, via
 // SystemInfo.getProcessInfo). Workers are attached as they appear (Target.attachToTarget,
@@ -102,38 +102,12 @@ export class MemorySampler {
     this.samples++;
   }
 
-  /**
-   * What the targets really hold now: a full GC of each (HeapProfiler.collectGarbage), then its
-   * JS heap (used + backing stores) and wasm memories. Without it a sample also counts the
-   * garbage no GC has collected yet (the peak is the top of that sawtooth).
-   */
-  async retainedNow() {
-    await this.attachNew();
-    const per = await Promise.all([...this.sessions.values()].map(async (s) => {
-      await this.send(s.sessionId, 'HeapProfiler.collectGarbage');
-      const h = await this.send(s.sessionId, 'Runtime.getHeapUsage');
-      const wasm = await this.wasmOf(s.sessionId);
-      return { js: h ? (h.usedSize || 0) + (h.backingStorageSize || 0) : 0, wasm };
-    }));
-    const js = per.reduce((t, x) => t + x.js, 0);
-    const wasm = per.reduce((t, x) => t + x.wasm, 0);
-    return { js, wasm, total: js + wasm, targets: per.length };
-  }
-
-  /**
-   * Samples every `ms` until stop(). `retainedWhen` (optional, async → boolean) is asked after
-   * each sample; the first time it says yes, `retainedNow()` is measured once into `this.retained`
-   * (its GC lowers the samples after it, never the ones before).
-   */
-  start(ms = 300, retainedWhen = null) {
+  /** Samples every `ms` until stop(). */
+  start(ms = 300) {
     this.running = true;
-    this.retained = null;
     this.loop = (async () => {
       for (let i = 0; this.running; i++) {
         await this.sample().catch(() => {});
-        if (retainedWhen && !this.retained && await retainedWhen().catch(() => false)) {
-          this.retained = await this.retainedNow().catch(() => null);
-        }
         await new Promise((r) => setTimeout(r, ms));
       }
     })();
@@ -143,7 +117,7 @@ export class MemorySampler {
     this.running = false;
     await this.loop;
     await this.sample().catch(() => {});
-    return { ...this.peak, samples: this.samples, retained: this.retained };
+    return { ...this.peak, samples: this.samples };
   }
 
   async close() {

@@ -342,13 +342,7 @@ async function memoryRun(servers, c, model) {
     await sampler.sample();
     const before = { ...sampler.peak };
     sampler.peak = { js: 0, wasm: 0, total: 0, pss: 0 };
-    // Retained memory: measured once, after a forced GC, when the export has passed 90 % of its
-    // frames (the job worker is still there; what the export holds for the model's length is).
-    const late = async () => tp.page.evaluate(() => {
-      const p = document.getElementById('progress');
-      return !p.hidden && p.dataset.task === 'export' && p.value >= 0.9 * p.max;
-    });
-    const ex = await exportOnce(tp, async () => sampler.start(300, late));
+    const ex = await exportOnce(tp, async () => sampler.start(300));
     const peak = await sampler.stop();
     await sampler.close();
     return { before, peak, export: ex, profileOnDisk: true };
@@ -439,14 +433,12 @@ function buildRows(R, o) {
         talkface: p.total / MB, peer: p.pss / MB, peerName: 'PSS of the renderer processes (page, workers, decoders)',
         note: `JS heap incl. ArrayBuffers ${fmt(p.js / MB, 1)} MB + wasm ${fmt(p.wasm / MB, 1)} MB; the exported WebM (${fmt(x.export.bytes / MB, 1)} MB) ${x.export.sink === 'opfs'
           ? 'streamed to an OPFS file (on disk: the bench gives the browser a real profile under /tmp), no copy in the page'
-          : 'is held in memory until the download'}; export ${x.export.fps} fps; ${p.samples} samples${p.retained
-          ? `; retained after a forced GC at 90 % of the frames: ${fmt(p.retained.total / MB, 1)} MB (JS ${fmt(p.retained.js / MB, 1)} + wasm ${fmt(p.retained.wasm / MB, 1)})` : ''}` };
+          : 'is held in memory until the download'}; export ${x.export.fps} fps; ${p.samples} samples` };
       if (id === 'memory-long') {
         r.ratio = l.peak.total / s.peak.total;
         r.ratioName = 'long / short';
         r.target = '≤ 1.2× and < 500 MB';
         r.met = r.ratio <= 1.2 && l.peak.total < 500 * MB;
-        if (l.peak.retained && s.peak.retained) r.note += `; retained long / short ${fmt(l.peak.retained.total / s.peak.retained.total, 2)}×`;
         if (l.export.sink !== 'opfs') r.note += `; without the WebM: ${fmt((l.peak.total - l.export.bytes) / MB, 1)} vs ${fmt((s.peak.total - s.export.bytes) / MB, 1)} MB, ${fmt((l.peak.total - l.export.bytes) / (s.peak.total - s.export.bytes), 2)}×`;
       }
       row(r);
@@ -535,8 +527,7 @@ async function main() {
         say(`memory: exporting the ${models[k].seconds} s model`);
         const r = await memoryRun(servers, c, models[k]);
         R.memory[k] = { ...r, model: { seconds: models[k].seconds, width: models[k].width, height: models[k].height, frames: models[k].frames } };
-        const ret = r.peak.retained;
-        say(`memory ${k}: peak JS ${(r.peak.js / MB).toFixed(1)} MB + wasm ${(r.peak.wasm / MB).toFixed(1)} MB, renderers PSS ${(r.peak.pss / MB).toFixed(0)} MB${ret ? `; retained after GC ${(ret.total / MB).toFixed(1)} MB (JS ${(ret.js / MB).toFixed(1)} + wasm ${(ret.wasm / MB).toFixed(1)})` : ''}`);
+        say(`memory ${k}: peak JS ${(r.peak.js / MB).toFixed(1)} MB + wasm ${(r.peak.wasm / MB).toFixed(1)} MB, renderers PSS ${(r.peak.pss / MB).toFixed(0)} MB`);
       }
     }
   } finally {
