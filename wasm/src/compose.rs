@@ -914,16 +914,7 @@ impl Sources<'_> {
     /// without `round` (a library call in wasm and on baseline x86-64).
     #[inline]
     fn label_near(&self, x: f32, y: f32) -> usize {
-        let (lx, ly) = (x - self.win.x0 as f32 + 0.5, y - self.win.y0 as f32 + 0.5);
-        if !(lx >= 0.0 && ly >= 0.0) {
-            return 0;
-        }
-        // Truncation is the floor here.
-        let (lx, ly) = (lx as usize, ly as usize);
-        if lx >= self.win.width() || ly >= self.win.height() {
-            return 0;
-        }
-        self.label[ly * self.win.width() + lx] as usize
+        self.label_at(x + 0.5, y + 0.5)
     }
 
     #[inline]
@@ -932,6 +923,7 @@ impl Sources<'_> {
         if !(lx >= 0.0 && ly >= 0.0) {
             return 0;
         }
+        // Truncation is the floor here.
         let (lx, ly) = (lx as usize, ly as usize);
         if lx >= self.win.width() || ly >= self.win.height() {
             return 0;
