@@ -71,7 +71,8 @@ pub enum GuideUse {
 impl Guide {
     /// `reference`: the user's points on the reference frame; `detected`:
     /// the detector's points there, if it found the face. Parameters out of
-    /// range are clamped (gain to [0, 1], rejection to ≥ 0.05 MW0).
+    /// range are clamped (gain to [0, 1], rejection to ≥ 0.05 MW0); a
+    /// non-finite one takes its default.
     pub fn new(params: GuideParams, reference: &MouthPoints, detected: Option<&MouthPoints>) -> Guide {
         let gain = if params.gain.is_finite() { params.gain.clamp(0.0, 1.0) } else { GuideParams::default().gain };
         let reject = if params.reject.is_finite() { params.reject.max(0.05) } else { GuideParams::default().reject };
@@ -188,5 +189,8 @@ mod tests {
         let r = pts(0.0, 0.0);
         let g = Guide::new(GuideParams { gain: 7.0, reject: f32::NAN }, &r, None);
         assert_eq!(g.params(), GuideParams { gain: 1.0, reject: GuideParams::default().reject });
+        // NaN is how the page asks for the default gain.
+        let g = Guide::new(GuideParams { gain: f32::NAN, reject: 0.01 }, &r, None);
+        assert_eq!(g.params(), GuideParams { gain: GuideParams::default().gain, reject: 0.05 });
     }
 }

@@ -260,7 +260,8 @@ impl JsTracker {
     /// Detector-guided tracking from now on: `detected` is a face
     /// detector's 26 points on the reference frame (empty when it found no
     /// face there), `gain` in [0, 1] how strongly each frame's detection
-    /// pulls (see the engine's `guide` module). Not in "stabilized" mode.
+    /// pulls (see the engine's `guide` module; NaN: its default). Not in
+    /// "stabilized" mode.
     #[wasm_bindgen(js_name = setGuide)]
     pub fn set_guide(&mut self, detected: &[f32], gain: f32) -> Result<(), JsError> {
         let d = detection(detected)?;

@@ -30,12 +30,9 @@ export type TrackMode = 'guided' | 'stabilized' | 'robust' | 'thesis' | 'fixed';
 export interface TrackerGuide {
   /** The detector's 52 numbers on the reference frame (NaN or empty: no face there). */
   reference: Float32Array;
-  /** How strongly each frame's detection pulls, in [0, 1] (the engine's `GuideParams::gain`). */
-  gain: number;
+  /** How strongly each frame's detection pulls, in [0, 1]; absent: the engine's default (wasm/src/guide.rs `GuideParams::default`). */
+  gain?: number;
 }
-
-/** The engine's default gain (wasm/src/guide.rs `GuideParams::default`). */
-export const GUIDE_GAIN = 0.85;
 
 export interface TrackStep {
   points: Float32Array; // 52 numbers, image coordinates
@@ -123,7 +120,7 @@ export function createTracker(
   if (mode === 'guided' && !guide) throw new Error('guided tracking needs the detector\'s points');
   const t = new wasm.Tracker(rgba, width, height, points, mode === 'guided' ? 'robust' : mode, edgeThreshold);
   const guided = mode === 'guided' && !!guide;
-  if (guided) t.setGuide(guide.reference, guide.gain);
+  if (guided) t.setGuide(guide.reference, guide.gain ?? Number.NaN); // NaN: the engine's default
   return {
     track(frame, detected) {
       t.inputView().set(frame); // straight into engine memory, one copy less

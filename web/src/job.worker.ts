@@ -8,7 +8,7 @@ import {
 } from 'mediabunny';
 import { serve, transferring, type JobContext } from './bridge';
 import {
-  createCompositor, createTracker, fapu, GUIDE_GAIN, loadEngine, type EngineCompositor, type TrackerGuide, type TrackMode,
+  createCompositor, createTracker, fapu, loadEngine, type EngineCompositor, type TrackerGuide, type TrackMode,
 } from './engine';
 import { createExportFile, type ExportFile } from './export-store';
 import { decodeAhead, FrameCopier, FrameReader, FrameSource, probeVideo } from './video-io';
@@ -21,7 +21,7 @@ export interface TrackArgs {
   edge: number;
   /** `guided` mode: the detector's points on every frame (frameCount × 52, NaN: no face; guide-pass.ts). */
   guide?: Float32Array;
-  /** `guided` mode: the engine's gain (default `GUIDE_GAIN`). */
+  /** `guided` mode: the engine's gain (absent: the engine's default). */
   guideGain?: number;
 }
 
@@ -66,7 +66,7 @@ async function track(a: TrackArgs, ctx: JobContext) {
     }
     const detected = (i: number): Float32Array | undefined => a.guide?.subarray(i * 52, i * 52 + 52);
     const guide: TrackerGuide | undefined = a.mode === 'guided'
-      ? { reference: detected(ref) ?? new Float32Array(0), gain: a.guideGain ?? GUIDE_GAIN }
+      ? { reference: detected(ref) ?? new Float32Array(0), gain: a.guideGain }
       : undefined;
     const counted = (g: number) => {
       if (g === 2) out.guidedFrames++;

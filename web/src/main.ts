@@ -15,7 +15,7 @@ import { placePoints, warmDetector, type Placement } from './autoplace';
 import type { ExportArgs, ExportOutput, TrackOutput } from './job.worker';
 import { exportFileName, removeExportFile, sweepExportFiles } from './export-store';
 import type { VideoInfo } from './video-io';
-import { GUIDE_GAIN, type TrackMode } from './engine';
+import type { TrackMode } from './engine';
 import { detectEveryFrame, GuideUnavailableError, type GuidePass } from './guide-pass';
 
 /** Photos larger than this on a side are scaled down (the export has the photo's size; bigger encodes very slowly). */
@@ -771,7 +771,7 @@ async function track(only?: TrackMode): Promise<void> {
     job = new WorkerBridge(newJobWorker);
     showProgress('track', { done: 0, total: S.video.info.frameCount }, 'tracking');
     const out = await job.call<TrackOutput>('track', {
-      file: S.video.file, refIndex: S.refIndex, refPoints: S.refPoints, mode, edge: edgeValue(), guide, guideGain: GUIDE_GAIN,
+      file: S.video.file, refIndex: S.refIndex, refPoints: S.refPoints, mode, edge: edgeValue(), guide,
     }, guide ? [guide.buffer] : [], (p) => showProgress('track', p, 'tracking'));
     S.tracks = out;
     // The preview's own copy, moved rather than cloned (a clone would leave the slice as garbage).
