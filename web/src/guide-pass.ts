@@ -7,8 +7,8 @@
  *
  * Streams: one decoded frame at a time; what is kept is 52 numbers a frame
  * (NaN where no face was found), 208 bytes, 1.9 MB for 5 minutes at 30 fps.
- * Each run holds the main thread for one Face Mesh run (here, in headless
- * Chromium with software WebGL, 60–140 ms; a few ms with a GPU); the page
+ * Each frame holds the main thread for one Face Mesh run (here, in headless
+ * Chromium with software WebGL, 0.13–0.2 s a frame with decoding); the page
  * gets a turn between frames.
  */
 import { CancelledError } from './bridge';
