@@ -837,7 +837,8 @@ impl Tracker {
     /// motion still smooths the detector's jitter, which this reference
     /// (the same model) cannot show; on the synthetic clip with a noisy,
     /// biased detector (`tests/tracking_guided.rs`) 0.85 gives 0.98 px,
-    /// against 2.20 for Robust and 1.91 for the detector alone.
+    /// gain 1 1.06, 0.5 1.09, against 2.20 for Robust and 1.91 for the
+    /// detector alone (its bias included).
     pub fn track_guided(&mut self, frame: RgbaView, detected: Option<&MouthPoints>) -> Result<TrackedFrame, CoreError> {
         let mut out = self.track(frame)?;
         let Some(g) = self.guide.as_mut() else {
