@@ -76,13 +76,7 @@ impl Guide {
     pub fn new(params: GuideParams, reference: &MouthPoints, detected: Option<&MouthPoints>) -> Guide {
         let gain = if params.gain.is_finite() { params.gain.clamp(0.0, 1.0) } else { GuideParams::default().gain };
         let reject = if params.reject.is_finite() { params.reject.max(0.05) } else { GuideParams::default().reject };
-        let offset = detected.filter(|d| usable(d)).map(|d| {
-            let mut o = [Pt::new(0.0, 0.0); N_POINTS];
-            for (k, o) in o.iter_mut().enumerate() {
-                *o = Pt::new(reference.0[k].x - d.0[k].x, reference.0[k].y - d.0[k].y);
-            }
-            o
-        });
+        let offset = detected.filter(|d| usable(d)).map(|d| difference(reference, d));
         Guide { params: GuideParams { gain, reject }, offset, mw_ref: reference.mw0().abs().max(4.0) }
     }
 
@@ -99,11 +93,7 @@ impl Guide {
             return (*tracked, GuideUse::Missing);
         };
         let Some(offset) = self.offset else {
-            let mut o = [Pt::new(0.0, 0.0); N_POINTS];
-            for (k, o) in o.iter_mut().enumerate() {
-                *o = Pt::new(tracked.0[k].x - d.0[k].x, tracked.0[k].y - d.0[k].y);
-            }
-            self.offset = Some(o);
+            self.offset = Some(difference(tracked, d));
             return (*tracked, GuideUse::Used);
         };
         let mut target = [Pt::new(0.0, 0.0); N_POINTS];
@@ -126,6 +116,15 @@ impl Guide {
         }
         (out, GuideUse::Used)
     }
+}
+
+/// `a − b`, point by point.
+fn difference(a: &MouthPoints, b: &MouthPoints) -> [Pt; N_POINTS] {
+    let mut o = [Pt::new(0.0, 0.0); N_POINTS];
+    for (o, (p, q)) in o.iter_mut().zip(a.0.iter().zip(b.0.iter())) {
+        *o = Pt::new(p.x - q.x, p.y - q.y);
+    }
+    o
 }
 
 /// A detection with 26 finite points.

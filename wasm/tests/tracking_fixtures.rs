@@ -283,6 +283,10 @@ fn guided_gains() {
             row += &format!("  g{gain:.2} {:5.2}/{:5.2}/{:5.1}", s.mean, s.p95, s.max);
         }
         println!("{row}");
+        // The default gain must beat unguided tracking (measured about 3–5× on the mean).
+        let guided = run_guided(&dir, clip, TrackerParams::default(), Some((GuideParams::default(), &det)));
+        let plain = run_guided(&dir, clip, TrackerParams::default(), None);
+        assert!(guided.mean < 0.5 * plain.mean, "{clip}: guided {:.2} vs robust {:.2} px", guided.mean, plain.mean);
     }
 }
 
