@@ -16,6 +16,8 @@ pub mod edges;
 pub mod head_motion;
 /// Detector-guided tracking (§6.2 (1): automatic detection of the feature points).
 pub mod guide;
+/// The head's similarity from a face detector's rigid landmarks (guided tracking).
+pub mod landmark_head;
 pub mod mouth_state;
 pub mod ncc;
 pub mod synth;

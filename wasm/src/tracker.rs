@@ -30,6 +30,7 @@ use crate::edges::{Rect, DEFAULT_EDGE_THRESHOLD};
 use crate::error::CoreError;
 use crate::frame::{Plane, RgbaView};
 use crate::guide::{Guide, GuideParams, GuideUse};
+use crate::landmark_head::LandmarkHead;
 use crate::head_motion::{warp_rgba_into, HeadMotion, Similarity};
 use crate::mouth_state::{MouthState, StateDetector, DEFAULT_DEAD_BAND};
 use crate::ncc::{Content, Integral, Matcher, Offsets, Template};
@@ -679,6 +680,8 @@ pub struct Tracker {
     frame_map: Option<(Similarity, usize, usize)>,
     /// Detector-guided tracking ([`Tracker::set_guide`]).
     guide: Option<Guide>,
+    /// Guided mode: the head's motion from the detector's rigid landmarks.
+    guide_head: Option<LandmarkHead>,
 }
 
 impl Tracker {
@@ -791,6 +794,7 @@ impl Tracker {
             stab,
             frame_map: None,
             guide: None,
+            guide_head: None,
         })
     }
 
@@ -840,6 +844,50 @@ impl Tracker {
     /// gain 1 1.06, 0.5 1.09, against 2.20 for Robust and 1.91 for the
     /// detector alone (its bias included).
     pub fn track_guided(&mut self, frame: RgbaView, detected: Option<&MouthPoints>) -> Result<TrackedFrame, CoreError> {
+        self.track_guided_head(frame, detected, None)
+    }
+
+    /// Head-motion compensation for guided tracking (issue 4; thesis §1.3.2
+    /// assumes a still head): from now on [`Tracker::track_guided_head`]
+    /// gives each frame the head's similarity from the detector's rigid
+    /// landmarks ([`crate::landmark_head`]), `reference` being them on the
+    /// first frame. Returns false (and compensates nothing) when those are
+    /// unusable, e.g. the detector found no face there. Not in Stabilized
+    /// mode, which has its own head estimate.
+    pub fn set_guide_head(&mut self, reference: &[Pt]) -> Result<bool, CoreError> {
+        if self.stab.is_some() {
+            return Err(CoreError::Parameter("stabilized mode estimates the head itself".into()));
+        }
+        self.guide_head = LandmarkHead::new(reference);
+        Ok(self.guide_head.is_some())
+    }
+
+    /// [`Tracker::track_guided`], and with [`Tracker::set_guide_head`] the
+    /// head's similarity from this frame's rigid `landmarks` (`None`: no face
+    /// found) in [`TrackedFrame::head`], with [`TrackedFrame::shape_points`]
+    /// the points with it undone: what the compositor carries to the photo.
+    /// The points themselves stay in frame coordinates, where the detector
+    /// (which follows the head) and NCC track them; the thesis's tracking is
+    /// unchanged, only what reaches the photo loses the head's motion.
+    pub fn track_guided_head(
+        &mut self,
+        frame: RgbaView,
+        detected: Option<&MouthPoints>,
+        landmarks: Option<&[Pt]>,
+    ) -> Result<TrackedFrame, CoreError> {
+        let mut out = self.track_guided_points(frame, detected)?;
+        if let Some(h) = self.guide_head.as_mut() {
+            let (sim, ok) = h.estimate(landmarks);
+            out.head = sim;
+            out.head_ok = ok;
+            out.shape_points = sim.inverse().apply_points(&out.points);
+            out.mw0 = out.shape_points.mw0();
+            out.mh0 = out.shape_points.mh0();
+        }
+        Ok(out)
+    }
+
+    fn track_guided_points(&mut self, frame: RgbaView, detected: Option<&MouthPoints>) -> Result<TrackedFrame, CoreError> {
         let mut out = self.track(frame)?;
         let Some(g) = self.guide.as_mut() else {
             return Ok(out);

@@ -213,6 +213,8 @@ pub struct JsTracker {
     width: u32,
     height: u32,
     input: Vec<u8>,
+    /// Rigid landmarks of the current call (reused).
+    landmarks: Vec<Pt>,
 }
 
 #[wasm_bindgen(js_class = Tracker)]
@@ -231,7 +233,7 @@ impl JsTracker {
         let pts = MouthPoints::from_flat(points).map_err(js_err)?;
         let params = TrackerParams { edge_threshold, mode: track_mode(mode)?, ..TrackerParams::default() };
         let inner = Tracker::new(first, &pts, params).map_err(js_err)?;
-        Ok(JsTracker { inner, width, height, input: vec![0; rgba.len()] })
+        Ok(JsTracker { inner, width, height, input: vec![0; rgba.len()], landmarks: Vec::new() })
     }
 
     /// Tracks the next frame (RGBA of the reference frame's size).
@@ -277,6 +279,34 @@ impl JsTracker {
         let frame = view("video frame", &self.input, self.width, self.height)?;
         self.inner.track_guided(frame, d.as_ref()).map(|t| TrackResult::from(&t)).map_err(js_err)
     }
+
+    /// Head-motion compensation for guided tracking: `landmarks` are the
+    /// detector's rigid landmarks (x, y pairs, any fixed set; NaN where
+    /// missing) on the reference frame. From now on `trackInputGuidedHead`
+    /// gives each frame's head similarity in `TrackResult.head`. False when
+    /// they are unusable (then the head is not compensated).
+    #[wasm_bindgen(js_name = setGuideHead)]
+    pub fn set_guide_head(&mut self, landmarks: &[f32]) -> Result<bool, JsError> {
+        pairs_into(landmarks, &mut self.landmarks);
+        self.inner.set_guide_head(&self.landmarks).map_err(js_err)
+    }
+
+    /// `trackInputGuided` with this frame's rigid landmarks (as for
+    /// `setGuideHead`; empty when the detector found no face).
+    #[wasm_bindgen(js_name = trackInputGuidedHead)]
+    pub fn track_input_guided_head(&mut self, detected: &[f32], landmarks: &[f32]) -> Result<TrackResult, JsError> {
+        let d = detection(detected)?;
+        pairs_into(landmarks, &mut self.landmarks);
+        let l = (!self.landmarks.is_empty()).then_some(self.landmarks.as_slice());
+        let frame = view("video frame", &self.input, self.width, self.height)?;
+        self.inner.track_guided_head(frame, d.as_ref(), l).map(|t| TrackResult::from(&t)).map_err(js_err)
+    }
+}
+
+/// x, y pairs as points, into a reused buffer (an odd last number is dropped).
+fn pairs_into(xy: &[f32], out: &mut Vec<Pt>) {
+    out.clear();
+    out.extend(xy.chunks_exact(2).map(|c| Pt::new(c[0], c[1])));
 }
 
 /// Creates the talking photo's frames (thesis ch. 4).

@@ -32,11 +32,17 @@ export interface TrackerGuide {
   reference: Float32Array;
   /** How strongly each frame's detection pulls, in [0, 1]; absent: the engine's default (wasm/src/guide.rs `GuideParams::default`). */
   gain?: number;
+  /**
+   * The detector's rigid head landmarks on the reference frame (x, y pairs, guide-pass.ts `rigid`):
+   * with them each `TrackStep.head` is the head's similarity from the landmarks of that frame, and
+   * the compositor carries only the mouth's own motion to the photo. Absent or unusable: no head.
+   */
+  headReference?: Float32Array;
 }
 
 export interface TrackStep {
   points: Float32Array; // 52 numbers, image coordinates
-  /** The head's similarity [a, b, tx, ty], reference frame → this frame (the identity outside `stabilized`). */
+  /** The head's similarity [a, b, tx, ty], reference frame → this frame (the identity except in `stabilized` and `guided`). */
   head: Float32Array;
   state: number; // 0 opening, 1 closing
   changed: boolean;
@@ -48,8 +54,10 @@ export interface TrackStep {
 }
 
 export interface EngineTracker {
-  /** `detected`: the detector's 52 numbers on this frame (`guided` mode; NaN: no face). */
-  track(rgba: Uint8Array, detected?: Float32Array): TrackStep;
+  /** `detected`: the detector's 52 numbers on this frame (`guided` mode; NaN: no face); `rigid` its head landmarks (see `TrackerGuide.headReference`). */
+  track(rgba: Uint8Array, detected?: Float32Array, rigid?: Float32Array): TrackStep;
+  /** Whether `TrackStep.head` follows the detector's head landmarks (guided mode with usable ones). */
+  readonly headFollowed: boolean;
   free(): void;
 }
 
@@ -121,10 +129,14 @@ export function createTracker(
   const t = new wasm.Tracker(rgba, width, height, points, mode === 'guided' ? 'robust' : mode, edgeThreshold);
   const guided = mode === 'guided' && !!guide;
   if (guided) t.setGuide(guide.reference, guide.gain ?? Number.NaN); // NaN: the engine's default
+  const withHead = guided && !!guide.headReference && t.setGuideHead(guide.headReference);
   return {
-    track(frame, detected) {
+    headFollowed: withHead,
+    track(frame, detected, rigid) {
       t.inputView().set(frame); // straight into engine memory, one copy less
-      const r = guided ? t.trackInputGuided(detected ?? NO_DETECTION) : t.trackInput();
+      const r = withHead
+        ? t.trackInputGuidedHead(detected ?? NO_DETECTION, rigid ?? NO_DETECTION)
+        : guided ? t.trackInputGuided(detected ?? NO_DETECTION) : t.trackInput();
       try {
         return {
           points: r.points.slice(), head: r.head.slice(), state: r.state, changed: r.changed, closed: r.closed,

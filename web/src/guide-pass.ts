@@ -6,12 +6,14 @@
  * worker's tracker then pulls its NCC points towards these, frame by frame.
  *
  * Streams: one decoded frame at a time; what is kept is 52 numbers a frame
- * (NaN where no face was found), 208 bytes, 1.9 MB for 5 minutes at 30 fps.
+ * for the mouth and 30 for the head's rigid landmarks (`RIGID`; NaN where no
+ * face was found), 328 bytes, 3 MB for 5 minutes at 30 fps.
  * Each frame holds the main thread for one Face Mesh run (here, in headless
  * Chromium with software WebGL, 0.13–0.2 s a frame with decoding); the page
  * gets a turn between frames.
  */
 import { CancelledError } from './bridge';
+import { RIGID_NUMBERS } from './detect/mapping';
 import { FrameSource, probeVideo } from './video-io';
 
 /**
@@ -23,8 +25,11 @@ import { FrameSource, probeVideo } from './video-io';
 const MAX_SIDE = 640;
 
 export interface GuidePass {
-  /** n × 52 numbers, image pixels of the video model; NaN for frames without a face. */
-  readonly result: Promise<{ points: Float32Array; found: number }>;
+  /**
+   * `points`: n × 52 numbers, the 26 mouth points; `rigid`: n × `RIGID_NUMBERS`, the head's rigid
+   * landmarks (x, y pairs); image pixels of the video model, NaN for frames without a face.
+   */
+  readonly result: Promise<{ points: Float32Array; rigid: Float32Array; found: number }>;
   /** Stops after the current frame; `result` rejects with `CancelledError`. */
   terminate(): void;
 }
@@ -62,6 +67,7 @@ export function detectEveryFrame(file: Blob, onProgress: (done: number, total: n
       const sx = w / canvas.width;
       const sy = h / canvas.height;
       const points = new Float32Array(n * 52).fill(Number.NaN);
+      const rigid = new Float32Array(n * RIGID_NUMBERS).fill(Number.NaN);
       let found = 0;
       let done = 0;
       for await (const { index, sample } of new FrameSource(v).frames(0)) {
@@ -80,13 +86,14 @@ export function detectEveryFrame(file: Blob, onProgress: (done: number, total: n
         }
         if (r && r.points.every(Number.isFinite)) {
           for (let j = 0; j < 52; j++) points[index * 52 + j] = r.points[j] * (j % 2 === 0 ? sx : sy);
+          detect.rigidPoints(r.landmarks, rigid, index * RIGID_NUMBERS, sx, sy);
           found++;
         }
         done++;
         if (done % 2 === 0 || done === n) onProgress(done, n);
         if (stopped) throw new CancelledError();
       }
-      return { points, found };
+      return { points, rigid, found };
     } finally {
       v.input.dispose();
     }

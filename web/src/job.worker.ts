@@ -11,6 +11,7 @@ import {
   createCompositor, createTracker, fapu, loadEngine, type EngineCompositor, type TrackerGuide, type TrackMode,
 } from './engine';
 import { createExportFile, type ExportFile } from './export-store';
+import { RIGID_NUMBERS } from './detect/mapping';
 import { decodeAhead, FrameCopier, FrameReader, FrameSource, probeVideo } from './video-io';
 
 export interface TrackArgs {
@@ -23,6 +24,8 @@ export interface TrackArgs {
   guide?: Float32Array;
   /** `guided` mode: the engine's gain (absent: the engine's default). */
   guideGain?: number;
+  /** `guided` mode: the detector's rigid head landmarks on every frame (frameCount × `RIGID_NUMBERS`, NaN: no face). */
+  guideRigid?: Float32Array;
 }
 
 export interface TrackOutput {
@@ -42,6 +45,8 @@ export interface TrackOutput {
   /** `guided` mode: frames whose detection pulled the points, and frames whose detection was ignored (too far off). */
   guidedFrames: number;
   guideRejected: number;
+  /** `guided` mode: `head` follows the detector's rigid landmarks (the head's motion is compensated). */
+  headFollowed: boolean;
 }
 
 /** The head's similarity of the reference frame itself. */
@@ -59,14 +64,16 @@ async function track(a: TrackArgs, ctx: JobContext) {
     const out: TrackOutput = {
       points: new Float32Array(n * 52), head: new Float32Array(n * 4), states: new Uint8Array(n), closed: new Uint8Array(n),
       changed: new Uint8Array(n), mw0: new Float32Array(n), mh0: new Float32Array(n), decoded: 0, mode: a.mode,
-      guidedFrames: 0, guideRejected: 0,
+      guidedFrames: 0, guideRejected: 0, headFollowed: false,
     };
     if (a.mode === 'guided' && !(a.guide && a.guide.length === n * 52)) {
       throw new Error(`guided tracking needs the detector's points for all ${n} frames`);
     }
     const detected = (i: number): Float32Array | undefined => a.guide?.subarray(i * 52, i * 52 + 52);
+    const rigidN = a.guideRigid && a.guideRigid.length === n * RIGID_NUMBERS ? RIGID_NUMBERS : 0;
+    const rigid = (i: number): Float32Array | undefined => (rigidN ? a.guideRigid?.subarray(i * rigidN, i * rigidN + rigidN) : undefined);
     const guide: TrackerGuide | undefined = a.mode === 'guided'
-      ? { reference: detected(ref) ?? new Float32Array(0), gain: a.guideGain }
+      ? { reference: detected(ref) ?? new Float32Array(0), gain: a.guideGain, headReference: rigid(ref) }
       : undefined;
     const counted = (g: number) => {
       if (g === 2) out.guidedFrames++;
@@ -104,9 +111,10 @@ async function track(a: TrackArgs, ctx: JobContext) {
         if (i === ref) {
           refRgba = rgba.slice();
           tracker = createTracker(refRgba, w, h, a.refPoints, a.mode, a.edge, guide);
+          out.headFollowed = tracker.headFollowed;
           put(i, a.refPoints, IDENTITY_HEAD, 0, 0, false, fapu.mw0(a.refPoints), fapu.mh0(a.refPoints));
         } else if (tracker) {
-          const r = tracker.track(rgba, detected(i));
+          const r = tracker.track(rgba, detected(i), rigid(i));
           counted(r.guide);
           put(i, r.points, r.head, r.state, r.closed, r.changed, r.mw0, r.mh0);
         }
@@ -146,7 +154,7 @@ async function track(a: TrackArgs, ctx: JobContext) {
         for (let k = end - 1; k >= start; k--) {
           const rgba = block[k - start];
           if (rgba) {
-            const r = back.track(rgba, detected(k));
+            const r = back.track(rgba, detected(k), rigid(k));
             counted(r.guide);
             put(k, r.points, r.head, r.state, r.closed, r.changed, r.mw0, r.mh0);
             decoded++;

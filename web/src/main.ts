@@ -745,6 +745,7 @@ async function track(only?: TrackMode): Promise<void> {
   update();
   let mode = only ?? modeValue();
   let guide: Float32Array | undefined;
+  let guideRigid: Float32Array | undefined;
   let fallback = '';
   try {
     if (mode === 'guided') {
@@ -758,6 +759,7 @@ async function track(only?: TrackMode): Promise<void> {
           fallback = 'The face detector found no face in the video model, so it was tracked without guidance (robust).';
         } else {
           guide = g.points;
+          guideRigid = g.rigid;
         }
       } catch (e) {
         if (!(e instanceof GuideUnavailableError)) throw e;
@@ -771,8 +773,8 @@ async function track(only?: TrackMode): Promise<void> {
     job = new WorkerBridge(newJobWorker);
     showProgress('track', { done: 0, total: S.video.info.frameCount }, 'tracking');
     const out = await job.call<TrackOutput>('track', {
-      file: S.video.file, refIndex: S.refIndex, refPoints: S.refPoints, mode, edge: edgeValue(), guide,
-    }, guide ? [guide.buffer] : [], (p) => showProgress('track', p, 'tracking'));
+      file: S.video.file, refIndex: S.refIndex, refPoints: S.refPoints, mode, edge: edgeValue(), guide, guideRigid,
+    }, guide && guideRigid ? [guide.buffer, guideRigid.buffer] : [], (p) => showProgress('track', p, 'tracking'));
     S.tracks = out;
     // The preview's own copy, moved rather than cloned (a clone would leave the slice as garbage).
     const points = out.points.slice();
@@ -782,7 +784,8 @@ async function track(only?: TrackMode): Promise<void> {
     const secs = (performance.now() - t0) / 1000;
     const lost = out.states.length - out.decoded;
     const guided = out.mode === 'guided'
-      ? ` The face detector guided ${out.guidedFrames} of ${out.states.length - 1} frames${out.guideRejected ? ` (${out.guideRejected} detections too far from the tracked mouth were ignored)` : ''}.`
+      ? ` The face detector guided ${out.guidedFrames} of ${out.states.length - 1} frames${out.guideRejected ? ` (${out.guideRejected} detections too far from the tracked mouth were ignored)` : ''}`
+        + (out.headFollowed ? ', and the head\'s motion is taken out.' : '; the head\'s motion could not be measured on the reference frame, so it is not taken out.')
       : '';
     if (lost > 0) say('warning', `Tracked ${out.states.length} frames, but ${lost} could not be decoded and repeat their neighbour's points.${guided}`);
     else if (fallback) say('warning', `Tracked ${out.states.length} frames in ${fmt(secs)} s. ${fallback}`);

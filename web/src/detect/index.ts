@@ -46,7 +46,7 @@ import type { FaceMesh as FaceMeshType, Results } from '@mediapipe/face_mesh';
 import { LANDMARK_STRIDE, MIN_LANDMARKS, mapLandmarks, plausibility } from './mapping';
 
 export {
-  POINT_NAMES, N_POINTS, LANDMARK_STRIDE, ANCHORS, DIRECT,
+  POINT_NAMES, N_POINTS, LANDMARK_STRIDE, ANCHORS, DIRECT, RIGID, rigidPoints,
   OUTER_UPPER, OUTER_LOWER, INNER_UPPER, INNER_LOWER, mapLandmarks,
 } from './mapping';
 

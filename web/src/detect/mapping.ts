@@ -86,8 +86,28 @@ export const DIRECT = {
   '2.1': 152, '10.8': 207, '10.7': 427, '9.15': 2,
 } as const;
 
-/** Landmarks that do not move when speaking (fixtures' anchors), for head motion later. */
+/** Landmarks that do not move when speaking (the fixtures' anchors, which the eval's head scale uses). */
 export const ANCHORS = { nose: 1, eyeL: 33, eyeR: 263 } as const;
+
+/**
+ * Rigid landmarks for the head's motion in guided tracking (the engine's
+ * `landmark_head`): the four eye corners (33, 133, 362, 263; not the lids,
+ * which blink), the nose bridge and tip (168, 6, 197, 195, 5, 4), the
+ * forehead (10, 151, 9) and the temples (127, 356). Nothing below the nose:
+ * the lips, cheeks and jaw move when speaking; the brows move with expression.
+ */
+export const RIGID = [33, 133, 362, 263, 168, 6, 197, 195, 5, 4, 10, 151, 9, 127, 356] as const;
+
+/** Numbers a frame for the `RIGID` landmarks: x, y each. */
+export const RIGID_NUMBERS = 2 * RIGID.length;
+
+/** x, y of the `RIGID` landmarks, scaled by (sx, sy), into `out` from `at` (2 × `RIGID.length` numbers). */
+export function rigidPoints(l: ArrayLike<number>, out: Float32Array, at = 0, sx = 1, sy = 1): void {
+  RIGID.forEach((i, k) => {
+    out[at + 2 * k] = l[i * LANDMARK_STRIDE] * sx;
+    out[at + 2 * k + 1] = l[i * LANDMARK_STRIDE + 1] * sy;
+  });
+}
 
 /** Raw landmarks are stored x, y, z per landmark (z in the same pixel scale as x). */
 export const LANDMARK_STRIDE = 3;
