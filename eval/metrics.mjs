@@ -134,6 +134,24 @@ export function headScale(anchors, refFrame = 0) {
 }
 
 /**
+ * What the engine made of the head's motion, from a tracks JSON's `head` ([a, b, tx, ty] per
+ * frame, reference frame → frame): the range of its scale and rotation (degrees) and its largest
+ * shift (px). The identity throughout in modes that do not compensate the head.
+ */
+export function headSummary(head) {
+  const s = (head || []).map(([a, b]) => Math.hypot(a, b));
+  const deg = (head || []).map(([a, b]) => (Math.atan2(b, a) * 180) / Math.PI);
+  const shift = (head || []).map(([, , tx, ty]) => Math.hypot(tx, ty));
+  const r = (v) => Math.round(v * 10000) / 10000;
+  return {
+    frames: s.length,
+    scaleMin: r(Math.min(...s)), scaleMax: r(Math.max(...s)),
+    degMin: r(Math.min(...deg)), degMax: r(Math.max(...deg)),
+    shiftMax: r(Math.max(...shift)),
+  };
+}
+
+/**
  * An opening curve with the head's scale taken out: `ratio[f] / scale[f]`. A step towards the
  * camera enlarges the inner-lip gap and the eye distance alike, so this is what the mouth itself
  * did (issue 4: "a step towards the camera must not read as the mouth opening").

@@ -20,6 +20,15 @@ export function textReport(r) {
     L.push(`${pad(t.clip, 8)}${pad(t.mode, 12)}${lpad(fmt(t.mean), 7)}${lpad(fmt(t.p95), 7)}${lpad(fmt(t.worst), 8)}  `
       + `${pad(`#${t.worstFrame} (${fmt(t.worstFrameMean)})`, 23)}  ${pts}`);
   }
+  const heads = r.tracking.filter((t) => t.status === 'ok' && t.head && t.head.frames);
+  if (heads.length) {
+    L.push('');
+    L.push('Head motion the engine took out (its similarity, reference frame → frame; identity = not compensated)');
+    for (const t of heads) {
+      const h = t.head;
+      L.push(`${pad(t.clip, 8)}${pad(t.mode, 12)}  scale ${fmt(h.scaleMin, 3)}–${fmt(h.scaleMax, 3)}, rotation ${fmt(h.degMin, 1)}–${fmt(h.degMax, 1)}°, shift ≤ ${fmt(h.shiftMax, 1)} px`);
+    }
+  }
   L.push('');
   L.push('Mouth transfer: opening = inner-lip gap / mouth width at the reference frame, detector on the model and on the output;');
   L.push('PSNR of the output against the photo outside its mouth-and-chin box');
@@ -120,6 +129,15 @@ export function htmlReport(r) {
   }
   h.push('</table>');
   h.push('<p>Targets of issue 4: mean ≤ 2 px, p95 ≤ 5 px (red when missed).</p>');
+  const heads = r.tracking.filter((t) => t.status === 'ok' && t.head && t.head.frames);
+  if (heads.length) {
+    h.push('<p>Head motion the engine took out (its similarity, reference frame → frame; identity = not compensated):</p><ul>');
+    for (const t of heads) {
+      const x = t.head;
+      h.push(`<li>${esc(t.clip)} · ${esc(t.mode)}: scale ${fmt(x.scaleMin, 3)}–${fmt(x.scaleMax, 3)}, rotation ${fmt(x.degMin, 1)}–${fmt(x.degMax, 1)}°, shift ≤ ${fmt(x.shiftMax, 1)} px</li>`);
+    }
+    h.push('</ul>');
+  }
 
   h.push('<h2>(b) Mouth transfer and (c) PSNR outside the mouth box</h2>');
   h.push('<table><tr><th class="l">clip</th><th class="l">photo</th><th class="l">mode</th><th>Pearson r</th><th>r, head scale out</th><th>r, outer lips</th><th>MAD (mouth widths)</th><th>MAD (px)</th><th>MAD of the change since frame 0 (mouth widths / px)</th>'

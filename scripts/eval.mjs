@@ -26,7 +26,7 @@ import { InputError, checkPhoto, checkVideo } from './render-inputs.mjs';
 import { MODES, PageError, findChrome, oneLine, parseArgs as parseRenderArgs, render } from './render.mjs';
 import { buildHarness, cropInto, probeVideo, rgbaFrames, rgbaImage, startHarness } from '../eval/harness.mjs';
 import {
-  REF_POINTS, headFree, headScale, meanAbsDiff, mouthBox, openingCurve, pearson, psnrOutside, round, summary, trackingError,
+  REF_POINTS, headFree, headScale, headSummary, meanAbsDiff, mouthBox, openingCurve, pearson, psnrOutside, round, summary, trackingError,
 } from '../eval/metrics.mjs';
 import { htmlReport, textReport } from '../eval/report.mjs';
 
@@ -491,6 +491,7 @@ export async function runEval(o) {
             worstFrame: e.worstFrame.frame, worstFrameMean: r2(e.worstFrame.meanPx),
             points: Object.fromEntries(Object.entries(e.points).map(([n, s]) => [n, { mean: r2(s.mean), p95: r2(s.p95), worst: r2(s.worst), worstFrame: s.worstFrame }])),
             perFrameMean: e.perFrameMean,
+            head: headSummary(t.head),
           });
         }
       }

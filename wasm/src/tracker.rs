@@ -20,7 +20,9 @@
 //! §1.3.2 (2)–(3), and asks for better tracking as future work, §6.2 (4);
 //! see [`TrackMode::Stabilized`]). Every mode reports the
 //! points in image coordinates and, in [`TrackedFrame::shape_points`], with
-//! the head's motion removed (the same points except in Stabilized mode).
+//! the head's motion removed (the same points except in Stabilized mode and
+//! in guided tracking with the detector's rigid landmarks,
+//! [`Tracker::track_guided_head`]).
 //!
 //! Buffers (planes, pyramids, integral images, templates, the γ map, the edge
 //! image) are reused: after the first tracked frame, tracking allocates nothing.

@@ -20,7 +20,8 @@ export const engineSimd = WebAssembly.validate(SIMD_PROBE);
 /**
  * `robust` (the engine's default) estimates the head's motion as a shift; `guided` (the page's
  * default) is robust pulled frame by frame towards the face detector's points (the engine's
- * `guide` module; the page runs the detector first, guide-pass.ts); `stabilized` removes the
+ * `guide` module; the page runs the detector first, guide-pass.ts), with the head's similarity
+ * from the detector's rigid landmarks (`landmark_head`) in `TrackStep.head`; `stabilized` removes the
  * head's similarity (turn, scale) before tracking; `thesis` and `fixed` are chapter 3 and its
  * fixed-window baseline.
  */
