@@ -135,13 +135,15 @@ export function headScale(anchors, refFrame = 0) {
 
 /**
  * What the engine made of the head's motion, from a tracks JSON's `head` ([a, b, tx, ty] per
- * frame, reference frame → frame): the range of its scale and rotation (degrees) and its largest
- * shift (px). The identity throughout in modes that do not compensate the head.
+ * frame, reference frame → frame): the range of its scale and rotation (degrees) and the largest
+ * shift (px) it gives the mouth's centre `centre` ([x, y], e.g. the reference frame's mean point).
+ * The identity throughout in modes that do not compensate the head.
  */
-export function headSummary(head) {
+export function headSummary(head, centre) {
+  const [cx, cy] = centre;
   const s = (head || []).map(([a, b]) => Math.hypot(a, b));
   const deg = (head || []).map(([a, b]) => (Math.atan2(b, a) * 180) / Math.PI);
-  const shift = (head || []).map(([, , tx, ty]) => Math.hypot(tx, ty));
+  const shift = (head || []).map(([a, b, tx, ty]) => Math.hypot(a * cx - b * cy + tx - cx, b * cx + a * cy + ty - cy));
   const r = (v) => Math.round(v * 10000) / 10000;
   return {
     frames: s.length,

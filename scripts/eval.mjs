@@ -322,6 +322,12 @@ async function preparePhoto(p, harness, work) {
   }
 }
 
+/** The mean of a frame's points ([[x, y], …]). */
+function meanPoint(pts) {
+  const n = pts.length || 1;
+  return [pts.reduce((a, p) => a + p[0], 0) / n, pts.reduce((a, p) => a + p[1], 0) / n];
+}
+
 /** Renders one clip × mode × photo; resolves to `{ ok, out, tracks, secs, error }`, never rejects. */
 async function renderOne(job, o, work) {
   const { clip, mode, photo, wantTracks } = job;
@@ -491,7 +497,7 @@ export async function runEval(o) {
             worstFrame: e.worstFrame.frame, worstFrameMean: r2(e.worstFrame.meanPx),
             points: Object.fromEntries(Object.entries(e.points).map(([n, s]) => [n, { mean: r2(s.mean), p95: r2(s.p95), worst: r2(s.worst), worstFrame: s.worstFrame }])),
             perFrameMean: e.perFrameMean,
-            head: headSummary(t.head),
+            head: headSummary(t.head, meanPoint(t.frames[t.referenceFrame ?? 0])),
           });
         }
       }

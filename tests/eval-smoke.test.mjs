@@ -139,12 +139,14 @@ test('eval of the built-in example: the fields are there and the values are sane
   assert.notDeepEqual(track.robust.perFrameMean, track.guided.perFrameMean, 'guided and robust gave the same tracks');
   assert.ok(track.guided.mean < 4, `guided tracking mean ${track.guided.mean} px on the synthetic model`);
   // Head motion: robust leaves the head alone; guided follows Face Mesh's rigid landmarks. The
-  // example's head only sways (≤ 1.5 px), so the head found stays near the identity.
+  // example's head only sways (≤ 1.5 px), so the head found stays near the identity in scale and
+  // rotation (Face Mesh's jitter: ±1.5 %, ±1°; its shift at the mouth, up to 5 px, the compositor
+  // takes out anyway: scaling::head_shift).
   const h = (m) => track[m].head;
   assert.deepEqual([h('robust').scaleMin, h('robust').scaleMax, h('robust').shiftMax], [1, 1, 0]);
   assert.equal(h('guided').frames, FRAMES);
   assert.ok(h('guided').shiftMax > 0, 'guided mode took no head motion out: the rigid landmarks did not reach the tracker');
-  assert.ok(h('guided').scaleMin > 0.97 && h('guided').scaleMax < 1.03 && h('guided').shiftMax < 6,
+  assert.ok(h('guided').scaleMin > 0.97 && h('guided').scaleMax < 1.03 && h('guided').degMin > -2 && h('guided').degMax < 2,
     `guided head on a model whose head barely moves: ${JSON.stringify(h('guided'))}`);
 
   for (const mode of ['robust', 'guided', 'fixed']) {
