@@ -102,8 +102,8 @@ const cmds = {
   },
 
   /**
-   * One round: one frame's whole compositing as the page's export does it (frame copied into
-   * wasm memory, composeInput, output view); ms per frame.
+   * One round: one frame's whole compositing as the page does it (the frame rows the compositor
+   * reads copied into wasm memory, composeInput, output view); ms per frame.
    */
   composeRound() {
     const { frames, width, height, points, refPoints, photo } = S;
@@ -111,8 +111,12 @@ const cmds = {
     let sum = 0;
     const t0 = performance.now();
     for (let i = 1; i < frames.length; i++) {
-      c.inputView(width, height).set(frames[i]);
-      c.composeInput(width, height, points.subarray(i * 52, i * 52 + 52));
+      const fp = points.subarray(i * 52, i * 52 + 52);
+      // Only the frame rows the compositor reads (the inner mouth) are copied in.
+      const rows = c.inputRows(height, fp);
+      const a = (rows >>> 16) * width * 4, b = (rows & 0xffff) * width * 4;
+      c.inputView(width, height).set(frames[i].subarray(a, b), a);
+      c.composeInput(width, height, fp);
       sum += c.outputView()[0];
     }
     const ms = (performance.now() - t0) / (frames.length - 1);

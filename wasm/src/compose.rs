@@ -464,6 +464,32 @@ impl Compositor {
         self.compose_region(frame, frame_points, shape_points, out)
     }
 
+    /// The rows `[y0, y1)` of a video frame `frame_height` rows high that
+    /// composing with `frame_points` may read: the frame is sampled only in
+    /// its teeth quads (the inner mouth, §4.4.1), so a caller that copies
+    /// frames into a reused buffer need only copy these rows (the others are
+    /// never looked at; the result is the same whatever they hold). Empty
+    /// for points that compose would refuse.
+    pub fn frame_rows(&self, frame_points: &MouthPoints, frame_height: usize) -> (usize, usize) {
+        if frame_points.0.iter().any(|p| !p.is_finite()) {
+            return (0, 0);
+        }
+        let q = mouth_quads(&well_formed(frame_points));
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for q in &q[TEETH] {
+            let (_, y0, _, y1) = q.bounds();
+            lo = lo.min(y0);
+            hi = hi.max(y1);
+        }
+        if !(lo.is_finite() && hi.is_finite()) {
+            return (0, 0);
+        }
+        // A bilinear sample at y reads rows ⌊y⌋ and ⌊y⌋ + 1; a row of margin each side.
+        let y0 = (lo.floor() - 1.0).clamp(0.0, frame_height as f32) as usize;
+        let y1 = (hi.floor() + 3.0).clamp(0.0, frame_height as f32) as usize;
+        (y0.min(y1), y1)
+    }
+
     /// A photo-sized canvas holding the photo, for [`Compositor::compose_to`].
     pub fn canvas(&self) -> Canvas {
         Canvas {

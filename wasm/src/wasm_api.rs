@@ -334,6 +334,17 @@ impl JsCompositor {
         unsafe { js_sys::Uint8Array::view_mut_raw(self.input.as_mut_ptr(), self.input.len()) }
     }
 
+    /// The rows of a `height`-row video frame that composing with `frame_points` reads, as
+    /// `y0 * 65536 + y1` (rows `[y0, y1)`; 0 for points compose would refuse): a caller that
+    /// fills `inputView()` need only copy those rows, e.g.
+    /// `view.set(frame.subarray(y0 * w * 4, y1 * w * 4), y0 * w * 4)`. Call it before `inputView()`.
+    #[wasm_bindgen(js_name = inputRows)]
+    pub fn input_rows(&self, height: u32, frame_points: &[f32]) -> u32 {
+        let Ok(pts) = MouthPoints::from_flat(frame_points) else { return 0 };
+        let (y0, y1) = self.inner.frame_rows(&pts, (height as usize).min(crate::frame::MAX_SIDE));
+        (y0 as u32) << 16 | y1 as u32
+    }
+
     /// Composes from the frame written into `inputView()`; the result is in `outputView()`.
     /// `head` as in `compose`.
     #[wasm_bindgen(js_name = composeInput)]

@@ -325,3 +325,34 @@ fn narrow_mouths_use_the_reduced_division() {
     );
     assert!(lips(&out) + 6 < lips(&photo));
 }
+
+#[test]
+fn only_the_frame_rows_it_names_are_read() {
+    // An open mouth (the frame's teeth show), on noise so that any row read shows.
+    let photo = noise_image(PW, PH, 11);
+    let mut c = compositor(&photo, ComposeParams::default());
+    for n in [0.0f32, 12.0, 30.0] {
+        let pts = jaw_drop(&video_first(), n);
+        let frame = noise_image(VW, VH, 12);
+        let (y0, y1) = c.frame_rows(&pts, VH);
+        eprintln!("opening {n}: frame rows {y0}..{y1} of {VH}");
+        assert!(y0 < y1 && y1 - y0 < VH / 2, "rows {y0}..{y1}");
+        let inner = pts[P::P2_2].y.min(pts[P::P2_3].y);
+        assert!((y0 as f32) < inner && inner < y1 as f32, "the inner mouth is in the rows");
+        let (want, info) = compose(&mut c, &frame, &pts);
+        if n > 0.0 {
+            assert!(info.teeth_weight > 0.0);
+        }
+        // Every other row replaced: the same result, bit for bit.
+        let mut other = noise_image(VW, VH, 13);
+        other[y0 * VW * 4..y1 * VW * 4].copy_from_slice(&frame[y0 * VW * 4..y1 * VW * 4]);
+        let (got, _) = compose(&mut c, &other, &pts);
+        assert!(want == got, "opening {n}: a row outside {y0}..{y1} changed the result");
+        // And the rows named are read (when the teeth show).
+        if n >= 12.0 {
+            let (moved, _) = compose(&mut c, &noise_image(VW, VH, 14), &pts);
+            assert!(moved != want, "opening {n}: the frame's rows were not used");
+        }
+    }
+    assert_eq!(c.frame_rows(&MouthPoints([Pt::new(f32::NAN, 0.0); N_POINTS]), VH), (0, 0));
+}

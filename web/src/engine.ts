@@ -146,7 +146,10 @@ export function createCompositor(
   // Fewer copies: the frame goes straight into wasm memory, the result is read from there.
   return {
     compose: (f, fw, fh, fp, head) => {
-      c.inputView(fw, fh).set(f);
+      // Only the rows the compositor reads (the frame's inner mouth) are copied in.
+      const rows = c.inputRows(fh, fp);
+      const a = (rows >>> 16) * fw * 4, b = (rows & 0xffff) * fw * 4;
+      c.inputView(fw, fh).set(f.subarray(a, b), a);
       c.composeInput(fw, fh, fp, head);
       return c.outputView();
     },
