@@ -157,6 +157,8 @@ fn main() {
         }
     }
     let k = used.len().max(1);
+    let rows: usize = used.iter().map(|(_, p)| { let (a, b) = fast.frame_rows(p, vh); b - a }).sum();
+    println!("frame rows read (Compositor::frame_rows): {:.1} of {vh} on average", rows as f64 / k as f64);
     println!(
         "{} frames: mesh vs exact {worst:.1} dB worst, {:.1} mean; per frame: {} nodes, {} exact, {} interpolated (photo position); hash {hash:016x}",
         used.len(),
