@@ -18,6 +18,7 @@ pub mod head_motion;
 pub mod guide;
 pub mod mouth_state;
 pub mod ncc;
+pub mod ncc_int;
 pub mod synth;
 pub mod tracker;
 pub mod windows;

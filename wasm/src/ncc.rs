@@ -19,6 +19,14 @@
 //! searches use, so each offset costs one dot product and O(1) for the
 //! denominator.
 //!
+//! On 8-bit planes (integer values 0..=255, i.e. real frames) the
+//! numerator is computed with exact integers instead ([`crate::ncc_int`]):
+//! Σ w·f − (Σ w)(Σ f)/n with raw values, the integral builder keeping an i16
+//! copy of its area and the template an i16 copy of the window. Planes with
+//! other values (resampled frames, pyramid levels) and windows over
+//! [`crate::ncc_int::MAX_INT_PIXELS`] pixels use the f32 path; both give the
+//! same γ to f32 rounding (tests/tracking_ncc.rs).
+//!
 //! Defined results: a flat template or a flat image window (zero variance)
 //! has γ = 0, never NaN; among equal γ the offset nearest to (0, 0) wins, so a
 //! point on flat skin stays where it is. Offsets whose window leaves the
@@ -26,6 +34,14 @@
 
 use crate::edges::Rect;
 use crate::frame::Plane;
+use crate::ncc_int::{dot_rows, MAX_INT_PIXELS, PAD};
+
+/// The i16 value of `v` when it is an integer in 0..=255.
+#[inline]
+fn as_u8_value(v: f32) -> Option<i16> {
+    let q = v as i16;
+    (q as f32 == v && (0..=255).contains(&q)).then_some(q)
+}
 
 /// Distances from P to the borders of a content window (§3.3, Fig. 3.6):
 /// the window spans x ∈ [P.x − s_start, P.x + s_end], y ∈ [P.y − t_start, P.y + t_end].
@@ -88,11 +104,24 @@ pub struct Integral {
     /// (w + 1) × (h + 1), row-major; entry (i, j) = Σ over area x < x0 + i, y < y0 + j.
     sum: Vec<f64>,
     sq: Vec<f64>,
+    /// The area's pixels as i16 (w × h, then [`PAD`] zeros) when they are all
+    /// integers 0..=255 (`ints`), for the integer kernel.
+    pix: Vec<i16>,
+    ints: bool,
+    /// Running sums of one row (Σ f, then Σ f²), integer build.
+    run: Vec<i32>,
 }
 
 impl Default for Integral {
     fn default() -> Self {
-        Integral { area: Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, sum: Vec::new(), sq: Vec::new() }
+        Integral {
+            area: Rect { x0: 0, y0: 0, x1: 0, y1: 0 },
+            sum: Vec::new(),
+            sq: Vec::new(),
+            pix: Vec::new(),
+            ints: false,
+            run: Vec::new(),
+        }
     }
 }
 
@@ -106,6 +135,15 @@ impl Integral {
         let n = (w + 1) * (h + 1);
         self.sum.reserve(n.saturating_sub(self.sum.len()));
         self.sq.reserve(n.saturating_sub(self.sq.len()));
+        let m = w * h + PAD;
+        self.pix.reserve(m.saturating_sub(self.pix.len()));
+        self.run.reserve((2 * w).saturating_sub(self.run.len()));
+    }
+
+    /// The area's pixels as i16 (row stride = area width, [`PAD`] zeros at
+    /// the end) when they are all integers 0..=255.
+    pub fn pixels(&self) -> Option<&[i16]> {
+        self.ints.then_some(&self.pix[..])
     }
 
     /// The area the sums cover (clipped to the plane by [`Integral::build`]).
@@ -133,6 +171,52 @@ impl Integral {
         for j in 1..=h {
             self.sum[j * stride] = 0.0;
             self.sq[j * stride] = 0.0;
+        }
+        // The i16 copy, checking that every value is an integer 0..=255.
+        self.pix.resize(w * h + PAD, 0);
+        let mut ints = true;
+        for j in 0..h {
+            let src = &plane.data[(a.y0 + j) * plane.width + a.x0..][..w];
+            // Branch-free so that it vectorises.
+            let mut ok = true;
+            for (d, &v) in self.pix[j * w..(j + 1) * w].iter_mut().zip(src) {
+                let q = v as i32;
+                ok &= (q as f32 == v) & ((q as u32) <= 255);
+                *d = q as i16;
+            }
+            ints &= ok;
+        }
+        self.pix[w * h..].fill(0);
+        self.ints = ints;
+        // Integer running sums of a row fit an i32 while w · 255² < 2³¹.
+        if ints && w <= MAX_INT_PIXELS {
+            // The running sums along a row are an integer chain (exact, a
+            // quarter of the latency of an f64 one) into `run`; adding the
+            // previous row is then a separate, vectorised pass.
+            self.run.resize(2 * w, 0);
+            for j in 0..h {
+                let src = &self.pix[j * w..(j + 1) * w];
+                let (run_s, run_q) = self.run.split_at_mut(w);
+                let (mut rs, mut rq) = (0i32, 0i32);
+                for ((s, q), &v) in run_s.iter_mut().zip(run_q.iter_mut()).zip(src) {
+                    let v = v as i32;
+                    rs += v;
+                    rq += v * v;
+                    *s = rs;
+                    *q = rq;
+                }
+                let (prev_s, cur_s) = self.sum.split_at_mut((j + 1) * stride);
+                let (prev_q, cur_q) = self.sq.split_at_mut((j + 1) * stride);
+                let prev_s = &prev_s[j * stride + 1..(j + 1) * stride];
+                let prev_q = &prev_q[j * stride + 1..(j + 1) * stride];
+                for ((c, p), &r) in cur_s[1..stride].iter_mut().zip(prev_s).zip(run_s.iter()) {
+                    *c = p + r as f64;
+                }
+                for ((c, p), &r) in cur_q[1..stride].iter_mut().zip(prev_q).zip(run_q.iter()) {
+                    *c = p + r as f64;
+                }
+            }
+            return;
         }
         for j in 0..h {
             let src = &plane.data[(a.y0 + j) * plane.width + a.x0..][..w];
@@ -185,6 +269,12 @@ pub struct Template {
     anchor: (i64, i64),
     /// Σ (w − w̄)².
     energy: f64,
+    /// The raw window as i16, rows padded with zeros to `pitch` (a multiple
+    /// of 8), when the window is all integers 0..=255 (`ints`); `isum` = Σ w.
+    idata: Vec<i16>,
+    pitch: usize,
+    isum: f64,
+    ints: bool,
 }
 
 impl Template {
@@ -215,12 +305,30 @@ impl Template {
         self.w = w;
         self.h = h;
         self.data.clear();
+        let pitch = w.div_ceil(8) * 8;
+        self.pitch = pitch;
+        let mut ints = w * h <= MAX_INT_PIXELS;
+        self.idata.clear();
+        self.idata.resize(if ints { pitch * h } else { 0 }, 0);
+        let (mut isum, mut isq) = (0i64, 0i64);
         let mut sum = 0.0f64;
-        for y in y0..=y1 {
+        for (j, y) in (y0..=y1).enumerate() {
             let row = &plane.data[y as usize * plane.width + x0 as usize..][..w];
             self.data.extend_from_slice(row);
             sum += lanes_sum(row, |v| v) as f64;
+            if ints {
+                for (d, &v) in self.idata[j * pitch..j * pitch + w].iter_mut().zip(row) {
+                    let q = as_u8_value(v);
+                    ints &= q.is_some();
+                    let q = q.unwrap_or(0);
+                    *d = q;
+                    isum += q as i64;
+                    isq += q as i64 * q as i64;
+                }
+            }
         }
+        self.ints = ints;
+        self.isum = isum as f64;
         let mean = (sum / (w * h) as f64) as f32;
         let mut energy = 0.0f64;
         for row in self.data.chunks_mut(w) {
@@ -229,7 +337,8 @@ impl Template {
             }
             energy += lanes_sum(row, |v| v * v) as f64;
         }
-        self.energy = energy;
+        // Exact on 8-bit windows.
+        self.energy = if ints { (isq as f64 - self.isum * self.isum / (w * h) as f64).max(0.0) } else { energy };
         self.content = Some(Content {
             s_start: (px - x0) as i32,
             s_end: (x1 - px) as i32,
@@ -242,6 +351,10 @@ impl Template {
     /// Makes room for windows of up to `n` pixels.
     pub fn reserve(&mut self, n: usize) {
         self.data.reserve(n.saturating_sub(self.data.len()));
+        // Rows padded to a multiple of 8: at most 7 more per row, and a
+        // window of n pixels has at most n rows.
+        let m = n + 7 * n.min(4096);
+        self.idata.reserve(m.saturating_sub(self.idata.len()));
     }
 
     /// The window as cut, or `None` when the template is empty.
@@ -291,6 +404,10 @@ pub struct Matcher {
     last: Option<Offsets>,
     /// Numerators of one row of offsets.
     num: Vec<f32>,
+    /// Σ w·f of one row of offsets (integer path).
+    dots: Vec<i32>,
+    /// Never use the integer path (tests and benches compare the two).
+    float_only: bool,
 }
 
 /// `acc[i] += Σ_k t[k] · data[base + i + k]` for every i: one template row
@@ -416,6 +533,12 @@ impl Matcher {
         Self::default()
     }
 
+    /// With `false`, searches always use the f32 path, even on 8-bit planes
+    /// (for tests and benches that compare the two paths).
+    pub fn set_integer_kernel(&mut self, on: bool) {
+        self.float_only = !on;
+    }
+
     /// Tries `tpl` at every offset of `off` in `cur` and returns the best.
     /// With `subpixel`, the peak is refined by a quadratic fit of γ around it.
     pub fn search(&mut self, cur: &Plane, integ: &Integral, tpl: &Template, off: Offsets, subpixel: bool) -> Match {
@@ -447,7 +570,13 @@ impl Matcher {
         let n = (dx1 - dx0 + 1) as usize;
         self.num.clear();
         self.num.resize(n, 0.0);
+        self.dots.clear();
+        self.dots.resize(n, 0);
         let flat = tpl.is_flat();
+        // The integer path: 8-bit template and area (the integral was built
+        // from `cur`, as for its sums).
+        let pix = if self.float_only || !tpl.ints { None } else { integ.pixels() };
+        let aw = a.width();
         let n_px = (tw * th) as f64;
         let mut best_d2 = i64::MAX;
         for dy in dy0..=dy1 {
@@ -455,7 +584,12 @@ impl Matcher {
             self.num.iter_mut().for_each(|v| *v = 0.0);
             let y0 = (ay + dy - c.t_start as i64) as usize;
             let x0 = (ax + dx0 - c.s_start as i64) as usize;
-            if !flat {
+            if flat {
+            } else if let Some(pix) = pix {
+                // Window origins are inside the area (see x_lo, y_lo above).
+                let base = (y0 - a.y0) * aw + (x0 - a.x0);
+                dot_rows(&tpl.idata, tpl.pitch, tpl.h, pix, aw, base, &mut self.dots);
+            } else {
                 for j in 0..tpl.h {
                     let trow = &tpl.data[j * tpl.w..(j + 1) * tpl.w];
                     let base = (y0 + j) * cur.width + x0;
@@ -463,16 +597,17 @@ impl Matcher {
                 }
             }
             let r = (dy - off.dy_min as i64) as usize;
-            for (i, &numer) in self.num.iter().enumerate() {
+            for (i, (&numer, &dot)) in self.num.iter().zip(self.dots.iter()).enumerate() {
                 let dx = dx0 + i as i64;
                 let wx = ax + dx - c.s_start as i64;
                 let wy = ay + dy - c.t_start as i64;
                 let Some((s1, s2)) = integ.rect_sums(wx, wy, wx + tw, wy + th) else { continue };
                 let var = s2 - s1 * s1 / n_px;
+                let numer = if pix.is_some() { dot as f64 - tpl.isum * s1 / n_px } else { numer as f64 };
                 let g = if flat || var <= 1e-6 * n_px {
                     0.0
                 } else {
-                    (numer as f64 / (tpl.energy * var).sqrt()).clamp(-1.0, 1.0) as f32
+                    (numer / (tpl.energy * var).sqrt()).clamp(-1.0, 1.0) as f32
                 };
                 let col = (dx - off.dx_min as i64) as usize;
                 self.scores[r * cols + col] = g;
