@@ -47,8 +47,23 @@ fn bench_ncc(c: &mut Criterion) {
             black_box(m.search(&b, &integ, &tpl, Offsets::square(3), true))
         })
     });
+    // The same search on the f32 path (what non-8-bit planes use), for A/B in one run.
+    let mut mf = Matcher::new();
+    mf.set_integer_kernel(false);
+    c.bench_function("ncc/one point 35 in 41, f32 path", |bch| {
+        bch.iter(|| {
+            tpl.extract(&a, (at.x.round() as i64, at.y.round() as i64), Content::square(17));
+            black_box(mf.search(&b, &integ, &tpl, Offsets::square(3), true))
+        })
+    });
     c.bench_function("ncc/integral images 200x200", |bch| {
         bch.iter(|| integ.build(black_box(&b), Rect { x0: 150, y0: 250, x1: 350, y1: 450 }))
+    });
+    // A non-8-bit plane (one resampled value) takes the f64 build.
+    let mut bf = b.clone();
+    bf.data[300 * W + 250] += 0.5;
+    c.bench_function("ncc/integral images 200x200, fractional plane", |bch| {
+        bch.iter(|| integ.build(black_box(&bf), Rect { x0: 150, y0: 250, x1: 350, y1: 450 }))
     });
 }
 

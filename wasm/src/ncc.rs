@@ -34,13 +34,41 @@
 
 use crate::edges::Rect;
 use crate::frame::Plane;
-use crate::ncc_int::{dot_rows, MAX_INT_PIXELS, PAD};
+use crate::ncc_int::{dot_rows, dot_rows_packed, pack_pairs, MAX_INT_PIXELS, PAD, USE_PACKED};
 
-/// The i16 value of `v` when it is an integer in 0..=255.
+/// Copies `src` into `dst` as i16 and tells whether every value was an
+/// integer in 0..=255 (branch-free so that it vectorises; NaN is not).
 #[inline]
-fn as_u8_value(v: f32) -> Option<i16> {
-    let q = v as i16;
-    (q as f32 == v && (0..=255).contains(&q)).then_some(q)
+fn to_u8_values(src: &[f32], dst: &mut [i16]) -> bool {
+    let mut bad = 0u32;
+    for (d, &v) in dst.iter_mut().zip(src) {
+        let q = v as i32;
+        bad |= (q as f32 != v) as u32 | ((q as u32) > 255) as u32;
+        *d = q as i16;
+    }
+    bad == 0
+}
+
+/// (Σ v, Σ v²) of a row of 0..=255 values, exact while the row has at most
+/// [`MAX_INT_PIXELS`] values (eight lanes so that it vectorises).
+#[inline]
+fn int_sums(row: &[i16]) -> (i64, i64) {
+    let (mut s, mut q) = ([0i32; 8], [0i32; 8]);
+    let chunks = row.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..8 {
+            let v = c[k] as i32;
+            s[k] += v;
+            q[k] += v * v;
+        }
+    }
+    let (mut s, mut q) = (s.iter().map(|&v| v as i64).sum::<i64>(), q.iter().map(|&v| v as i64).sum::<i64>());
+    for &v in rest {
+        s += v as i64;
+        q += v as i64 * v as i64;
+    }
+    (s, q)
 }
 
 /// Distances from P to the borders of a content window (§3.3, Fig. 3.6):
@@ -110,6 +138,8 @@ pub struct Integral {
     ints: bool,
     /// Running sums of one row (Σ f, then Σ f²), integer build.
     run: Vec<i32>,
+    /// `pix` as pixel pairs for [`dot_rows_packed`] (builds without SIMD).
+    packed: Vec<u64>,
 }
 
 impl Default for Integral {
@@ -121,6 +151,7 @@ impl Default for Integral {
             pix: Vec::new(),
             ints: false,
             run: Vec::new(),
+            packed: Vec::new(),
         }
     }
 }
@@ -138,6 +169,9 @@ impl Integral {
         let m = w * h + PAD;
         self.pix.reserve(m.saturating_sub(self.pix.len()));
         self.run.reserve((2 * w).saturating_sub(self.run.len()));
+        if USE_PACKED {
+            self.packed.reserve(m.saturating_sub(self.packed.len()));
+        }
     }
 
     /// The area's pixels as i16 (row stride = area width, [`PAD`] zeros at
@@ -177,17 +211,13 @@ impl Integral {
         let mut ints = true;
         for j in 0..h {
             let src = &plane.data[(a.y0 + j) * plane.width + a.x0..][..w];
-            // Branch-free so that it vectorises.
-            let mut ok = true;
-            for (d, &v) in self.pix[j * w..(j + 1) * w].iter_mut().zip(src) {
-                let q = v as i32;
-                ok &= (q as f32 == v) & ((q as u32) <= 255);
-                *d = q as i16;
-            }
-            ints &= ok;
+            ints &= to_u8_values(src, &mut self.pix[j * w..(j + 1) * w]);
         }
         self.pix[w * h..].fill(0);
         self.ints = ints;
+        if ints && USE_PACKED {
+            pack_pairs(&self.pix, &mut self.packed);
+        }
         // Integer running sums of a row fit an i32 while w · 255² < 2³¹.
         if ints && w <= MAX_INT_PIXELS {
             // The running sums along a row are an integer chain (exact, a
@@ -317,14 +347,11 @@ impl Template {
             self.data.extend_from_slice(row);
             sum += lanes_sum(row, |v| v) as f64;
             if ints {
-                for (d, &v) in self.idata[j * pitch..j * pitch + w].iter_mut().zip(row) {
-                    let q = as_u8_value(v);
-                    ints &= q.is_some();
-                    let q = q.unwrap_or(0);
-                    *d = q;
-                    isum += q as i64;
-                    isq += q as i64 * q as i64;
-                }
+                let dst = &mut self.idata[j * pitch..j * pitch + w];
+                ints &= to_u8_values(row, dst);
+                let (s, q) = int_sums(dst);
+                isum += s;
+                isq += q;
             }
         }
         self.ints = ints;
@@ -588,7 +615,11 @@ impl Matcher {
             } else if let Some(pix) = pix {
                 // Window origins are inside the area (see x_lo, y_lo above).
                 let base = (y0 - a.y0) * aw + (x0 - a.x0);
-                dot_rows(&tpl.idata, tpl.pitch, tpl.h, pix, aw, base, &mut self.dots);
+                if USE_PACKED {
+                    dot_rows_packed(&tpl.idata, tpl.pitch, tpl.w, tpl.h, &integ.packed, aw, base, &mut self.dots);
+                } else {
+                    dot_rows(&tpl.idata, tpl.pitch, tpl.h, pix, aw, base, &mut self.dots);
+                }
             } else {
                 for j in 0..tpl.h {
                     let trow = &tpl.data[j * tpl.w..(j + 1) * tpl.w];

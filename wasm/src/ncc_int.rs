@@ -16,6 +16,84 @@
 //! each offset gets one horizontal sum at the end. Elsewhere (native, the
 //! plain wasm build) a portable version of the same loop, which LLVM
 //! vectorises where the target allows.
+//!
+//! The plain wasm build (no SIMD) uses [`dot_rows_packed`] instead: two
+//! offsets per 64-bit multiply-add, on a copy of the area where each entry
+//! holds a pixel and its right neighbour, `f[x] | f[x+1] << 32`. All values
+//! are ≥ 0 and each sum stays below 2³¹, so the low half never carries into
+//! the high one (SIMD within a register).
+
+/// True where [`dot_rows_packed`] is the kernel to use (wasm without simd128).
+pub const USE_PACKED: bool = cfg!(all(target_arch = "wasm32", not(target_feature = "simd128")));
+
+/// `packed[i] = img[i] | img[i + 1] << 32` for the area copy `img` (values 0..=255).
+pub fn pack_pairs(img: &[i16], packed: &mut Vec<u64>) {
+    packed.clear();
+    packed.extend(img.windows(2).map(|p| (p[0] as u16 as u64) | ((p[1] as u16 as u64) << 32)));
+    packed.push(img.last().map_or(0, |&v| v as u16 as u64));
+}
+
+/// [`dot_rows`] on the packed copy: `t` rows of `pitch` values of which the
+/// first `tw` are used; values of `t` and the image are 0..=255 and
+/// `th · tw ≤ MAX_INT_PIXELS`. Same bounds rule as [`dot_rows`].
+#[allow(clippy::too_many_arguments)]
+pub fn dot_rows_packed(
+    t: &[i16],
+    pitch: usize,
+    tw: usize,
+    th: usize,
+    packed: &[u64],
+    stride: usize,
+    base: usize,
+    out: &mut [i32],
+) {
+    let n = out.len();
+    if n == 0 {
+        return;
+    }
+    out.fill(0);
+    if th == 0 || tw == 0 || tw > pitch {
+        return;
+    }
+    let mut i = 0;
+    while i < n {
+        // Up to 8 offsets: 4 packed accumulators (offsets i + 2q, i + 2q + 1).
+        let g = (n - i).min(8);
+        let q = g.div_ceil(2);
+        let mut acc = [0u64; 4];
+        for j in 0..th {
+            let (Some(trow), Some(irow)) =
+                (t.get(j * pitch..j * pitch + tw), packed.get(base + i + j * stride..))
+            else {
+                break;
+            };
+            let Some(irow) = irow.get(..tw + 2 * q - 1) else { break };
+            if q == 4 {
+                for (k, &tv) in trow.iter().enumerate() {
+                    let tv = tv as u16 as u64;
+                    acc[0] = acc[0].wrapping_add(tv.wrapping_mul(irow[k]));
+                    acc[1] = acc[1].wrapping_add(tv.wrapping_mul(irow[k + 2]));
+                    acc[2] = acc[2].wrapping_add(tv.wrapping_mul(irow[k + 4]));
+                    acc[3] = acc[3].wrapping_add(tv.wrapping_mul(irow[k + 6]));
+                }
+            } else {
+                for (k, &tv) in trow.iter().enumerate() {
+                    let tv = tv as u16 as u64;
+                    for (a, iv) in acc.iter_mut().zip(irow[k..].iter().step_by(2)).take(q) {
+                        *a = a.wrapping_add(tv.wrapping_mul(*iv));
+                    }
+                }
+            }
+        }
+        for (pair, a) in out[i..i + g].chunks_mut(2).zip(acc.iter()) {
+            pair[0] = (*a & 0xFFFF_FFFF) as u32 as i32;
+            if let Some(hi) = pair.get_mut(1) {
+                *hi = (*a >> 32) as u32 as i32;
+            }
+        }
+        i += g;
+    }
+}
 
 /// Largest window (pixels) whose Σ w·f of 0..=255 values fits an i32.
 pub const MAX_INT_PIXELS: usize = ((1u64 << 31) / (255 * 255)) as usize - 1;
@@ -161,8 +239,17 @@ mod tests {
         dot_rows_checked(&t, 16, 3, &img, 23, 24, &mut b);
         assert_eq!(a, b);
         assert!(a.iter().any(|&v| v != 0));
+        // The packed kernel: the same sums.
+        let mut packed = Vec::new();
+        pack_pairs(&img, &mut packed);
+        for n in [1usize, 2, 3, 7, 8, 9, 10] {
+            let mut p = vec![0i32; n];
+            dot_rows_packed(&t, 16, 11, 3, &packed, 23, 24, &mut p);
+            assert_eq!(p[..], a[..n], "n = {n}");
+        }
         // Bounds past the image: the checked path, no panic.
         let mut c = vec![0i32; 10];
         dot_rows(&t, 16, 3, &img, 23, 23 * 5, &mut c);
+        dot_rows_packed(&t, 16, 11, 3, &packed, 23, 23 * 5, &mut c);
     }
 }
