@@ -34,42 +34,7 @@
 
 use crate::edges::Rect;
 use crate::frame::Plane;
-use crate::ncc_int::{dot_rows, dot_rows_packed, pack_pairs, MAX_INT_PIXELS, PAD, USE_PACKED};
-
-/// Copies `src` into `dst` as i16 and tells whether every value was an
-/// integer in 0..=255 (branch-free so that it vectorises; NaN is not).
-#[inline]
-fn to_u8_values(src: &[f32], dst: &mut [i16]) -> bool {
-    let mut bad = 0u32;
-    for (d, &v) in dst.iter_mut().zip(src) {
-        let q = v as i32;
-        bad |= (q as f32 != v) as u32 | ((q as u32) > 255) as u32;
-        *d = q as i16;
-    }
-    bad == 0
-}
-
-/// (Σ v, Σ v²) of a row of 0..=255 values, exact while the row has at most
-/// [`MAX_INT_PIXELS`] values (eight lanes so that it vectorises).
-#[inline]
-fn int_sums(row: &[i16]) -> (i64, i64) {
-    let (mut s, mut q) = ([0i32; 8], [0i32; 8]);
-    let chunks = row.chunks_exact(8);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for k in 0..8 {
-            let v = c[k] as i32;
-            s[k] += v;
-            q[k] += v * v;
-        }
-    }
-    let (mut s, mut q) = (s.iter().map(|&v| v as i64).sum::<i64>(), q.iter().map(|&v| v as i64).sum::<i64>());
-    for &v in rest {
-        s += v as i64;
-        q += v as i64 * v as i64;
-    }
-    (s, q)
-}
+use crate::ncc_int::{dot_rows, int_sums, to_u8_values, INT_KERNEL, MAX_INT_PIXELS, PAD};
 
 /// Distances from P to the borders of a content window (§3.3, Fig. 3.6):
 /// the window spans x ∈ [P.x − s_start, P.x + s_end], y ∈ [P.y − t_start, P.y + t_end].
@@ -138,8 +103,6 @@ pub struct Integral {
     ints: bool,
     /// Running sums of one row (Σ f, then Σ f²), integer build.
     run: Vec<i32>,
-    /// `pix` as pixel pairs for [`dot_rows_packed`] (builds without SIMD).
-    packed: Vec<u64>,
 }
 
 impl Default for Integral {
@@ -151,7 +114,6 @@ impl Default for Integral {
             pix: Vec::new(),
             ints: false,
             run: Vec::new(),
-            packed: Vec::new(),
         }
     }
 }
@@ -169,9 +131,6 @@ impl Integral {
         let m = w * h + PAD;
         self.pix.reserve(m.saturating_sub(self.pix.len()));
         self.run.reserve((2 * w).saturating_sub(self.run.len()));
-        if USE_PACKED {
-            self.packed.reserve(m.saturating_sub(self.packed.len()));
-        }
     }
 
     /// The area's pixels as i16 (row stride = area width, [`PAD`] zeros at
@@ -207,17 +166,22 @@ impl Integral {
             self.sq[j * stride] = 0.0;
         }
         // The i16 copy, checking that every value is an integer 0..=255.
-        self.pix.resize(w * h + PAD, 0);
-        let mut ints = true;
-        for j in 0..h {
-            let src = &plane.data[(a.y0 + j) * plane.width + a.x0..][..w];
-            ints &= to_u8_values(src, &mut self.pix[j * w..(j + 1) * w]);
+        // (Not in builds without the integer kernel; stops at the first
+        // value that is not, e.g. on resampled planes.)
+        let mut ints = INT_KERNEL;
+        if ints {
+            self.pix.resize(w * h + PAD, 0);
+            for j in 0..h {
+                let src = &plane.data[(a.y0 + j) * plane.width + a.x0..][..w];
+                if !to_u8_values(src, &mut self.pix[j * w..(j + 1) * w]) {
+                    ints = false;
+                    break;
+                }
+            }
+            self.pix[w * h..].fill(0);
         }
-        self.pix[w * h..].fill(0);
         self.ints = ints;
-        if ints && USE_PACKED {
-            pack_pairs(&self.pix, &mut self.packed);
-        }
+
         // Integer running sums of a row fit an i32 while w · 255² < 2³¹.
         if ints && w <= MAX_INT_PIXELS {
             // The running sums along a row are an integer chain (exact, a
@@ -305,6 +269,8 @@ pub struct Template {
     pitch: usize,
     isum: f64,
     ints: bool,
+    /// w̄ in f32 (`data` holds w − w̄ unless `ints`, where it stays empty).
+    mean: f32,
 }
 
 impl Template {
@@ -337,35 +303,49 @@ impl Template {
         self.data.clear();
         let pitch = w.div_ceil(8) * 8;
         self.pitch = pitch;
-        let mut ints = w * h <= MAX_INT_PIXELS;
+        let mut ints = INT_KERNEL && w * h <= MAX_INT_PIXELS;
         self.idata.clear();
         self.idata.resize(if ints { pitch * h } else { 0 }, 0);
+        let n = (w * h) as f64;
         let (mut isum, mut isq) = (0i64, 0i64);
-        let mut sum = 0.0f64;
         for (j, y) in (y0..=y1).enumerate() {
-            let row = &plane.data[y as usize * plane.width + x0 as usize..][..w];
-            self.data.extend_from_slice(row);
-            sum += lanes_sum(row, |v| v) as f64;
-            if ints {
-                let dst = &mut self.idata[j * pitch..j * pitch + w];
-                ints &= to_u8_values(row, dst);
-                let (s, q) = int_sums(dst);
-                isum += s;
-                isq += q;
+            if !ints {
+                break;
             }
+            let row = &plane.data[y as usize * plane.width + x0 as usize..][..w];
+            let dst = &mut self.idata[j * pitch..j * pitch + w];
+            ints &= to_u8_values(row, dst);
+            let (s, q) = int_sums(dst);
+            isum += s;
+            isq += q;
         }
         self.ints = ints;
-        self.isum = isum as f64;
-        let mean = (sum / (w * h) as f64) as f32;
-        let mut energy = 0.0f64;
-        for row in self.data.chunks_mut(w) {
-            for v in row.iter_mut() {
-                *v -= mean;
+        if ints {
+            // 8-bit window: exact sums; the zero-mean f32 rows are made only
+            // if a search needs the f32 path ([`Template::f32_rows`]). The
+            // mean is the one the f32 path below would compute (its row sums
+            // are exact on 8-bit rows).
+            self.isum = isum as f64;
+            self.mean = (self.isum / n) as f32;
+            self.energy = (isq as f64 - self.isum * self.isum / n).max(0.0);
+        } else {
+            let mut sum = 0.0f64;
+            for y in y0..=y1 {
+                let row = &plane.data[y as usize * plane.width + x0 as usize..][..w];
+                self.data.extend_from_slice(row);
+                sum += lanes_sum(row, |v| v) as f64;
             }
-            energy += lanes_sum(row, |v| v * v) as f64;
+            let mean = (sum / n) as f32;
+            self.mean = mean;
+            let mut energy = 0.0f64;
+            for row in self.data.chunks_mut(w) {
+                for v in row.iter_mut() {
+                    *v -= mean;
+                }
+                energy += lanes_sum(row, |v| v * v) as f64;
+            }
+            self.energy = energy;
         }
-        // Exact on 8-bit windows.
-        self.energy = if ints { (isq as f64 - self.isum * self.isum / (w * h) as f64).max(0.0) } else { energy };
         self.content = Some(Content {
             s_start: (px - x0) as i32,
             s_end: (x1 - px) as i32,
@@ -382,6 +362,19 @@ impl Template {
         // window of n pixels has at most n rows.
         let m = n + 7 * n.min(4096);
         self.idata.reserve(m.saturating_sub(self.idata.len()));
+    }
+
+    /// The zero-mean rows (w × h, f32): `data`, or for an 8-bit window
+    /// (where `data` is not kept) made from the i16 copy into `buf`.
+    fn f32_rows<'a>(&'a self, buf: &'a mut Vec<f32>) -> &'a [f32] {
+        if !self.ints {
+            return &self.data;
+        }
+        buf.clear();
+        for row in self.idata.chunks_exact(self.pitch.max(1)).take(self.h) {
+            buf.extend(row.iter().take(self.w).map(|&v| v as f32 - self.mean));
+        }
+        buf
     }
 
     /// The window as cut, or `None` when the template is empty.
@@ -435,6 +428,8 @@ pub struct Matcher {
     dots: Vec<i32>,
     /// Never use the integer path (tests and benches compare the two).
     float_only: bool,
+    /// Zero-mean f32 rows of an 8-bit template when the f32 path runs.
+    tbuf: Vec<f32>,
 }
 
 /// `acc[i] += Σ_k t[k] · data[base + i + k]` for every i: one template row
@@ -547,9 +542,11 @@ pub fn gamma_at(cur: &Plane, integ: &Integral, tpl: &Template, dx: i32, dy: i32)
         return Some(0.0);
     }
     let mut num = 0.0f32;
+    let mut buf = Vec::new();
+    let tdata = tpl.f32_rows(&mut buf);
     for j in 0..tpl.h {
         let row = &cur.data[(y0 as usize + j) * cur.width + x0 as usize..][..tpl.w];
-        num += dot(&tpl.data[j * tpl.w..][..tpl.w], row);
+        num += dot(&tdata[j * tpl.w..][..tpl.w], row);
     }
     let g = num as f64 / (tpl.energy * var).sqrt();
     Some(g.clamp(-1.0, 1.0) as f32)
@@ -604,6 +601,9 @@ impl Matcher {
         // from `cur`, as for its sums).
         let pix = if self.float_only || !tpl.ints { None } else { integ.pixels() };
         let aw = a.width();
+        // The f32 path's template rows (made for 8-bit templates only when needed).
+        let mut tbuf = std::mem::take(&mut self.tbuf);
+        let tdata: &[f32] = if pix.is_none() && !flat { tpl.f32_rows(&mut tbuf) } else { &[] };
         let n_px = (tw * th) as f64;
         let mut best_d2 = i64::MAX;
         for dy in dy0..=dy1 {
@@ -615,14 +615,10 @@ impl Matcher {
             } else if let Some(pix) = pix {
                 // Window origins are inside the area (see x_lo, y_lo above).
                 let base = (y0 - a.y0) * aw + (x0 - a.x0);
-                if USE_PACKED {
-                    dot_rows_packed(&tpl.idata, tpl.pitch, tpl.w, tpl.h, &integ.packed, aw, base, &mut self.dots);
-                } else {
-                    dot_rows(&tpl.idata, tpl.pitch, tpl.h, pix, aw, base, &mut self.dots);
-                }
+                dot_rows(&tpl.idata, tpl.pitch, tpl.h, pix, aw, base, &mut self.dots);
             } else {
                 for j in 0..tpl.h {
-                    let trow = &tpl.data[j * tpl.w..(j + 1) * tpl.w];
+                    let Some(trow) = tdata.get(j * tpl.w..(j + 1) * tpl.w) else { break };
                     let base = (y0 + j) * cur.width + x0;
                     correlate_row(trow, &cur.data, base, &mut self.num);
                 }
@@ -650,6 +646,7 @@ impl Matcher {
                 }
             }
         }
+        self.tbuf = tbuf;
         // γ ≈ 1 (to f32 rounding) is an exact match, e.g. the same frame again:
         // nothing to refine.
         if subpixel && best.valid && best.gamma < 1.0 - 1e-4 {

@@ -13,94 +13,108 @@
 //! one 8-wide dot product. With `simd128` in wasm that is
 //! `i32x4.dot_i16x8_s`: 8 multiply-adds per instruction where f32 needs a
 //! multiply and an add per 4. Up to 8 offsets share each template load, and
-//! each offset gets one horizontal sum at the end. Elsewhere (native, the
-//! plain wasm build) a portable version of the same loop, which LLVM
-//! vectorises where the target allows.
+//! each offset gets one horizontal sum at the end. Natively a portable
+//! version of the same loop (LLVM vectorises it).
 //!
-//! The plain wasm build (no SIMD) uses [`dot_rows_packed`] instead: two
-//! offsets per 64-bit multiply-add, on a copy of the area where each entry
-//! holds a pixel and its right neighbour, `f[x] | f[x+1] << 32`. All values
-//! are ≥ 0 and each sum stays below 2³¹, so the low half never carries into
-//! the high one (SIMD within a register).
+//! The plain wasm build (no SIMD) keeps the f32 path ([`INT_KERNEL`] is
+//! false there): measured in V8, a scalar integer loop plus the 8-bit copies
+//! was 10–15 % slower than the f32 loop, and a packed-pair variant (two
+//! offsets per 64-bit multiply-add, tried on this branch) did not recover it.
 
-/// True where [`dot_rows_packed`] is the kernel to use (wasm without simd128).
-pub const USE_PACKED: bool = cfg!(all(target_arch = "wasm32", not(target_feature = "simd128")));
-
-/// `packed[i] = img[i] | img[i + 1] << 32` for the area copy `img` (values 0..=255).
-pub fn pack_pairs(img: &[i16], packed: &mut Vec<u64>) {
-    packed.clear();
-    packed.extend(img.windows(2).map(|p| (p[0] as u16 as u64) | ((p[1] as u16 as u64) << 32)));
-    packed.push(img.last().map_or(0, |&v| v as u16 as u64));
-}
-
-/// [`dot_rows`] on the packed copy: `t` rows of `pitch` values of which the
-/// first `tw` are used; values of `t` and the image are 0..=255 and
-/// `th · tw ≤ MAX_INT_PIXELS`. Same bounds rule as [`dot_rows`].
-#[allow(clippy::too_many_arguments)]
-pub fn dot_rows_packed(
-    t: &[i16],
-    pitch: usize,
-    tw: usize,
-    th: usize,
-    packed: &[u64],
-    stride: usize,
-    base: usize,
-    out: &mut [i32],
-) {
-    let n = out.len();
-    if n == 0 {
-        return;
-    }
-    out.fill(0);
-    if th == 0 || tw == 0 || tw > pitch {
-        return;
-    }
-    let mut i = 0;
-    while i < n {
-        // Up to 8 offsets: 4 packed accumulators (offsets i + 2q, i + 2q + 1).
-        let g = (n - i).min(8);
-        let q = g.div_ceil(2);
-        let mut acc = [0u64; 4];
-        for j in 0..th {
-            let (Some(trow), Some(irow)) =
-                (t.get(j * pitch..j * pitch + tw), packed.get(base + i + j * stride..))
-            else {
-                break;
-            };
-            let Some(irow) = irow.get(..tw + 2 * q - 1) else { break };
-            if q == 4 {
-                for (k, &tv) in trow.iter().enumerate() {
-                    let tv = tv as u16 as u64;
-                    acc[0] = acc[0].wrapping_add(tv.wrapping_mul(irow[k]));
-                    acc[1] = acc[1].wrapping_add(tv.wrapping_mul(irow[k + 2]));
-                    acc[2] = acc[2].wrapping_add(tv.wrapping_mul(irow[k + 4]));
-                    acc[3] = acc[3].wrapping_add(tv.wrapping_mul(irow[k + 6]));
-                }
-            } else {
-                for (k, &tv) in trow.iter().enumerate() {
-                    let tv = tv as u16 as u64;
-                    for (a, iv) in acc.iter_mut().zip(irow[k..].iter().step_by(2)).take(q) {
-                        *a = a.wrapping_add(tv.wrapping_mul(*iv));
-                    }
-                }
-            }
-        }
-        for (pair, a) in out[i..i + g].chunks_mut(2).zip(acc.iter()) {
-            pair[0] = (*a & 0xFFFF_FFFF) as u32 as i32;
-            if let Some(hi) = pair.get_mut(1) {
-                *hi = (*a >> 32) as u32 as i32;
-            }
-        }
-        i += g;
-    }
-}
-
+/// Whether searches on 8-bit planes use this kernel (all builds but plain wasm).
+pub const INT_KERNEL: bool = !cfg!(all(target_arch = "wasm32", not(target_feature = "simd128")));
 /// Largest window (pixels) whose Σ w·f of 0..=255 values fits an i32.
 pub const MAX_INT_PIXELS: usize = ((1u64 << 31) / (255 * 255)) as usize - 1;
 
 /// Zeros the image copy needs after its last pixel: a padded template row
 /// reads up to 7 values past the window's last column.
 pub const PAD: usize = 8;
+
+/// Copies `src` into `dst` as i16 and tells whether every value was an
+/// integer in 0..=255 (NaN is not).
+#[inline]
+pub fn to_u8_values(src: &[f32], dst: &mut [i16]) -> bool {
+    let n = src.len().min(dst.len());
+    let (src, dst) = (&src[..n], &mut dst[..n]);
+    #[allow(unused_mut, unused_assignments)]
+    let (mut done, mut ok) = (0, true);
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    {
+        use core::arch::wasm32::*;
+        let mut bad = i32x4_splat(0);
+        let top = i32x4_splat(255);
+        for (s8, d8) in src.chunks_exact(8).zip(dst.chunks_exact_mut(8)) {
+            // SAFETY: s8 has 8 f32 (32 bytes), d8 8 i16 (16 bytes); v128
+            // loads and stores have no alignment requirement.
+            unsafe {
+                let a = v128_load(s8.as_ptr() as *const v128);
+                let b = v128_load(s8.as_ptr().add(4) as *const v128);
+                let (qa, qb) = (i32x4_trunc_sat_f32x4(a), i32x4_trunc_sat_f32x4(b));
+                let na = f32x4_ne(f32x4_convert_i32x4(qa), a);
+                let nb = f32x4_ne(f32x4_convert_i32x4(qb), b);
+                let ra = u32x4_gt(qa, top);
+                let rb = u32x4_gt(qb, top);
+                bad = v128_or(bad, v128_or(v128_or(na, nb), v128_or(ra, rb)));
+                v128_store(d8.as_mut_ptr() as *mut v128, i16x8_narrow_i32x4(qa, qb));
+            }
+        }
+        ok = !v128_any_true(bad);
+        done = n - n % 8;
+    }
+    let mut bad = 0u32;
+    for (d, &v) in dst[done..].iter_mut().zip(&src[done..]) {
+        let q = v as i32;
+        bad |= (q as f32 != v) as u32 | ((q as u32) > 255) as u32;
+        *d = q as i16;
+    }
+    ok && bad == 0
+}
+
+/// (Σ v, Σ v²) of a row of 0..=255 values (exact: rows have at most
+/// [`MAX_INT_PIXELS`] values, so each lane stays below 2³¹).
+#[inline]
+pub fn int_sums(row: &[i16]) -> (i64, i64) {
+    #[allow(unused_mut, unused_assignments)]
+    let (mut done, mut s, mut q) = (0, 0i64, 0i64);
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    {
+        use core::arch::wasm32::*;
+        let (mut vs, mut vq) = (i32x4_splat(0), i32x4_splat(0));
+        for c in row.chunks_exact(8) {
+            // SAFETY: c has 8 i16 (16 bytes); no alignment requirement.
+            let v = unsafe { v128_load(c.as_ptr() as *const v128) };
+            vs = i32x4_add(vs, i32x4_extadd_pairwise_i16x8(v));
+            vq = i32x4_add(vq, i32x4_dot_i16x8(v, v));
+        }
+        let h = |v: v128| {
+            i32x4_extract_lane::<0>(v) as i64
+                + i32x4_extract_lane::<1>(v) as i64
+                + i32x4_extract_lane::<2>(v) as i64
+                + i32x4_extract_lane::<3>(v) as i64
+        };
+        s = h(vs);
+        q = h(vq);
+        done = row.len() - row.len() % 8;
+    }
+    let (mut ls, mut lq) = ([0i32; 8], [0i32; 8]);
+    let rest = &row[done..];
+    let chunks = rest.chunks_exact(8);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for k in 0..8 {
+            let v = c[k] as i32;
+            ls[k] += v;
+            lq[k] += v * v;
+        }
+    }
+    s += ls.iter().map(|&v| v as i64).sum::<i64>();
+    q += lq.iter().map(|&v| v as i64).sum::<i64>();
+    for &v in tail {
+        s += v as i64;
+        q += v as i64 * v as i64;
+    }
+    (s, q)
+}
 
 /// `out[i] = Σ_{j < th} Σ_{k < pitch} t[j·pitch + k] · img[base + j·stride + i + k]`
 /// for every `i < out.len()`.
@@ -239,17 +253,8 @@ mod tests {
         dot_rows_checked(&t, 16, 3, &img, 23, 24, &mut b);
         assert_eq!(a, b);
         assert!(a.iter().any(|&v| v != 0));
-        // The packed kernel: the same sums.
-        let mut packed = Vec::new();
-        pack_pairs(&img, &mut packed);
-        for n in [1usize, 2, 3, 7, 8, 9, 10] {
-            let mut p = vec![0i32; n];
-            dot_rows_packed(&t, 16, 11, 3, &packed, 23, 24, &mut p);
-            assert_eq!(p[..], a[..n], "n = {n}");
-        }
         // Bounds past the image: the checked path, no panic.
         let mut c = vec![0i32; 10];
         dot_rows(&t, 16, 3, &img, 23, 23 * 5, &mut c);
-        dot_rows_packed(&t, 16, 11, 3, &packed, 23, 23 * 5, &mut c);
     }
 }
