@@ -24,8 +24,10 @@
 //! Σ w·f − (Σ w)(Σ f)/n with raw values, the integral builder keeping an i16
 //! copy of its area and the template an i16 copy of the window. Planes with
 //! other values (resampled frames, pyramid levels) and windows over
-//! [`crate::ncc_int::MAX_INT_PIXELS`] pixels use the f32 path; both give the
-//! same γ to f32 rounding (tests/tracking_ncc.rs).
+//! [`crate::ncc_int::MAX_INT_PIXELS`] pixels use the f32 path, and so does
+//! the plain (non-SIMD) wasm build, where the integer loop is not faster
+//! ([`crate::ncc_int::INT_KERNEL`]). Both paths give the same γ to f32
+//! rounding, |Δγ| < 1e-5 (tests/tracking_ncc_int.rs).
 //!
 //! Defined results: a flat template or a flat image window (zero variance)
 //! has γ = 0, never NaN; among equal γ the offset nearest to (0, 0) wins, so a
