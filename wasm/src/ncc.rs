@@ -185,7 +185,9 @@ impl Integral {
         self.ints = ints;
 
         // Integer running sums of a row fit an i32 while w · 255² < 2³¹.
-        if ints && w <= MAX_INT_PIXELS {
+        // Only in wasm, where it measured faster (V8: 0.21 vs 0.35 ms for a
+        // 300×250 area); natively (x86-64) the f64 loop below was faster.
+        if ints && w <= MAX_INT_PIXELS && cfg!(target_arch = "wasm32") {
             // The running sums along a row are an integer chain (exact, a
             // quarter of the latency of an f64 one) into `run`; adding the
             // previous row is then a separate, vectorised pass.
