@@ -20,6 +20,7 @@ pub mod guide;
 pub mod landmark_head;
 pub mod mouth_state;
 pub mod ncc;
+pub mod ncc_int;
 pub mod synth;
 pub mod tracker;
 pub mod windows;

@@ -19,6 +19,16 @@
 //! searches use, so each offset costs one dot product and O(1) for the
 //! denominator.
 //!
+//! On 8-bit planes (integer values 0..=255, i.e. real frames) the
+//! numerator is computed with exact integers instead ([`crate::ncc_int`]):
+//! Σ w·f − (Σ w)(Σ f)/n with raw values, the integral builder keeping an i16
+//! copy of its area and the template an i16 copy of the window. Planes with
+//! other values (resampled frames, pyramid levels) and windows over
+//! [`crate::ncc_int::MAX_INT_PIXELS`] pixels use the f32 path, and so does
+//! the plain (non-SIMD) wasm build, where the integer loop is not faster
+//! ([`crate::ncc_int::INT_KERNEL`]). Both paths give the same γ to f32
+//! rounding, |Δγ| < 1e-5 (tests/tracking_ncc_int.rs).
+//!
 //! Defined results: a flat template or a flat image window (zero variance)
 //! has γ = 0, never NaN; among equal γ the offset nearest to (0, 0) wins, so a
 //! point on flat skin stays where it is. Offsets whose window leaves the
@@ -26,6 +36,7 @@
 
 use crate::edges::Rect;
 use crate::frame::Plane;
+use crate::ncc_int::{dot_rows, int_sums, to_u8_values, INT_KERNEL, MAX_INT_PIXELS, PAD};
 
 /// Distances from P to the borders of a content window (§3.3, Fig. 3.6):
 /// the window spans x ∈ [P.x − s_start, P.x + s_end], y ∈ [P.y − t_start, P.y + t_end].
@@ -88,11 +99,24 @@ pub struct Integral {
     /// (w + 1) × (h + 1), row-major; entry (i, j) = Σ over area x < x0 + i, y < y0 + j.
     sum: Vec<f64>,
     sq: Vec<f64>,
+    /// The area's pixels as i16 (w × h, then [`PAD`] zeros) when they are all
+    /// integers 0..=255 (`ints`), for the integer kernel.
+    pix: Vec<i16>,
+    ints: bool,
+    /// Running sums of one row (Σ f, then Σ f²), integer build.
+    run: Vec<i32>,
 }
 
 impl Default for Integral {
     fn default() -> Self {
-        Integral { area: Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, sum: Vec::new(), sq: Vec::new() }
+        Integral {
+            area: Rect { x0: 0, y0: 0, x1: 0, y1: 0 },
+            sum: Vec::new(),
+            sq: Vec::new(),
+            pix: Vec::new(),
+            ints: false,
+            run: Vec::new(),
+        }
     }
 }
 
@@ -106,6 +130,15 @@ impl Integral {
         let n = (w + 1) * (h + 1);
         self.sum.reserve(n.saturating_sub(self.sum.len()));
         self.sq.reserve(n.saturating_sub(self.sq.len()));
+        let m = w * h + PAD;
+        self.pix.reserve(m.saturating_sub(self.pix.len()));
+        self.run.reserve((2 * w).saturating_sub(self.run.len()));
+    }
+
+    /// The area's pixels as i16 (row stride = area width, [`PAD`] zeros at
+    /// the end) when they are all integers 0..=255.
+    pub fn pixels(&self) -> Option<&[i16]> {
+        self.ints.then_some(&self.pix[..])
     }
 
     /// The area the sums cover (clipped to the plane by [`Integral::build`]).
@@ -133,6 +166,55 @@ impl Integral {
         for j in 1..=h {
             self.sum[j * stride] = 0.0;
             self.sq[j * stride] = 0.0;
+        }
+        // The i16 copy, checking that every value is an integer 0..=255.
+        // (Not in builds without the integer kernel; stops at the first
+        // value that is not, e.g. on resampled planes.)
+        let mut ints = INT_KERNEL;
+        if ints {
+            self.pix.resize(w * h + PAD, 0);
+            for j in 0..h {
+                let src = &plane.data[(a.y0 + j) * plane.width + a.x0..][..w];
+                if !to_u8_values(src, &mut self.pix[j * w..(j + 1) * w]) {
+                    ints = false;
+                    break;
+                }
+            }
+            self.pix[w * h..].fill(0);
+        }
+        self.ints = ints;
+
+        // Integer running sums of a row fit an i32 while w · 255² < 2³¹.
+        // Only in wasm, where it measured faster (V8: 0.21 vs 0.35 ms for a
+        // 300×250 area); natively (x86-64) the f64 loop below was faster.
+        if ints && w <= MAX_INT_PIXELS && cfg!(target_arch = "wasm32") {
+            // The running sums along a row are an integer chain (exact, a
+            // quarter of the latency of an f64 one) into `run`; adding the
+            // previous row is then a separate, vectorised pass.
+            self.run.resize(2 * w, 0);
+            for j in 0..h {
+                let src = &self.pix[j * w..(j + 1) * w];
+                let (run_s, run_q) = self.run.split_at_mut(w);
+                let (mut rs, mut rq) = (0i32, 0i32);
+                for ((s, q), &v) in run_s.iter_mut().zip(run_q.iter_mut()).zip(src) {
+                    let v = v as i32;
+                    rs += v;
+                    rq += v * v;
+                    *s = rs;
+                    *q = rq;
+                }
+                let (prev_s, cur_s) = self.sum.split_at_mut((j + 1) * stride);
+                let (prev_q, cur_q) = self.sq.split_at_mut((j + 1) * stride);
+                let prev_s = &prev_s[j * stride + 1..(j + 1) * stride];
+                let prev_q = &prev_q[j * stride + 1..(j + 1) * stride];
+                for ((c, p), &r) in cur_s[1..stride].iter_mut().zip(prev_s).zip(run_s.iter()) {
+                    *c = p + r as f64;
+                }
+                for ((c, p), &r) in cur_q[1..stride].iter_mut().zip(prev_q).zip(run_q.iter()) {
+                    *c = p + r as f64;
+                }
+            }
+            return;
         }
         for j in 0..h {
             let src = &plane.data[(a.y0 + j) * plane.width + a.x0..][..w];
@@ -185,6 +267,14 @@ pub struct Template {
     anchor: (i64, i64),
     /// Σ (w − w̄)².
     energy: f64,
+    /// The raw window as i16, rows padded with zeros to `pitch` (a multiple
+    /// of 8), when the window is all integers 0..=255 (`ints`); `isum` = Σ w.
+    idata: Vec<i16>,
+    pitch: usize,
+    isum: f64,
+    ints: bool,
+    /// w̄ in f32 (`data` holds w − w̄ unless `ints`, where it stays empty).
+    mean: f32,
 }
 
 impl Template {
@@ -215,21 +305,51 @@ impl Template {
         self.w = w;
         self.h = h;
         self.data.clear();
-        let mut sum = 0.0f64;
-        for y in y0..=y1 {
-            let row = &plane.data[y as usize * plane.width + x0 as usize..][..w];
-            self.data.extend_from_slice(row);
-            sum += lanes_sum(row, |v| v) as f64;
-        }
-        let mean = (sum / (w * h) as f64) as f32;
-        let mut energy = 0.0f64;
-        for row in self.data.chunks_mut(w) {
-            for v in row.iter_mut() {
-                *v -= mean;
+        let pitch = w.div_ceil(8) * 8;
+        self.pitch = pitch;
+        let mut ints = INT_KERNEL && w * h <= MAX_INT_PIXELS;
+        self.idata.clear();
+        self.idata.resize(if ints { pitch * h } else { 0 }, 0);
+        let n = (w * h) as f64;
+        let (mut isum, mut isq) = (0i64, 0i64);
+        for (j, y) in (y0..=y1).enumerate() {
+            if !ints {
+                break;
             }
-            energy += lanes_sum(row, |v| v * v) as f64;
+            let row = &plane.data[y as usize * plane.width + x0 as usize..][..w];
+            let dst = &mut self.idata[j * pitch..j * pitch + w];
+            ints &= to_u8_values(row, dst);
+            let (s, q) = int_sums(dst);
+            isum += s;
+            isq += q;
         }
-        self.energy = energy;
+        self.ints = ints;
+        if ints {
+            // 8-bit window: exact sums; the zero-mean f32 rows are made only
+            // if a search needs the f32 path ([`Template::f32_rows`]). The
+            // mean is the one the f32 path below would compute (its row sums
+            // are exact on 8-bit rows).
+            self.isum = isum as f64;
+            self.mean = (self.isum / n) as f32;
+            self.energy = (isq as f64 - self.isum * self.isum / n).max(0.0);
+        } else {
+            let mut sum = 0.0f64;
+            for y in y0..=y1 {
+                let row = &plane.data[y as usize * plane.width + x0 as usize..][..w];
+                self.data.extend_from_slice(row);
+                sum += lanes_sum(row, |v| v) as f64;
+            }
+            let mean = (sum / n) as f32;
+            self.mean = mean;
+            let mut energy = 0.0f64;
+            for row in self.data.chunks_mut(w) {
+                for v in row.iter_mut() {
+                    *v -= mean;
+                }
+                energy += lanes_sum(row, |v| v * v) as f64;
+            }
+            self.energy = energy;
+        }
         self.content = Some(Content {
             s_start: (px - x0) as i32,
             s_end: (x1 - px) as i32,
@@ -242,6 +362,23 @@ impl Template {
     /// Makes room for windows of up to `n` pixels.
     pub fn reserve(&mut self, n: usize) {
         self.data.reserve(n.saturating_sub(self.data.len()));
+        // Rows padded to a multiple of 8: at most 7 more per row, and a
+        // window of n pixels has at most n rows.
+        let m = n + 7 * n.min(4096);
+        self.idata.reserve(m.saturating_sub(self.idata.len()));
+    }
+
+    /// The zero-mean rows (w × h, f32): `data`, or for an 8-bit window
+    /// (where `data` is not kept) made from the i16 copy into `buf`.
+    fn f32_rows<'a>(&'a self, buf: &'a mut Vec<f32>) -> &'a [f32] {
+        if !self.ints {
+            return &self.data;
+        }
+        buf.clear();
+        for row in self.idata.chunks_exact(self.pitch.max(1)).take(self.h) {
+            buf.extend(row.iter().take(self.w).map(|&v| v as f32 - self.mean));
+        }
+        buf
     }
 
     /// The window as cut, or `None` when the template is empty.
@@ -291,6 +428,12 @@ pub struct Matcher {
     last: Option<Offsets>,
     /// Numerators of one row of offsets.
     num: Vec<f32>,
+    /// Σ w·f of one row of offsets (integer path).
+    dots: Vec<i32>,
+    /// Never use the integer path (tests and benches compare the two).
+    float_only: bool,
+    /// Zero-mean f32 rows of an 8-bit template when the f32 path runs.
+    tbuf: Vec<f32>,
 }
 
 /// `acc[i] += Σ_k t[k] · data[base + i + k]` for every i: one template row
@@ -403,9 +546,11 @@ pub fn gamma_at(cur: &Plane, integ: &Integral, tpl: &Template, dx: i32, dy: i32)
         return Some(0.0);
     }
     let mut num = 0.0f32;
+    let mut buf = Vec::new();
+    let tdata = tpl.f32_rows(&mut buf);
     for j in 0..tpl.h {
         let row = &cur.data[(y0 as usize + j) * cur.width + x0 as usize..][..tpl.w];
-        num += dot(&tpl.data[j * tpl.w..][..tpl.w], row);
+        num += dot(&tdata[j * tpl.w..][..tpl.w], row);
     }
     let g = num as f64 / (tpl.energy * var).sqrt();
     Some(g.clamp(-1.0, 1.0) as f32)
@@ -414,6 +559,12 @@ pub fn gamma_at(cur: &Plane, integ: &Integral, tpl: &Template, dx: i32, dy: i32)
 impl Matcher {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// With `false`, searches always use the f32 path, even on 8-bit planes
+    /// (for tests and benches that compare the two paths).
+    pub fn set_integer_kernel(&mut self, on: bool) {
+        self.float_only = !on;
     }
 
     /// Tries `tpl` at every offset of `off` in `cur` and returns the best.
@@ -447,7 +598,16 @@ impl Matcher {
         let n = (dx1 - dx0 + 1) as usize;
         self.num.clear();
         self.num.resize(n, 0.0);
+        self.dots.clear();
+        self.dots.resize(n, 0);
         let flat = tpl.is_flat();
+        // The integer path: 8-bit template and area (the integral was built
+        // from `cur`, as for its sums).
+        let pix = if self.float_only || !tpl.ints { None } else { integ.pixels() };
+        let aw = a.width();
+        // The f32 path's template rows (made for 8-bit templates only when needed).
+        let mut tbuf = std::mem::take(&mut self.tbuf);
+        let tdata: &[f32] = if pix.is_none() && !flat { tpl.f32_rows(&mut tbuf) } else { &[] };
         let n_px = (tw * th) as f64;
         let mut best_d2 = i64::MAX;
         for dy in dy0..=dy1 {
@@ -455,24 +615,30 @@ impl Matcher {
             self.num.iter_mut().for_each(|v| *v = 0.0);
             let y0 = (ay + dy - c.t_start as i64) as usize;
             let x0 = (ax + dx0 - c.s_start as i64) as usize;
-            if !flat {
+            if flat {
+            } else if let Some(pix) = pix {
+                // Window origins are inside the area (see x_lo, y_lo above).
+                let base = (y0 - a.y0) * aw + (x0 - a.x0);
+                dot_rows(&tpl.idata, tpl.pitch, tpl.h, pix, aw, base, &mut self.dots);
+            } else {
                 for j in 0..tpl.h {
-                    let trow = &tpl.data[j * tpl.w..(j + 1) * tpl.w];
+                    let Some(trow) = tdata.get(j * tpl.w..(j + 1) * tpl.w) else { break };
                     let base = (y0 + j) * cur.width + x0;
                     correlate_row(trow, &cur.data, base, &mut self.num);
                 }
             }
             let r = (dy - off.dy_min as i64) as usize;
-            for (i, &numer) in self.num.iter().enumerate() {
+            for (i, (&numer, &dot)) in self.num.iter().zip(self.dots.iter()).enumerate() {
                 let dx = dx0 + i as i64;
                 let wx = ax + dx - c.s_start as i64;
                 let wy = ay + dy - c.t_start as i64;
                 let Some((s1, s2)) = integ.rect_sums(wx, wy, wx + tw, wy + th) else { continue };
                 let var = s2 - s1 * s1 / n_px;
+                let numer = if pix.is_some() { dot as f64 - tpl.isum * s1 / n_px } else { numer as f64 };
                 let g = if flat || var <= 1e-6 * n_px {
                     0.0
                 } else {
-                    (numer as f64 / (tpl.energy * var).sqrt()).clamp(-1.0, 1.0) as f32
+                    (numer / (tpl.energy * var).sqrt()).clamp(-1.0, 1.0) as f32
                 };
                 let col = (dx - off.dx_min as i64) as usize;
                 self.scores[r * cols + col] = g;
@@ -484,6 +650,7 @@ impl Matcher {
                 }
             }
         }
+        self.tbuf = tbuf;
         // γ ≈ 1 (to f32 rounding) is an exact match, e.g. the same frame again:
         // nothing to refine.
         if subpixel && best.valid && best.gamma < 1.0 - 1e-4 {
