@@ -583,6 +583,11 @@ async function loadVideoFile(file: Blob, name: string, quiet = false): Promise<b
   return true;
 }
 
+/** Frees an ArrayBuffer's memory at once (`ArrayBuffer.prototype.transfer` detaches it); no-op where unsupported. */
+function release(b: ArrayBuffer): void {
+  (b as ArrayBuffer & { transfer?: (length: number) => ArrayBuffer }).transfer?.(0);
+}
+
 async function loadAudio(bridge: WorkerBridge): Promise<void> {
   if (!S.video?.info.hasAudio || !S.video.info.audioDecodable) return;
   try {
@@ -590,6 +595,9 @@ async function loadAudio(bridge: WorkerBridge): Promise<void> {
     if (!a || bridge !== media || !a.channels.length || !a.channels[0].length) return;
     const buf = new AudioBuffer({ length: a.channels[0].length, numberOfChannels: a.channels.length, sampleRate: a.sampleRate });
     a.channels.forEach((ch, i) => buf.copyToChannel(ch as Float32Array<ArrayBuffer>, i));
+    // The track now lives in the AudioBuffer: the decoded channels (4 bytes a sample, 55 MB for
+    // 5 minutes at 48 kHz) are released now rather than whenever this thread next collects.
+    for (const ch of a.channels) release(ch.buffer as ArrayBuffer);
     S.audio = buf;
     S.audioStart = a.start;
   } catch (e) {

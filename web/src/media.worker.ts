@@ -7,7 +7,8 @@
 import { serve, transferring, type JobContext } from './bridge';
 import { createCompositor, loadEngine, type EngineCompositor } from './engine';
 import { AudioSampleSink } from 'mediabunny';
-import { FrameReader, FrameSource, probeVideo, type OpenVideo } from './video-io';
+import type { VideoSample } from 'mediabunny';
+import { FrameCopier, FrameReader, FrameSource, probeVideo, type OpenVideo } from './video-io';
 
 let open: OpenVideo | null = null;
 let sink: FrameSource | null = null;
@@ -48,12 +49,44 @@ function resetCompositor(): void {
 
 let composeError: string | null = null;
 
+/**
+ * Buffers reused for every frame shown, so that scrubbing and playback make no per-frame garbage
+ * (a 720p frame read with `getImageData` is a fresh 3.7 MB buffer each time, and a worker that
+ * goes idle keeps such garbage until something else makes it collect): the decoded frame's RGBA
+ * (`VideoFrame.copyTo`, see `FrameCopier`) and the composed photo copied out of engine memory.
+ */
+let frameRgba: Uint8Array | null = null;
+let copier: FrameCopier | null = null;
+let outImage: ImageData | null = null;
+
+/** The decoded sample's RGBA in `frameRgba` (reused). */
+async function sampleRgba(sample: VideoSample): Promise<Uint8Array> {
+  if (!reader) throw new Error('no video loaded');
+  const { width: w, height: h } = reader;
+  if (!frameRgba || frameRgba.length !== w * h * 4) frameRgba = new Uint8Array(w * h * 4);
+  if (!copier || copier.width !== w || copier.height !== h) copier = new FrameCopier(w, h);
+  const buf = frameRgba;
+  await copier.copy(sample, () => buf);
+  return buf;
+}
+
+/** One composition at a time: they share `frameRgba` and `outImage` (a seek may come during playback). */
+let composing: Promise<unknown> = Promise.resolve();
+
 /** The talking photo for frame i, or null (no points yet, or the engine refused: see composeError). */
-async function composeBitmap(rgba: Uint8Array, i: number): Promise<ImageBitmap | null> {
+function composeBitmap(sample: VideoSample, i: number): Promise<ImageBitmap | null> {
+  const run = composing.then(() => composeNow(sample, i));
+  composing = run.catch(() => undefined);
+  return run;
+}
+
+async function composeNow(sample: VideoSample, i: number): Promise<ImageBitmap | null> {
   const pts = framePoints(i) ?? (composerKey && i === refIndex ? composerKey.refPoints : null);
-  if (!pts || !reader || !photo) return null;
+  if (!pts || !reader || !photo || !ensureCompositor()) return null;
+  const rgba = await sampleRgba(sample);
   let out: Uint8Array;
   try {
+    // Looked up again: a message handled while the frame was copied may have replaced it.
     const c = ensureCompositor();
     if (!c) return null;
     out = c.compose(rgba, reader.width, reader.height, pts, framePoints(i) ? headOf(i) : undefined);
@@ -62,9 +95,12 @@ async function composeBitmap(rgba: Uint8Array, i: number): Promise<ImageBitmap |
     composeError = e instanceof Error ? e.message : String(e);
     return null;
   }
-  // Copy out of engine memory before anything else runs.
-  const img = new ImageData(new Uint8ClampedArray(out), photo.width, photo.height);
-  return createImageBitmap(img);
+  // Copied out of engine memory before anything else runs (createImageBitmap copies it again).
+  const p = photo;
+  if (!p) return null;
+  if (!outImage || outImage.width !== p.width || outImage.height !== p.height) outImage = new ImageData(p.width, p.height);
+  outImage.data.set(out);
+  return createImageBitmap(outImage);
 }
 
 let refIndex = 0;
@@ -76,10 +112,15 @@ async function renderFrame(i: number): Promise<{ index: number; frame: ImageBitm
   const sample = await sink.frame(idx);
   if (!sample) throw new Error(`frame ${idx + 1} could not be decoded`);
   try {
-    const rgba = reader.rgba(sample);
-    const result = await composeBitmap(rgba, idx);
+    reader.draw(sample);
     const frame = await createImageBitmap(reader.canvas);
-    return { index: idx, frame, result, composeError };
+    try {
+      const result = await composeBitmap(sample, idx);
+      return { index: idx, frame, result, composeError };
+    } catch (e) {
+      frame.close();
+      throw e;
+    }
   } finally {
     sample.close();
   }
@@ -138,11 +179,15 @@ serve({
     }
   },
 
-  /** The whole audio track as planar float channels, for playback in the page. */
+  /**
+   * The whole audio track as planar float channels, for playback in the page. Decoded straight
+   * into one buffer per channel (sized from the video's duration, grown if the audio is longer),
+   * so that no second copy of the track is made here.
+   */
   async audio() {
     if (!open?.audio || !open.info.audioDecodable) return null;
     const sink = new AudioSampleSink(open.audio);
-    const parts: Float32Array[][] = [];
+    let out: Float32Array[] = [];
     let sampleRate = 0;
     let channels = 0;
     let start = Infinity;
@@ -152,33 +197,31 @@ serve({
         if (!sampleRate) {
           sampleRate = s.sampleRate;
           channels = Math.min(2, s.numberOfChannels);
+          const length = Math.ceil((open.info.duration + 1) * sampleRate);
+          out = Array.from({ length: channels }, () => new Float32Array(length));
         }
         if (s.sampleRate !== sampleRate) continue;
         start = Math.min(start, s.timestamp);
-        const planes: Float32Array[] = [];
-        for (let c = 0; c < channels; c++) {
-          const buf = new Float32Array(s.numberOfFrames);
-          s.copyTo(buf, { planeIndex: Math.min(c, s.numberOfChannels - 1), format: 'f32-planar' });
-          planes.push(buf);
+        const n = s.numberOfFrames;
+        if (total + n > out[0].length) {
+          const length = Math.max(total + n, Math.ceil(out[0].length * 1.5));
+          out = out.map((ch) => {
+            const grown = new Float32Array(length);
+            grown.set(ch.subarray(0, total));
+            return grown;
+          });
         }
-        parts.push(planes);
-        total += s.numberOfFrames;
+        for (let c = 0; c < channels; c++) {
+          s.copyTo(out[c].subarray(total, total + n), { planeIndex: Math.min(c, s.numberOfChannels - 1), format: 'f32-planar' });
+        }
+        total += n;
       } finally {
         s.close();
       }
     }
     if (!total) return null;
-    const out: Float32Array[] = [];
-    for (let c = 0; c < channels; c++) {
-      const ch = new Float32Array(total);
-      let o = 0;
-      for (const p of parts) {
-        ch.set(p[c], o);
-        o += p[c].length;
-      }
-      out.push(ch);
-    }
-    return transferring({ sampleRate, channels: out, start: Number.isFinite(start) ? start : 0 }, out.map((c) => c.buffer));
+    const used = out.map((ch) => ch.subarray(0, total));
+    return transferring({ sampleRate, channels: used, start: Number.isFinite(start) ? start : 0 }, out.map((c) => c.buffer));
   },
 
   setPhoto(args: { rgba: Uint8Array; width: number; height: number } | null) {
@@ -224,9 +267,9 @@ serve({
         }
         if (gen !== playGen) break;
         if (i < clockIndex - 1 && i < n - 1) continue; // late: skip composing this one
-        const rgba = reader.rgba(sample);
-        const result = await composeBitmap(rgba, i);
+        reader.draw(sample);
         const frame = await createImageBitmap(reader.canvas);
+        const result = await composeBitmap(sample, i);
         ctx.emit('frame', { index: i, frame, result, gen: args.gen }, result ? [frame, result] : [frame]);
       } finally {
         sample.close();
