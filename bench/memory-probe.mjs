@@ -1,0 +1,199 @@
+// Diagnostic (not part of `npm run bench`): the JS heap of each target (page, each worker) while
+// the page exports a synthetic model of bench/media.mjs (made first by a bench run, or by
+// syntheticModel), with optional GC'd live sizes and heap snapshots at a point of the export, and
+// (PROBE_HOOK=1) counters of the bytes the export worker reads and writes. PROBE_JSFLAGS passes
+// V8 flags (e.g. --trace-gc; with DEBUG=pw:browser the browser's output shows the GCs).
+//   node bench/memory-probe.mjs SECONDS [--gc] [--snap AT]   (AT: fraction of frames, e.g. 0.5)
+import { spawn } from 'node:child_process';
+import { mkdtempSync, rmSync, writeFileSync } from 'node:fs';
+import { createServer } from 'node:net';
+import os from 'node:os';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { createRequire } from 'node:module';
+
+const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
+const SECONDS = Number(process.argv[2]);
+const GC = process.argv.includes('--gc');
+const snapAt = process.argv.includes('--snap') ? Number(process.argv[process.argv.indexOf('--snap') + 1]) : null;
+const require = createRequire(join(ROOT, 'package.json'));
+const { chromium } = require('playwright-core');
+const CACHE = join(ROOT, '.cache/bench');
+const model = join(CACHE, `models/synthetic-1280x720-${SECONDS}s-30fps.mp4`);
+const photo = join(ROOT, '../shared/fixtures/photos/woman-frontal.jpg');
+const photoPts = join(CACHE, 'woman-frontal.face.json');
+const MB = 1 << 20;
+const say = (s) => console.error(`[probe ${SECONDS}s] ${s}`);
+
+function freePort() {
+  return new Promise((res) => {
+    const s = createServer();
+    s.listen(0, '127.0.0.1', () => {
+      const { port } = s.address();
+      s.close(() => res(port));
+    });
+  });
+}
+const port = await freePort();
+const child = spawn(process.execPath, [join(ROOT, 'node_modules/vite/bin/vite.js'), 'preview', '--host', '127.0.0.1', '--port', String(port), '--strictPort', '--bypass-lock'], { cwd: ROOT, stdio: 'ignore' });
+process.on('exit', () => child.kill('SIGKILL'));
+const url = `http://127.0.0.1:${port}/`;
+for (;;) {
+  try { if ((await fetch(url)).ok) break; } catch { /* */ }
+  await new Promise((r) => setTimeout(r, 100));
+}
+
+const HOOK = `(() => { const c = (self.__probe = {}); const add = (k, n) => { const e = (c[k] ||= { n: 0, bytes: 0 }); e.n++; e.bytes += n; };
+const wrap = (proto, name, key, size) => { if (!proto || !proto[name]) return; const f = proto[name]; proto[name] = function (...a) { const r = f.apply(this, a);
+  if (r && typeof r.then === 'function') return r.then((v) => { add(key, size(v, a, this)); return v; }); add(key, size(r, a, this)); return r; }; };
+wrap(self.ReadableStreamDefaultReader && ReadableStreamDefaultReader.prototype, 'read', 'stream.read', (v) => (v && v.value ? v.value.byteLength : 0));
+wrap(self.ReadableStreamBYOBReader && ReadableStreamBYOBReader.prototype, 'read', 'byob.read', (v) => (v && v.value ? v.value.byteLength : 0));
+wrap(Blob.prototype, 'arrayBuffer', 'blob.arrayBuffer', (v) => v.byteLength);
+wrap(self.EncodedVideoChunk && EncodedVideoChunk.prototype, 'copyTo', 'videoChunk.copyTo', (v, a, t) => t.byteLength);
+wrap(self.EncodedAudioChunk && EncodedAudioChunk.prototype, 'copyTo', 'audioChunk.copyTo', (v, a, t) => t.byteLength);
+wrap(self.AudioData && AudioData.prototype, 'copyTo', 'audioData.copyTo', (v, a) => a[0].byteLength);
+wrap(self.FileSystemSyncAccessHandle && FileSystemSyncAccessHandle.prototype, 'write', 'opfs.write', (v, a) => a[0].byteLength);
+})();
+`;
+const profile = mkdtempSync(join(os.tmpdir(), 'probe-profile-'));
+const context = await chromium.launchPersistentContext(profile, {
+  executablePath: '/usr/bin/chromium', acceptDownloads: true, viewport: { width: 1280, height: 900 },
+  args: [...(process.env.PROBE_JSFLAGS ? [`--js-flags=${process.env.PROBE_JSFLAGS}`] : []), '--headless', '--no-sandbox', '--disable-gpu', '--no-first-run', '--autoplay-policy=no-user-gesture-required'],
+});
+await context.route('**/*', async (route) => {
+  const u = route.request().url();
+  if (u.startsWith(`${url}example/`)) return route.abort();
+  if (process.env.PROBE_HOOK && /\/assets\/job\.worker[^/]*\.js$/.test(u)) {
+    const r = await route.fetch();
+    return route.fulfill({ response: r, body: HOOK + (await r.text()) });
+  }
+  return route.continue();
+});
+const browser = context.browser();
+const page = context.pages()[0] ?? await context.newPage();
+await page.goto(url);
+await page.waitForFunction(() => document.body.dataset.state && !/^\s*loading\b/i.test(document.getElementById('message')?.textContent || ''));
+const give = async (sel, file, re) => {
+  const before = await page.evaluate(() => document.getElementById('message').textContent);
+  await page.setInputFiles(sel, file);
+  await page.waitForFunction(([prev, src]) => {
+    const m = document.getElementById('message');
+    const busy = !document.getElementById('progress').hidden || document.querySelector('[data-detect="running"]');
+    return m.dataset.level === 'error' || (!busy && (src ? new RegExp(src).test(m.textContent) : m.textContent !== prev));
+  }, [before, re || ''], { timeout: 300000 });
+};
+if (await page.locator('#own-files-button').isVisible()) await page.click('#own-files-button');
+await give('#photo-input', photo);
+await give('#video-input', model);
+await page.waitForFunction(() => window.talkfaceDebug, null, { timeout: 300000 });
+await give('#photo-points-input', photoPts, 'Loaded photo points');
+await give('#video-points-input', `${model}.face.json`, 'Loaded reference-frame points');
+await page.selectOption('#mode-select', 'robust');
+const t0 = Date.now();
+await page.click('#track-button');
+await page.waitForFunction(() => document.body.dataset.state === 'tracked', null, { timeout: 1800000 });
+say(`tracked in ${((Date.now() - t0) / 1000).toFixed(0)} s`);
+await new Promise((r) => setTimeout(r, 2000));
+
+// CDP, non-flattened sessions, as bench/memory.mjs.
+const cdp = await browser.newBrowserCDPSession();
+const pending = new Map();
+let nextId = 1;
+const chunks = new Map();
+cdp.on('Target.receivedMessageFromTarget', (e) => {
+  const m = JSON.parse(e.message);
+  if (m.method === 'HeapProfiler.addHeapSnapshotChunk') {
+    chunks.set(e.sessionId, (chunks.get(e.sessionId) || '') + m.params.chunk);
+    return;
+  }
+  const p = pending.get(m.id);
+  if (p) { pending.delete(m.id); p(m.error ? { error: m.error } : m.result); }
+});
+const send = (sessionId, method, params = {}) => {
+  const id = nextId++;
+  const p = new Promise((r) => pending.set(id, r));
+  cdp.send('Target.sendMessageToTarget', { sessionId, message: JSON.stringify({ id, method, params }) }).catch(() => pending.delete(id));
+  return p;
+};
+const sessions = new Map();
+async function attach() {
+  const { targetInfos } = await cdp.send('Target.getTargets');
+  for (const t of targetInfos) {
+    const mine = (t.type === 'page' && t.url.startsWith(url)) || t.type === 'worker';
+    if (!mine || sessions.has(t.targetId)) continue;
+    try {
+      const { sessionId } = await cdp.send('Target.attachToTarget', { targetId: t.targetId, flatten: false });
+      const name = t.type === 'page' ? 'page' : (/assets\/(\w+)\.worker/.exec(t.url)?.[1] ?? t.title ?? t.url);
+      sessions.set(t.targetId, { sessionId, name: `${name}#${t.targetId.slice(0, 4)}` });
+    } catch { /* gone */ }
+  }
+}
+const peaks = {};
+async function sample(tag = '') {
+  await attach();
+  const rows = [];
+  await Promise.all([...sessions.values()].map(async (s) => {
+    const h = await Promise.race([send(s.sessionId, 'Runtime.getHeapUsage'), new Promise((r) => setTimeout(() => r(null), 3000))]);
+    if (!h || h.error) return;
+    const js = h.usedSize + h.backingStorageSize;
+    const p = (peaks[s.name] ??= { js: 0, used: 0, back: 0 });
+    p.js = Math.max(p.js, js); p.used = Math.max(p.used, h.usedSize); p.back = Math.max(p.back, h.backingStorageSize);
+    if (process.env.PROBE_HOOK && tag && !/page|media|points/.test(s.name)) {
+      const r = await Promise.race([send(s.sessionId, 'Runtime.evaluate', { expression: 'JSON.stringify(self.__probe || null)', returnByValue: true }), new Promise((res) => setTimeout(() => res(null), 3000))]);
+      const v = r?.result?.value;
+      if (v && v !== 'null') rows.push(`${s.name} counters ${Object.entries(JSON.parse(v)).map(([k, e]) => `${k} ${e.n}× ${(e.bytes / MB).toFixed(1)}MB`).join(', ')}`);
+    }
+    rows.push(`${s.name} used ${(h.usedSize / MB).toFixed(1)} back ${(h.backingStorageSize / MB).toFixed(1)} total ${(h.totalSize / MB).toFixed(1)}`);
+  }));
+  if (tag) say(`${tag}: ${rows.sort().join(' | ')}`);
+}
+await sample('before export');
+if (GC) {
+  for (const s of sessions.values()) await send(s.sessionId, 'HeapProfiler.collectGarbage');
+  await sample('before export, after GC');
+}
+for (const k of Object.keys(peaks)) delete peaks[k];
+
+const dl = page.waitForEvent('download', { timeout: 3600000 });
+await page.click('#export-button');
+let done = false;
+let snapped = false;
+const progress = () => page.evaluate(() => { const p = document.getElementById('progress'); return p.hidden ? 1 : p.value / p.max; }).catch(() => 1);
+const loop = (async () => {
+  let k = 0;
+  while (!done) {
+    if ((await progress()) >= 1) { const m = await page.evaluate(() => document.getElementById('message').textContent); if (/fail/i.test(m)) { say(m); process.exit(1); } }
+    await sample(k % 10 === 0 ? `export ${(100 * await progress()).toFixed(0)}%` : '');
+    k++;
+    if (!snapped && (snapAt !== null || GC) && (await progress()) >= (snapAt ?? 0.5)) {
+      snapped = true;
+      if (GC) {
+        for (const s of sessions.values()) await send(s.sessionId, 'HeapProfiler.collectGarbage');
+        await sample('mid-export after GC');
+      }
+      if (snapAt !== null) {
+        for (const s of sessions.values()) {
+          chunks.set(s.sessionId, '');
+          await send(s.sessionId, 'HeapProfiler.enable');
+          const r = await send(s.sessionId, 'HeapProfiler.takeHeapSnapshot', { reportProgress: false });
+          const text = chunks.get(s.sessionId);
+          const f = `/tmp/probe-${SECONDS}s-${s.name.replace('#', '-')}.heapsnapshot`;
+          writeFileSync(f, text);
+          say(`snapshot ${s.name}: ${(text.length / MB).toFixed(1)} MB → ${f} ${r?.error ? JSON.stringify(r.error) : ''}`);
+        }
+      }
+    }
+    await new Promise((r) => setTimeout(r, 300));
+  }
+})();
+const d = await dl;
+done = true;
+await loop;
+say(`export done in ${((Date.now() - t0) / 1000).toFixed(0)} s since track start`);
+for (const [k, p] of Object.entries(peaks).sort()) say(`peak ${k}: js ${(p.js / MB).toFixed(1)} (used ${(p.used / MB).toFixed(1)}, backing ${(p.back / MB).toFixed(1)})`);
+say(`sum of per-target peaks ${(Object.values(peaks).reduce((s, p) => s + p.js, 0) / MB).toFixed(1)}`);
+await d.delete().catch(() => {});
+await context.close();
+rmSync(profile, { recursive: true, force: true });
+child.kill('SIGKILL');
+process.exit(0);
