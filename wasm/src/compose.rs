@@ -102,6 +102,7 @@ use crate::quads::{
     N_MOUTH_QUADS, N_SCALING_QUADS, TEETH,
 };
 use crate::scaling::{clamp_scale, inner_gap, mouth_scale, relative_points, target_points, MouthScale, REDUCE_BELOW};
+use crate::bilinear::UV_TOL;
 use crate::warp::{sample_bilinear_u8, DstQuad};
 
 /// V's quads: the 27 of §4.1.1 and the apron below them.
@@ -741,6 +742,18 @@ impl Compositor {
                         }
                     }
                 }
+            } else if SCAN {
+                ras.scan();
+            } else if false {
+                for y in r1.y0..r1.y1 {
+                    let mut near = Node::default();
+                    for x in r1.x0..r1.x1 {
+                        if inside[y * ww + x] != 0 {
+                            near = map.node(x as i32, y as i32, &near);
+                            ras.put(x as i32, y as i32, &near);
+                        }
+                    }
+                }
             } else {
                 let g = MAP_CELL;
                 let nx = r1.width().div_ceil(g);
@@ -1012,6 +1025,12 @@ impl Sources<'_> {
             quad: j as u8 + 1,
             uv: (u, v),
         };
+        (hit, self.place(j, u, v))
+    }
+
+    /// The photo position, frame position and frame weight at (u, v) in V's quad j.
+    #[inline]
+    fn place(&self, j: usize, u: f32, v: f32) -> Place {
         let (u, v) = (u as f64, v as f64);
         let (sx, sy) = self.photo_quads[j].eval(u, v);
         let s = (sx as f32, sy as f32);
@@ -1026,9 +1045,19 @@ impl Sources<'_> {
             let edge_px = if m > 0.0 { m } else { 0.0 } * (tvx * tvx + tvy * tvy).sqrt();
             let w = self.teeth_weight * (edge_px as f32 / TEETH_EDGE_PX).clamp(0.0, 1.0);
             let (fx, fy) = self.frame_quads[j].eval(u, v);
-            return (hit, (s, (fx as f32, fy as f32), w));
+            return (s, (fx as f32, fy as f32), w);
         }
-        (hit, (s, s, 0.0))
+        (s, s, 0.0)
+    }
+
+    /// [`Sources::label_at`] of the four window pixels around (x, y) when
+    /// they agree, `None` when they differ.
+    #[inline]
+    fn label_around(&self, x: f32, y: f32) -> Option<usize> {
+        let (fx, fy) = (x.floor(), y.floor());
+        let a = self.label_at(fx, fy);
+        (self.label_at(fx + 1.0, fy) == a && self.label_at(fx, fy + 1.0) == a && self.label_at(fx + 1.0, fy + 1.0) == a)
+            .then_some(a)
     }
 
     /// The colour for photo position `s`, frame position `f` and frame weight `w`.
@@ -1147,6 +1176,29 @@ impl Map<'_> {
         }
     }
 }
+
+/// Whether the default path is [`Raster::scan`] (else the adaptive mesh).
+const SCAN: bool = true;
+
+#[cfg(test)]
+thread_local! {
+    /// The photo position written at each window pixel, when a test asks for it.
+    static TRACE: std::cell::RefCell<Option<Vec<(i32, i32, f32, f32)>>> = const { std::cell::RefCell::new(None) };
+}
+
+#[cfg(test)]
+#[inline]
+fn trace(x: i32, y: i32, s: (f32, f32)) {
+    TRACE.with(|t| {
+        if let Some(v) = t.borrow_mut().as_mut() {
+            v.push((x, y, s.0, s.1));
+        }
+    });
+}
+
+#[cfg(not(test))]
+#[inline(always)]
+fn trace(_x: i32, _y: i32, _s: (f32, f32)) {}
 
 /// A start for the Newton steps of the node midway between `a` and `b`:
 /// `a` with the mean of their (u, v) where both lie in the same quads.
@@ -1281,6 +1333,7 @@ impl Raster<'_, '_> {
             return;
         }
         let c = self.map.src.shade(n.s, n.f, n.w);
+        trace(x, y, n.s);
         self.store(i, c);
         self.fade[i] = n.fade;
         self.stats.exact += 1;
@@ -1358,6 +1411,143 @@ impl Raster<'_, '_> {
                 self.fill(x, y, h, &n, teethy);
             } else {
                 self.cell(x, y, h, n);
+            }
+        }
+    }
+
+    /// The composed map along each row of R1, following the two inverse
+    /// bilinear solutions (target quad k, V's quad j) from pixel to pixel
+    /// (ours): while a row stays in the same pair of quads, each pixel's
+    /// (u, v) are one Newton step from the linear prediction of the last two
+    /// pixels' (two steps after a restart); V's quad is the label at r, and
+    /// its (u, v) must stay in `[0, 1]²` (within [`UV_TOL`]). Wherever a
+    /// quad changes, a quad is not regular or a solution leaves its range,
+    /// the pixel is an exact node ([`Map::node`]) and the row restarts from it.
+    fn scan(&mut self) {
+        let m = self.map;
+        let r = self.r1;
+        let (wx0, wy0) = (m.win.x0 as f32, m.win.y0 as f32);
+        let reduced = m.reduced;
+        let teeth = m.src.teeth_weight > 0.0;
+        let tol = UV_TOL;
+        let inr = |a: f32, b: f32| a >= -tol && a <= 1.0 + tol && b >= -tol && b <= 1.0 + tol;
+        let near_unit = |a: f32, b: f32| a > -0.5 && a < 1.5 && b > -0.5 && b < 1.5;
+        let c32 = |c: &Coeffs| [c.a, c.b, c.c, c.d, c.e, c.f, c.g, c.h].map(|v| v as f32);
+        let ev = |c: &[f32; 8], u: f32, v: f32| {
+            let uv = u * v;
+            (c[0] * uv + c[1] * u + c[2] * v + c[3], c[4] * uv + c[5] * u + c[6] * v + c[7])
+        };
+        let scoef: [[f32; 8]; N_SCALING_QUADS] = m.scoef.map(|c| c32(&c));
+        let pq: [[f32; 8]; N_V] = m.src.photo_quads.map(|c| c32(&c));
+        // Convex quads (possibly with a repeated vertex): (u, v) in [0, 1]² is the polygon.
+        let treg: [bool; N_SCALING_QUADS] = m.tdst.map(|d| d.inv.is_regular() || weakly_convex(&d.quad));
+        let vreg: [bool; N_V] = m.src.vdst.map(|d| d.inv.is_regular() || weakly_convex(&d.quad));
+        // Each quad's last solution: the start of Newton steps where a row enters it.
+        let mut tc = [(0.5f32, 0.5f32); N_SCALING_QUADS];
+        let mut vc = [(0.5f32, 0.5f32); N_V];
+        let photo = &m.src.photo;
+        let (pw, ph) = (photo.width as f32 - 1.0, photo.height as f32 - 1.0);
+        for y in r.y0..r.y1 {
+            let row = y * self.ww;
+            let gy = y as f32 + wy0;
+            let mut near = Node::default();
+            // The pair being followed: target quad k + 1 (0: none) and V's quad
+            // l + 1 (0: outside V), their last (u, v) and steps, and whether
+            // the steps predict the next pixel.
+            let (mut k, mut l) = (0u8, 0u8);
+            let (mut uv, mut duv, mut ab, mut dab) = ((0f32, 0f32), (0f32, 0f32), (0f32, 0f32), (0f32, 0f32));
+            let (mut tp, mut vp) = (false, false);
+            for x in r.x0..r.x1 {
+                let i = row + x;
+                let t = m.tag[i];
+                if t == 0 {
+                    k = 0;
+                    continue;
+                }
+                let ti = t as usize - 1;
+                let gx = x as f32 + wx0;
+                let d = &m.tdst[ti];
+                let tuv = if !treg[ti] {
+                    None
+                } else if t == k {
+                    tp.then(|| d.inv.refine1(uv.0 + duv.0, uv.1 + duv.1, gx, gy))
+                        .flatten()
+                        .or_else(|| d.inv.refine(uv.0, uv.1, gx, gy))
+                        .filter(|&(u, v)| near_unit(u, v))
+                } else {
+                    tp = false;
+                    d.inv.refine(tc[ti].0, tc[ti].1, gx, gy).filter(|&(u, v)| near_unit(u, v))
+                };
+                let placed = tuv.and_then(|(u, v)| {
+                    let (rx, ry) = ev(&scoef[ti], u, v);
+                    let ln = m.src.label_near(rx, ry);
+                    if ln == 0 {
+                        return (m.src.label_around(rx, ry) == Some(0)).then_some((u, v, 0u8, (0.0, 0.0), (rx, ry)));
+                    }
+                    let li = ln - 1;
+                    if !vreg[li] {
+                        return None;
+                    }
+                    let vd = &m.src.vdst[li];
+                    let (a, b) = if ln == l as usize {
+                        vp.then(|| vd.inv.refine1(ab.0 + dab.0, ab.1 + dab.1, rx, ry))
+                            .flatten()
+                            .or_else(|| vd.inv.refine(ab.0, ab.1, rx, ry))?
+                    } else {
+                        vp = false;
+                        vd.inv.refine(vc[li].0, vc[li].1, rx, ry)?
+                    };
+                    inr(a, b).then(|| (u, v, ln as u8, (a, b), ev(&pq[li], a, b)))
+                });
+                if let Some((u, v, ln, nab, s)) = placed {
+                    if t == k {
+                        duv = (u - uv.0, v - uv.1);
+                        tp = true;
+                    }
+                    uv = (u, v);
+                    k = t;
+                    tc[ti] = uv;
+                    if ln != 0 {
+                        if ln == l {
+                            dab = (nab.0 - ab.0, nab.1 - ab.1);
+                            vp = true;
+                        }
+                        ab = nab;
+                        vc[ln as usize - 1] = nab;
+                    }
+                    l = ln;
+                    let c = if teeth && ln != 0 && TEETH.contains(&(ln as usize - 1)) {
+                        let (s, f, w) = m.src.place(ln as usize - 1, ab.0, ab.1);
+                        m.src.shade(s, f, w)
+                    } else if s.0 >= 0.0 && s.1 >= 0.0 && s.0 < pw && s.1 < ph {
+                        crate::warp::sample_inner_u32(photo.data, photo.width, s.0, s.1).to_le_bytes()
+                    } else {
+                        sample_bilinear_u8(photo, s.0, s.1)
+                    };
+                    trace(x as i32, y as i32, s);
+                    self.store(i, c);
+                    if reduced {
+                        self.fade[i] = smoothstep(quads::scaling_fade(ti, u, v));
+                    }
+                    self.stats.interpolated += 1;
+                    continue;
+                }
+                let n = m.node_from(x as i32, y as i32, &near, false);
+                self.stats.nodes += 1;
+                self.put(x as i32, y as i32, &n);
+                near = n;
+                k = if n.k != 0 && treg[n.k as usize - 1] { n.k } else { 0 };
+                l = n.hit.quad;
+                uv = n.uv;
+                ab = n.hit.uv;
+                if let Some(c) = tc.get_mut((n.k as usize).wrapping_sub(1)) {
+                    *c = uv;
+                }
+                if let Some(c) = vc.get_mut((l as usize).wrapping_sub(1)) {
+                    *c = ab;
+                }
+                tp = false;
+                vp = false;
             }
         }
     }
