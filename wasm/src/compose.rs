@@ -1177,6 +1177,40 @@ impl Map<'_> {
     }
 }
 
+/// One pixel's solution in [`Raster::scan`]: target quad t + 1, V's quad
+/// l + 1 (0: outside V), their (u, v), and V's point r.
+#[derive(Clone, Copy, Debug)]
+struct Sol {
+    t: u8,
+    l: u8,
+    uv: (f32, f32),
+    ab: (f32, f32),
+    r: (f32, f32),
+    /// From the tracked Newton steps (both quads convex), so that pixels
+    /// between two solutions of the same pair may be interpolated.
+    smooth: bool,
+}
+
+/// Per-frame tables of [`Raster::scan`].
+struct Scan {
+    scoef: [[f32; 8]; N_SCALING_QUADS],
+    pq: [[f32; 8]; N_V],
+    treg: [bool; N_SCALING_QUADS],
+    vreg: [bool; N_V],
+    /// Each quad's last solution, the start where a row enters it.
+    tc: [(f32, f32); N_SCALING_QUADS],
+    vc: [(f32, f32); N_V],
+}
+
+#[inline(always)]
+fn ev32(c: &[f32; 8], u: f32, v: f32) -> (f32, f32) {
+    let uv = u * v;
+    (c[0] * uv + c[1] * u + c[2] * v + c[3], c[4] * uv + c[5] * u + c[6] * v + c[7])
+}
+
+/// Spacing (px) along a row of [`Raster::scan`]'s exact solutions.
+const SCAN_STEP: u32 = 4;
+
 /// Whether the default path is [`Raster::scan`] (else the adaptive mesh).
 const SCAN: bool = true;
 
@@ -1426,130 +1460,189 @@ impl Raster<'_, '_> {
     fn scan(&mut self) {
         let m = self.map;
         let r = self.r1;
-        let (wx0, wy0) = (m.win.x0 as f32, m.win.y0 as f32);
-        let reduced = m.reduced;
-        let teeth = m.src.teeth_weight > 0.0;
-        let tol = UV_TOL;
-        let inr = |a: f32, b: f32| a >= -tol && a <= 1.0 + tol && b >= -tol && b <= 1.0 + tol;
-        let near_unit = |a: f32, b: f32| a > -0.5 && a < 1.5 && b > -0.5 && b < 1.5;
         let c32 = |c: &Coeffs| [c.a, c.b, c.c, c.d, c.e, c.f, c.g, c.h].map(|v| v as f32);
-        let ev = |c: &[f32; 8], u: f32, v: f32| {
-            let uv = u * v;
-            (c[0] * uv + c[1] * u + c[2] * v + c[3], c[4] * uv + c[5] * u + c[6] * v + c[7])
+        let mut sc = Scan {
+            scoef: m.scoef.map(|c| c32(&c)),
+            pq: m.src.photo_quads.map(|c| c32(&c)),
+            // Convex quads (possibly with a repeated vertex): (u, v) in [0, 1]² is the polygon.
+            treg: m.tdst.map(|d| d.inv.is_regular() || weakly_convex(&d.quad)),
+            vreg: m.src.vdst.map(|d| d.inv.is_regular() || weakly_convex(&d.quad)),
+            tc: [(0.5, 0.5); N_SCALING_QUADS],
+            vc: [(0.5, 0.5); N_V],
         };
-        let scoef: [[f32; 8]; N_SCALING_QUADS] = m.scoef.map(|c| c32(&c));
-        let pq: [[f32; 8]; N_V] = m.src.photo_quads.map(|c| c32(&c));
-        // Convex quads (possibly with a repeated vertex): (u, v) in [0, 1]² is the polygon.
-        let treg: [bool; N_SCALING_QUADS] = m.tdst.map(|d| d.inv.is_regular() || weakly_convex(&d.quad));
-        let vreg: [bool; N_V] = m.src.vdst.map(|d| d.inv.is_regular() || weakly_convex(&d.quad));
-        // Each quad's last solution: the start of Newton steps where a row enters it.
-        let mut tc = [(0.5f32, 0.5f32); N_SCALING_QUADS];
-        let mut vc = [(0.5f32, 0.5f32); N_V];
-        let photo = &m.src.photo;
-        let (pw, ph) = (photo.width as f32 - 1.0, photo.height as f32 - 1.0);
+        let step = SCAN_STEP as usize;
         for y in r.y0..r.y1 {
             let row = y * self.ww;
-            let gy = y as f32 + wy0;
+            let mut last: Option<Sol> = None;
             let mut near = Node::default();
-            // The pair being followed: target quad k + 1 (0: none) and V's quad
-            // l + 1 (0: outside V), their last (u, v) and steps, and whether
-            // the steps predict the next pixel.
-            let (mut k, mut l) = (0u8, 0u8);
-            let (mut uv, mut duv, mut ab, mut dab) = ((0f32, 0f32), (0f32, 0f32), (0f32, 0f32), (0f32, 0f32));
-            let (mut tp, mut vp) = (false, false);
-            for x in r.x0..r.x1 {
-                let i = row + x;
-                let t = m.tag[i];
-                if t == 0 {
-                    k = 0;
-                    continue;
-                }
-                let ti = t as usize - 1;
-                let gx = x as f32 + wx0;
-                let d = &m.tdst[ti];
-                let tuv = if !treg[ti] {
-                    None
-                } else if t == k {
-                    tp.then(|| d.inv.refine1(uv.0 + duv.0, uv.1 + duv.1, gx, gy))
-                        .flatten()
-                        .or_else(|| d.inv.refine(uv.0, uv.1, gx, gy))
-                        .filter(|&(u, v)| near_unit(u, v))
-                } else {
-                    tp = false;
-                    d.inv.refine(tc[ti].0, tc[ti].1, gx, gy).filter(|&(u, v)| near_unit(u, v))
+            let mut xa = r.x0;
+            let mut sa = self.exact_at(&mut sc, xa, y, &mut last, &mut near);
+            while xa + 1 < r.x1 {
+                let xb = (xa + step).min(r.x1 - 1);
+                // The far anchor first, then the pixels between.
+                let mut far_last = last;
+                let sb = self.exact_at(&mut sc, xb, y, &mut far_last, &mut near);
+                let pair = match (sa, sb) {
+                    (Some(a), Some(b)) if a.smooth && b.smooth && a.t == b.t && a.l == b.l => Some((a, b)),
+                    _ => None,
                 };
-                let placed = tuv.and_then(|(u, v)| {
-                    let (rx, ry) = ev(&scoef[ti], u, v);
-                    let ln = m.src.label_near(rx, ry);
-                    if ln == 0 {
-                        return (m.src.label_around(rx, ry) == Some(0)).then_some((u, v, 0u8, (0.0, 0.0), (rx, ry)));
+                for x in xa + 1..xb {
+                    let t = m.tag[row + x];
+                    if t == 0 {
+                        continue;
                     }
-                    let li = ln - 1;
-                    if !vreg[li] {
-                        return None;
-                    }
-                    let vd = &m.src.vdst[li];
-                    let (a, b) = if ln == l as usize {
-                        vp.then(|| vd.inv.refine1(ab.0 + dab.0, ab.1 + dab.1, rx, ry))
-                            .flatten()
-                            .or_else(|| vd.inv.refine(ab.0, ab.1, rx, ry))?
-                    } else {
-                        vp = false;
-                        vd.inv.refine(vc[li].0, vc[li].1, rx, ry)?
-                    };
-                    inr(a, b).then(|| (u, v, ln as u8, (a, b), ev(&pq[li], a, b)))
-                });
-                if let Some((u, v, ln, nab, s)) = placed {
-                    if t == k {
-                        duv = (u - uv.0, v - uv.1);
-                        tp = true;
-                    }
-                    uv = (u, v);
-                    k = t;
-                    tc[ti] = uv;
-                    if ln != 0 {
-                        if ln == l {
-                            dab = (nab.0 - ab.0, nab.1 - ab.1);
-                            vp = true;
+                    if let Some((a, b)) = pair {
+                        if t == a.t {
+                            let f = (x - xa) as f32 / (xb - xa) as f32;
+                            let mix = |p: (f32, f32), q: (f32, f32)| (p.0 + (q.0 - p.0) * f, p.1 + (q.1 - p.1) * f);
+                            let rr = mix(a.r, b.r);
+                            if m.src.label_around(rr.0, rr.1) == Some(a.l as usize) {
+                                let sol = Sol {
+                                    uv: mix(a.uv, b.uv),
+                                    ab: mix(a.ab, b.ab),
+                                    r: rr,
+                                    ..a
+                                };
+                                self.write(&sc, x, y, &sol);
+                                continue;
+                            }
                         }
-                        ab = nab;
-                        vc[ln as usize - 1] = nab;
                     }
-                    l = ln;
-                    let c = if teeth && ln != 0 && TEETH.contains(&(ln as usize - 1)) {
-                        let (s, f, w) = m.src.place(ln as usize - 1, ab.0, ab.1);
-                        m.src.shade(s, f, w)
-                    } else if s.0 >= 0.0 && s.1 >= 0.0 && s.0 < pw && s.1 < ph {
-                        crate::warp::sample_inner_u32(photo.data, photo.width, s.0, s.1).to_le_bytes()
-                    } else {
-                        sample_bilinear_u8(photo, s.0, s.1)
-                    };
-                    trace(x as i32, y as i32, s);
-                    self.store(i, c);
-                    if reduced {
-                        self.fade[i] = smoothstep(quads::scaling_fade(ti, u, v));
-                    }
-                    self.stats.interpolated += 1;
-                    continue;
+                    let mut l2 = last;
+                    self.exact_at(&mut sc, x, y, &mut l2, &mut near);
+                    last = l2;
                 }
-                let n = m.node_from(x as i32, y as i32, &near, false);
-                self.stats.nodes += 1;
-                self.put(x as i32, y as i32, &n);
-                near = n;
-                k = if n.k != 0 && treg[n.k as usize - 1] { n.k } else { 0 };
-                l = n.hit.quad;
-                uv = n.uv;
-                ab = n.hit.uv;
-                if let Some(c) = tc.get_mut((n.k as usize).wrapping_sub(1)) {
-                    *c = uv;
-                }
-                if let Some(c) = vc.get_mut((l as usize).wrapping_sub(1)) {
-                    *c = ab;
-                }
-                tp = false;
-                vp = false;
+                last = far_last;
+                xa = xb;
+                sa = sb;
             }
         }
+    }
+
+    /// Writes the pixel (x, y) of a solution of [`Raster::scan`].
+    #[inline]
+    fn write(&mut self, sc: &Scan, x: usize, y: usize, sol: &Sol) {
+        let m = self.map;
+        let i = y * self.ww + x;
+        let ti = sol.t as usize - 1;
+        let photo = &m.src.photo;
+        let c = if sol.l == 0 {
+            sample(photo, sol.r)
+        } else {
+            let li = sol.l as usize - 1;
+            if m.src.teeth_weight > 0.0 && TEETH.contains(&li) {
+                let (s, f, w) = m.src.place(li, sol.ab.0, sol.ab.1);
+                trace(x as i32, y as i32, s);
+                m.src.shade(s, f, w)
+            } else {
+                let s = ev32(&sc.pq[li], sol.ab.0, sol.ab.1);
+                trace(x as i32, y as i32, s);
+                sample(photo, s)
+            }
+        };
+        self.store(i, c);
+        if m.reduced {
+            self.fade[i] = smoothstep(quads::scaling_fade(ti, sol.uv.0, sol.uv.1));
+        }
+        self.stats.interpolated += 1;
+    }
+
+    /// The exact map at window pixel (x, y), written; `last` is the previous
+    /// solution of the row (its Newton steps' start, updated), `near` the last exact node.
+    fn exact_at(&mut self, sc: &mut Scan, x: usize, y: usize, last: &mut Option<Sol>, near: &mut Node) -> Option<Sol> {
+        let m = self.map;
+        let t = m.tag[y * self.ww + x];
+        if t == 0 {
+            *last = None;
+            return None;
+        }
+        let ti = t as usize - 1;
+        let gx = x as f32 + m.win.x0 as f32;
+        let gy = y as f32 + m.win.y0 as f32;
+        let near_unit = |a: f32, b: f32| a > -0.5 && a < 1.5 && b > -0.5 && b < 1.5;
+        let tol = UV_TOL;
+        let inr = |a: f32, b: f32| a >= -tol && a <= 1.0 + tol && b >= -tol && b <= 1.0 + tol;
+        let prev = last.filter(|p| p.smooth);
+        let solved = sc.treg[ti]
+            .then(|| {
+                let d = &m.tdst[ti];
+                let start = match prev {
+                    Some(p) if p.t == t => p.uv,
+                    _ => sc.tc[ti],
+                };
+                let (u, v) = d
+                    .inv
+                    .refine(start.0, start.1, gx, gy)
+                    .or_else(|| {
+                        let (u, v) = d.inv.step::<2>(start.0, start.1, gx, gy);
+                        d.inv.refine(u, v, gx, gy)
+                    })
+                    .unwrap_or_else(|| d.inv.map(gx, gy));
+                if !near_unit(u, v) {
+                    return None;
+                }
+                let rr = ev32(&sc.scoef[ti], u, v);
+                let ln = m.src.label_near(rr.0, rr.1);
+                if ln == 0 {
+                    return (m.src.label_around(rr.0, rr.1) == Some(0)).then_some(Sol {
+                        t,
+                        l: 0,
+                        uv: (u, v),
+                        ab: (0.0, 0.0),
+                        r: rr,
+                        smooth: true,
+                    });
+                }
+                let li = ln - 1;
+                if !sc.vreg[li] {
+                    return None;
+                }
+                let start = match prev {
+                    Some(p) if p.l as usize == ln => p.ab,
+                    _ => sc.vc[li],
+                };
+                let vd = &m.src.vdst[li];
+                let (a, b) = vd
+                    .inv
+                    .refine(start.0, start.1, rr.0, rr.1)
+                    .or_else(|| {
+                        let (a, b) = vd.inv.step::<2>(start.0, start.1, rr.0, rr.1);
+                        vd.inv.refine(a, b, rr.0, rr.1)
+                    })
+                    .filter(|&(a, b)| inr(a, b))?;
+                Some(Sol {
+                    t,
+                    l: ln as u8,
+                    uv: (u, v),
+                    ab: (a, b),
+                    r: rr,
+                    smooth: true,
+                })
+            })
+            .flatten();
+        if let Some(sol) = solved {
+            sc.tc[ti] = sol.uv;
+            if sol.l > 0 {
+                sc.vc[sol.l as usize - 1] = sol.ab;
+            }
+            self.write(sc, x, y, &sol);
+            *last = Some(sol);
+            return Some(sol);
+        }
+        let n = m.node_from(x as i32, y as i32, near, false);
+        self.stats.nodes += 1;
+        self.put(x as i32, y as i32, &n);
+        *near = n;
+        let sol = Sol {
+            t: n.k,
+            l: n.hit.quad,
+            uv: n.uv,
+            ab: n.hit.uv,
+            r: n.r,
+            smooth: false,
+        };
+        *last = Some(sol);
+        Some(sol)
     }
 
     /// Fills the cell of size `h` at (cx, cy) by interpolating its corner
