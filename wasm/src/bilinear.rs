@@ -355,26 +355,6 @@ impl InverseBilinear {
         self.refine_n::<1>(u0, v0, x, y)
     }
 
-    /// `N` Newton steps (in `f32`) on `T(u, v) = (x, y)` from `(u0, v0)`,
-    /// unchecked: for following a solution from pixel to pixel, where the
-    /// start is already close (the caller checks the result's range).
-    #[inline]
-    pub fn step<const N: usize>(&self, u0: f32, v0: f32, x: f32, y: f32) -> (f32, f32) {
-        let [a, b, c, e, f, g] = self.k32;
-        let (x, y) = ((x as f64 - self.k.d) as f32, (y as f64 - self.k.h) as f32);
-        let (mut u, mut v) = (u0, v0);
-        for _ in 0..N {
-            let uv = u * v;
-            let (rx, ry) = (a * uv + b * u + c * v - x, e * uv + f * u + g * v - y);
-            let (jux, juy) = (a * v + b, e * v + f);
-            let (jvx, jvy) = (a * u + c, e * u + g);
-            let inv = 1.0 / (jux * jvy - jvx * juy);
-            u -= (rx * jvy - ry * jvx) * inv;
-            v -= (jux * ry - juy * rx) * inv;
-        }
-        (u, v)
-    }
-
     #[inline]
     fn refine_n<const N: usize>(&self, u0: f32, v0: f32, x: f32, y: f32) -> Option<(f32, f32)> {
         // In f32, relative to vertex A so that the numbers stay small.

@@ -102,7 +102,6 @@ use crate::quads::{
     N_MOUTH_QUADS, N_SCALING_QUADS, TEETH,
 };
 use crate::scaling::{clamp_scale, inner_gap, mouth_scale, relative_points, target_points, MouthScale, REDUCE_BELOW};
-use crate::bilinear::UV_TOL;
 use crate::warp::{sample_bilinear_u8, DstQuad};
 
 /// V's quads: the 27 of §4.1.1 and the apron below them.
@@ -742,18 +741,6 @@ impl Compositor {
                         }
                     }
                 }
-            } else if SCAN {
-                ras.scan();
-            } else if false {
-                for y in r1.y0..r1.y1 {
-                    let mut near = Node::default();
-                    for x in r1.x0..r1.x1 {
-                        if inside[y * ww + x] != 0 {
-                            near = map.node(x as i32, y as i32, &near);
-                            ras.put(x as i32, y as i32, &near);
-                        }
-                    }
-                }
             } else {
                 let g = MAP_CELL;
                 let nx = r1.width().div_ceil(g);
@@ -970,6 +957,25 @@ impl Sources<'_> {
         self.label[ly * self.win.width() + lx] as usize
     }
 
+    /// The label (quad + 1, 0 for none) of the four window pixels around
+    /// (x, y) when they agree, `None` when they differ (near an edge of V's
+    /// quads). Four pixel centres in a convex quad j put (x, y) in quad j.
+    #[inline]
+    fn label_around(&self, x: f32, y: f32) -> Option<usize> {
+        let (lx, ly) = (x - self.win.x0 as f32, y - self.win.y0 as f32);
+        let (w, h) = (self.win.width(), self.win.height());
+        if lx >= 0.0 && ly >= 0.0 && lx < (w - 1) as f32 && ly < (h - 1) as f32 {
+            let i = ly as usize * w + lx as usize;
+            let a = *self.label.get(i)?;
+            let same = |j: usize| self.label.get(j) == Some(&a);
+            return (same(i + 1) && same(i + w) && same(i + w + 1)).then_some(a as usize);
+        }
+        let (fx, fy) = (x.floor(), y.floor());
+        let a = self.label_at(fx, fy);
+        (self.label_at(fx + 1.0, fy) == a && self.label_at(fx, fy + 1.0) == a && self.label_at(fx + 1.0, fy + 1.0) == a)
+            .then_some(a)
+    }
+
     /// V's quad and (u, v) at (x, y), `None` outside V's division. `guess`
     /// is a nearby lookup's result (the start of the Newton step).
     #[inline]
@@ -1025,12 +1031,6 @@ impl Sources<'_> {
             quad: j as u8 + 1,
             uv: (u, v),
         };
-        (hit, self.place(j, u, v))
-    }
-
-    /// The photo position, frame position and frame weight at (u, v) in V's quad j.
-    #[inline]
-    fn place(&self, j: usize, u: f32, v: f32) -> Place {
         let (u, v) = (u as f64, v as f64);
         let (sx, sy) = self.photo_quads[j].eval(u, v);
         let s = (sx as f32, sy as f32);
@@ -1045,19 +1045,9 @@ impl Sources<'_> {
             let edge_px = if m > 0.0 { m } else { 0.0 } * (tvx * tvx + tvy * tvy).sqrt();
             let w = self.teeth_weight * (edge_px as f32 / TEETH_EDGE_PX).clamp(0.0, 1.0);
             let (fx, fy) = self.frame_quads[j].eval(u, v);
-            return (s, (fx as f32, fy as f32), w);
+            return (hit, (s, (fx as f32, fy as f32), w));
         }
-        (s, s, 0.0)
-    }
-
-    /// [`Sources::label_at`] of the four window pixels around (x, y) when
-    /// they agree, `None` when they differ.
-    #[inline]
-    fn label_around(&self, x: f32, y: f32) -> Option<usize> {
-        let (fx, fy) = (x.floor(), y.floor());
-        let a = self.label_at(fx, fy);
-        (self.label_at(fx + 1.0, fy) == a && self.label_at(fx, fy + 1.0) == a && self.label_at(fx + 1.0, fy + 1.0) == a)
-            .then_some(a)
+        (hit, (s, s, 0.0))
     }
 
     /// The colour for photo position `s`, frame position `f` and frame weight `w`.
@@ -1177,42 +1167,55 @@ impl Map<'_> {
     }
 }
 
-/// One pixel's solution in [`Raster::scan`]: target quad t + 1, V's quad
-/// l + 1 (0: outside V), their (u, v), and V's point r.
-#[derive(Clone, Copy, Debug)]
-struct Sol {
-    t: u8,
-    l: u8,
-    uv: (f32, f32),
-    ab: (f32, f32),
-    r: (f32, f32),
-    /// From the tracked Newton steps (both quads convex), so that pixels
-    /// between two solutions of the same pair may be interpolated.
-    smooth: bool,
+impl Map<'_> {
+    /// The smooth map of the pair (target quad k + 1, V's quad j + 1, or 0
+    /// for outside V's division) at window pixel (x, y), extended past the
+    /// quads' edges: (r, photo position, fade). `None` for a pair whose quads
+    /// are not regular or whose inverse leaves the range where it is smooth.
+    /// `near` is a node of that pair (the start of the Newton steps).
+    fn extended(&self, x: i32, y: i32, k: usize, j: usize, near: &Node) -> Option<[f32; 5]> {
+        let gx = (x + self.win.x0 as i32) as f32;
+        let gy = (y + self.win.y0 as i32) as f32;
+        let d = self.tdst.get(k.checked_sub(1)?)?;
+        let (u0, v0) = near.uv;
+        let (u, v) = d.inv.refine(u0, v0, gx, gy).unwrap_or_else(|| d.inv.map(gx, gy));
+        let ok = |t: f32| t > EXTEND_UV.0 && t < EXTEND_UV.1;
+        if !(ok(u) && ok(v)) {
+            return None;
+        }
+        let (rx, ry) = self.scoef[k - 1].eval(u as f64, v as f64);
+        let (rx, ry) = (rx as f32, ry as f32);
+        let fade = if self.reduced {
+            smoothstep(quads::scaling_fade(k - 1, u, v))
+        } else {
+            1.0
+        };
+        if j == 0 {
+            return Some([rx, ry, rx, ry, fade]);
+        }
+        let vd = self.src.vdst.get(j - 1)?;
+        let (a0, b0) = near.hit.uv;
+        let (a, b) = vd.inv.refine(a0, b0, rx, ry).unwrap_or_else(|| vd.inv.map(rx, ry));
+        if !(ok(a) && ok(b)) {
+            return None;
+        }
+        let (sx, sy) = self.src.photo_quads.get(j - 1)?.eval(a as f64, b as f64);
+        Some([rx, ry, sx as f32, sy as f32, fade])
+    }
 }
 
-/// Per-frame tables of [`Raster::scan`].
-struct Scan {
-    scoef: [[f32; 8]; N_SCALING_QUADS],
-    pq: [[f32; 8]; N_V],
-    treg: [bool; N_SCALING_QUADS],
-    vreg: [bool; N_V],
-    /// Each quad's last solution, the start where a row enters it.
-    tc: [(f32, f32); N_SCALING_QUADS],
-    vc: [(f32, f32); N_V],
-}
+/// Range of (u, v) within which [`Map::extended`] trusts a quad's inverse
+/// (inside [`crate::bilinear::UV_CLAMP`]).
+const EXTEND_UV: (f32, f32) = (-1.5, 2.5);
 
-#[inline(always)]
-fn ev32(c: &[f32; 8], u: f32, v: f32) -> (f32, f32) {
-    let uv = u * v;
-    (c[0] * uv + c[1] * u + c[2] * v + c[3], c[4] * uv + c[5] * u + c[6] * v + c[7])
-}
+/// Smallest cell that [`Raster::pieces`] fills piece by piece.
+const PIECE_MIN_CELL: i32 = 4;
 
-/// Spacing (px) along a row of [`Raster::scan`]'s exact solutions.
-const SCAN_STEP: u32 = 4;
+/// Most pairs of quads in one cell for [`Raster::pieces`].
+const MAX_PIECES: usize = 4;
 
-/// Whether the default path is [`Raster::scan`] (else the adaptive mesh).
-const SCAN: bool = true;
+/// [`MAP_TOL`] for the pieces of a cell that straddles kinks (px).
+pub const PIECE_TOL: f32 = 0.25;
 
 #[cfg(test)]
 thread_local! {
@@ -1440,6 +1443,12 @@ impl Raster<'_, '_> {
             (cx + h, cy + h, [ce, rm, bm, c[3]]),
         ];
         let ok = if teethy { err(|n| n.r) } else { err(|n| n.s) } <= MAP_TOL;
+        if !ok && !teethy && g >= PIECE_MIN_CELL {
+            let nine = [c[0], tm, c[1], lm, ce, rm, c[2], bm, c[3]];
+            if self.pieces(cx, cy, g, &nine) {
+                return;
+            }
+        }
         for (x, y, n) in kids {
             if ok {
                 self.fill(x, y, h, &n, teethy);
@@ -1449,200 +1458,151 @@ impl Raster<'_, '_> {
         }
     }
 
-    /// The composed map along each row of R1, following the two inverse
-    /// bilinear solutions (target quad k, V's quad j) from pixel to pixel
-    /// (ours): while a row stays in the same pair of quads, each pixel's
-    /// (u, v) are one Newton step from the linear prediction of the last two
-    /// pixels' (two steps after a restart); V's quad is the label at r, and
-    /// its (u, v) must stay in `[0, 1]²` (within [`UV_TOL`]). Wherever a
-    /// quad changes, a quad is not regular or a solution leaves its range,
-    /// the pixel is an exact node ([`Map::node`]) and the row restarts from it.
-    fn scan(&mut self) {
+    /// A cell of size `g` at (cx, cy) that straddles kinks of the map,
+    /// filled piece by piece (ours): the map is smooth within each pair
+    /// (target quad k, V's quad j), so each pair seen among the cell's nine
+    /// nodes `nine` (3×3, row-major) is evaluated exactly at all nine,
+    /// extended past its quads' edges ([`Map::extended`]); when every pair's
+    /// r and photo position lie within [`PIECE_TOL`] of the interpolation
+    /// of its corners, each pixel takes the pair of its target quad and of
+    /// the V label around its interpolated r. Pixels whose pair is unclear
+    /// (r within a pixel of a V edge, a pair not seen at the nodes) are
+    /// exact. Returns false, having written nothing, when the cell must be
+    /// split instead.
+    fn pieces(&mut self, cx: i32, cy: i32, g: i32, nine: &[Node; 9]) -> bool {
+        let h = g / 2;
         let m = self.map;
+        let mut key = [(0u8, 0u8); MAX_PIECES];
+        let mut rep = [0usize; MAX_PIECES];
+        let mut np = 0;
+        for (i, n) in nine.iter().enumerate() {
+            if n.k == 0 {
+                continue;
+            }
+            let kk = (n.k, n.hit.quad);
+            if key[..np].contains(&kk) {
+                continue;
+            }
+            if np == MAX_PIECES {
+                return false;
+            }
+            key[np] = kk;
+            rep[np] = i;
+            np += 1;
+        }
+        if np < 2 {
+            return false;
+        }
+        let mut val = [[[0f32; 5]; 9]; MAX_PIECES];
+        for p in 0..np {
+            let (k, j) = key[p];
+            let near = &nine[rep[p]];
+            for (i, n) in nine.iter().enumerate() {
+                val[p][i] = if (n.k, n.hit.quad) == (k, j) {
+                    [n.r.0, n.r.1, n.s.0, n.s.1, n.fade]
+                } else {
+                    let (x, y) = (cx + (i % 3) as i32 * h, cy + (i / 3) as i32 * h);
+                    self.stats.nodes += 1;
+                    match m.extended(x, y, k as usize, j as usize, near) {
+                        Some(v) => v,
+                        None => return false,
+                    }
+                };
+            }
+            let v = &val[p];
+            for c in 0..4 {
+                let d = |a: usize, b: usize, e: usize| (v[e][c] - (v[a][c] + v[b][c]) * 0.5).abs();
+                let centre = (v[4][c] - (v[0][c] + v[2][c] + v[6][c] + v[8][c]) * 0.25).abs();
+                let worst = fmax(fmax(fmax(d(0, 2, 1), d(0, 6, 3)), fmax(d(2, 8, 5), d(6, 8, 7))), centre);
+                // NaN fails.
+                if !(worst <= PIECE_TOL) {
+                    return false;
+                }
+            }
+        }
+        for (qx, qy) in [(0usize, 0usize), (1, 0), (0, 1), (1, 1)] {
+            let i0 = qy * 3 + qx;
+            let corners = [i0, i0 + 1, i0 + 3, i0 + 4];
+            let x0 = cx + qx as i32 * h;
+            let y0 = cy + qy as i32 * h;
+            self.fill_pieces(x0, y0, h, &key[..np], &val, corners, &nine[rep[0]]);
+        }
+        true
+    }
+
+    /// One quarter (size `h` at (cx, cy)) of [`Raster::pieces`]: `val[p][corners[..]]`
+    /// are pair p's (r, s, fade) at the quarter's corners.
+    #[allow(clippy::too_many_arguments)]
+    fn fill_pieces(
+        &mut self,
+        cx: i32,
+        cy: i32,
+        h: i32,
+        key: &[(u8, u8)],
+        val: &[[[f32; 5]; 9]; MAX_PIECES],
+        corners: [usize; 4],
+        near: &Node,
+    ) {
         let r = self.r1;
-        let c32 = |c: &Coeffs| [c.a, c.b, c.c, c.d, c.e, c.f, c.g, c.h].map(|v| v as f32);
-        let mut sc = Scan {
-            scoef: m.scoef.map(|c| c32(&c)),
-            pq: m.src.photo_quads.map(|c| c32(&c)),
-            // Convex quads (possibly with a repeated vertex): (u, v) in [0, 1]² is the polygon.
-            treg: m.tdst.map(|d| d.inv.is_regular() || weakly_convex(&d.quad)),
-            vreg: m.src.vdst.map(|d| d.inv.is_regular() || weakly_convex(&d.quad)),
-            tc: [(0.5, 0.5); N_SCALING_QUADS],
-            vc: [(0.5, 0.5); N_V],
-        };
-        let step = SCAN_STEP as usize;
-        for y in r.y0..r.y1 {
-            let row = y * self.ww;
-            let mut last: Option<Sol> = None;
-            let mut near = Node::default();
-            let mut xa = r.x0;
-            let mut sa = self.exact_at(&mut sc, xa, y, &mut last, &mut near);
-            while xa + 1 < r.x1 {
-                let xb = (xa + step).min(r.x1 - 1);
-                // The far anchor first, then the pixels between.
-                let mut far_last = last;
-                let sb = self.exact_at(&mut sc, xb, y, &mut far_last, &mut near);
-                let pair = match (sa, sb) {
-                    (Some(a), Some(b)) if a.smooth && b.smooth && a.t == b.t && a.l == b.l => Some((a, b)),
-                    _ => None,
-                };
-                for x in xa + 1..xb {
-                    let t = m.tag[row + x];
-                    if t == 0 {
-                        continue;
+        let (x0, x1) = (cx.max(r.x0 as i32), (cx + h).min(r.x1 as i32));
+        let (y0, y1) = (cy.max(r.y0 as i32), (cy + h).min(r.y1 as i32));
+        let inv = 1.0 / h as f32;
+        let np = key.len().min(MAX_PIECES);
+        let m = self.map;
+        let reduced = m.reduced;
+        let teeth = m.src.teeth_weight > 0.0;
+        let [c0, c1, c2, c3] = corners;
+        for y in y0..y1 {
+            let ty = (y - cy) as f32 * inv;
+            let row = y as usize * self.ww;
+            // Each pair's values at the row's left end and their step per pixel.
+            let mut left = [[0f32; 5]; MAX_PIECES];
+            let mut step = [[0f32; 5]; MAX_PIECES];
+            for p in 0..np {
+                let v = &val[p];
+                for c in 0..5 {
+                    let l = v[c0][c] + (v[c2][c] - v[c0][c]) * ty;
+                    let rr = v[c1][c] + (v[c3][c] - v[c1][c]) * ty;
+                    left[p][c] = l;
+                    step[p][c] = (rr - l) * inv;
+                }
+            }
+            for x in x0..x1 {
+                let i = row + x as usize;
+                let t = m.tag[i];
+                if t == 0 {
+                    continue;
+                }
+                let tx = (x - cx) as f32;
+                let chosen = key[..np].iter().position(|kk| kk.0 == t).and_then(|pk| {
+                    let rx = left[pk][0] + step[pk][0] * tx;
+                    let ry = left[pk][1] + step[pk][1] * tx;
+                    let l = m.src.label_around(rx, ry)?;
+                    if teeth && l > 0 && TEETH.contains(&(l - 1)) {
+                        return None;
                     }
-                    if let Some((a, b)) = pair {
-                        if t == a.t {
-                            let f = (x - xa) as f32 / (xb - xa) as f32;
-                            let mix = |p: (f32, f32), q: (f32, f32)| (p.0 + (q.0 - p.0) * f, p.1 + (q.1 - p.1) * f);
-                            let rr = mix(a.r, b.r);
-                            if m.src.label_around(rr.0, rr.1) == Some(a.l as usize) {
-                                let sol = Sol {
-                                    uv: mix(a.uv, b.uv),
-                                    ab: mix(a.ab, b.ab),
-                                    r: rr,
-                                    ..a
-                                };
-                                self.write(&sc, x, y, &sol);
-                                continue;
-                            }
+                    key[..np].iter().position(|&kk| kk == (t, l as u8))
+                });
+                match chosen {
+                    Some(p) => {
+                        let sx = left[p][2] + step[p][2] * tx;
+                        let sy = left[p][3] + step[p][3] * tx;
+                        let c = sample(&m.src.photo, (sx, sy));
+                        trace(x, y, (sx, sy));
+                        self.store(i, c);
+                        if reduced {
+                            self.fade[i] = left[p][4] + step[p][4] * tx;
                         }
+                        self.stats.interpolated += 1;
                     }
-                    let mut l2 = last;
-                    self.exact_at(&mut sc, x, y, &mut l2, &mut near);
-                    last = l2;
+                    None => {
+                        let n = m.node_from(x, y, near, false);
+                        self.stats.nodes += 1;
+                        self.put(x, y, &n);
+                    }
                 }
-                last = far_last;
-                xa = xb;
-                sa = sb;
             }
         }
-    }
-
-    /// Writes the pixel (x, y) of a solution of [`Raster::scan`].
-    #[inline]
-    fn write(&mut self, sc: &Scan, x: usize, y: usize, sol: &Sol) {
-        let m = self.map;
-        let i = y * self.ww + x;
-        let ti = sol.t as usize - 1;
-        let photo = &m.src.photo;
-        let c = if sol.l == 0 {
-            sample(photo, sol.r)
-        } else {
-            let li = sol.l as usize - 1;
-            if m.src.teeth_weight > 0.0 && TEETH.contains(&li) {
-                let (s, f, w) = m.src.place(li, sol.ab.0, sol.ab.1);
-                trace(x as i32, y as i32, s);
-                m.src.shade(s, f, w)
-            } else {
-                let s = ev32(&sc.pq[li], sol.ab.0, sol.ab.1);
-                trace(x as i32, y as i32, s);
-                sample(photo, s)
-            }
-        };
-        self.store(i, c);
-        if m.reduced {
-            self.fade[i] = smoothstep(quads::scaling_fade(ti, sol.uv.0, sol.uv.1));
-        }
-        self.stats.interpolated += 1;
-    }
-
-    /// The exact map at window pixel (x, y), written; `last` is the previous
-    /// solution of the row (its Newton steps' start, updated), `near` the last exact node.
-    fn exact_at(&mut self, sc: &mut Scan, x: usize, y: usize, last: &mut Option<Sol>, near: &mut Node) -> Option<Sol> {
-        let m = self.map;
-        let t = m.tag[y * self.ww + x];
-        if t == 0 {
-            *last = None;
-            return None;
-        }
-        let ti = t as usize - 1;
-        let gx = x as f32 + m.win.x0 as f32;
-        let gy = y as f32 + m.win.y0 as f32;
-        let near_unit = |a: f32, b: f32| a > -0.5 && a < 1.5 && b > -0.5 && b < 1.5;
-        let tol = UV_TOL;
-        let inr = |a: f32, b: f32| a >= -tol && a <= 1.0 + tol && b >= -tol && b <= 1.0 + tol;
-        let prev = last.filter(|p| p.smooth);
-        let solved = sc.treg[ti]
-            .then(|| {
-                let d = &m.tdst[ti];
-                let start = match prev {
-                    Some(p) if p.t == t => p.uv,
-                    _ => sc.tc[ti],
-                };
-                let (u, v) = d
-                    .inv
-                    .refine(start.0, start.1, gx, gy)
-                    .or_else(|| {
-                        let (u, v) = d.inv.step::<2>(start.0, start.1, gx, gy);
-                        d.inv.refine(u, v, gx, gy)
-                    })
-                    .unwrap_or_else(|| d.inv.map(gx, gy));
-                if !near_unit(u, v) {
-                    return None;
-                }
-                let rr = ev32(&sc.scoef[ti], u, v);
-                let ln = m.src.label_near(rr.0, rr.1);
-                if ln == 0 {
-                    return (m.src.label_around(rr.0, rr.1) == Some(0)).then_some(Sol {
-                        t,
-                        l: 0,
-                        uv: (u, v),
-                        ab: (0.0, 0.0),
-                        r: rr,
-                        smooth: true,
-                    });
-                }
-                let li = ln - 1;
-                if !sc.vreg[li] {
-                    return None;
-                }
-                let start = match prev {
-                    Some(p) if p.l as usize == ln => p.ab,
-                    _ => sc.vc[li],
-                };
-                let vd = &m.src.vdst[li];
-                let (a, b) = vd
-                    .inv
-                    .refine(start.0, start.1, rr.0, rr.1)
-                    .or_else(|| {
-                        let (a, b) = vd.inv.step::<2>(start.0, start.1, rr.0, rr.1);
-                        vd.inv.refine(a, b, rr.0, rr.1)
-                    })
-                    .filter(|&(a, b)| inr(a, b))?;
-                Some(Sol {
-                    t,
-                    l: ln as u8,
-                    uv: (u, v),
-                    ab: (a, b),
-                    r: rr,
-                    smooth: true,
-                })
-            })
-            .flatten();
-        if let Some(sol) = solved {
-            sc.tc[ti] = sol.uv;
-            if sol.l > 0 {
-                sc.vc[sol.l as usize - 1] = sol.ab;
-            }
-            self.write(sc, x, y, &sol);
-            *last = Some(sol);
-            return Some(sol);
-        }
-        let n = m.node_from(x as i32, y as i32, near, false);
-        self.stats.nodes += 1;
-        self.put(x as i32, y as i32, &n);
-        *near = n;
-        let sol = Sol {
-            t: n.k,
-            l: n.hit.quad,
-            uv: n.uv,
-            ab: n.hit.uv,
-            r: n.r,
-            smooth: false,
-        };
-        *last = Some(sol);
-        Some(sol)
     }
 
     /// Fills the cell of size `h` at (cx, cy) by interpolating its corner
@@ -1694,6 +1654,7 @@ impl Raster<'_, '_> {
                         sample_bilinear_u8(photo, l.0 + dx * t, l.1 + dy * t)
                     };
                     vrow[xu * 4..xu * 4 + 4].copy_from_slice(&c);
+                    trace(x, y, (l.0 + dx * (x - cx) as f32, l.1 + dy * (x - cx) as f32));
                     if reduced {
                         self.fade[row + xu] = fl + df * (x - cx) as f32;
                     }
@@ -1719,6 +1680,7 @@ impl Raster<'_, '_> {
                         first = false;
                     }
                     let c = self.map.src.shade(s, f, w);
+                    trace(x, y, s);
                     self.store(i, c);
                     self.stats.teeth += 1;
                     if reduced {
