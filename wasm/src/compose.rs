@@ -42,7 +42,16 @@
 //!   their neighbours' solutions. Where the time goes (native, those
 //!   inputs, about 1.1 ms a frame): three quarters in the map, mostly exact
 //!   nodes; V's 31 quads cut R1 into pieces of about 20 px, so most 16 px
-//!   cells straddle a kink of the map and split down to 4 or 2 px.
+//!   cells straddle a kink of the map and split down to 4 or 2 px. Tried
+//!   on those inputs and slower (issue 5; see the branch history):
+//!   filling such cells pair of quads by pair, each pair's map extended
+//!   past its quads' edges (V's quads are far from parallelograms, so the
+//!   extensions bend by more than ¼ px within 2–4 px and few cells pass:
+//!   1.27 against 1.09 ms); an exact scan along rows that follows both
+//!   Newton solutions from pixel to pixel (87 dB, but about 90 ns a pixel:
+//!   1.75 ms); exact every 4 px along rows, interpolated between (2.2 ms,
+//!   46 dB); interpolating the photo position in the cells near the teeth
+//!   where r is clear of the teeth quads (about 150 pixels a frame, no gain).
 //! * **V in photo coordinates, relative to the first frame**
 //!   ([`crate::scaling::relative_points`]): V's mouth is the photo's moved as
 //!   the video's moved since its first frame (head drift removed), so at the
@@ -957,25 +966,6 @@ impl Sources<'_> {
         self.label[ly * self.win.width() + lx] as usize
     }
 
-    /// The label (quad + 1, 0 for none) of the four window pixels around
-    /// (x, y) when they agree, `None` when they differ (near an edge of V's
-    /// quads). Four pixel centres in a convex quad j put (x, y) in quad j.
-    #[inline]
-    fn label_around(&self, x: f32, y: f32) -> Option<usize> {
-        let (lx, ly) = (x - self.win.x0 as f32, y - self.win.y0 as f32);
-        let (w, h) = (self.win.width(), self.win.height());
-        if lx >= 0.0 && ly >= 0.0 && lx < (w - 1) as f32 && ly < (h - 1) as f32 {
-            let i = ly as usize * w + lx as usize;
-            let a = *self.label.get(i)?;
-            let same = |j: usize| self.label.get(j) == Some(&a);
-            return (same(i + 1) && same(i + w) && same(i + w + 1)).then_some(a as usize);
-        }
-        let (fx, fy) = (x.floor(), y.floor());
-        let a = self.label_at(fx, fy);
-        (self.label_at(fx + 1.0, fy) == a && self.label_at(fx, fy + 1.0) == a && self.label_at(fx + 1.0, fy + 1.0) == a)
-            .then_some(a)
-    }
-
     /// V's quad and (u, v) at (x, y), `None` outside V's division. `guess`
     /// is a nearby lookup's result (the start of the Newton step).
     #[inline]
@@ -1167,76 +1157,6 @@ impl Map<'_> {
     }
 }
 
-impl Map<'_> {
-    /// The smooth map of the pair (target quad k + 1, V's quad j + 1, or 0
-    /// for outside V's division) at window pixel (x, y), extended past the
-    /// quads' edges: (r, photo position, fade). `None` for a pair whose quads
-    /// are not regular or whose inverse leaves the range where it is smooth.
-    /// `near` is a node of that pair (the start of the Newton steps).
-    fn extended(&self, x: i32, y: i32, k: usize, j: usize, near: &Node) -> Option<[f32; 5]> {
-        let gx = (x + self.win.x0 as i32) as f32;
-        let gy = (y + self.win.y0 as i32) as f32;
-        let d = self.tdst.get(k.checked_sub(1)?)?;
-        let (u0, v0) = near.uv;
-        let (u, v) = d.inv.refine(u0, v0, gx, gy).unwrap_or_else(|| d.inv.map(gx, gy));
-        let ok = |t: f32| t > EXTEND_UV.0 && t < EXTEND_UV.1;
-        if !(ok(u) && ok(v)) {
-            return None;
-        }
-        let (rx, ry) = self.scoef[k - 1].eval(u as f64, v as f64);
-        let (rx, ry) = (rx as f32, ry as f32);
-        let fade = if self.reduced {
-            smoothstep(quads::scaling_fade(k - 1, u, v))
-        } else {
-            1.0
-        };
-        if j == 0 {
-            return Some([rx, ry, rx, ry, fade]);
-        }
-        let vd = self.src.vdst.get(j - 1)?;
-        let (a0, b0) = near.hit.uv;
-        let (a, b) = vd.inv.refine(a0, b0, rx, ry).unwrap_or_else(|| vd.inv.map(rx, ry));
-        if !(ok(a) && ok(b)) {
-            return None;
-        }
-        let (sx, sy) = self.src.photo_quads.get(j - 1)?.eval(a as f64, b as f64);
-        Some([rx, ry, sx as f32, sy as f32, fade])
-    }
-}
-
-/// Range of (u, v) within which [`Map::extended`] trusts a quad's inverse
-/// (inside [`crate::bilinear::UV_CLAMP`]).
-const EXTEND_UV: (f32, f32) = (-1.5, 2.5);
-
-/// Smallest cell that [`Raster::pieces`] fills piece by piece.
-const PIECE_MIN_CELL: i32 = 4;
-
-/// Most pairs of quads in one cell for [`Raster::pieces`].
-const MAX_PIECES: usize = 4;
-
-/// [`MAP_TOL`] for the pieces of a cell that straddles kinks (px).
-pub const PIECE_TOL: f32 = 0.25;
-
-#[cfg(test)]
-thread_local! {
-    /// The photo position written at each window pixel, when a test asks for it.
-    static TRACE: std::cell::RefCell<Option<Vec<(i32, i32, f32, f32)>>> = const { std::cell::RefCell::new(None) };
-}
-
-#[cfg(test)]
-#[inline]
-fn trace(x: i32, y: i32, s: (f32, f32)) {
-    TRACE.with(|t| {
-        if let Some(v) = t.borrow_mut().as_mut() {
-            v.push((x, y, s.0, s.1));
-        }
-    });
-}
-
-#[cfg(not(test))]
-#[inline(always)]
-fn trace(_x: i32, _y: i32, _s: (f32, f32)) {}
-
 /// A start for the Newton steps of the node midway between `a` and `b`:
 /// `a` with the mean of their (u, v) where both lie in the same quads.
 #[inline]
@@ -1370,7 +1290,6 @@ impl Raster<'_, '_> {
             return;
         }
         let c = self.map.src.shade(n.s, n.f, n.w);
-        trace(x, y, n.s);
         self.store(i, c);
         self.fade[i] = n.fade;
         self.stats.exact += 1;
@@ -1443,164 +1362,11 @@ impl Raster<'_, '_> {
             (cx + h, cy + h, [ce, rm, bm, c[3]]),
         ];
         let ok = if teethy { err(|n| n.r) } else { err(|n| n.s) } <= MAP_TOL;
-        if !ok && !teethy && g >= PIECE_MIN_CELL {
-            let nine = [c[0], tm, c[1], lm, ce, rm, c[2], bm, c[3]];
-            if self.pieces(cx, cy, g, &nine) {
-                return;
-            }
-        }
         for (x, y, n) in kids {
             if ok {
                 self.fill(x, y, h, &n, teethy);
             } else {
                 self.cell(x, y, h, n);
-            }
-        }
-    }
-
-    /// A cell of size `g` at (cx, cy) that straddles kinks of the map,
-    /// filled piece by piece (ours): the map is smooth within each pair
-    /// (target quad k, V's quad j), so each pair seen among the cell's nine
-    /// nodes `nine` (3×3, row-major) is evaluated exactly at all nine,
-    /// extended past its quads' edges ([`Map::extended`]); when every pair's
-    /// r and photo position lie within [`PIECE_TOL`] of the interpolation
-    /// of its corners, each pixel takes the pair of its target quad and of
-    /// the V label around its interpolated r. Pixels whose pair is unclear
-    /// (r within a pixel of a V edge, a pair not seen at the nodes) are
-    /// exact. Returns false, having written nothing, when the cell must be
-    /// split instead.
-    fn pieces(&mut self, cx: i32, cy: i32, g: i32, nine: &[Node; 9]) -> bool {
-        let h = g / 2;
-        let m = self.map;
-        let mut key = [(0u8, 0u8); MAX_PIECES];
-        let mut rep = [0usize; MAX_PIECES];
-        let mut np = 0;
-        for (i, n) in nine.iter().enumerate() {
-            if n.k == 0 {
-                continue;
-            }
-            let kk = (n.k, n.hit.quad);
-            if key[..np].contains(&kk) {
-                continue;
-            }
-            if np == MAX_PIECES {
-                return false;
-            }
-            key[np] = kk;
-            rep[np] = i;
-            np += 1;
-        }
-        if np < 2 {
-            return false;
-        }
-        let mut val = [[[0f32; 5]; 9]; MAX_PIECES];
-        for p in 0..np {
-            let (k, j) = key[p];
-            let near = &nine[rep[p]];
-            for (i, n) in nine.iter().enumerate() {
-                val[p][i] = if (n.k, n.hit.quad) == (k, j) {
-                    [n.r.0, n.r.1, n.s.0, n.s.1, n.fade]
-                } else {
-                    let (x, y) = (cx + (i % 3) as i32 * h, cy + (i / 3) as i32 * h);
-                    self.stats.nodes += 1;
-                    match m.extended(x, y, k as usize, j as usize, near) {
-                        Some(v) => v,
-                        None => return false,
-                    }
-                };
-            }
-            let v = &val[p];
-            for c in 0..4 {
-                let d = |a: usize, b: usize, e: usize| (v[e][c] - (v[a][c] + v[b][c]) * 0.5).abs();
-                let centre = (v[4][c] - (v[0][c] + v[2][c] + v[6][c] + v[8][c]) * 0.25).abs();
-                let worst = fmax(fmax(fmax(d(0, 2, 1), d(0, 6, 3)), fmax(d(2, 8, 5), d(6, 8, 7))), centre);
-                // NaN fails.
-                if !(worst <= PIECE_TOL) {
-                    return false;
-                }
-            }
-        }
-        for (qx, qy) in [(0usize, 0usize), (1, 0), (0, 1), (1, 1)] {
-            let i0 = qy * 3 + qx;
-            let corners = [i0, i0 + 1, i0 + 3, i0 + 4];
-            let x0 = cx + qx as i32 * h;
-            let y0 = cy + qy as i32 * h;
-            self.fill_pieces(x0, y0, h, &key[..np], &val, corners, &nine[rep[0]]);
-        }
-        true
-    }
-
-    /// One quarter (size `h` at (cx, cy)) of [`Raster::pieces`]: `val[p][corners[..]]`
-    /// are pair p's (r, s, fade) at the quarter's corners.
-    #[allow(clippy::too_many_arguments)]
-    fn fill_pieces(
-        &mut self,
-        cx: i32,
-        cy: i32,
-        h: i32,
-        key: &[(u8, u8)],
-        val: &[[[f32; 5]; 9]; MAX_PIECES],
-        corners: [usize; 4],
-        near: &Node,
-    ) {
-        let r = self.r1;
-        let (x0, x1) = (cx.max(r.x0 as i32), (cx + h).min(r.x1 as i32));
-        let (y0, y1) = (cy.max(r.y0 as i32), (cy + h).min(r.y1 as i32));
-        let inv = 1.0 / h as f32;
-        let np = key.len().min(MAX_PIECES);
-        let m = self.map;
-        let reduced = m.reduced;
-        let teeth = m.src.teeth_weight > 0.0;
-        let [c0, c1, c2, c3] = corners;
-        for y in y0..y1 {
-            let ty = (y - cy) as f32 * inv;
-            let row = y as usize * self.ww;
-            // Each pair's values at the row's left end and their step per pixel.
-            let mut left = [[0f32; 5]; MAX_PIECES];
-            let mut step = [[0f32; 5]; MAX_PIECES];
-            for p in 0..np {
-                let v = &val[p];
-                for c in 0..5 {
-                    let l = v[c0][c] + (v[c2][c] - v[c0][c]) * ty;
-                    let rr = v[c1][c] + (v[c3][c] - v[c1][c]) * ty;
-                    left[p][c] = l;
-                    step[p][c] = (rr - l) * inv;
-                }
-            }
-            for x in x0..x1 {
-                let i = row + x as usize;
-                let t = m.tag[i];
-                if t == 0 {
-                    continue;
-                }
-                let tx = (x - cx) as f32;
-                let chosen = key[..np].iter().position(|kk| kk.0 == t).and_then(|pk| {
-                    let rx = left[pk][0] + step[pk][0] * tx;
-                    let ry = left[pk][1] + step[pk][1] * tx;
-                    let l = m.src.label_around(rx, ry)?;
-                    if teeth && l > 0 && TEETH.contains(&(l - 1)) {
-                        return None;
-                    }
-                    key[..np].iter().position(|&kk| kk == (t, l as u8))
-                });
-                match chosen {
-                    Some(p) => {
-                        let sx = left[p][2] + step[p][2] * tx;
-                        let sy = left[p][3] + step[p][3] * tx;
-                        let c = sample(&m.src.photo, (sx, sy));
-                        trace(x, y, (sx, sy));
-                        self.store(i, c);
-                        if reduced {
-                            self.fade[i] = left[p][4] + step[p][4] * tx;
-                        }
-                        self.stats.interpolated += 1;
-                    }
-                    None => {
-                        let n = m.node_from(x, y, near, false);
-                        self.stats.nodes += 1;
-                        self.put(x, y, &n);
-                    }
-                }
             }
         }
     }
@@ -1654,7 +1420,6 @@ impl Raster<'_, '_> {
                         sample_bilinear_u8(photo, l.0 + dx * t, l.1 + dy * t)
                     };
                     vrow[xu * 4..xu * 4 + 4].copy_from_slice(&c);
-                    trace(x, y, (l.0 + dx * (x - cx) as f32, l.1 + dy * (x - cx) as f32));
                     if reduced {
                         self.fade[row + xu] = fl + df * (x - cx) as f32;
                     }
@@ -1680,7 +1445,6 @@ impl Raster<'_, '_> {
                         first = false;
                     }
                     let c = self.map.src.shade(s, f, w);
-                    trace(x, y, s);
                     self.store(i, c);
                     self.stats.teeth += 1;
                     if reduced {
