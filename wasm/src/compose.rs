@@ -42,7 +42,16 @@
 //!   their neighbours' solutions. Where the time goes (native, those
 //!   inputs, about 1.1 ms a frame): three quarters in the map, mostly exact
 //!   nodes; V's 31 quads cut R1 into pieces of about 20 px, so most 16 px
-//!   cells straddle a kink of the map and split down to 4 or 2 px.
+//!   cells straddle a kink of the map and split down to 4 or 2 px. Tried
+//!   on those inputs and slower (issue 5; see the branch history):
+//!   filling such cells pair of quads by pair, each pair's map extended
+//!   past its quads' edges (V's quads are far from parallelograms, so the
+//!   extensions bend by more than ¼ px within 2–4 px and few cells pass:
+//!   1.27 against 1.09 ms); an exact scan along rows that follows both
+//!   Newton solutions from pixel to pixel (87 dB, but about 90 ns a pixel:
+//!   1.75 ms); exact every 4 px along rows, interpolated between (2.2 ms,
+//!   46 dB); interpolating the photo position in the cells near the teeth
+//!   where r is clear of the teeth quads (about 150 pixels a frame, no gain).
 //! * **V in photo coordinates, relative to the first frame**
 //!   ([`crate::scaling::relative_points`]): V's mouth is the photo's moved as
 //!   the video's moved since its first frame (head drift removed), so at the
