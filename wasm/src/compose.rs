@@ -149,6 +149,9 @@ pub struct ComposeParams {
     /// Evaluate the composed map exactly at every pixel (the reference the
     /// adaptive mesh is tested against; about 5× slower).
     pub exact_map: bool,
+    /// Use the older adaptive mesh of inverse solves instead of the forward
+    /// raster (kept for comparison).
+    pub mesh_map: bool,
 }
 
 impl Default for ComposeParams {
@@ -162,6 +165,7 @@ impl Default for ComposeParams {
             extract: true,
             teeth_ramp: 3.0,
             exact_map: false,
+            mesh_map: false,
         }
     }
 }
@@ -259,6 +263,8 @@ pub struct Compositor {
     /// cells: (frame stamp, node); an entry is valid when its stamp is `stamp`.
     shared: Vec<(u32, Node)>,
     stamp: u32,
+    /// Window pixels written by the forward raster this frame (1), over R1.
+    done: Vec<u8>,
     /// Identifies this compositor's canvases.
     id: u64,
     /// Fade of the reduced division per window pixel.
@@ -380,6 +386,7 @@ impl Compositor {
             grid: Vec::with_capacity((win.width() / MAP_CELL + 2) * (win.height() / MAP_CELL + 2)),
             shared: vec![(0, Node::default()); shared_width(win) * (win.height() / 2 + MAP_CELL)],
             stamp: 0,
+            done: vec![0; n],
             id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             fade: vec![1.0; n],
             edges: Vec::with_capacity(n),
@@ -699,9 +706,13 @@ impl Compositor {
                 ref mut grid,
                 ref mut shared,
                 ref mut stamp,
+                ref mut done,
                 params,
                 ..
             } = *self;
+            let sdst: [DstQuad; N_SCALING_QUADS] = sq.map(|q| DstQuad::new(&q));
+            let tco: [Coeffs; N_SCALING_QUADS] = tq.map(|q| q.coeffs());
+            let active: [bool; N_SCALING_QUADS] = std::array::from_fn(|k| tgt.is_active(k));
             let map = Map {
                 win,
                 tag: inside,
@@ -709,6 +720,9 @@ impl Compositor {
                 scoef: &scoef,
                 reduced: scale.reduced,
                 teeth_box,
+                sdst: &sdst,
+                tco: &tco,
+                active,
                 src: Sources {
                     photo: RgbaView {
                         data: photo,
@@ -739,6 +753,9 @@ impl Compositor {
                 fade,
                 ww,
                 r1,
+                kind: 0,
+                curj: 0,
+                fold: None,
             };
             if params.exact_map {
                 for y in r1.y0..r1.y1 {
@@ -750,6 +767,8 @@ impl Compositor {
                         }
                     }
                 }
+            } else if !params.mesh_map {
+                ras.forward(done);
             } else {
                 let g = MAP_CELL;
                 let nx = r1.width().div_ceil(g);
@@ -1091,6 +1110,12 @@ struct Map<'a> {
     reduced: bool,
     /// V's teeth quads' bounds, grown; `None` when the frame's pixels are not used.
     teeth_box: Option<(f32, f32, f32, f32)>,
+    /// V's scaling quads (photo coordinates), for the forward map.
+    sdst: &'a [DstQuad; N_SCALING_QUADS],
+    /// The target scaling quads' forward maps.
+    tco: &'a [Coeffs; N_SCALING_QUADS],
+    /// Which scaling quads take part.
+    active: [bool; N_SCALING_QUADS],
     src: Sources<'a>,
 }
 
@@ -1188,7 +1213,12 @@ struct Raster<'m, 'a> {
     stamp: u32,
     /// Row length of `shared`.
     sw: usize,
+    kind: u8,
+    curj: usize,
+    /// The forward map of the current V quad when it is not convex, and its orientation.
+    fold: Option<(Coeffs, f32)>,
 }
+pub static DEBUG: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 #[inline]
 fn dev(a: (f32, f32), b: (f32, f32), c: (f32, f32)) -> f32 {
@@ -1596,3 +1626,698 @@ fn box_bounds(q: &[Quad; N_SCALING_QUADS]) -> (f32, f32, f32, f32) {
     let (a, b) = (q[quads::DEBA].bounds(), q[quads::EFCB].bounds());
     (a.0.min(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3))
 }
+
+/// Cells a side of each V quad's coarse grid in the forward raster.
+const FWD_GRID: usize = 2;
+
+/// Largest estimated error (px, photo or frame position) at a cell's centre
+/// for the cell to be drawn as two triangles rather than split.
+const FWD_TOL: f32 = 0.2;
+
+/// Cells whose corners span less than this (output px, both axes) are not split.
+const FWD_MIN_PX: f32 = 1.5;
+
+/// Cells whose corners lie in different scaling quads are split down to
+/// this size (output px) before they are cut along the quads' edges.
+const FWD_CLIP_PX: f32 = 4.0;
+
+/// Cells and triangles larger than this (output px, either axis) are split.
+const FWD_MAX_PX: f32 = 10.0;
+
+/// Deepest split of a coarse cell.
+const FWD_MAX_DEPTH: u32 = 5;
+
+/// Subpixel steps of the triangle raster's vertex positions.
+const SUBPX: f64 = 256.0;
+
+/// One point of a V quad mapped forwards: its scaling quad, the output
+/// position it lands on and what is carried there.
+#[derive(Clone, Copy, Debug, Default)]
+struct FNode {
+    /// V's scaling quad + 1 holding the point, 0 when none does (the node is unusable).
+    k: u8,
+    /// (u′, v′) in V's quad.
+    uv: (f32, f32),
+    /// V's point (photo coordinates).
+    r: (f32, f32),
+    /// Output position, window pixels.
+    q: (f32, f32),
+    /// Photo position.
+    s: (f32, f32),
+    /// Frame position (teeth quads).
+    f: (f32, f32),
+    /// Distance to the nearer lip edge of a teeth quad, photo px.
+    e: f32,
+    /// The reduced division's fade.
+    fade: f32,
+}
+
+impl Map<'_> {
+    /// V's scaling quad holding (x, y) and the (u, v) there, trying the last
+    /// hit (`guess`, updated) first; `None` outside the active quads.
+    #[inline]
+    fn locate_scaling(&self, x: f32, y: f32, guess: &mut (u8, (f32, f32))) -> Option<(usize, (f32, f32))> {
+        let g = guess.0 as usize;
+        if g > 0 {
+            if let Some(uv) = self.sdst.get(g - 1).and_then(|d| d.hit_near(x, y, Some(guess.1))) {
+                guess.1 = uv;
+                return Some((g - 1, uv));
+            }
+        }
+        for k in 0..N_SCALING_QUADS {
+            if !self.active[k] || k + 1 == g {
+                continue;
+            }
+            if let Some(uv) = self.sdst[k].hit(x, y) {
+                *guess = (k as u8 + 1, uv);
+                return Some((k, uv));
+            }
+        }
+        None
+    }
+
+    /// V's quad `j` at (u′, v′) mapped forwards: V's point r, its scaling
+    /// quad k and (u, v) there, the output position (the target quad k at
+    /// (u, v)) and the photo's (and for `teeth` the frame's) quad j at (u′, v′).
+    fn fnode(&self, j: usize, u: f32, v: f32, teeth: bool, guess: &mut (u8, (f32, f32))) -> FNode {
+        let (ud, vd) = (u as f64, v as f64);
+        let vk = self.src.vdst[j].inv.coeffs();
+        let (rx, ry) = vk.eval(ud, vd);
+        let r = (rx as f32, ry as f32);
+        let Some((k, (a, b))) = self.locate_scaling(r.0, r.1, guess) else {
+            return FNode { r, ..FNode::default() };
+        };
+        self.fnode_at(j, ud, vd, r, k, (a, b), teeth)
+    }
+
+    /// [`Map::fnode`] at a point known to lie in V's scaling quad `k` (on
+    /// its edge, within rounding).
+    fn fnode_in(&self, j: usize, u: f32, v: f32, k: usize, teeth: bool, guess: &mut (u8, (f32, f32))) -> FNode {
+        let (ud, vd) = (u as f64, v as f64);
+        let (rx, ry) = self.src.vdst[j].inv.coeffs().eval(ud, vd);
+        let r = (rx as f32, ry as f32);
+        let d = &self.sdst[k];
+        let g = guess.0 as usize;
+        let uv = (g == k + 1)
+            .then(|| d.inv.refine(guess.1 .0, guess.1 .1, r.0, r.1))
+            .flatten()
+            .unwrap_or_else(|| d.inv.map(r.0, r.1));
+        *guess = (k as u8 + 1, uv);
+        self.fnode_at(j, ud, vd, r, k, uv, teeth)
+    }
+
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn fnode_at(&self, j: usize, ud: f64, vd: f64, r: (f32, f32), k: usize, (a, b): (f32, f32), teeth: bool) -> FNode {
+        let vk = self.src.vdst[j].inv.coeffs();
+        let (qx, qy) = self.tco[k].eval(a as f64, b as f64);
+        let q = ((qx - self.win.x0 as f64) as f32, (qy - self.win.y0 as f64) as f32);
+        let (sx, sy) = self.src.photo_quads[j].eval(ud, vd);
+        let fade = if self.reduced {
+            smoothstep(quads::scaling_fade(k, a, b))
+        } else {
+            1.0
+        };
+        let mut n = FNode {
+            k: k as u8 + 1,
+            uv: (ud as f32, vd as f32),
+            r,
+            q,
+            s: (sx as f32, sy as f32),
+            f: (sx as f32, sy as f32),
+            e: 0.0,
+            fade,
+        };
+        if teeth {
+            let (tvx, tvy) = (vk.a * ud + vk.c, vk.e * ud + vk.g);
+            let m = if vd < 1.0 - vd { vd } else { 1.0 - vd };
+            n.e = (if m > 0.0 { m } else { 0.0 } * (tvx * tvx + tvy * tvy).sqrt()) as f32;
+            let (fx, fy) = self.src.frame_quads[j].eval(ud, vd);
+            n.f = (fx as f32, fy as f32);
+        }
+        n
+    }
+}
+
+/// The estimated error at the point halfway along the diagonal c0–c3 of a
+/// cell drawn as triangles (c0, c1, c3), (c0, c3, c2), from its exact centre
+/// `ce`: the carried position there less its interpolation, corrected to
+/// first order for where the centre lands.
+#[inline]
+fn fwd_err(c: &[FNode; 4], ce: &FNode, teeth: bool) -> f32 {
+    let (q0, q1, q3) = (c[0].q, c[1].q, c[3].q);
+    let (a1, a2) = ((q1.0 - q0.0, q1.1 - q0.1), (q3.0 - q0.0, q3.1 - q0.1));
+    let det = a1.0 * a2.1 - a1.1 * a2.0;
+    if !(det.abs() > 1e-6) {
+        return f32::INFINITY;
+    }
+    let dq = (ce.q.0 - (q0.0 + q3.0) * 0.5, ce.q.1 - (q0.1 + q3.1) * 0.5);
+    // dq in the triangle's edge basis.
+    let (l1, l2) = ((dq.0 * a2.1 - dq.1 * a2.0) / det, (a1.0 * dq.1 - a1.1 * dq.0) / det);
+    let one = |get: fn(&FNode) -> (f32, f32)| {
+        let (p0, p1, p3, pc) = (get(&c[0]), get(&c[1]), get(&c[3]), get(ce));
+        let pred = (
+            (p0.0 + p3.0) * 0.5 + l1 * (p1.0 - p0.0) + l2 * (p3.0 - p0.0),
+            (p0.1 + p3.1) * 0.5 + l1 * (p1.1 - p0.1) + l2 * (p3.1 - p0.1),
+        );
+        fmax((pc.0 - pred.0).abs(), (pc.1 - pred.1).abs())
+    };
+    let e = one(|n| n.s);
+    if teeth {
+        fmax(e, one(|n| n.f))
+    } else {
+        e
+    }
+}
+
+impl Raster<'_, '_> {
+    /// The forward raster (see the module doc): each of V's quads is cut into
+    /// cells in its own (u′, v′), mapped forwards to the output and drawn as
+    /// triangles; the pixels of the target division no triangle covers are
+    /// evaluated exactly.
+    fn forward(&mut self, done: &mut [u8]) {
+        let r = self.r1;
+        let ww = self.ww;
+        for y in r.y0..r.y1 {
+            done[y * ww + r.x0..y * ww + r.x1].fill(0);
+        }
+        let m = self.map;
+        let teeth_on = m.src.teeth_weight > 0.0;
+        const N: usize = FWD_GRID + 1;
+        let step = 1.0 / FWD_GRID as f32;
+        for j in 0..N_V {
+            let teeth = teeth_on && TEETH.contains(&j);
+            self.curj = j;
+            if SKIPNR.load(std::sync::atomic::Ordering::Relaxed) && !m.src.vdst[j].inv.is_regular() {
+                continue;
+            }
+            // A quad that is not convex folds where its Jacobian changes sign:
+            // its cells there are left to the exact fallback.
+            self.fold = (!m.src.vdst[j].inv.is_regular()).then(|| {
+                let sign = m.src.vdst[j].quad.signed_area2();
+                (*m.src.vdst[j].inv.coeffs(), sign)
+            });
+            let mut nodes = [[FNode::default(); N]; N];
+            let mut guess = (0u8, (0.5f32, 0.5f32));
+            for (b, row) in nodes.iter_mut().enumerate() {
+                for (a, n) in row.iter_mut().enumerate() {
+                    *n = m.fnode(j, a as f32 * step, b as f32 * step, teeth, &mut guess);
+                }
+            }
+            self.stats.nodes += N * N; NODES[0].fetch_add(N * N, std::sync::atomic::Ordering::Relaxed);
+            for b in 0..FWD_GRID {
+                for a in 0..FWD_GRID {
+                    let c = [nodes[b][a], nodes[b][a + 1], nodes[b + 1][a], nodes[b + 1][a + 1]];
+                    self.fcell(j, teeth, (a as f32 * step, b as f32 * step), step, c, 0, &mut guess, done);
+                }
+            }
+        }
+        if let Ok(v) = std::env::var("TALKFACE_PIX") {
+            let v: Vec<i32> = v.split(',').map(|t| t.parse().unwrap()).collect();
+            let (x, y) = (v[0] - m.win.x0 as i32, v[1] - m.win.y0 as i32);
+            let ex = m.node(x, y, &Node::default());
+            let i = y as usize * ww + x as usize;
+            eprintln!("pixel {v:?}: done {} tag {} exact: k {} r {:?} s {:?} hit {:?} label {}", done[i], m.tag[i], ex.k, ex.r, ex.s, ex.hit, m.src.label_near(ex.r.0, ex.r.1));
+            for j in 0..N_V {
+                let d = &m.src.vdst[j];
+                if let Some(uv) = d.hit(ex.r.0, ex.r.1) {
+                    eprintln!("  V quad {j} contains r at {uv:?}; regular {} quad {:?}", d.inv.is_regular(), d.quad);
+                }
+            }
+        }
+        for y in r.y0..r.y1 {
+            let mut near = Node::default();
+            for x in r.x0..r.x1 {
+                let i = y * ww + x;
+                if m.tag[i] != 0 && done[i] == 0 {
+                    near = m.node(x as i32, y as i32, &near);
+                    self.stats.nodes += 1; NODES[1].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    self.put(x as i32, y as i32, &near);
+                }
+            }
+        }
+    }
+
+    /// The cell of V's quad `j` at (u′, v′) = `o` of side `d` with corners
+    /// `c` = [top left, top right, bottom left, bottom right]: drawn when its
+    /// centre agrees with the triangles, split otherwise.
+    #[allow(clippy::too_many_arguments)]
+    fn fcell(
+        &mut self,
+        j: usize,
+        teeth: bool,
+        o: (f32, f32),
+        d: f32,
+        c: [FNode; 4],
+        depth: u32,
+        guess: &mut (u8, (f32, f32)),
+        done: &mut [u8],
+    ) {
+        let r = self.r1;
+        let (mut lo, mut hi) = ((f32::INFINITY, f32::INFINITY), (f32::NEG_INFINITY, f32::NEG_INFINITY));
+        let mut all = true;
+        let mut any = false;
+        for n in &c {
+            if n.k == 0 {
+                all = false;
+                continue;
+            }
+            any = true;
+            lo = (fmin(lo.0, n.q.0), fmin(lo.1, n.q.1));
+            hi = (fmax(hi.0, n.q.0), fmax(hi.1, n.q.1));
+        }
+        if !any {
+            return;
+        }
+        if all && (hi.0 < r.x0 as f32 - 1.0
+                || hi.1 < r.y0 as f32 - 1.0
+                || lo.0 > r.x1 as f32
+                || lo.1 > r.y1 as f32)
+        {
+            return;
+        }
+        if let Some((k, sign)) = self.fold {
+            let det = |u: f32, v: f32| {
+                let (u, v) = (u as f64, v as f64);
+                ((k.a * v + k.b) * (k.e * u + k.g) - (k.a * u + k.c) * (k.e * v + k.f)) as f32 * sign
+            };
+            let folds = [(o.0, o.1), (o.0 + d, o.1), (o.0, o.1 + d), (o.0 + d, o.1 + d)]
+                .iter()
+                .any(|&(u, v)| !(det(u, v) > 0.0));
+            if folds {
+                return;
+            }
+        }
+        let same = all && c.iter().all(|n| n.k == c[0].k);
+        let m = self.map;
+        let h = d * 0.5;
+        if !same {
+            dbg_count(if !all { 0 } else { 1 }, depth);
+            let clip_now = true || depth >= FWD_MAX_DEPTH || (hi.0 - lo.0 < FWD_CLIP_PX && hi.1 - lo.1 < FWD_CLIP_PX);
+            if clip_now {
+                self.clipped(j, teeth, o, d, &c, guess, done);
+            } else {
+                self.split(j, teeth, o, d, c, None, depth, guess, done);
+            }
+            return;
+        }
+        let small = hi.0 - lo.0 < FWD_MIN_PX && hi.1 - lo.1 < FWD_MIN_PX;
+        if small || depth >= FWD_MAX_DEPTH {
+            self.kind = 2;
+            self.tri(&c[0], &c[1], &c[3], teeth, done);
+            self.tri(&c[0], &c[3], &c[2], teeth, done);
+            return;
+        }
+        let ce = m.fnode(j, o.0 + h, o.1 + h, teeth, guess);
+        self.stats.nodes += 1; NODES[2].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let big = hi.0 - lo.0 > FWD_MAX_PX || hi.1 - lo.1 > FWD_MAX_PX;
+        let same = ce.k == c[0].k && !big;
+        let err = if same { fwd_err(&c, &ce, teeth) } else { -1.0 };
+        dbg_count(if !same { 1 } else if err > FWD_TOL { 2 } else { 3 }, depth);
+        if same && err <= FWD_TOL {
+            self.kind = depth as u8 * 10;
+            self.tri(&c[0], &c[1], &c[3], teeth, done);
+            self.tri(&c[0], &c[3], &c[2], teeth, done);
+            return;
+        }
+        self.split(j, teeth, o, d, c, Some(ce), depth, guess, done);
+    }
+
+    /// Splits the cell of [`Raster::fcell`] into four (`ce`: its centre node, when known).
+    #[allow(clippy::too_many_arguments)]
+    fn split(
+        &mut self,
+        j: usize,
+        teeth: bool,
+        o: (f32, f32),
+        d: f32,
+        c: [FNode; 4],
+        ce: Option<FNode>,
+        depth: u32,
+        guess: &mut (u8, (f32, f32)),
+        done: &mut [u8],
+    ) {
+        let m = self.map;
+        let h = d * 0.5;
+        let ce = ce.unwrap_or_else(|| {
+            self.stats.nodes += 1; NODES[2].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            m.fnode(j, o.0 + h, o.1 + h, teeth, guess)
+        });
+        let tm = m.fnode(j, o.0 + h, o.1, teeth, guess);
+        let lm = m.fnode(j, o.0, o.1 + h, teeth, guess);
+        let rm = m.fnode(j, o.0 + d, o.1 + h, teeth, guess);
+        let bm = m.fnode(j, o.0 + h, o.1 + d, teeth, guess);
+        self.stats.nodes += 4; NODES[2].fetch_add(4, std::sync::atomic::Ordering::Relaxed);
+        self.fcell(j, teeth, o, h, [c[0], tm, lm, ce], depth + 1, guess, done);
+        self.fcell(j, teeth, (o.0 + h, o.1), h, [tm, c[1], ce, rm], depth + 1, guess, done);
+        self.fcell(j, teeth, (o.0, o.1 + h), h, [lm, ce, c[2], bm], depth + 1, guess, done);
+        self.fcell(j, teeth, (o.0 + h, o.1 + h), h, [ce, rm, bm, c[3]], depth + 1, guess, done);
+    }
+
+    /// A cell whose corners lie in different scaling quads (a kink of the
+    /// map): cut, in V, along the scaling quads' straight edges into convex
+    /// pieces, one per corner's quad, each drawn as a fan of triangles. The
+    /// cell's edges are straight in V (lines of constant u′ or v′), so the
+    /// cuts on them are exact in (u′, v′); a piece's parts outside every
+    /// corner's quad are left to the exact fallback.
+    #[allow(clippy::too_many_arguments)]
+    fn clipped(
+        &mut self,
+        j: usize,
+        teeth: bool,
+        o: (f32, f32),
+        d: f32,
+        c: &[FNode; 4],
+        guess: &mut (u8, (f32, f32)),
+        done: &mut [u8],
+    ) {
+        // The cell in V, clockwise in (u′, v′): TL, TR, BR, BL.
+        let uv = [(o.0, o.1), (o.0 + d, o.1), (o.0 + d, o.1 + d), (o.0, o.1 + d)];
+        let corner = [c[0], c[1], c[3], c[2]];
+        let mut ks = [0u8; 4];
+        let mut nk = 0;
+        for n in &corner {
+            if n.k != 0 && !ks[..nk].contains(&n.k) {
+                ks[nk] = n.k;
+                nk += 1;
+            }
+        }
+        let m = self.map;
+        for &kk in &ks[..nk] {
+            let k = kk as usize - 1;
+            let quad = &m.sdst[k].quad;
+            if !weakly_convex(quad) {
+                continue;
+            }
+            // Sutherland–Hodgman against each edge of the quad: (r, (u′, v′), corner index or 4).
+            let mut poly = [((0.0f32, 0.0f32), (0.0f32, 0.0f32), 4usize); 12];
+            let mut np = 4;
+            for i in 0..4 {
+                poly[i] = (corner[i].r, uv[i], i);
+            }
+            let sign = quad.signed_area2().signum();
+            let qp = &quad.0;
+            for e in 0..4 {
+                let (a, b) = (qp[e], qp[(e + 1) % 4]);
+                let (ex, ey) = (b.x - a.x, b.y - a.y);
+                if ex.abs() + ey.abs() < 1e-6 {
+                    continue;
+                }
+                let dist = |p: (f32, f32)| sign * (ex * (p.1 - a.y) - ey * (p.0 - a.x));
+                let mut out = [((0.0f32, 0.0f32), (0.0f32, 0.0f32), 4usize); 12];
+                let mut no = 0;
+                for i in 0..np {
+                    let (p, q) = (poly[i], poly[(i + 1) % np]);
+                    let (dp, dq) = (dist(p.0), dist(q.0));
+                    if dp >= 0.0 && no < 12 {
+                        out[no] = p;
+                        no += 1;
+                    }
+                    if ((dp >= 0.0) != (dq >= 0.0)) && no < 12 {
+                        let t = dp / (dp - dq);
+                        out[no] = (lerp2(p.0, q.0, t), lerp2(p.1, q.1, t), 4);
+                        no += 1;
+                    }
+                }
+                poly = out;
+                np = no;
+                if np < 3 {
+                    break;
+                }
+            }
+            if np < 3 {
+                continue;
+            }
+            let mut nodes = [FNode::default(); 12];
+            for i in 0..np {
+                let (_, (u, v), ci) = poly[i];
+                nodes[i] = if ci < 4 && corner[ci].k == kk {
+                    corner[ci]
+                } else {
+                    self.stats.nodes += 1; NODES[3].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    m.fnode_in(j, u, v, k, teeth, guess)
+                };
+            }
+            self.kind = 1;
+            for i in 1..np - 1 {
+                self.ftri(j, teeth, k, [nodes[0], nodes[i], nodes[i + 1]], 0, guess, done);
+            }
+        }
+    }
+
+    /// A triangle of a cut cell, all in V's scaling quad `k`: drawn when the
+    /// exact node at its centroid agrees with the interpolation, split into
+    /// four otherwise.
+    #[allow(clippy::too_many_arguments)]
+    fn ftri(
+        &mut self,
+        j: usize,
+        teeth: bool,
+        k: usize,
+        t: [FNode; 3],
+        depth: u32,
+        guess: &mut (u8, (f32, f32)),
+        done: &mut [u8],
+    ) {
+        let (mut lo, mut hi) = ((f32::INFINITY, f32::INFINITY), (f32::NEG_INFINITY, f32::NEG_INFINITY));
+        for n in &t {
+            lo = (fmin(lo.0, n.q.0), fmin(lo.1, n.q.1));
+            hi = (fmax(hi.0, n.q.0), fmax(hi.1, n.q.1));
+        }
+        let r = self.r1;
+        if hi.0 < r.x0 as f32 - 1.0 || hi.1 < r.y0 as f32 - 1.0 || lo.0 > r.x1 as f32 || lo.1 > r.y1 as f32 {
+            return;
+        }
+        if depth >= 3 || (hi.0 - lo.0 < FWD_TRI_PX && hi.1 - lo.1 < FWD_TRI_PX) {
+            self.tri(&t[0], &t[1], &t[2], teeth, done);
+            return;
+        }
+        let m = self.map;
+        let third = 1.0 / 3.0;
+        let cu = ((t[0].uv.0 + t[1].uv.0 + t[2].uv.0) * third, (t[0].uv.1 + t[1].uv.1 + t[2].uv.1) * third);
+        let ce = m.fnode_in(j, cu.0, cu.1, k, teeth, guess);
+        self.stats.nodes += 1; NODES[4].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // The interpolation at the centroid's output position.
+        let (a1, a2) = ((t[1].q.0 - t[0].q.0, t[1].q.1 - t[0].q.1), (t[2].q.0 - t[0].q.0, t[2].q.1 - t[0].q.1));
+        let det = a1.0 * a2.1 - a1.1 * a2.0;
+        let big = hi.0 - lo.0 > FWD_MAX_PX || hi.1 - lo.1 > FWD_MAX_PX;
+        let ok = !big && det.abs() > 1e-6 && {
+            let dq = (ce.q.0 - t[0].q.0, ce.q.1 - t[0].q.1);
+            let (l1, l2) = ((dq.0 * a2.1 - dq.1 * a2.0) / det, (a1.0 * dq.1 - a1.1 * dq.0) / det);
+            let one = |get: fn(&FNode) -> (f32, f32)| {
+                let (p0, p1, p2, pc) = (get(&t[0]), get(&t[1]), get(&t[2]), get(&ce));
+                let pred = (p0.0 + l1 * (p1.0 - p0.0) + l2 * (p2.0 - p0.0), p0.1 + l1 * (p1.1 - p0.1) + l2 * (p2.1 - p0.1));
+                fmax((pc.0 - pred.0).abs(), (pc.1 - pred.1).abs())
+            };
+            let e = one(|n| n.s);
+            (if teeth { fmax(e, one(|n| n.f)) } else { e }) <= FWD_TOL
+        };
+        if ok {
+            self.tri(&t[0], &t[1], &t[2], teeth, done);
+            return;
+        }
+        let mid = |a: &FNode, b: &FNode| ((a.uv.0 + b.uv.0) * 0.5, (a.uv.1 + b.uv.1) * 0.5);
+        let (m01, m12, m20) = (mid(&t[0], &t[1]), mid(&t[1], &t[2]), mid(&t[2], &t[0]));
+        let n01 = m.fnode_in(j, m01.0, m01.1, k, teeth, guess);
+        let n12 = m.fnode_in(j, m12.0, m12.1, k, teeth, guess);
+        let n20 = m.fnode_in(j, m20.0, m20.1, k, teeth, guess);
+        self.stats.nodes += 3; NODES[4].fetch_add(3, std::sync::atomic::Ordering::Relaxed);
+        self.ftri(j, teeth, k, [t[0], n01, n20], depth + 1, guess, done);
+        self.ftri(j, teeth, k, [n01, t[1], n12], depth + 1, guess, done);
+        self.ftri(j, teeth, k, [n20, n12, t[2]], depth + 1, guess, done);
+        self.ftri(j, teeth, k, [n01, n12, n20], depth + 1, guess, done);
+    }
+
+    /// Draws the triangle (a, b, c) of output positions, interpolating what
+    /// they carry linearly, over the pixels of R1 in the target division;
+    /// a pixel on an edge shared by two triangles belongs to one of them
+    /// (the vertices are rounded to 1/256 px and tested exactly, with a
+    /// top-left rule).
+    fn tri(&mut self, a: &FNode, b: &FNode, c: &FNode, teeth: bool, done: &mut [u8]) {
+        let fix = |v: f32| {
+            let t = v as f64 * SUBPX;
+            (t + 0.5f64.copysign(t)) as i64
+        };
+        let mut p = [(fix(a.q.0), fix(a.q.1)), (fix(b.q.0), fix(b.q.1)), (fix(c.q.0), fix(c.q.1))];
+        let mut n = [a, b, c];
+        NODES2[2].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // The target quad whose pixels this triangle may write (all three share it).
+        let kk = a.k;
+        let mut area = (p[1].0 - p[0].0) * (p[2].1 - p[0].1) - (p[1].1 - p[0].1) * (p[2].0 - p[0].0);
+        if area == 0 {
+            return;
+        }
+        if area < 0 {
+            p.swap(1, 2);
+            n.swap(1, 2);
+            area = -area;
+        }
+        let r = self.r1;
+        let sub = SUBPX as i64;
+        // Pixel columns/rows whose centres (integers) may be inside, within R1.
+        let (xmin, xmax) = (p[0].0.min(p[1].0).min(p[2].0), p[0].0.max(p[1].0).max(p[2].0));
+        let (ymin, ymax) = (p[0].1.min(p[1].1).min(p[2].1), p[0].1.max(p[1].1).max(p[2].1));
+        let x0 = (xmin + sub - 1).div_euclid(sub).max(r.x0 as i64);
+        let x1 = xmax.div_euclid(sub).min(r.x1 as i64 - 1);
+        let y0 = (ymin + sub - 1).div_euclid(sub).max(r.y0 as i64);
+        let y1 = ymax.div_euclid(sub).min(r.y1 as i64 - 1);
+        if x0 > x1 || y0 > y1 {
+            return;
+        }
+        // Edge functions at (x0, y0) and their steps per pixel and per row:
+        // e_i is the weight of vertex i times the area; a pixel is inside
+        // when all three are ≥ 0 (edges that are not top-left lose 1).
+        let edge = |a: (i64, i64), b: (i64, i64)| {
+            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+            let bias = if dy > 0 || (dy == 0 && dx < 0) { 0 } else { -1 };
+            (dx * (y0 * sub - a.1) - dy * (x0 * sub - a.0) + bias, -dy * sub, dx * sub)
+        };
+        let es = [edge(p[1], p[2]), edge(p[2], p[0]), edge(p[0], p[1])];
+        let inv = 1.0 / area as f64;
+        // Attribute planes: value at (x0, y0) for e = es.0, gradient per pixel.
+        let plane = |v0: f32, v1: f32, v2: f32| {
+            let (d1, d2) = ((v1 - v0) as f64, (v2 - v0) as f64);
+            let at = v0 as f64 + (es[1].0 as f64 * d1 + es[2].0 as f64 * d2) * inv;
+            let gx = (es[1].1 as f64 * d1 + es[2].1 as f64 * d2) * inv;
+            let gy = (es[1].2 as f64 * d1 + es[2].2 as f64 * d2) * inv;
+            (at, gx, gy)
+        };
+        let sx = plane(n[0].s.0, n[1].s.0, n[2].s.0);
+        let sy = plane(n[0].s.1, n[1].s.1, n[2].s.1);
+        let reduced = self.map.reduced;
+        let fa = if reduced { plane(n[0].fade, n[1].fade, n[2].fade) } else { (1.0, 0.0, 0.0) };
+        let (fx, fy, ed) = if teeth {
+            (
+                plane(n[0].f.0, n[1].f.0, n[2].f.0),
+                plane(n[0].f.1, n[1].f.1, n[2].f.1),
+                plane(n[0].e, n[1].e, n[2].e),
+            )
+        } else {
+            ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        };
+        let photo = &self.map.src.photo;
+        let (pw, ph) = (photo.width as f32 - 1.001, photo.height as f32 - 1.001);
+        let inner = !teeth && n.iter().all(|c| c.s.0 >= 0.0 && c.s.1 >= 0.0 && c.s.0 < pw && c.s.1 < ph);
+        let tw = self.map.src.teeth_weight;
+        let ww = self.ww;
+        let fixp = |v: f64| {
+            let t = v * 65536.0;
+            (t + 0.5f64.copysign(t)) as i32
+        };
+        NODES2[0].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        NODES2[1].fetch_add(((x1 - x0 + 1) * (y1 - y0 + 1)) as usize, std::sync::atomic::Ordering::Relaxed);
+        let mut rows = [es[0].0, es[1].0, es[2].0];
+        let (xs, xe) = (x0 as usize, x1 as usize);
+        for y in y0..=y1 {
+            let ya = (y - y0) as f64;
+            let mut e = rows;
+            rows = [rows[0] + es[0].2, rows[1] + es[1].2, rows[2] + es[2].2];
+            // The row's span: e_i + t·step_i ≥ 0 for the three edges.
+            let (mut lo, mut hi) = (0i64, x1 - x0);
+            for (i, ed) in es.iter().enumerate() {
+                let (r0, st) = (e[i], ed.1);
+                if st > 0 {
+                    if r0 < 0 {
+                        let t = (-r0) as f64 / st as f64;
+                        let c = t as i64;
+                        lo = lo.max(if (c as f64) < t { c + 1 } else { c });
+                    }
+                } else if st < 0 {
+                    let t = r0 as f64 / (-st) as f64;
+                    let f = t as i64;
+                    hi = hi.min(if t < 0.0 && (f as f64) > t { f - 1 } else { f });
+                } else if r0 < 0 {
+                    hi = -1;
+                }
+            }
+            if lo > hi {
+                continue;
+            }
+            // Exact check at the ends (float rounding): step inwards while outside.
+            let inside = |t: i64| (0..3).all(|i| e[i] + t * es[i].1 >= 0);
+            while lo <= hi && !inside(lo) {
+                lo += 1;
+            }
+            while hi >= lo && !inside(hi) {
+                hi -= 1;
+            }
+            if lo > hi {
+                continue;
+            }
+            if lo > 0 && inside(lo - 1) {
+                lo -= 1;
+            }
+            if hi < x1 - x0 && inside(hi + 1) {
+                hi += 1;
+            }
+            let row = y as usize * ww;
+            let (xs, xe) = (xs + lo as usize, xs + hi as usize);
+            let xa = lo as f64;
+            for i in 0..3 {
+                e[i] += lo * es[i].1;
+            }
+            let tags = &self.map.tag[row + xs..=row + xe];
+            let drow = &mut done[row + xs..=row + xe];
+            let vrow = &mut self.vbuf[(row + xs) * 4..(row + xe + 1) * 4];
+            let fade = &mut self.fade[row + xs..=row + xe];
+            if inner {
+                let (mut px, mut py) = (fixp(sx.0 + sx.1 * xa + sx.2 * ya), fixp(sy.0 + sy.1 * xa + sy.2 * ya));
+                let (dx, dy) = (fixp(sx.1), fixp(sy.1));
+                for t in 0..tags.len() {
+                    if tags[t] == kk {
+                        if DEBUG.load(std::sync::atomic::Ordering::Relaxed) {
+                            let ex = self.map.node(xs as i32 + t as i32, y as i32, &Node::default());
+                            let err = fmax((ex.s.0 - px as f32 / 65536.0).abs(), (ex.s.1 - py as f32 / 65536.0).abs());
+                            if err > 0.3 {
+                                eprintln!("err {err:.2} at {:?} kind {} j {} k {:?} exact k {} r {:?} s {:?} tri {:?}", (xs + t + self.map.win.x0, y as usize + self.map.win.y0), self.kind, self.curj, n.map(|c| c.k), ex.k, ex.r, ex.s, n.map(|c| (c.uv, c.r, c.q, c.s)));
+                            }
+                        }
+                        let col = sample_fixed(photo.data, photo.width, px, py).to_le_bytes();
+                        vrow[t * 4..t * 4 + 4].copy_from_slice(&col);
+                        drow[t] = 1;
+                        if reduced {
+                            fade[t] = (fa.0 + fa.1 * (xa + t as f64) + fa.2 * ya) as f32;
+                        }
+                    }
+                    px += dx;
+                    py += dy;
+                    e = [e[0] + es[0].1, e[1] + es[1].1, e[2] + es[2].1];
+                }
+            } else {
+                for t in 0..tags.len() {
+                    if tags[t] == kk {
+                        let xt = xa + t as f64;
+                        let v = |pl: (f64, f64, f64)| (pl.0 + pl.1 * xt + pl.2 * ya) as f32;
+                        let s = (v(sx), v(sy));
+                        let col = if teeth {
+                            let w = tw * (v(ed) / TEETH_EDGE_PX).clamp(0.0, 1.0);
+                            self.map.src.shade(s, (v(fx), v(fy)), w)
+                        } else {
+                            sample(photo, s)
+                        };
+                        vrow[t * 4..t * 4 + 4].copy_from_slice(&col);
+                        drow[t] = 1;
+                        if reduced {
+                            fade[t] = v(fa);
+                        }
+                    }
+                    e = [e[0] + es[0].1, e[1] + es[1].1, e[2] + es[2].1];
+                }
+            }
+        }
+    }
+}
+
+pub static DBG: [[std::sync::atomic::AtomicUsize; 8]; 4] = [const { [const { std::sync::atomic::AtomicUsize::new(0) }; 8] }; 4];
+fn dbg_count(what: usize, depth: u32) {
+    DBG[what][depth as usize].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+}
+
+pub static SKIPNR: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+pub static NODES: [std::sync::atomic::AtomicUsize; 5] = [const { std::sync::atomic::AtomicUsize::new(0) }; 5];
+
+
+const FWD_TRI_PX: f32 = 8.0;
+
+pub static NODES2: [std::sync::atomic::AtomicUsize; 5] = [const { std::sync::atomic::AtomicUsize::new(0) }; 5];
