@@ -112,18 +112,13 @@ fn main() {
     let used: Vec<(usize, MouthPoints)> = (1..frames.len()).filter_map(|i| pts.get(i).copied().flatten().map(|p| (i, p))).collect();
 
     let view = RgbaView::new("photo", &photo, pw, ph).unwrap();
-    talkface::compose::SKIPNR.store(std::env::var("SKIPNR").is_ok(), std::sync::atomic::Ordering::Relaxed);
-    let base = ComposeParams { extract: std::env::var("TALKFACE_NO_EXTRACT").is_err(), ..ComposeParams::default() };
-    let mut fast = Compositor::new(view, &pp, &first, base).unwrap();
-    let mut exact = Compositor::new(view, &pp, &first, ComposeParams { exact_map: true, ..base }).unwrap();
-    let mut mesh = Compositor::new(view, &pp, &first, ComposeParams { mesh_map: true, ..base }).unwrap();
+    let mut fast = Compositor::new(view, &pp, &first, ComposeParams::default()).unwrap();
+    let mut exact = Compositor::new(view, &pp, &first, ComposeParams { exact_map: true, ..ComposeParams::default() }).unwrap();
     let mut canvas = fast.canvas();
-    let mut mcanvas = mesh.canvas();
 
     // Quality and stats, once.
     let mut out_e = vec![0u8; pw * ph * 4];
     let (mut worst, mut sum, mut n) = (f64::INFINITY, 0.0, 0);
-    let (mut mworst, mut msum, mut mn) = (f64::INFINITY, 0.0, 0);
     let mut st = MapStats::default();
     let mut hash = 0xcbf2_9ce4_8422_2325u64;
     let mut raw = std::env::var("TALKFACE_RAW").ok().map(|p| std::fs::File::create(p).unwrap());
@@ -132,8 +127,6 @@ fn main() {
     let (mut cworst, mut csum, mut cn) = (f64::INFINITY, 0.0, 0);
     for &(i, p) in &used {
         let fv = RgbaView::new("frame", &frames[i], vw, vh).unwrap();
-        talkface::compose::DEBUG.store(std::env::var("TALKFACE_DEBUG").is_ok(), std::sync::atomic::Ordering::Relaxed);
-        if std::env::var("TALKFACE_DEBUG").is_ok() { eprintln!("frame {i}"); }
         let info = fast.compose_to(fv, &p, &p, &mut canvas).unwrap();
         let s = fast.last_map_stats();
         if std::env::var("TALKFACE_VERBOSE").is_ok() {
@@ -143,29 +136,7 @@ fn main() {
         st.exact += s.exact;
         st.interpolated += s.interpolated;
         exact.compose(fv, &p, &mut out_e).unwrap();
-        talkface::compose::DEBUG.store(false, std::sync::atomic::Ordering::Relaxed);
-        let mi = mesh.compose_to(fv, &p, &p, &mut mcanvas).unwrap();
-        let q = psnr(mcanvas.data(), &out_e, pw, mi.region);
-        mworst = mworst.min(q);
-        if q.is_finite() {
-            msum += q;
-            mn += 1;
-        }
         let q = psnr(canvas.data(), &out_e, pw, info.region);
-        if std::env::var("TALKFACE_DIFF").is_ok() {
-            let r = info.region;
-            let mut big = Vec::new();
-            for y in r.y0..r.y1 {
-                for x in r.x0..r.x1 {
-                    let k = (y * pw + x) * 4;
-                    let d = (0..3).map(|c| (canvas.data()[k + c] as i32 - out_e[k + c] as i32).abs()).max().unwrap();
-                    if d > std::env::var("TALKFACE_DIFF").unwrap().parse::<i32>().unwrap_or(12) {
-                        big.push((x, y, d));
-                    }
-                }
-            }
-            println!("frame {i}: {q:.1} dB, region {r:?}, {} pixels differ by > 12: {:?}", big.len(), &big[..big.len().min(12)]);
-        }
         worst = worst.min(q);
         if q.is_finite() {
             sum += q;
@@ -196,46 +167,32 @@ fn main() {
         st.exact / k,
         st.interpolated / k
     );
-    for (w, name) in ["invalid corner", "k differs", "error", "ok"].iter().enumerate() {
-        let v: Vec<usize> = talkface::compose::DBG[w].iter().map(|a| a.load(std::sync::atomic::Ordering::Relaxed) / used.len()).collect();
-        println!("{name}: {v:?}");
-    }
-    let v: Vec<usize> = talkface::compose::NODES.iter().map(|a| a.load(std::sync::atomic::Ordering::Relaxed) / used.len()).collect();
-    let v2: Vec<usize> = talkface::compose::NODES2.iter().map(|a| a.load(std::sync::atomic::Ordering::Relaxed) / used.len()).collect();
-    println!("tris drawn, bbox px, tri calls: {v2:?}");
-    println!("nodes: grid, fallback, cell splits, clip vertices, ftri: {v:?}");
-    println!("old adaptive mesh vs exact: {mworst:.1} dB worst, {:.1} mean", msum / mn.max(1) as f64);
 
     if cmp.is_some() {
         println!("against TALKFACE_CMP: {cworst:.1} dB worst, {:.1} mean over the finite ones", csum / cn.max(1) as f64);
     }
-    // Timing: as the wasm Compositor, into a canvas; the forward raster and
-    // the old mesh in alternate rounds.
-    let time = |c: &mut Compositor, cv: &mut talkface::compose::Canvas| {
+    // Timing: as the wasm Compositor, into a canvas.
+    let mut best = f64::INFINITY;
+    let mut all = Vec::new();
+    for _ in 0..rounds {
         let t0 = Instant::now();
         let c0 = cpu_ns();
         for &(i, p) in &used {
             let fv = RgbaView::new("frame", &frames[i], vw, vh).unwrap();
-            c.compose_to(fv, &p, &p, cv).unwrap();
+            fast.compose_to(fv, &p, &p, &mut canvas).unwrap();
         }
         let wall = t0.elapsed().as_secs_f64() * 1e3 / k as f64;
-        match (c0, cpu_ns()) {
+        let cpu = match (c0, cpu_ns()) {
             (Some(a), Some(b)) => (b - a) as f64 / 1e6 / k as f64,
             _ => wall,
-        }
-    };
-    let (mut a, mut b) = (Vec::new(), Vec::new());
-    for _ in 0..rounds {
-        a.push(time(&mut fast, &mut canvas));
-        if std::env::var("ONLYFWD").is_err() { b.push(time(&mut mesh, &mut mcanvas)); } else { b.push(0.0); }
+        };
+        best = best.min(cpu);
+        all.push(cpu);
     }
-    for (name, mut all) in [("forward raster", a), ("old mesh", b)] {
-        all.sort_by(|a, b| a.partial_cmp(b).unwrap());
-        println!(
-            "{name}: cpu ms/frame: min {:.3}, median {:.3}, max {:.3}",
-            all[0],
-            all[all.len() / 2],
-            all[all.len() - 1]
-        );
-    }
+    all.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    println!(
+        "cpu ms/frame: min {best:.3}, median {:.3}, max {:.3}",
+        all[all.len() / 2],
+        all[all.len() - 1]
+    );
 }
