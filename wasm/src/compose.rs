@@ -51,7 +51,15 @@
 //!   Newton solutions from pixel to pixel (87 dB, but about 90 ns a pixel:
 //!   1.75 ms); exact every 4 px along rows, interpolated between (2.2 ms,
 //!   46 dB); interpolating the photo position in the cells near the teeth
-//!   where r is clear of the teeth quads (about 150 pixels a frame, no gain).
+//!   where r is clear of the teeth quads (about 150 pixels a frame, no gain);
+//!   a forward raster (each of V's quads cut into a 2×2–4×4 grid in its own
+//!   (u′, v′), mapped forwards through V's scaling division to the output,
+//!   cells split on a centre check and cut along the scaling quads' edges,
+//!   drawn as triangles; fold cells of non-convex quads and uncovered pixels
+//!   exact): 59.5 dB worst without Alg. 4.3 against the mesh's 54.4, but
+//!   1.05–1.15 against 1.08 ms: the kinks and the quads' curvature keep the
+//!   triangles at about 8 px each (≈ 1,900 a frame, ≈ 4,700 nodes), and a
+//!   triangle's set-up costs as much as the pixels it fills.
 //! * **V in photo coordinates, relative to the first frame**
 //!   ([`crate::scaling::relative_points`]): V's mouth is the photo's moved as
 //!   the video's moved since its first frame (head drift removed), so at the
