@@ -43,7 +43,7 @@
 //!   inputs, about 1.1 ms a frame): three quarters in the map, mostly exact
 //!   nodes; V's 31 quads cut R1 into pieces of about 20 px, so most 16 px
 //!   cells straddle a kink of the map and split down to 4 or 2 px. Tried
-//!   on those inputs and slower (issue 5; see the branch history):
+//!   on those inputs and slower (issue 5, session 4; native probe):
 //!   filling such cells pair of quads by pair, each pair's map extended
 //!   past its quads' edges (V's quads are far from parallelograms, so the
 //!   extensions bend by more than ¼ px within 2–4 px and few cells pass:
