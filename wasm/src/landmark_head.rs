@@ -40,7 +40,8 @@ pub const MAX_STEP_MOVE: f32 = 0.6;
 pub struct LandmarkHead {
     reference: Vec<Pt>,
     weights: Vec<f32>,
-    /// RMS distance of the reference landmarks from their centroid (px).
+    /// Centroid of the finite reference landmarks, and their RMS distance from it (px).
+    centre: Pt,
     spread: f32,
     last: Similarity,
 }
@@ -64,18 +65,10 @@ impl LandmarkHead {
         Some(LandmarkHead {
             reference: reference.to_vec(),
             weights: vec![1.0; reference.len()],
+            centre: Pt::new(cx, cy),
             spread,
             last: Similarity::IDENTITY,
         })
-    }
-
-    /// Landmarks expected a frame.
-    pub fn len(&self) -> usize {
-        self.reference.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.reference.is_empty()
     }
 
     /// The head's similarity on a frame with these landmarks (`None`: the
@@ -120,18 +113,8 @@ impl LandmarkHead {
             return None;
         }
         let step = s.then_of(&self.last.inverse());
-        let moved = {
-            // How far the step moves the landmarks' centroid.
-            let (mut cx, mut cy) = (0.0f32, 0.0f32);
-            for (w, r) in self.weights.iter().zip(&self.reference) {
-                if *w > 0.0 {
-                    cx += r.x;
-                    cy += r.y;
-                }
-            }
-            let c = self.last.apply(Pt::new(cx / used as f32, cy / used as f32));
-            step.apply(c).dist(c) / self.last.scale().max(1e-3)
-        };
+        // How far the head's centre moved since the last accepted frame, in reference pixels.
+        let moved = s.apply(self.centre).dist(self.last.apply(self.centre)) / self.last.scale().max(1e-3);
         let plausible = (step.scale().ln()).abs() <= (1.0 + MAX_STEP_SCALE).ln()
             && step.angle().abs() <= MAX_STEP_ANGLE
             && moved <= MAX_STEP_MOVE * self.spread;

@@ -296,10 +296,10 @@ impl JsTracker {
     #[wasm_bindgen(js_name = trackInputGuidedHead)]
     pub fn track_input_guided_head(&mut self, detected: &[f32], landmarks: &[f32]) -> Result<TrackResult, JsError> {
         let d = detection(detected)?;
+        // An empty or short list is no face: the engine keeps the last head.
         pairs_into(landmarks, &mut self.landmarks);
-        let l = (!self.landmarks.is_empty()).then_some(self.landmarks.as_slice());
         let frame = view("video frame", &self.input, self.width, self.height)?;
-        self.inner.track_guided_head(frame, d.as_ref(), l).map(|t| TrackResult::from(&t)).map_err(js_err)
+        self.inner.track_guided_head(frame, d.as_ref(), Some(&self.landmarks)).map(|t| TrackResult::from(&t)).map_err(js_err)
     }
 }
 

@@ -70,8 +70,8 @@ async function track(a: TrackArgs, ctx: JobContext) {
       throw new Error(`guided tracking needs the detector's points for all ${n} frames`);
     }
     const detected = (i: number): Float32Array | undefined => a.guide?.subarray(i * 52, i * 52 + 52);
-    const rigidN = a.guideRigid && a.guideRigid.length === n * RIGID_NUMBERS ? RIGID_NUMBERS : 0;
-    const rigid = (i: number): Float32Array | undefined => (rigidN ? a.guideRigid?.subarray(i * rigidN, i * rigidN + rigidN) : undefined);
+    const rigids = a.guideRigid?.length === n * RIGID_NUMBERS ? a.guideRigid : undefined;
+    const rigid = (i: number): Float32Array | undefined => rigids?.subarray(i * RIGID_NUMBERS, (i + 1) * RIGID_NUMBERS);
     const guide: TrackerGuide | undefined = a.mode === 'guided'
       ? { reference: detected(ref) ?? new Float32Array(0), gain: a.guideGain, headReference: rigid(ref) }
       : undefined;
