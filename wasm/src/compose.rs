@@ -22,7 +22,8 @@
 //!   of quads and continuous across their edges, so it is evaluated exactly
 //!   only at nodes: a 16 px grid over R1, and in each cell the edge
 //!   midpoints and the centre. When these five lie within [`MAP_TOL`]
-//!   (¼ px) of the bilinear interpolation of the cell's corners, each
+//!   (¼ px; ½ px for 4 px cells, whose quarters' pixels all lie within a
+//!   pixel of an exact node) of the bilinear interpolation of the cell's corners, each
 //!   quarter of the cell is filled by interpolating its own four exact
 //!   nodes; otherwise the cell is split, down to 2 px cells whose pixels are
 //!   all nodes. Only what must be per pixel stays per pixel: in cells whose
@@ -34,13 +35,13 @@
 //!   on the synthetic scenes: 54–88 dB on a drawn face (≥ 45 asserted) and
 //!   30–84 dB on pure noise (≥ 30), where every 0.1 px shows; on the bench's
 //!   inputs (woman-frontal driven by 59 frames of d10,
-//!   `examples/compose_real.rs`) 47.6 dB on the worst frame, 59 dB on
+//!   `examples/compose_real.rs`) 47.6 dB on the worst frame, 58 dB on
 //!   average. Every path samples with the same four-channel fixed-point
 //!   sampler (positions to 1/256 px, within one level of a float bilinear
 //!   sample, whole pixels exact), so the mesh differs from the exact map
 //!   only in positions. The nodes' Newton steps start from the mean of
 //!   their neighbours' solutions. Where the time goes (native, those
-//!   inputs, about 1.1 ms a frame): three quarters in the map, mostly exact
+//!   inputs, about 1.0 ms a frame): three quarters in the map, mostly exact
 //!   nodes; V's 31 quads cut R1 into pieces of about 20 px, so most 16 px
 //!   cells straddle a kink of the map and split down to 4 or 2 px. Tried
 //!   on those inputs and slower (issue 5, session 4; native probe):
@@ -1369,7 +1370,14 @@ impl Raster<'_, '_> {
             (cx, cy + h, [lm, ce, c[2], bm]),
             (cx + h, cy + h, [ce, rm, bm, c[3]]),
         ];
-        let ok = if teethy { err(|n| n.r) } else { err(|n| n.s) } <= MAP_TOL;
+        // At g = 4 the quarters are filled from their own exact nodes 2 px
+        // apart, so every pixel lies within a pixel of an exact node: across
+        // a kink the fill's error is then about half the deviation found at
+        // the cell's midpoints, and twice the tolerance keeps it within
+        // MAP_TOL. (Larger cells keep MAP_TOL: between nodes 4 px or more
+        // apart a thin quad can hide, as relaxing them showed: 36.5 dB.)
+        let tol = if g == 4 { 2.0 * MAP_TOL } else { MAP_TOL };
+        let ok = if teethy { err(|n| n.r) } else { err(|n| n.s) } <= tol;
         for (x, y, n) in kids {
             if ok {
                 self.fill(x, y, h, &n, teethy);
