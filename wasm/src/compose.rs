@@ -1473,8 +1473,9 @@ impl Raster<'_, '_> {
 }
 
 /// Paints `tag` over the window pixels of `r` that lie in `d` (the first
-/// tag painted wins with `first_wins`, the last otherwise). For a regular
-/// quad only the two pixels at each end of a row's span are tested.
+/// tag painted wins with `first_wins`, the last otherwise). A regular quad's
+/// rows are its edge test's spans, untested; a convex one's are tested at
+/// the two pixels at each end; other quads pixel by pixel.
 fn paint(img: &mut [u8], ww: usize, win: Rect, d: &DstQuad, r: Rect, tag: u8, first_wins: bool) {
     let sure = d.inv.is_regular();
     // A collapsed quad (a triangle) or another convex polygon: rows are spans too.
@@ -1484,12 +1485,21 @@ fn paint(img: &mut [u8], ww: usize, win: Rect, d: &DstQuad, r: Rect, tag: u8, fi
         let (x0, x1) = if convex {
             let (lo, hi) = convex_row_span(&d.quad, gy);
             span_of(lo, hi, win.x0, r)
+        } else if sure {
+            // The edge test's own span (`DstQuad::row_span`, the same
+            // inequalities solved for x): no pixel of it needs a test.
+            match d.row_span(gy) {
+                Some((lo, hi)) => span_exact(lo, hi, win.x0, r),
+                None => (r.x0, r.x0),
+            }
         } else {
             span_in(d, gy, win.x0, r)
         };
         let row = &mut img[y * ww..(y + 1) * ww];
         // Inner pixels of a span need no test: set them by slices.
-        let (m0, m1) = if sure || convex {
+        let (m0, m1) = if sure {
+            (x0, x1)
+        } else if convex {
             ((x0 + 2).min(x1), x1.saturating_sub(2).max(x0 + 2).min(x1))
         } else {
             (x1, x1)
@@ -1600,6 +1610,18 @@ fn local_rect(q: &Quad, win: &Rect) -> Option<Rect> {
 /// The window columns of `r` on row `gy` (photo y) that may lie in `d`:
 /// the quad's row span (a pixel of margin) for a regular quad, all of `r` otherwise.
 #[inline]
+/// The pixels (window columns, clipped to `r`) whose centres lie in `[lo, hi]` (photo x).
+fn span_exact(lo: f32, hi: f32, win_x0: usize, r: Rect) -> (usize, usize) {
+    if lo.is_nan() || hi.is_nan() || lo > hi {
+        return (r.x0, r.x0);
+    }
+    let lo = (lo - win_x0 as f32).ceil();
+    let hi = (hi - win_x0 as f32).floor() + 1.0;
+    let clip = |v: f32| fmin(fmax(v, r.x0 as f32), r.x1 as f32) as usize;
+    let (a, b) = (clip(lo), clip(hi));
+    (a, b.max(a))
+}
+
 fn span_in(d: &DstQuad, gy: f32, win_x0: usize, r: Rect) -> (usize, usize) {
     match d.row_span(gy) {
         None => (r.x0, r.x1),

@@ -148,34 +148,49 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
     // Row pass: horizontal distance to the nearest removed pixel, capped, then squared.
     // Each row also keeps its longest run of far pixels (row distance ≥ cap) as [a, b).
     dist.clear();
-    dist.resize(w * h + w + 2 * h, 0);
+    dist.resize(w * h + w + 4 * h, 0);
     let (rows, rest) = dist.split_at_mut(w * h);
-    let (scratch, runs) = rest.split_at_mut(w);
+    let (scratch, rest) = rest.split_at_mut(w);
+    // Per row: its longest far run, and the span of its kept pixels [first, last + 1).
+    let (runs, spans) = rest.split_at_mut(2 * h);
     let small = w <= u16::MAX as usize;
     for y in 0..h {
         let row = &mut rows[y * w..(y + 1) * w];
         // Pixels beyond `keep` count as removed (`rows` starts at 0).
         let krow = keep.get(y * w..).unwrap_or(&[]);
-        let mut d = 0u16;
-        for (r, &k) in row.iter_mut().zip(krow) {
-            d = if k != 0 { (d + 1).min(cap) } else { 0 };
-            *r = d;
-        }
-        let mut d = 0u16;
-        let (mut best, mut end) = ((0u16, 0u16), None::<usize>);
-        for (x, r) in row.iter_mut().enumerate().rev() {
-            d = if *r > 0 { (d + 1).min(cap) } else { 0 };
-            *r = (*r).min(d);
-            *r *= *r;
-            if *r >= cap2 && small {
-                let e = *end.get_or_insert(x + 1);
-                if e - x > (best.1 - best.0) as usize {
-                    best = (x as u16, e as u16);
-                }
-            } else {
-                end = None;
+        let n = krow.len().min(w);
+        let krow = &krow[..n];
+        // Run by run of kept pixels [s, e): the distance to the nearer removed
+        // pixel (or the row's end) is min(x − s + 1, e − x), capped.
+        let c = cap as usize;
+        let (mut first, mut last) = (w, 0);
+        let mut best = (0usize, 0usize);
+        let mut x = 0;
+        while let Some(p) = krow[x..].iter().position(|&k| k != 0) {
+            let s = x + p;
+            let e = s + krow[s..].iter().position(|&k| k == 0).unwrap_or(n - s);
+            first = first.min(s);
+            last = e;
+            for (i, r) in row[s..e].iter_mut().enumerate() {
+                let d = (i + 1).min(e - s - i).min(c) as u16;
+                *r = d * d;
             }
+            // Its far pixels (distance = cap): [s + cap − 1, e − cap + 1).
+            if e - s + 1 >= 2 * c && e + 1 - c - (s + c - 1) > best.1 - best.0 {
+                best = (s + c - 1, e + 1 - c);
+            }
+            x = e;
         }
+        // (Rows of R1 are at most u16::MAX wide where `small`; others keep the whole row.)
+        let ((first, last), best) = if !small {
+            ((0, w as u16), (0, 0))
+        } else if first < last {
+            ((first as u16, last as u16), (best.0 as u16, best.1 as u16))
+        } else {
+            ((0, 0), (0, 0))
+        };
+        spans[2 * y] = first;
+        spans[2 * y + 1] = last;
         runs[2 * y] = best.0;
         runs[2 * y + 1] = best.1;
     }
@@ -200,7 +215,11 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
         }
         let arow = &mut alpha[y * w..(y + 1) * w];
         arow[a..b].fill(1.0);
-        for (x0, x1) in [(0, a), (b, w)] {
+        // Pixels outside the row's kept span are removed (alpha 0, as `alpha` starts).
+        let (lo, hi) = if small { (spans[2 * y] as usize, spans[2 * y + 1] as usize) } else { (0, w) };
+        let (lo, hi) = (lo.min(w), hi.min(w).max(lo.min(w)));
+        let bands = if a < b { [(lo, a.max(lo).min(hi)), (b.max(lo).min(hi), hi)] } else { [(lo, hi), (hi, hi)] };
+        for (x0, x1) in bands {
             let sc = &mut scratch[x0..x1];
             sc.copy_from_slice(&rows[y * w + x0..y * w + x1]);
             for dy in 1..cap as usize {
@@ -353,5 +372,62 @@ mod tests {
         feather(&keep2, w, h, 3.0, &mut d, &mut a);
         assert_eq!(a[4 * w + 4], 0.0);
         assert!(a[4 * w + 5] < 0.2);
+    }
+
+    /// The feather's alpha against the Euclidean distance to the nearest
+    /// removed pixel (or the ring just outside R1), found by brute force, on
+    /// random masks of blobs and holes (fixed seed).
+    #[test]
+    fn feather_is_the_capped_euclidean_distance() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = |n: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % n as u64) as usize
+        };
+        let (mut d, mut a) = (Vec::new(), Vec::new());
+        for case in 0..40 {
+            let (w, h) = (5 + rnd(60), 3 + rnd(40));
+            let mut keep = vec![0u8; w * h];
+            for k in 0..1 + rnd(6) {
+                let (x0, y0) = (rnd(w), rnd(h));
+                let (x1, y1) = ((x0 + 1 + rnd(w)).min(w), (y0 + 1 + rnd(h)).min(h));
+                for y in y0..y1 {
+                    for x in x0..x1 {
+                        keep[y * w + x] = (k % 3 != 2) as u8;
+                    }
+                }
+            }
+            let width = [1.0, 3.0, 5.5, 9.0][case % 4];
+            feather(&keep, w, h, width, &mut d, &mut a);
+            let cap = (width as f32).ceil() + 1.0;
+            for y in 0..h {
+                for x in 0..w {
+                    let want = if keep[y * w + x] == 0 {
+                        0.0
+                    } else {
+                        let (xi, yi) = (x as i64, y as i64);
+                        let mut best = [xi + 1, w as i64 - xi, yi + 1, h as i64 - yi].iter().map(|v| v * v).min().unwrap_or(0);
+                        for yy in 0..h {
+                            for xx in 0..w {
+                                if keep[yy * w + xx] == 0 {
+                                    let (dx, dy) = (xx as i64 - xi, yy as i64 - yi);
+                                    best = best.min(dx * dx + dy * dy);
+                                }
+                            }
+                        }
+                        let dist = (best as f32).sqrt();
+                        if dist >= cap {
+                            1.0
+                        } else {
+                            ((dist - 0.5) / width).clamp(0.0, 1.0)
+                        }
+                    };
+                    let got = a[y * w + x];
+                    assert!((got - want).abs() < 1e-6, "case {case} ({w}×{h}, width {width}) at ({x}, {y}): {got} vs {want}");
+                }
+            }
+        }
     }
 }
