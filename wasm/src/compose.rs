@@ -863,23 +863,34 @@ impl Compositor {
             let arow = &self.alpha[y * w1..(y + 1) * w1];
             let frow = &self.fade[wy * ww + r1.x0..wy * ww + r1.x0 + w1];
             let (mut first, mut last) = (usize::MAX, 0);
-            for x in 0..w1 {
-                let a = arow[x] * if scale.reduced { frow[x] } else { 1.0 };
+            let alpha_at = |x: usize| arow[x] * if scale.reduced { frow[x] } else { 1.0 };
+            let mut x = 0;
+            while x < w1 {
+                let a = alpha_at(x);
                 if a.is_nan() || a <= 0.0 {
+                    x += 1;
+                    continue;
+                }
+                first = first.min(x);
+                if a >= 1.0 {
+                    // A run of opaque pixels: one copy.
+                    let start = x;
+                    while x < w1 && alpha_at(x) >= 1.0 {
+                        x += 1;
+                    }
+                    orow[start * 4..x * 4].copy_from_slice(&vrow[start * 4..x * 4]);
+                    pasted += x - start;
+                    last = x - 1;
                     continue;
                 }
                 let (o, n) = (&mut orow[x * 4..x * 4 + 4], &vrow[x * 4..x * 4 + 4]);
-                if a >= 1.0 {
-                    o.copy_from_slice(n);
-                } else {
-                    for ch in 0..4 {
-                        let old = o[ch] as f32;
-                        o[ch] = (old + (n[ch] as f32 - old) * a + 0.5).clamp(0.0, 255.0) as u8;
-                    }
+                for ch in 0..4 {
+                    let old = o[ch] as f32;
+                    o[ch] = (old + (n[ch] as f32 - old) * a + 0.5).clamp(0.0, 255.0) as u8;
                 }
                 pasted += 1;
-                first = first.min(x);
                 last = x;
+                x += 1;
             }
             if first != usize::MAX {
                 region.x0 = region.x0.min(gx0 + first);
@@ -1396,6 +1407,36 @@ impl Raster<'_, '_> {
         let (y0, y1) = (cy.max(r.y0 as i32), (cy + h).min(r.y1 as i32));
         let inv = 1.0 / h as f32;
         let reduced = self.map.reduced;
+        if h == 2 && !teeth {
+            // A 2 × 2 quarter: its corner node and three midpoints, without a row set-up each.
+            let mid = |a: (f32, f32), b: (f32, f32)| ((a.0 + b.0) * 0.5, (a.1 + b.1) * 0.5);
+            let (m01, m02, m13) = (mid(n[0].s, n[1].s), mid(n[0].s, n[2].s), mid(n[1].s, n[3].s));
+            let px = [
+                (0, 0, n[0].s, n[0].fade),
+                (1, 0, m01, (n[0].fade + n[1].fade) * 0.5),
+                (0, 1, m02, (n[0].fade + n[2].fade) * 0.5),
+                (1, 1, mid(m02, m13), (n[0].fade + n[1].fade + n[2].fade + n[3].fade) * 0.25),
+            ];
+            for (dx, dy, p, fade) in px {
+                let (x, y) = (cx + dx, cy + dy);
+                if x < x0 || x >= x1 || y < y0 || y >= y1 {
+                    continue;
+                }
+                let i = y as usize * self.ww + x as usize;
+                if self.map.tag.get(i).is_none_or(|&t| t == 0) {
+                    continue;
+                }
+                let c = sample(&self.map.src.photo, p);
+                self.store(i, c);
+                if reduced {
+                    if let Some(f) = self.fade.get_mut(i) {
+                        *f = fade;
+                    }
+                }
+                self.stats.interpolated += 1;
+            }
+            return;
+        }
         let mut row_guess = n[0].hit;
         for y in y0..y1 {
             let ty = (y - cy) as f32 * inv;
