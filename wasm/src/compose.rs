@@ -22,7 +22,8 @@
 //!   of quads and continuous across their edges, so it is evaluated exactly
 //!   only at nodes: a 16 px grid over R1, and in each cell the edge
 //!   midpoints and the centre. When these five lie within [`MAP_TOL`]
-//!   (¼ px) of the bilinear interpolation of the cell's corners, each
+//!   (¼ px; ½ px for 4 px cells, whose quarters' pixels all lie within a
+//!   pixel of an exact node) of the bilinear interpolation of the cell's corners, each
 //!   quarter of the cell is filled by interpolating its own four exact
 //!   nodes; otherwise the cell is split, down to 2 px cells whose pixels are
 //!   all nodes. Only what must be per pixel stays per pixel: in cells whose
@@ -34,13 +35,13 @@
 //!   on the synthetic scenes: 54–88 dB on a drawn face (≥ 45 asserted) and
 //!   30–84 dB on pure noise (≥ 30), where every 0.1 px shows; on the bench's
 //!   inputs (woman-frontal driven by 59 frames of d10,
-//!   `examples/compose_real.rs`) 47.6 dB on the worst frame, 59 dB on
+//!   `examples/compose_real.rs`) 47.6 dB on the worst frame, 58 dB on
 //!   average. Every path samples with the same four-channel fixed-point
 //!   sampler (positions to 1/256 px, within one level of a float bilinear
 //!   sample, whole pixels exact), so the mesh differs from the exact map
 //!   only in positions. The nodes' Newton steps start from the mean of
 //!   their neighbours' solutions. Where the time goes (native, those
-//!   inputs, about 1.1 ms a frame): three quarters in the map, mostly exact
+//!   inputs, about 1.0 ms a frame): three quarters in the map, mostly exact
 //!   nodes; V's 31 quads cut R1 into pieces of about 20 px, so most 16 px
 //!   cells straddle a kink of the map and split down to 4 or 2 px. Tried
 //!   on those inputs and slower (issue 5, session 4; native probe):
@@ -862,23 +863,34 @@ impl Compositor {
             let arow = &self.alpha[y * w1..(y + 1) * w1];
             let frow = &self.fade[wy * ww + r1.x0..wy * ww + r1.x0 + w1];
             let (mut first, mut last) = (usize::MAX, 0);
-            for x in 0..w1 {
-                let a = arow[x] * if scale.reduced { frow[x] } else { 1.0 };
+            let alpha_at = |x: usize| arow[x] * if scale.reduced { frow[x] } else { 1.0 };
+            let mut x = 0;
+            while x < w1 {
+                let a = alpha_at(x);
                 if a.is_nan() || a <= 0.0 {
+                    x += 1;
+                    continue;
+                }
+                first = first.min(x);
+                if a >= 1.0 {
+                    // A run of opaque pixels: one copy.
+                    let start = x;
+                    while x < w1 && alpha_at(x) >= 1.0 {
+                        x += 1;
+                    }
+                    orow[start * 4..x * 4].copy_from_slice(&vrow[start * 4..x * 4]);
+                    pasted += x - start;
+                    last = x - 1;
                     continue;
                 }
                 let (o, n) = (&mut orow[x * 4..x * 4 + 4], &vrow[x * 4..x * 4 + 4]);
-                if a >= 1.0 {
-                    o.copy_from_slice(n);
-                } else {
-                    for ch in 0..4 {
-                        let old = o[ch] as f32;
-                        o[ch] = (old + (n[ch] as f32 - old) * a + 0.5).clamp(0.0, 255.0) as u8;
-                    }
+                for ch in 0..4 {
+                    let old = o[ch] as f32;
+                    o[ch] = (old + (n[ch] as f32 - old) * a + 0.5).clamp(0.0, 255.0) as u8;
                 }
                 pasted += 1;
-                first = first.min(x);
                 last = x;
+                x += 1;
             }
             if first != usize::MAX {
                 region.x0 = region.x0.min(gx0 + first);
@@ -1369,7 +1381,14 @@ impl Raster<'_, '_> {
             (cx, cy + h, [lm, ce, c[2], bm]),
             (cx + h, cy + h, [ce, rm, bm, c[3]]),
         ];
-        let ok = if teethy { err(|n| n.r) } else { err(|n| n.s) } <= MAP_TOL;
+        // At g = 4 the quarters are filled from their own exact nodes 2 px
+        // apart, so every pixel lies within a pixel of an exact node: across
+        // a kink the fill's error is then about half the deviation found at
+        // the cell's midpoints, and twice the tolerance keeps it within
+        // MAP_TOL. (Larger cells keep MAP_TOL: between nodes 4 px or more
+        // apart a thin quad can hide, as relaxing them showed: 36.5 dB.)
+        let tol = if g == 4 { 2.0 * MAP_TOL } else { MAP_TOL };
+        let ok = if teethy { err(|n| n.r) } else { err(|n| n.s) } <= tol;
         for (x, y, n) in kids {
             if ok {
                 self.fill(x, y, h, &n, teethy);
@@ -1388,6 +1407,36 @@ impl Raster<'_, '_> {
         let (y0, y1) = (cy.max(r.y0 as i32), (cy + h).min(r.y1 as i32));
         let inv = 1.0 / h as f32;
         let reduced = self.map.reduced;
+        if h == 2 && !teeth {
+            // A 2 × 2 quarter: its corner node and three midpoints, without a row set-up each.
+            let mid = |a: (f32, f32), b: (f32, f32)| ((a.0 + b.0) * 0.5, (a.1 + b.1) * 0.5);
+            let (m01, m02, m13) = (mid(n[0].s, n[1].s), mid(n[0].s, n[2].s), mid(n[1].s, n[3].s));
+            let px = [
+                (0, 0, n[0].s, n[0].fade),
+                (1, 0, m01, (n[0].fade + n[1].fade) * 0.5),
+                (0, 1, m02, (n[0].fade + n[2].fade) * 0.5),
+                (1, 1, mid(m02, m13), (n[0].fade + n[1].fade + n[2].fade + n[3].fade) * 0.25),
+            ];
+            for (dx, dy, p, fade) in px {
+                let (x, y) = (cx + dx, cy + dy);
+                if x < x0 || x >= x1 || y < y0 || y >= y1 {
+                    continue;
+                }
+                let i = y as usize * self.ww + x as usize;
+                if self.map.tag.get(i).is_none_or(|&t| t == 0) {
+                    continue;
+                }
+                let c = sample(&self.map.src.photo, p);
+                self.store(i, c);
+                if reduced {
+                    if let Some(f) = self.fade.get_mut(i) {
+                        *f = fade;
+                    }
+                }
+                self.stats.interpolated += 1;
+            }
+            return;
+        }
         let mut row_guess = n[0].hit;
         for y in y0..y1 {
             let ty = (y - cy) as f32 * inv;
@@ -1465,8 +1514,9 @@ impl Raster<'_, '_> {
 }
 
 /// Paints `tag` over the window pixels of `r` that lie in `d` (the first
-/// tag painted wins with `first_wins`, the last otherwise). For a regular
-/// quad only the two pixels at each end of a row's span are tested.
+/// tag painted wins with `first_wins`, the last otherwise). A regular quad's
+/// rows are its edge test's spans, untested; a convex one's are tested at
+/// the two pixels at each end; other quads pixel by pixel.
 fn paint(img: &mut [u8], ww: usize, win: Rect, d: &DstQuad, r: Rect, tag: u8, first_wins: bool) {
     let sure = d.inv.is_regular();
     // A collapsed quad (a triangle) or another convex polygon: rows are spans too.
@@ -1476,12 +1526,21 @@ fn paint(img: &mut [u8], ww: usize, win: Rect, d: &DstQuad, r: Rect, tag: u8, fi
         let (x0, x1) = if convex {
             let (lo, hi) = convex_row_span(&d.quad, gy);
             span_of(lo, hi, win.x0, r)
+        } else if sure {
+            // The edge test's own span (`DstQuad::row_span`, the same
+            // inequalities solved for x): no pixel of it needs a test.
+            match d.row_span(gy) {
+                Some((lo, hi)) => span_exact(lo, hi, win.x0, r),
+                None => (r.x0, r.x0),
+            }
         } else {
             span_in(d, gy, win.x0, r)
         };
         let row = &mut img[y * ww..(y + 1) * ww];
         // Inner pixels of a span need no test: set them by slices.
-        let (m0, m1) = if sure || convex {
+        let (m0, m1) = if sure {
+            (x0, x1)
+        } else if convex {
             ((x0 + 2).min(x1), x1.saturating_sub(2).max(x0 + 2).min(x1))
         } else {
             (x1, x1)
@@ -1592,6 +1651,18 @@ fn local_rect(q: &Quad, win: &Rect) -> Option<Rect> {
 /// The window columns of `r` on row `gy` (photo y) that may lie in `d`:
 /// the quad's row span (a pixel of margin) for a regular quad, all of `r` otherwise.
 #[inline]
+/// The pixels (window columns, clipped to `r`) whose centres lie in `[lo, hi]` (photo x).
+fn span_exact(lo: f32, hi: f32, win_x0: usize, r: Rect) -> (usize, usize) {
+    if lo.is_nan() || hi.is_nan() || lo > hi {
+        return (r.x0, r.x0);
+    }
+    let lo = (lo - win_x0 as f32).ceil();
+    let hi = (hi - win_x0 as f32).floor() + 1.0;
+    let clip = |v: f32| fmin(fmax(v, r.x0 as f32), r.x1 as f32) as usize;
+    let (a, b) = (clip(lo), clip(hi));
+    (a, b.max(a))
+}
+
 fn span_in(d: &DstQuad, gy: f32, win_x0: usize, r: Rect) -> (usize, usize) {
     match d.row_span(gy) {
         None => (r.x0, r.x1),
