@@ -41,7 +41,7 @@
 //!   sample, whole pixels exact), so the mesh differs from the exact map
 //!   only in positions. The nodes' Newton steps start from the mean of
 //!   their neighbours' solutions. Where the time goes (native, those
-//!   inputs, about 1.0 ms a frame): three quarters in the map, mostly exact
+//!   inputs, about 0.94 ms a frame): three quarters in the map, mostly exact
 //!   nodes; V's 31 quads cut R1 into pieces of about 20 px, so most 16 px
 //!   cells straddle a kink of the map and split down to 4 or 2 px. Tried
 //!   on those inputs and slower (issue 5, session 4; native probe):
@@ -60,7 +60,23 @@
 //!   exact): 59.5 dB worst without Alg. 4.3 against the mesh's 54.4, but
 //!   1.05–1.15 against 1.08 ms: the kinks and the quads' curvature keep the
 //!   triangles at about 8 px each (≈ 1,900 a frame, ≈ 4,700 nodes), and a
-//!   triangle's set-up costs as much as the pixels it fills.
+//!   triangle's set-up costs as much as the pixels it fills. Tried in
+//!   session 5, all slower or no faster: a table of V's source positions at
+//!   every pixel of V's division, read bilinearly at r, with the mesh on r
+//!   alone (V's division with its apron is ≈ 50,000 pixels: 0.5 ms to fill
+//!   by per-pixel Newton; 1.42 ms, 35 dB worst); the ½ px rule for 8 px
+//!   cells too (36.5 dB worst: a thin quad hides between nodes 4 px apart);
+//!   a per-quad warm start for V's lookups; filling teeth cells that lie in
+//!   one quad from interpolated photo and frame positions and weights (no
+//!   such cell on these inputs: the teeth quads are thin); a colour
+//!   tolerance (¼ px where the photo is steep, up to 1 px where its largest
+//!   gradient near a cell's nodes is small: 15 % fewer nodes, 2 % faster);
+//!   an 8-lane 16-bit sampler written for auto-vectorisation (bit-exact, 7 %
+//!   slower natively and in wasm than the packed 32-bit one). The floor of
+//!   this design on those inputs: with every cell interpolated (323 nodes,
+//!   35 dB) a frame takes 0.68 ms, of which ≈ 0.29 ms are the labels, the
+//!   region, the feather and the paste, ≈ 0.19 ms the ≈ 2,700 pixels near
+//!   the teeth (exact per pixel) and ≈ 0.2 ms the ≈ 13,000 interpolated ones.
 //! * **V in photo coordinates, relative to the first frame**
 //!   ([`crate::scaling::relative_points`]): V's mouth is the photo's moved as
 //!   the video's moved since its first frame (head drift removed), so at the
