@@ -63,12 +63,18 @@ export async function createExportFile(name: string): Promise<ExportFile | null>
     access.flush();
     access.close();
   };
+  // The muxer's chunks are written through one reused buffer: an ArrayBuffer once handed to the
+  // browser (here `write`) is freed only by a full GC, so handing it each fresh chunk kept every
+  // written byte alive until then (issue 5, bench/results/issue5-memory5.md).
+  const staging = new Uint8Array(256 << 10);
   const writable = new WritableStream<StreamTargetChunk>({
     write(chunk) {
       // The muxer goes back to fill in sizes and the cues: every chunk says where it belongs.
       let done = 0;
       while (done < chunk.data.byteLength) {
-        const n = access.write(chunk.data.subarray(done), { at: chunk.position + done });
+        const len = Math.min(staging.byteLength, chunk.data.byteLength - done);
+        staging.set(chunk.data.subarray(done, done + len));
+        const n = access.write(staging.subarray(0, len), { at: chunk.position + done });
         if (n <= 0) throw new Error('could not write the exported video to disk (is the disk full?)');
         done += n;
       }

@@ -3,7 +3,7 @@
  * encoding). One worker per job; cancelling terminates it.
  */
 import {
-  AudioSampleSink, AudioSampleSource, BufferTarget, canEncodeAudio, canEncodeVideo, Output, StreamTarget, VideoSample,
+  AudioSample, AudioSampleSink, AudioSampleSource, BufferTarget, canEncodeAudio, canEncodeVideo, Output, StreamTarget, VideoSample,
   VideoSampleSource, WebMOutputFormat,
 } from 'mediabunny';
 import { serve, transferring, type JobContext } from './bridge';
@@ -12,7 +12,7 @@ import {
 } from './engine';
 import { createExportFile, type ExportFile } from './export-store';
 import { RIGID_NUMBERS } from './detect/mapping';
-import { decodeAhead, FrameCopier, FrameReader, FrameSource, probeVideo } from './video-io';
+import { decodeAhead, FrameCopier, FrameReader, FrameSource, probeVideo, reopenSequential } from './video-io';
 
 export interface TrackArgs {
   file: Blob;
@@ -261,6 +261,35 @@ class VideoClock {
   }
 }
 
+/**
+ * Decoded audio samples → the AudioData the encoder gets, through one reused buffer. mediabunny
+ * re-times decoded samples (to the sample grid), so their AudioData's timestamp no longer matches
+ * and its encoder copied every sample into a fresh buffer for a new AudioData; a buffer handed to
+ * the browser that way is freed only by a full GC (issue 5). Here the AudioData is made from one
+ * buffer, with the timestamp mediabunny derives from the sample's (`trunc(t · 10⁶)`), so that
+ * mediabunny hands it to the encoder as it is.
+ */
+class AudioCopier {
+  private buf = new Float32Array(0);
+
+  sample(s: AudioSample, t: number): AudioSample {
+    const frames = s.numberOfFrames;
+    const channels = s.numberOfChannels;
+    if (this.buf.length < frames * channels) this.buf = new Float32Array(frames * channels);
+    for (let c = 0; c < channels; c++) {
+      s.copyTo(this.buf.subarray(c * frames, (c + 1) * frames), { planeIndex: c, format: 'f32-planar' });
+    }
+    // The AudioData copies the samples: the buffer is free again at once.
+    const data = new AudioData({
+      format: 'f32-planar', sampleRate: s.sampleRate, numberOfFrames: frames, numberOfChannels: channels,
+      timestamp: Math.trunc(t * 1e6), data: this.buf.subarray(0, frames * channels),
+    });
+    const out = new AudioSample(data);
+    out.setTimestamp(t);
+    return out;
+  }
+}
+
 /** The one call of the compositor per exported frame (its input is already in `inputView`). */
 function composeFrame(
   c: EngineCompositor, fw: number, fh: number, framePoints: Float32Array, head: Float32Array | undefined,
@@ -270,7 +299,7 @@ function composeFrame(
 
 async function exportWebm(a: ExportArgs, ctx: JobContext) {
   await loadEngine();
-  const v = await probeVideo(a.file);
+  const v = await reopenSequential(await probeVideo(a.file), a.file);
   let compositor: EngineCompositor | null = null;
   let store: ExportFile | null = null;
   let ok = false;
@@ -387,16 +416,19 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
     const audioLoop = async () => {
       if (!audioSource || !v.audio) return;
       const sink = new AudioSampleSink(v.audio);
+      const pcm = new AudioCopier();
       for await (const raw of sink.samples()) {
         let s = raw;
+        let out: AudioSample | null = null;
         try {
           const t = s.timestamp + shift;
           if (t + s.duration <= 0) continue;
           if (t < 0) s = s.trim(Math.round(-t * s.sampleRate));
-          s.setTimestamp(Math.max(0, t));
           await clock.reach(t - AUDIO_LEAD);
-          await audioSource.add(s);
+          out = pcm.sample(s, Math.max(0, t));
+          await audioSource.add(out);
         } finally {
+          out?.close();
           if (s !== raw) s.close();
           raw.close();
         }

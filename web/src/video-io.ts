@@ -6,6 +6,7 @@ import {
   BlobSource, EncodedPacketSink, Input, MP4, VideoSampleSink, WEBM,
   type EncodedPacket, type InputAudioTrack, type InputVideoTrack, type VideoSample,
 } from 'mediabunny';
+import { pooledBlobSource } from './blob-source';
 
 export interface VideoInfo {
   width: number;
@@ -44,6 +45,27 @@ export interface OpenVideo {
   video: InputVideoTrack;
   audio: InputAudioTrack | null;
   info: VideoInfo;
+}
+
+/**
+ * The same video opened again for one pass from start to end (the export): its file is read
+ * through `pooledBlobSource` (blob-source.ts), with no new buffer per packet (issue 5). `v` is
+ * disposed; where that source is not available, `v` itself is returned.
+ */
+export async function reopenSequential(v: OpenVideo, blob: Blob): Promise<OpenVideo> {
+  const source = pooledBlobSource(blob, v.info.duration);
+  if (!source) return v;
+  const input = new Input({ formats: [MP4, WEBM], source });
+  try {
+    const video = await input.getPrimaryVideoTrack();
+    if (!video) throw new Error('This file has no video track.');
+    const audio = v.audio ? await input.getPrimaryAudioTrack() : null;
+    v.input.dispose();
+    return { input, video, audio, info: v.info };
+  } catch (e) {
+    input.dispose();
+    throw e;
+  }
 }
 
 /** Opens a video model and reads its frame table; throws a user-facing message when it cannot be used. */
