@@ -1,19 +1,18 @@
 /**
  * Reading a model's file for the export without a new buffer per packet (issue 5).
  *
- * V8 frees an ArrayBuffer only in a GC that finds it dead, and the export worker's pipeline holds
- * each packet's bytes for ≈ 1 s of media (mediabunny reads 1 s ahead): long enough to be promoted,
- * so all of them wait for a full GC, which in a worker comes only after tens of MB of them. And
- * Chromium's own read buffers (`Blob.stream()` chunks, `blob.slice().arrayBuffer()`, what
- * mediabunny's `BlobSource` uses) are never freed by a scavenge at all. Measured in
- * bench/results/issue5-memory5.md: a 5-minute model's export kept ≈ 40 MB of read file alive.
+ * In Chromium an ArrayBuffer that the browser made (`Blob.stream()` chunks, `arrayBuffer()`:
+ * what mediabunny's `BlobSource` reads into) or that was handed to a browser API is never freed
+ * by a scavenge, only by a full GC, which in a worker comes after tens of MB of them. So the
+ * export worker kept ≈ the whole file it had read, up to ≈ 40 MB for any export over ≈ 15 s
+ * (measured: bench/results/issue5-memory5.md).
  *
- * Here the file is read through BYOB readers into a fixed ring of blocks (`POOL` bytes), and
- * mediabunny gets views into the blocks: its cache holds the views, and a packet is a sub-view.
- * A block is reused once `POOL` bytes more have been read, far beyond mediabunny's read-ahead
- * (`MIN_POOL_SECONDS` of media at least). A BYOB read moves the block's memory into the stream and
- * back, which detaches every old view of the block: a view still used after its block was reused
- * reads as empty (the decoder then fails loudly) rather than as wrong bytes.
+ * Here the file is read through BYOB readers into a fixed ring of blocks, and mediabunny is given
+ * the blocks themselves (a packet is a view into one). A block is reused once the ring's size
+ * more has been read, far beyond mediabunny's read-ahead (≈ 1 s of media a track; the ring holds
+ * `MIN_POOL_SECONDS` of media at least). A BYOB read moves the block's memory into the stream and
+ * back, which detaches every old view of it: a view still used after its block was reused reads
+ * as empty (mediabunny then fails loudly) rather than as wrong bytes.
  */
 import { Source } from 'mediabunny';
 
