@@ -61,7 +61,8 @@ export class MemorySampler {
       if (!mine || this.sessions.has(t.targetId)) continue;
       try {
         const { sessionId } = await this.cdp.send('Target.attachToTarget', { targetId: t.targetId, flatten: false });
-        this.sessions.set(t.targetId, { sessionId, type: t.type });
+        const name = t.type === 'page' ? 'page' : (/assets\/(\w+?)\.worker/.exec(t.url)?.[1] ?? t.url.split('/').pop());
+        this.sessions.set(t.targetId, { sessionId, type: t.type, name });
       } catch {
         // gone already
       }
@@ -82,7 +83,7 @@ export class MemorySampler {
     const per = await Promise.all([...this.sessions.values()].map(async (s) => {
       const h = await this.send(s.sessionId, 'Runtime.getHeapUsage');
       const wasm = await this.wasmOf(s.sessionId);
-      return { js: h ? (h.usedSize || 0) + (h.backingStorageSize || 0) : 0, wasm };
+      return { name: s.name, js: h ? (h.usedSize || 0) + (h.backingStorageSize || 0) : 0, wasm };
     }));
     const js = per.reduce((t, x) => t + x.js, 0);
     const wasm = per.reduce((t, x) => t + x.wasm, 0);
@@ -97,6 +98,10 @@ export class MemorySampler {
     const pk = this.peak;
     pk.js = Math.max(pk.js, js);
     pk.wasm = Math.max(pk.wasm, wasm);
+    if (js + wasm > pk.total) {
+      // Where the peak is: each target's JS heap + ArrayBuffers and wasm memory then.
+      pk.at = per.filter((x) => x.js + x.wasm > 0).map((x) => ({ target: x.name, js: x.js, wasm: x.wasm }));
+    }
     pk.total = Math.max(pk.total, js + wasm);
     pk.pss = Math.max(pk.pss, pss);
     this.samples++;

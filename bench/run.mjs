@@ -436,7 +436,8 @@ function buildRows(R, o) {
         talkface: p.total / MB, peer: p.pss / MB, peerName: 'PSS of the renderer processes (page, workers, decoders)',
         note: `JS heap incl. ArrayBuffers ${fmt(p.js / MB, 1)} MB + wasm ${fmt(p.wasm / MB, 1)} MB; the exported WebM (${fmt(x.export.bytes / MB, 1)} MB) ${x.export.sink === 'opfs'
           ? 'streamed to an OPFS file (on disk: the bench gives the browser a real profile under /tmp), no copy in the page'
-          : 'is held in memory until the download'}; export ${x.export.fps} fps; ${p.samples} samples` };
+          : 'is held in memory until the download'}; export ${x.export.fps} fps; ${p.samples} samples${p.at
+          ? `; at the peak: ${p.at.map((t) => `${t.target || "job"} ${fmt(t.js / MB, 1)} + wasm ${fmt(t.wasm / MB, 1)}`).join(', ')} MB` : ''}` };
       if (id === 'memory-long') {
         r.ratio = l.peak.total / s.peak.total;
         r.ratioName = 'long / short';

@@ -7,10 +7,12 @@
 import { serve, transferring, type JobContext } from './bridge';
 import { createCompositor, loadEngine, type EngineCompositor } from './engine';
 import { AudioSampleSink } from 'mediabunny';
-import type { VideoSample } from 'mediabunny';
-import { FrameCopier, FrameReader, FrameSource, probeVideo, type OpenVideo } from './video-io';
+import type { InputAudioTrack, VideoSample } from 'mediabunny';
+import { FrameCopier, FrameReader, FrameSource, probeVideo, sequentialAudio, type OpenVideo } from './video-io';
 
 let open: OpenVideo | null = null;
+/** The file `open` was read from. */
+let openFile: Blob | null = null;
 let sink: FrameSource | null = null;
 let reader: FrameReader | null = null;
 let stillReader: FrameReader | null = null;
@@ -126,11 +128,54 @@ async function renderFrame(i: number): Promise<{ index: number; frame: ImageBitm
   }
 }
 
+/** The whole audio track decoded into one buffer per channel (see the `audio` command). */
+async function decodeAudio(track: InputAudioTrack, duration: number) {
+  const sink = new AudioSampleSink(track);
+  let out: Float32Array[] = [];
+  let sampleRate = 0;
+  let channels = 0;
+  let start = Infinity;
+  let total = 0;
+  for await (const s of sink.samples()) {
+    try {
+      if (!sampleRate) {
+        sampleRate = s.sampleRate;
+        channels = Math.min(2, s.numberOfChannels);
+        const length = Math.ceil((duration + 1) * sampleRate);
+        out = Array.from({ length: channels }, () => new Float32Array(length));
+      }
+      if (s.sampleRate !== sampleRate) continue;
+      start = Math.min(start, s.timestamp);
+      const n = s.numberOfFrames;
+      if (total + n > out[0].length) {
+        const length = Math.max(total + n, Math.ceil(out[0].length * 1.5));
+        out = out.map((ch) => {
+          const grown = new Float32Array(length);
+          grown.set(ch.subarray(0, total));
+          return grown;
+        });
+      }
+      for (let c = 0; c < channels; c++) {
+        s.copyTo(out[c].subarray(total, total + n), { planeIndex: Math.min(c, s.numberOfChannels - 1), format: 'f32-planar' });
+      }
+      total += n;
+    } finally {
+      s.close();
+    }
+  }
+  if (!total) return null;
+  const used = out.map((ch) => ch.subarray(0, total));
+  return transferring({ sampleRate, channels: used, start: Number.isFinite(start) ? start : 0 }, out.map((c) => c.buffer));
+}
+
 serve({
   async open(args: { file: Blob }) {
     await loadEngine();
     open?.input.dispose();
+    open = null;
+    openFile = null;
     open = await probeVideo(args.file);
+    openFile = args.file;
     sink = new FrameSource(open);
     reader = new FrameReader(open.info.width, open.info.height);
     tracks = null;
@@ -182,46 +227,18 @@ serve({
   /**
    * The whole audio track as planar float channels, for playback in the page. Decoded straight
    * into one buffer per channel (sized from the video's duration, grown if the audio is longer),
-   * so that no second copy of the track is made here.
+   * so that no second copy of the track is made here. The file is read for it in one pass
+   * through a fixed ring of buffers (blob-source.ts): read through the preview's own input, every
+   * chunk of the file would stay in this worker's memory until a full GC (issue 5).
    */
   async audio() {
     if (!open?.audio || !open.info.audioDecodable) return null;
-    const sink = new AudioSampleSink(open.audio);
-    let out: Float32Array[] = [];
-    let sampleRate = 0;
-    let channels = 0;
-    let start = Infinity;
-    let total = 0;
-    for await (const s of sink.samples()) {
-      try {
-        if (!sampleRate) {
-          sampleRate = s.sampleRate;
-          channels = Math.min(2, s.numberOfChannels);
-          const length = Math.ceil((open.info.duration + 1) * sampleRate);
-          out = Array.from({ length: channels }, () => new Float32Array(length));
-        }
-        if (s.sampleRate !== sampleRate) continue;
-        start = Math.min(start, s.timestamp);
-        const n = s.numberOfFrames;
-        if (total + n > out[0].length) {
-          const length = Math.max(total + n, Math.ceil(out[0].length * 1.5));
-          out = out.map((ch) => {
-            const grown = new Float32Array(length);
-            grown.set(ch.subarray(0, total));
-            return grown;
-          });
-        }
-        for (let c = 0; c < channels; c++) {
-          s.copyTo(out[c].subarray(total, total + n), { planeIndex: Math.min(c, s.numberOfChannels - 1), format: 'f32-planar' });
-        }
-        total += n;
-      } finally {
-        s.close();
-      }
+    const pass = openFile ? await sequentialAudio(openFile, open.info.duration) : null;
+    try {
+      return await decodeAudio(pass?.audio ?? open.audio, open.info.duration);
+    } finally {
+      pass?.input.dispose();
     }
-    if (!total) return null;
-    const used = out.map((ch) => ch.subarray(0, total));
-    return transferring({ sampleRate, channels: used, start: Number.isFinite(start) ? start : 0 }, out.map((c) => c.buffer));
   },
 
   setPhoto(args: { rgba: Uint8Array; width: number; height: number } | null) {

@@ -48,6 +48,23 @@ export interface OpenVideo {
 }
 
 /**
+ * The audio track of `blob` opened for one pass from start to end (the preview's decode of the
+ * whole track), read as `reopenSequential` reads; null where that source is not available. The
+ * caller disposes `input`.
+ */
+export async function sequentialAudio(blob: Blob, seconds: number): Promise<{ input: Input; audio: InputAudioTrack | null } | null> {
+  const source = pooledBlobSource(blob, seconds);
+  if (!source) return null;
+  const input = new Input({ formats: [MP4, WEBM], source });
+  try {
+    return { input, audio: await input.getPrimaryAudioTrack() };
+  } catch (e) {
+    input.dispose();
+    throw e;
+  }
+}
+
+/**
  * The same video opened again for one pass from start to end (the export): its file is read
  * through `pooledBlobSource` (blob-source.ts), with no new buffer per packet (issue 5). `v` is
  * disposed; where that source is not available, `v` itself is returned.
