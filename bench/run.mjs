@@ -265,6 +265,7 @@ async function exportOnce(tp, onStart) {
   await page.waitForFunction(() => document.body.dataset.state === 'tracked', null, { timeout: 60000 });
   const m = /(\d+) frames, (\w+).*encoded at ([\d.]+) frames\/s \(compositing ([\d.]+) ms/.exec(text);
   if (!m) throw new Error(`cannot read the export report: ${text}`);
+  if (process.env.BENCH_KEEP_EXPORT) await d.saveAs(join(process.env.BENCH_KEEP_EXPORT, `export-${Date.now()}.webm`));
   await d.delete().catch(() => {});
   // Where a frame's time went, in the worker (ms a frame; web/src/job.worker.ts `stages`).
   const last = await page.evaluate(() => window.talkfaceDebug?.lastExport ?? null);

@@ -9,7 +9,7 @@ import { join } from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
 import { chromePath, launch } from './helpers/browser.mjs';
-import { haveFfmpeg, probe } from './helpers/media.mjs';
+import { decodeErrors, haveFfmpeg, probe } from './helpers/media.mjs';
 import { drawBox, message, state, waitMessage, waitState } from './helpers/page.mjs';
 import { startPreview } from './helpers/server.mjs';
 import { writeClip, writePhoto } from './helpers/synthetic.mjs';
@@ -100,6 +100,8 @@ describe('streamed export (OPFS)', { skip: missing ?? false }, () => {
     assert.ok(Math.abs(got.video.frames - want.video.frames) <= 1, `frames ${got.video.frames} vs ${want.video.frames}`);
     assert.ok(Math.abs(got.duration - want.duration) <= 1 / 30 + 0.01, `duration ${got.duration} vs ${want.duration}`);
     assert.equal(got.audio?.codec, 'opus');
+    // Every packet decodes (the encoder's ring never hands out a frame's bytes twice).
+    assert.equal(decodeErrors(out1), '');
 
     // A second export replaces the first file (its download is long done).
     const out2 = join(dir, 'two.webm');
@@ -134,6 +136,7 @@ describe('streamed export (OPFS)', { skip: missing ?? false }, () => {
     const x = await exportOnce(page, join(dir, 'after-cancel.webm'));
     assert.equal(x.sink, 'opfs');
     assert.equal(probe(join(dir, 'after-cancel.webm')).video.frames, 450);
+    assert.equal(decodeErrors(join(dir, 'after-cancel.webm')), '');
     assert.deepEqual(errors, []);
     await context.close();
   });

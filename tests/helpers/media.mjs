@@ -24,6 +24,12 @@ export function probe(file) {
   };
 }
 
+/** What ffmpeg reports decoding the whole file (empty: every packet decoded cleanly). */
+export function decodeErrors(file) {
+  const r = spawnSync('ffmpeg', ['-v', 'error', '-xerror', '-i', file, '-f', 'null', '-'], { encoding: 'utf8' });
+  return `${r.status === 0 ? '' : `exit ${r.status}: `}${r.stderr.trim()}`;
+}
+
 /** Decodes the first `count` frames (or a still image) to raw RGBA. */
 export function rgbaFrames(file, width, height, count = 1) {
   const buf = execFileSync('ffmpeg', [
