@@ -891,6 +891,7 @@ impl Compositor {
                 if a >= 1.0 {
                     // A run of opaque pixels: one copy.
                     let start = x;
+                    x += 1;
                     while x < w1 && alpha_at(x) >= 1.0 {
                         x += 1;
                     }
@@ -1541,16 +1542,16 @@ fn paint(img: &mut [u8], ww: usize, win: Rect, d: &DstQuad, r: Rect, tag: u8, fi
         let gy = (y + win.y0) as f32;
         let (x0, x1) = if convex {
             let (lo, hi) = convex_row_span(&d.quad, gy);
-            span_of(lo, hi, win.x0, r)
+            span_of(lo, hi, 1.0, win.x0, r)
         } else if sure {
             // The edge test's own span (`DstQuad::row_span`, the same
             // inequalities solved for x): no pixel of it needs a test.
             match d.row_span(gy) {
-                Some((lo, hi)) => span_exact(lo, hi, win.x0, r),
+                Some((lo, hi)) => span_of(lo, hi, 0.0, win.x0, r),
                 None => (r.x0, r.x0),
             }
         } else {
-            span_in(d, gy, win.x0, r)
+            (r.x0, r.x1)
         };
         let row = &mut img[y * ww..(y + 1) * ww];
         // Inner pixels of a span need no test: set them by slices.
@@ -1624,13 +1625,14 @@ fn convex_row_span(q: &Quad, y: f32) -> (f32, f32) {
     (lo, hi)
 }
 
-/// Window columns of `r` for the photo x-interval [lo, hi] with a pixel of margin.
-fn span_of(lo: f32, hi: f32, win_x0: usize, r: Rect) -> (usize, usize) {
+/// Window columns of `r` whose centres lie in the photo x-interval [lo, hi]
+/// grown by `margin` pixels on each side.
+fn span_of(lo: f32, hi: f32, margin: f32, win_x0: usize, r: Rect) -> (usize, usize) {
     if lo.is_nan() || hi.is_nan() || lo > hi {
         return (r.x0, r.x0);
     }
-    let lo = (lo - win_x0 as f32 - 1.0).ceil();
-    let hi = (hi - win_x0 as f32 + 1.0).floor() + 1.0;
+    let lo = (lo - win_x0 as f32 - margin).ceil();
+    let hi = (hi - win_x0 as f32 + margin).floor() + 1.0;
     let clip = |v: f32| {
         if v.is_nan() {
             r.x0
@@ -1662,28 +1664,6 @@ fn local_rect(q: &Quad, win: &Rect) -> Option<Rect> {
         y1: clip((y1 + 1e-3).floor() + 1.0, win.y0, win.y1),
     };
     (r.width() > 0 && r.height() > 0).then_some(r)
-}
-
-/// The window columns of `r` on row `gy` (photo y) that may lie in `d`:
-/// the quad's row span (a pixel of margin) for a regular quad, all of `r` otherwise.
-#[inline]
-/// The pixels (window columns, clipped to `r`) whose centres lie in `[lo, hi]` (photo x).
-fn span_exact(lo: f32, hi: f32, win_x0: usize, r: Rect) -> (usize, usize) {
-    if lo.is_nan() || hi.is_nan() || lo > hi {
-        return (r.x0, r.x0);
-    }
-    let lo = (lo - win_x0 as f32).ceil();
-    let hi = (hi - win_x0 as f32).floor() + 1.0;
-    let clip = |v: f32| fmin(fmax(v, r.x0 as f32), r.x1 as f32) as usize;
-    let (a, b) = (clip(lo), clip(hi));
-    (a, b.max(a))
-}
-
-fn span_in(d: &DstQuad, gy: f32, win_x0: usize, r: Rect) -> (usize, usize) {
-    match d.row_span(gy) {
-        None => (r.x0, r.x1),
-        Some((lo, hi)) => span_of(lo, hi, win_x0, r),
-    }
 }
 
 /// Bounds of the mouth box DEBA ∪ EFCB of a scaling division.

@@ -148,11 +148,9 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
     // Row pass: horizontal distance to the nearest removed pixel, capped, then squared.
     // Each row also keeps its longest run of far pixels (row distance ≥ cap) as [a, b).
     dist.clear();
-    dist.resize(w * h + w + 4 * h, 0);
+    dist.resize(w * h + w + 2 * h, 0);
     let (rows, rest) = dist.split_at_mut(w * h);
-    let (scratch, rest) = rest.split_at_mut(w);
-    // Per row: its longest far run, and the span of its kept pixels [first, last + 1).
-    let (runs, spans) = rest.split_at_mut(2 * h);
+    let (scratch, runs) = rest.split_at_mut(w);
     let small = w <= u16::MAX as usize;
     for y in 0..h {
         let row = &mut rows[y * w..(y + 1) * w];
@@ -163,14 +161,11 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
         // Run by run of kept pixels [s, e): the distance to the nearer removed
         // pixel (or the row's end) is min(x − s + 1, e − x), capped.
         let c = cap as usize;
-        let (mut first, mut last) = (w, 0);
         let mut best = (0usize, 0usize);
         let mut x = 0;
         while let Some(p) = krow[x..].iter().position(|&k| k != 0) {
             let s = x + p;
             let e = s + krow[s..].iter().position(|&k| k == 0).unwrap_or(n - s);
-            first = first.min(s);
-            last = e;
             for (i, r) in row[s..e].iter_mut().enumerate() {
                 let d = (i + 1).min(e - s - i).min(c) as u16;
                 *r = d * d;
@@ -181,18 +176,11 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
             }
             x = e;
         }
-        // (Rows of R1 are at most u16::MAX wide where `small`; others keep the whole row.)
-        let ((first, last), best) = if !small {
-            ((0, w as u16), (0, 0))
-        } else if first < last {
-            ((first as u16, last as u16), (best.0 as u16, best.1 as u16))
-        } else {
-            ((0, 0), (0, 0))
-        };
-        spans[2 * y] = first;
-        spans[2 * y + 1] = last;
-        runs[2 * y] = best.0;
-        runs[2 * y + 1] = best.1;
+        // (Runs are kept where rows fit in u16; wider rows are computed whole.)
+        if small {
+            runs[2 * y] = best.0 as u16;
+            runs[2 * y + 1] = best.1 as u16;
+        }
     }
     // Column pass: d²(x, y) = min over |dy| < cap of dy² + row²(x, y+dy);
     // rows beyond R1 count as removed (row distance 0). Where every row of
@@ -215,11 +203,7 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
         }
         let arow = &mut alpha[y * w..(y + 1) * w];
         arow[a..b].fill(1.0);
-        // Pixels outside the row's kept span are removed (alpha 0, as `alpha` starts).
-        let (lo, hi) = if small { (spans[2 * y] as usize, spans[2 * y + 1] as usize) } else { (0, w) };
-        let (lo, hi) = (lo.min(w), hi.min(w).max(lo.min(w)));
-        let bands = if a < b { [(lo, a.max(lo).min(hi)), (b.max(lo).min(hi), hi)] } else { [(lo, hi), (hi, hi)] };
-        for (x0, x1) in bands {
+        for (x0, x1) in [(0, a), (b, w)] {
             let sc = &mut scratch[x0..x1];
             sc.copy_from_slice(&rows[y * w + x0..y * w + x1]);
             for dy in 1..cap as usize {
