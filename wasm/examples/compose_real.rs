@@ -135,6 +135,7 @@ fn main() {
         st.nodes += s.nodes;
         st.exact += s.exact;
         st.interpolated += s.interpolated;
+        st.teeth += s.teeth;
         exact.compose(fv, &p, &mut out_e).unwrap();
         let q = psnr(canvas.data(), &out_e, pw, info.region);
         worst = worst.min(q);
@@ -160,12 +161,13 @@ fn main() {
     let rows: usize = used.iter().map(|(_, p)| { let (a, b) = fast.frame_rows(p, vh); b - a }).sum();
     println!("frame rows read (Compositor::frame_rows): {:.1} of {vh} on average", rows as f64 / k as f64);
     println!(
-        "{} frames: mesh vs exact {worst:.1} dB worst, {:.1} mean; per frame: {} nodes, {} exact, {} interpolated (photo position); hash {hash:016x}",
+        "{} frames: mesh vs exact {worst:.1} dB worst, {:.1} mean; per frame: {} nodes, {} exact, {} interpolated (photo position), {} teeth; hash {hash:016x}",
         used.len(),
         sum / n.max(1) as f64,
         st.nodes / k,
         st.exact / k,
-        st.interpolated / k
+        st.interpolated / k,
+        st.teeth / k
     );
 
     if cmp.is_some() {

@@ -77,6 +77,14 @@
 //!   35 dB) a frame takes 0.68 ms, of which ≈ 0.29 ms are the labels, the
 //!   region, the feather and the paste, ≈ 0.19 ms the ≈ 2,700 pixels near
 //!   the teeth (exact per pixel) and ≈ 0.2 ms the ≈ 13,000 interpolated ones.
+//!   Measured in session 6 (wasm SIMD in Node, function names kept): the
+//!   interpolated pixels' samples are only ≈ 0.05 of the 1.2 ms (the fills'
+//!   cost is their set-up: most are 2 × 2 quarters of 4 px cells); per
+//!   frame 300–460 cells of 4 px pass and 70–100 fail (12 nodes each),
+//!   100–140 of 8 px and ≈ 55 of 16 px fail. Teeth boxes per quad instead
+//!   of their union: 2,737 → 2,693 teeth pixels (not kept). A per-pixel
+//!   closed-form inverse of both stages (no mesh): ≈ 9 ns per inverse but
+//!   ≥ 30 ns a pixel natively for the two stages, no faster than the mesh.
 //! * **V in photo coordinates, relative to the first frame**
 //!   ([`crate::scaling::relative_points`]): V's mouth is the photo's moved as
 //!   the video's moved since its first frame (head drift removed), so at the
