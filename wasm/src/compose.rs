@@ -800,7 +800,7 @@ impl Compositor {
                 for j in 0..ny {
                     for i in 0..nx {
                         let c = [at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)];
-                        ras.cell((r1.x0 + i * g) as i32, (r1.y0 + j * g) as i32, g as i32, c);
+                        ras.cell((r1.x0 + i * g) as i32, (r1.y0 + j * g) as i32, g as i32, &c);
                     }
                 }
             }
@@ -1350,7 +1350,7 @@ impl Raster<'_, '_> {
 
     /// The cell of size `g` at window pixel (cx, cy) with corner nodes
     /// `c` = [top left, top right, bottom left, bottom right].
-    fn cell(&mut self, cx: i32, cy: i32, g: i32, c: [Node; 4]) {
+    fn cell(&mut self, cx: i32, cy: i32, g: i32, c: &[Node; 4]) {
         if c.iter().all(|n| n.k == 0) && !self.any_inside(cx, cy, g) {
             return;
         }
@@ -1400,12 +1400,6 @@ impl Raster<'_, '_> {
             }
             all.iter().any(|n| n.teeth) || !(rb.2 < b.0 || rb.0 > b.2 || rb.3 < b.1 || rb.1 > b.3)
         });
-        let kids = [
-            (cx, cy, [c[0], tm, lm, ce]),
-            (cx + h, cy, [tm, c[1], ce, rm]),
-            (cx, cy + h, [lm, ce, c[2], bm]),
-            (cx + h, cy + h, [ce, rm, bm, c[3]]),
-        ];
         // At g = 4 the quarters are filled from their own exact nodes 2 px
         // apart, so every pixel lies within a pixel of an exact node: across
         // a kink the fill's error is then about half the deviation found at
@@ -1414,11 +1408,17 @@ impl Raster<'_, '_> {
         // apart a thin quad can hide, as relaxing them showed: 36.5 dB.)
         let tol = if g == 4 { 2.0 * MAP_TOL } else { MAP_TOL };
         let ok = if teethy { err(|n| n.r) } else { err(|n| n.s) } <= tol;
-        for (x, y, n) in kids {
+        for q in 0..4 {
+            let (x, y, n) = match q {
+                0 => (cx, cy, [c[0], tm, lm, ce]),
+                1 => (cx + h, cy, [tm, c[1], ce, rm]),
+                2 => (cx, cy + h, [lm, ce, c[2], bm]),
+                _ => (cx + h, cy + h, [ce, rm, bm, c[3]]),
+            };
             if ok {
                 self.fill(x, y, h, &n, teethy);
             } else {
-                self.cell(x, y, h, n);
+                self.cell(x, y, h, &n);
             }
         }
     }
