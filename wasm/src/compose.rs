@@ -1489,24 +1489,38 @@ impl Raster<'_, '_> {
                     (t + 0.5f64.copysign(t)) as i32
                 };
                 let (lx, ly, fdx, fdy) = (fix(l.0), fix(l.1), fix(dx), fix(dy));
-                for x in x0..x1 {
-                    let xu = x as usize;
-                    if tags[xu] == 0 {
-                        continue;
+                let (xa, xb) = (x0.max(0) as usize, x1.max(x0).max(0) as usize);
+                let (tags, vrow) = (&tags[xa..xb], &mut vrow[xa * 4..xb * 4]);
+                let mut written = 0;
+                if inner {
+                    // Stepped along the row: the same sums as lx + fdx·t.
+                    let t0 = xa as i32 - cx;
+                    let (mut px, mut py) = (lx + fdx * t0, ly + fdy * t0);
+                    for (&tag, o) in tags.iter().zip(vrow.chunks_exact_mut(4)) {
+                        if tag != 0 {
+                            o.copy_from_slice(&sample_fixed(photo.data, photo.width, px, py).to_le_bytes());
+                            written += 1;
+                        }
+                        px += fdx;
+                        py += fdy;
                     }
-                    let c = if inner {
-                        let t = x - cx;
-                        sample_fixed(photo.data, photo.width, lx + fdx * t, ly + fdy * t).to_le_bytes()
-                    } else {
-                        let t = (x - cx) as f32;
-                        sample_bilinear_u8(photo, l.0 + dx * t, l.1 + dy * t)
-                    };
-                    vrow[xu * 4..xu * 4 + 4].copy_from_slice(&c);
-                    if reduced {
-                        self.fade[row + xu] = fl + df * (x - cx) as f32;
+                } else {
+                    for ((x, &tag), o) in (xa..xb).zip(tags).zip(vrow.chunks_exact_mut(4)) {
+                        if tag != 0 {
+                            let t = (x as i32 - cx) as f32;
+                            o.copy_from_slice(&sample_bilinear_u8(photo, l.0 + dx * t, l.1 + dy * t));
+                            written += 1;
+                        }
                     }
                 }
-                self.stats.interpolated += (x0..x1).filter(|&x| tags[x as usize] != 0).count();
+                if reduced {
+                    for (x, &tag) in (xa..xb).zip(tags) {
+                        if tag != 0 {
+                            self.fade[row + x] = fl + df * (x as i32 - cx) as f32;
+                        }
+                    }
+                }
+                self.stats.interpolated += written;
             } else {
                 let l = lerp2(n[0].r, n[2].r, ty);
                 let rr = lerp2(n[1].r, n[3].r, ty);
