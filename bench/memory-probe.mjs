@@ -53,6 +53,12 @@ wrap(self.EncodedVideoChunk && EncodedVideoChunk.prototype, 'copyTo', 'videoChun
 wrap(self.EncodedAudioChunk && EncodedAudioChunk.prototype, 'copyTo', 'audioChunk.copyTo', (v, a, t) => t.byteLength);
 wrap(self.AudioData && AudioData.prototype, 'copyTo', 'audioData.copyTo', (v, a) => a[0].byteLength);
 wrap(self.FileSystemSyncAccessHandle && FileSystemSyncAccessHandle.prototype, 'write', 'opfs.write', (v, a) => a[0].byteLength);
+wrap(self.WritableStreamDefaultWriter && WritableStreamDefaultWriter.prototype, 'write', 'stream.write', (v, a) => (a[0] && a[0].data ? a[0].data.byteLength : 0));
+const ctor = (name, size) => { const C = self[name]; if (!C) return; self[name] = new Proxy(C, { construct(t, a, nt) { add('new ' + name, size(a[0]) || 0); return Reflect.construct(t, a, nt); } }); };
+ctor('EncodedVideoChunk', (i) => i && i.data && i.data.byteLength);
+ctor('EncodedAudioChunk', (i) => i && i.data && i.data.byteLength);
+ctor('AudioData', (i) => i && i.data && i.data.byteLength);
+ctor('VideoFrame', (i) => i && i.byteLength);
 })();
 `;
 const profile = mkdtempSync(join(os.tmpdir(), 'probe-profile-'));
@@ -129,6 +135,8 @@ async function attach() {
   }
 }
 const peaks = {};
+let traceT0 = Date.now();
+let lastProgress = 0;
 async function sample(tag = '') {
   await attach();
   const rows = [];
@@ -143,6 +151,7 @@ async function sample(tag = '') {
       const v = r?.result?.value;
       if (v && v !== 'null') rows.push(`${s.name} counters ${Object.entries(JSON.parse(v)).map(([k, e]) => `${k} ${e.n}× ${(e.bytes / MB).toFixed(1)}MB`).join(', ')}`);
     }
+    if (process.env.PROBE_TRACE && !tag && !/page|media|points/.test(s.name)) say(`trace ${s.name} t ${((Date.now() - traceT0) / 1000).toFixed(1)} used ${(h.usedSize / MB).toFixed(1)} back ${(h.backingStorageSize / MB).toFixed(1)} p ${(100 * lastProgress).toFixed(0)}%`);
     rows.push(`${s.name} used ${(h.usedSize / MB).toFixed(1)} back ${(h.backingStorageSize / MB).toFixed(1)} total ${(h.totalSize / MB).toFixed(1)}`);
   }));
   if (tag) say(`${tag}: ${rows.sort().join(' | ')}`);
@@ -158,7 +167,8 @@ const dl = page.waitForEvent('download', { timeout: 3600000 });
 await page.click('#export-button');
 let done = false;
 let snapped = false;
-const progress = () => page.evaluate(() => { const p = document.getElementById('progress'); return p.hidden ? 1 : p.value / p.max; }).catch(() => 1);
+const progress = () => page.evaluate(() => { const p = document.getElementById('progress'); return p.hidden ? 1 : p.value / p.max; }).catch(() => 1).then((v) => (lastProgress = v));
+traceT0 = Date.now();
 const loop = (async () => {
   let k = 0;
   while (!done) {

@@ -6,7 +6,7 @@
  * Files live in one folder, `EXPORT_DIR`; the page deletes them a while after the download, on
  * cancel, before the next export, and (files left by a closed tab) when it opens.
  */
-import type { StreamTargetChunk } from 'mediabunny';
+import { Target } from 'mediabunny';
 
 export const EXPORT_DIR = 'talkface-exports';
 
@@ -27,8 +27,8 @@ async function exportDir(create: boolean): Promise<FileSystemDirectoryHandle | n
 
 /** The open export file, worker side. */
 export interface ExportFile {
-  /** What mediabunny's StreamTarget writes into: each chunk at its own position. */
-  writable: WritableStream<StreamTargetChunk>;
+  /** What mediabunny's muxer writes into (an `Output`'s target). */
+  target: Target;
   /** Bytes in the file (the furthest position written). */
   readonly size: number;
   /** Flushes and closes the file; the disk-backed File to download. */
@@ -37,12 +37,97 @@ export interface ExportFile {
   discard(): Promise<void>;
 }
 
+/** Bytes of the staging buffer (a cluster of the muxer, ≈ 2 s of media, is written in one piece or a few). */
+const STAGING = 256 << 10;
+
+/**
+ * The file's writes, staged in one reused buffer. Each write is copied at once (mediabunny reuses
+ * some of the arrays it writes from); writes that continue or overwrite the staged range land in
+ * it, any other write first flushes it, so the file sees every byte in the order it was written.
+ */
+class StagedFile {
+  private staging = new Uint8Array(STAGING);
+  /** The staged range: [at, at + len) of the file. */
+  private at = 0;
+  private len = 0;
+  size = 0;
+
+  constructor(private access: FileSystemSyncAccessHandle) {}
+
+  write(data: Uint8Array, pos: number): void {
+    const n = data.byteLength;
+    if (!(this.len > 0 && pos >= this.at && pos <= this.at + this.len && pos + n <= this.at + STAGING)) {
+      this.flush();
+      this.at = pos;
+    }
+    if (n <= STAGING) {
+      this.staging.set(data, pos - this.at);
+      this.len = Math.max(this.len, pos + n - this.at);
+    } else {
+      // Larger than the buffer (a huge packet): through it piece by piece.
+      for (let done = 0; done < n;) {
+        const k = Math.min(STAGING, n - done);
+        this.staging.set(data.subarray(done, done + k));
+        this.put(k, pos + done);
+        done += k;
+      }
+    }
+    this.size = Math.max(this.size, pos + n);
+  }
+
+  flush(): void {
+    if (this.len > 0) this.put(this.len, this.at);
+    this.len = 0;
+  }
+
+  /** The first `len` staged bytes to the file at `at`. */
+  private put(len: number, at: number): void {
+    for (let done = 0; done < len;) {
+      const n = this.access.write(this.staging.subarray(done, len), { at: at + done });
+      if (n <= 0) throw new Error('could not write the exported video to disk (is the disk full?)');
+      done += n;
+    }
+  }
+}
+
+/**
+ * The export file as a mediabunny target, with no buffer of its own per write. mediabunny's
+ * `StreamTarget` copied every write (`slice`), joined each flush's writes into a fresh array and
+ * handed that to a `WritableStream`: a buffer passed through the browser's stream is freed only by a
+ * full GC, which in the export worker comes ≈ 10 s into an export, so ≈ 3 KB a frame piled up until
+ * then (issue 5, bench/results/issue5-memory6.md). This implements `Target`'s internal members
+ * (mediabunny 1.66, target.ts: `_start`, `_write`, `_flush`, `_finalize`, `_release`; pinned in
+ * package.json) and copies each write into the staging buffer at once.
+ */
+class OpfsTarget extends Target {
+  constructor(private file: StagedFile, private written?: (data: Uint8Array) => void) {
+    super();
+  }
+
+  _start(): void {}
+
+  _write(data: Uint8Array, pos: number): void {
+    this.file.write(data, pos);
+    this.written?.(data);
+  }
+
+  async _flush(): Promise<void> {}
+
+  async _finalize(): Promise<void> {
+    this.file.flush();
+    (this as unknown as { _emit(event: 'finalized'): void })._emit('finalized');
+  }
+
+  async _release(): Promise<void> {}
+}
+
 /**
  * Creates `name` in the export folder for writing (Web Worker only: sync access handles exist
  * only there). Null when this browser or context has no OPFS (e.g. a page not served from a
- * secure origin): the caller keeps the file in memory instead.
+ * secure origin): the caller keeps the file in memory instead. `written` is told of every array
+ * the muxer writes, once it has been copied (packet-pool.ts).
  */
-export async function createExportFile(name: string): Promise<ExportFile | null> {
+export async function createExportFile(name: string, written?: (data: Uint8Array) => void): Promise<ExportFile | null> {
   let handle: FileSystemFileHandle;
   let access: FileSystemSyncAccessHandle;
   try {
@@ -55,36 +140,22 @@ export async function createExportFile(name: string): Promise<ExportFile | null>
     return null;
   }
   access.truncate(0);
-  let size = 0;
+  const file = new StagedFile(access);
   let open = true;
   const close = () => {
     if (!open) return;
     open = false;
-    access.flush();
-    access.close();
+    try {
+      file.flush();
+    } finally {
+      access.flush();
+      access.close();
+    }
   };
-  // The muxer's chunks are written through one reused buffer: an ArrayBuffer once handed to the
-  // browser (here `write`) is freed only by a full GC, so handing it each fresh chunk kept every
-  // written byte alive until then (issue 5, bench/results/issue5-memory5.md).
-  const staging = new Uint8Array(256 << 10);
-  const writable = new WritableStream<StreamTargetChunk>({
-    write(chunk) {
-      // The muxer goes back to fill in sizes and the cues: every chunk says where it belongs.
-      let done = 0;
-      while (done < chunk.data.byteLength) {
-        const len = Math.min(staging.byteLength, chunk.data.byteLength - done);
-        staging.set(chunk.data.subarray(done, done + len));
-        const n = access.write(staging.subarray(0, len), { at: chunk.position + done });
-        if (n <= 0) throw new Error('could not write the exported video to disk (is the disk full?)');
-        done += n;
-      }
-      size = Math.max(size, chunk.position + done);
-    },
-  });
   return {
-    writable,
+    target: new OpfsTarget(file, written),
     get size() {
-      return size;
+      return file.size;
     },
     async finish() {
       close();

@@ -3,7 +3,7 @@
  * encoding). One worker per job; cancelling terminates it.
  */
 import {
-  AudioSample, AudioSampleSink, AudioSampleSource, BufferTarget, canEncodeAudio, canEncodeVideo, Output, StreamTarget, VideoSample,
+  AudioSample, AudioSampleSink, AudioSampleSource, BufferTarget, canEncodeAudio, canEncodeVideo, Output, VideoSample,
   VideoSampleSource, WebMOutputFormat,
 } from 'mediabunny';
 import { serve, transferring, type JobContext } from './bridge';
@@ -11,6 +11,7 @@ import {
   createCompositor, createTracker, fapu, loadEngine, type EngineCompositor, type TrackerGuide, type TrackMode,
 } from './engine';
 import { createExportFile, type ExportFile } from './export-store';
+import { PacketPool } from './packet-pool';
 import { RIGID_NUMBERS } from './detect/mapping';
 import { decodeAhead, FrameCopier, FrameReader, FrameSource, probeVideo, reopenSequential } from './video-io';
 
@@ -222,6 +223,12 @@ export interface ExportOutput {
   copyFallback: string | null;
 }
 
+/**
+ * Bytes of buffers the encoded packets may take at most (packet-pool.ts): the muxer holds about a
+ * cluster (≈ 2 s) of them plus the audio's lead, ≈ 1.5 MB at 4 Mb/s; beyond, fresh arrays.
+ */
+const PACKET_POOL_BYTES = 16 << 20;
+
 /** Encoded frames the export may have handed to the encoder and not yet seen accepted. */
 const IN_FLIGHT = 2;
 /** Decoded frames waiting for the compositor at most (see `decodeAhead`). */
@@ -302,6 +309,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
   const v = await reopenSequential(await probeVideo(a.file), a.file);
   let compositor: EngineCompositor | null = null;
   let store: ExportFile | null = null;
+  let uninstallPool: (() => void) | null = null;
   let ok = false;
   try {
     const info = v.info;
@@ -326,10 +334,13 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
     const comp = compositor;
     const copier = new FrameCopier(info.width, info.height);
     const frames = new FrameSource(v);
-    // The WebM streams into a file on disk; without OPFS it is kept in memory.
-    store = a.outName ? await createExportFile(a.outName) : null;
+    // The WebM streams into a file on disk; without OPFS it is kept in memory. On disk, the encoded
+    // packets live in a pool whose buffers the file gives back as it writes them (packet-pool.ts).
+    const pool = new PacketPool(PACKET_POOL_BYTES);
+    store = a.outName ? await createExportFile(a.outName, (data) => pool.written(data)) : null;
+    if (store) uninstallPool = pool.install();
     const memory = store ? null : new BufferTarget();
-    const target = store ? new StreamTarget(store.writable) : (memory as BufferTarget);
+    const target = store ? store.target : (memory as BufferTarget);
     const output = new Output({ format: new WebMOutputFormat(), target });
     const videoSource = new VideoSampleSource({
       codec: videoCodec, bitrate: videoBitrate(pw, ph, info.fps), sizeChangeBehavior: 'deny',
@@ -456,6 +467,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
     ok = true;
     return transferring(result, result.buffer ? [result.buffer] : []);
   } finally {
+    uninstallPool?.();
     compositor?.free();
     v.input.dispose();
     if (!ok) await store?.discard();
