@@ -3,6 +3,8 @@
 // syntheticModel), with optional GC'd live sizes and heap snapshots at a point of the export, and
 // (PROBE_HOOK=1) counters of the bytes the export worker reads and writes. PROBE_JSFLAGS passes
 // V8 flags (e.g. --trace-gc; with DEBUG=pw:browser the browser's output shows the GCs).
+// PROBE_TRACE=1 prints the export worker's heap at every sample; PROBE_DIST=dir serves another
+// build of the page (A/B); the page's export rate and stages are printed at the end.
 //   node bench/memory-probe.mjs SECONDS [--gc] [--snap AT]   (AT: fraction of frames, e.g. 0.5)
 import { spawn } from 'node:child_process';
 import { mkdtempSync, rmSync, writeFileSync } from 'node:fs';
@@ -35,7 +37,7 @@ function freePort() {
   });
 }
 const port = await freePort();
-const child = spawn(process.execPath, [join(ROOT, 'node_modules/vite/bin/vite.js'), 'preview', '--host', '127.0.0.1', '--port', String(port), '--strictPort', '--bypass-lock'], { cwd: ROOT, stdio: 'ignore' });
+const child = spawn(process.execPath, [join(ROOT, 'node_modules/vite/bin/vite.js'), 'preview', ...(process.env.PROBE_DIST ? ['--outDir', process.env.PROBE_DIST] : []), '--host', '127.0.0.1', '--port', String(port), '--strictPort', '--bypass-lock'], { cwd: ROOT, stdio: 'ignore' });
 process.on('exit', () => child.kill('SIGKILL'));
 const url = `http://127.0.0.1:${port}/`;
 for (;;) {
@@ -200,6 +202,8 @@ const d = await dl;
 done = true;
 await loop;
 say(`export done in ${((Date.now() - t0) / 1000).toFixed(0)} s since track start`);
+const last = await page.evaluate(() => window.talkfaceDebug?.lastExport ?? null).catch(() => null);
+if (last) say(`export ${last.frames} frames at ${last.fps.toFixed(1)} fps; ms a frame: ${Object.entries(last.stages || {}).map(([k, v]) => `${k} ${v.toFixed(2)}`).join(', ')}`);
 for (const [k, p] of Object.entries(peaks).sort()) say(`peak ${k}: js ${(p.js / MB).toFixed(1)} (used ${(p.used / MB).toFixed(1)}, backing ${(p.back / MB).toFixed(1)})`);
 say(`sum of per-target peaks ${(Object.values(peaks).reduce((s, p) => s + p.js, 0) / MB).toFixed(1)}`);
 await d.delete().catch(() => {});

@@ -53,9 +53,19 @@ interface Cursor {
   used: number;
 }
 
+/** A buffer for ranges that cross two blocks (see `BlobRing.joined`). */
+interface Join {
+  buf: ArrayBuffer;
+  /** `BlobRing.filled` when it was last handed out. */
+  at: number;
+}
+
 class BlobRing {
   private ring: Block[];
   private next = 0;
+  /** Bytes read into the ring so far. */
+  private filled = 0;
+  private joins: Join[] = [];
   private cursors: Cursor[] = [];
   private tick = 0;
   /** Reads run one at a time (they share the ring). */
@@ -106,16 +116,39 @@ class BlobRing {
       if (end > c.pos) return null;
       c.used = this.tick++;
       if (end <= first.end) return { bytes: first.bytes, view: first.view, offset: first.start };
-      const out = new Uint8Array(end - start);
+      const out = this.joined(end - start);
       for (let k = i; k < c.blocks.length && c.blocks[k].start < end; k++) {
         const b = c.blocks[k];
         const from = Math.max(start, b.start);
         const to = Math.min(end, b.end);
         out.set(b.bytes.subarray(from - b.start, to - b.start), from - start);
       }
-      return { bytes: out, view: new DataView(out.buffer), offset: start };
+      return { bytes: out, view: new DataView(out.buffer, 0, out.byteLength), offset: start };
     }
     return null;
+  }
+
+  /**
+   * `n` bytes for a range that crosses two blocks (one packet in ≈ 16 of a 720p video). A fresh
+   * array each time was garbage that the decoder's chunk keeps until a full GC (issue 5), so the
+   * buffers are reused: one is handed out again only once the ring's size more has been read
+   * since, the life a block's packets get too. It is transferred first, which detaches every old
+   * view of it: a view still used that late reads as empty (mediabunny fails loudly), not as
+   * other bytes.
+   */
+  private joined(n: number): Uint8Array {
+    const ringBytes = this.ring.length * BLOCK;
+    let j = this.joins.find((x) => this.filled - x.at >= ringBytes && x.buf.byteLength >= n);
+    if (j) {
+      j.buf = moved(j.buf);
+    } else {
+      const old = this.joins.findIndex((x) => this.filled - x.at >= ringBytes);
+      j = { buf: new ArrayBuffer(2 ** Math.ceil(Math.log2(Math.max(n, 1 << 12)))), at: 0 };
+      if (old >= 0) this.joins[old] = j;
+      else this.joins.push(j);
+    }
+    j.at = this.filled;
+    return new Uint8Array(j.buf, 0, n);
   }
 
   /** A cursor holding `pos` or reaching it within `SKIP`, else a new stream starting at `pos`. */
@@ -165,8 +198,15 @@ class BlobRing {
     b.view = new DataView(b.buf, 0, filled);
     b.end = c.pos + filled;
     c.pos += filled;
+    this.filled += filled;
     c.blocks.push(b);
   }
+}
+
+/** The same memory in a new ArrayBuffer; `b` and its views are detached (length 0). */
+function moved(b: ArrayBuffer): ArrayBuffer {
+  const transfer = (b as { transfer?: () => ArrayBuffer }).transfer;
+  return transfer ? transfer.call(b) : structuredClone(b, { transfer: [b] });
 }
 
 /** Can this browser read a Blob through a BYOB reader? */
