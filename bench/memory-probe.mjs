@@ -5,6 +5,10 @@
 // V8 flags (e.g. --trace-gc; with DEBUG=pw:browser the browser's output shows the GCs).
 // PROBE_TRACE=1 prints the export worker's heap at every sample; PROBE_DIST=dir serves another
 // build of the page (A/B); the page's export rate and stages are printed at the end.
+// PROBE_SAMPLING=1 (or =bytes, the sampling interval) prints the export worker's allocation
+// sites of objects that survived scavenges (a sampling heap profile with
+// includeObjectsCollectedByMajorGC; PROBE_SAMPLING_ALL=1: every allocation, scavenged too; the
+// page's source maps are not applied: sites are in dist/, build it with --minify false).
 //   node bench/memory-probe.mjs SECONDS [--gc] [--snap AT]   (AT: fraction of frames, e.g. 0.5)
 import { spawn } from 'node:child_process';
 import { mkdtempSync, rmSync, writeFileSync } from 'node:fs';
@@ -133,10 +137,19 @@ async function attach() {
       const { sessionId } = await cdp.send('Target.attachToTarget', { targetId: t.targetId, flatten: false });
       const name = t.type === 'page' ? 'page' : (/assets\/(\w+)\.worker/.exec(t.url)?.[1] ?? t.title ?? t.url);
       sessions.set(t.targetId, { sessionId, name: `${name}#${t.targetId.slice(0, 4)}` });
+      if (process.env.PROBE_SAMPLING && exporting && !/page|media|points/.test(name)) {
+        // Sampling heap profile of the export worker, keeping the samples of objects a full GC
+        // collected (what piles up until then); scavenged objects are dropped from it.
+        await send(sessionId, 'HeapProfiler.enable');
+        await send(sessionId, 'HeapProfiler.startSampling', { samplingInterval: Number(process.env.PROBE_SAMPLING) > 1 ? Number(process.env.PROBE_SAMPLING) : 8192, includeObjectsCollectedByMajorGC: true, includeObjectsCollectedByMinorGC: !!process.env.PROBE_SAMPLING_ALL });
+        sampled.push(sessionId);
+      }
     } catch { /* gone */ }
   }
 }
 const peaks = {};
+let exporting = false;
+const sampled = [];
 let traceT0 = Date.now();
 let lastProgress = 0;
 async function sample(tag = '') {
@@ -165,10 +178,32 @@ if (GC) {
 }
 for (const k of Object.keys(peaks)) delete peaks[k];
 
+exporting = true;
+async function reportSampling() {
+for (const sid of sampled) {
+    const r = await Promise.race([send(sid, 'HeapProfiler.stopSampling'), new Promise((res) => setTimeout(() => res(null), 20000))]);
+    const prof = r?.profile;
+    if (!prof) { say(`sampling: no profile ${JSON.stringify(r?.error ?? null)}`); continue; }
+    // Self size per allocation site, with its two callers.
+    const by = new Map();
+    let total = 0;
+    const site = (f) => `${f.functionName || '(anon)'} ${f.url.split('/').pop()}:${f.lineNumber + 1}:${f.columnNumber + 1}`;
+    const walk = (n, stack) => {
+      const st = [site(n.callFrame), ...stack].slice(0, Number(process.env.PROBE_DEPTH || 3));
+      if (n.selfSize > 0) { const k = st.join(' < '); by.set(k, (by.get(k) || 0) + n.selfSize); total += n.selfSize; }
+      for (const c of n.children) walk(c, st);
+    };
+    walk(prof.head, []);
+    say(`sampling: ${(total / MB).toFixed(1)} MB sampled in all; top sites:`);
+    for (const [k, v] of [...by].sort((a, b) => b[1] - a[1]).slice(0, Number(process.env.PROBE_TOP || 30))) say(`  ${(v / MB).toFixed(2)} MB  ${k}`);
+  }
+}
 const dl = page.waitForEvent('download', { timeout: 3600000 });
 await page.click('#export-button');
 let done = false;
 let snapped = false;
+let sampledDone = false;
+let sampling = false;
 const progress = () => page.evaluate(() => { const p = document.getElementById('progress'); return p.hidden ? 1 : p.value / p.max; }).catch(() => 1).then((v) => (lastProgress = v));
 traceT0 = Date.now();
 const loop = (async () => {
@@ -176,6 +211,9 @@ const loop = (async () => {
   while (!done) {
     if ((await progress()) >= 1) { const m = await page.evaluate(() => document.getElementById('message').textContent); if (/fail/i.test(m)) { say(m); process.exit(1); } }
     await sample(k % 10 === 0 ? `export ${(100 * await progress()).toFixed(0)}%` : '');
+    // The worker ends with the export: its profile is taken just before.
+    if (sampled.length && lastProgress < 0.5) sampling = true;
+    if (sampling && !sampledDone && lastProgress >= Number(process.env.PROBE_SAMPLE_UNTIL || 0.95)) { sampledDone = true; await reportSampling(); }
     k++;
     if (!snapped && (snapAt !== null || GC) && (await progress()) >= (snapAt ?? 0.5)) {
       snapped = true;

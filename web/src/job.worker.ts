@@ -240,6 +240,28 @@ const DECODE_AHEAD = 6;
  * resampler's buffers all become garbage at once (a 5-minute model's export peaked there).
  */
 const AUDIO_LEAD = 1;
+/**
+ * Opus frame length, µs: 60 ms rather than the encoder's 20 ms, a third as many packets (each one
+ * a chunk, a packet and the muxer's objects for it, kept for a cluster: issue 5). Opus allows
+ * up to 120 ms; at 96 kb/s longer frames cost no quality for speech.
+ */
+const OPUS_FRAME_US = 60_000;
+
+/** Can this browser's Opus encoder take `OPUS_FRAME_US` frames? */
+async function opusFrameSupported(channels: number): Promise<boolean> {
+  try {
+    const r = await AudioEncoder.isConfigSupported({
+      codec: 'opus', sampleRate: 48_000, numberOfChannels: channels, bitrate: 96_000,
+      opus: { format: 'opus', frameDuration: OPUS_FRAME_US },
+    });
+    return !!r.supported;
+  } catch {
+    return false;
+  }
+}
+
+/** Audio frames (per channel) handed to the encoder at once (`AudioBatcher`): ≈ 0.2 s at 48 kHz. */
+const AUDIO_BATCH_FRAMES = 10 * 1024;
 
 /** The timestamp of the last video frame handed to the encoder, for the audio loop to wait on. */
 class VideoClock {
@@ -269,30 +291,72 @@ class VideoClock {
 }
 
 /**
- * Decoded audio samples → the AudioData the encoder gets, through one reused buffer. mediabunny
- * re-times decoded samples (to the sample grid), so their AudioData's timestamp no longer matches
- * and its encoder copied every sample into a fresh buffer for a new AudioData; a buffer handed to
- * the browser that way is freed only by a full GC (issue 5). Here the AudioData is made from one
- * buffer, with the timestamp mediabunny derives from the sample's (`trunc(t · 10⁶)`), so that
- * mediabunny hands it to the encoder as it is.
+ * Decoded audio samples → the AudioData the encoder gets, through one reused buffer, `BATCH`
+ * decoded samples (AAC: 1024 frames each) at a time. mediabunny re-times decoded samples (to the
+ * sample grid), so their AudioData's timestamp no longer matches and its encoder copied every
+ * sample into a fresh buffer for a new AudioData; a buffer handed to the browser that way is
+ * freed only by a full GC (issue 5). Here the AudioData is made from one buffer, with the
+ * timestamp mediabunny derives from the sample's (`trunc(t · 10⁶)`), so that mediabunny hands it
+ * to the encoder as it is. Batching makes the encoder's path (its mutex, promises, AudioData
+ * clone: objects that outlive a scavenge) run once per batch rather than per decoded sample.
  */
-class AudioCopier {
+class AudioBatcher {
+  /** Planar: channel c at [c · cap, c · cap + filled). */
   private buf = new Float32Array(0);
+  private cap = 0;
+  private channels = 0;
+  private rate = 0;
+  private filled = 0;
+  private t0 = 0;
+  /** One decoded sample's plane, and views made once (a view handed to the browser lives until a full GC too). */
+  private scratch = new Float32Array(0);
+  private scratchView: Float32Array<ArrayBuffer> = new Float32Array(0);
+  private whole: Float32Array<ArrayBuffer> = new Float32Array(0);
 
-  sample(s: AudioSample, t: number): AudioSample {
+  /** Adds a decoded sample at `t` s; a batch to encode when one is complete (close it), else null. */
+  add(s: AudioSample, t: number): AudioSample | null {
     const frames = s.numberOfFrames;
     const channels = s.numberOfChannels;
-    if (this.buf.length < frames * channels) this.buf = new Float32Array(frames * channels);
+    const shapeChanged = channels !== this.channels || s.sampleRate !== this.rate;
+    const gap = Math.abs(t - (this.t0 + this.filled / (this.rate || 1))) * (this.rate || 1) >= 0.5;
+    let out: AudioSample | null = null;
+    if (this.filled > 0 && (shapeChanged || gap || this.filled + frames > this.cap)) out = this.flush();
+    if (shapeChanged || frames > this.cap) {
+      this.channels = channels;
+      this.rate = s.sampleRate;
+      this.cap = Math.max(frames, AUDIO_BATCH_FRAMES);
+      this.buf = new Float32Array(this.cap * channels);
+      this.whole = this.buf;
+    }
+    if (this.scratch.length < frames) this.scratch = new Float32Array(frames);
+    if (this.scratchView.length !== frames) this.scratchView = this.scratch.subarray(0, frames);
+    if (this.filled === 0) this.t0 = t;
     for (let c = 0; c < channels; c++) {
-      s.copyTo(this.buf.subarray(c * frames, (c + 1) * frames), { planeIndex: c, format: 'f32-planar' });
+      s.copyTo(this.scratchView, { planeIndex: c, format: 'f32-planar' });
+      this.buf.set(this.scratchView, c * this.cap + this.filled);
+    }
+    this.filled += frames;
+    return out;
+  }
+
+  /** The samples gathered so far as one AudioSample (null when none); close it. */
+  flush(): AudioSample | null {
+    const n = this.filled;
+    if (n === 0) return null;
+    this.filled = 0;
+    let data = this.whole;
+    if (n !== this.cap) {
+      // A short batch (a gap, the end): its planes moved together.
+      for (let c = 1; c < this.channels; c++) this.buf.copyWithin(c * n, c * this.cap, c * this.cap + n);
+      data = this.buf.subarray(0, n * this.channels);
     }
     // The AudioData copies the samples: the buffer is free again at once.
-    const data = new AudioData({
-      format: 'f32-planar', sampleRate: s.sampleRate, numberOfFrames: frames, numberOfChannels: channels,
-      timestamp: Math.trunc(t * 1e6), data: this.buf.subarray(0, frames * channels),
+    const audio = new AudioData({
+      format: 'f32-planar', sampleRate: this.rate, numberOfFrames: n, numberOfChannels: this.channels,
+      timestamp: Math.trunc(this.t0 * 1e6), data,
     });
-    const out = new AudioSample(data);
-    out.setTimestamp(t);
+    const out = new AudioSample(audio);
+    out.setTimestamp(this.t0);
     return out;
   }
 }
@@ -353,9 +417,14 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
       // (mediabunny's resampler copies every sample through JS buffers).
       const channels = v.audio.numberOfChannels;
       const ready = v.audio.sampleRate === 48_000 && channels >= 1 && channels <= 2;
+      const frameDuration = (await opusFrameSupported(ready ? channels : Math.min(2, Math.max(1, channels)))) ? OPUS_FRAME_US : null;
       audioSource = new AudioSampleSource({
         codec: 'opus', bitrate: 96_000,
         ...(ready ? {} : { transform: { sampleRate: 48_000, numberOfChannels: Math.min(2, Math.max(1, channels)) } }),
+        // mediabunny configures its AudioEncoder with this very object.
+        onEncoderConfig: (c) => {
+          if (frameDuration) c.opus = { ...c.opus, frameDuration };
+        },
       });
       output.addAudioTrack(audioSource);
     }
@@ -375,13 +444,22 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
       // frame is composed while the encoder still has work queued.
       const inFlight: Promise<void>[] = [];
       let failed: unknown = null;
+      // The engine's input and output views, kept while they stay valid (same buffer, not detached
+      // by a memory growth): a view handed to the browser (the copy's destination, the VideoFrame's
+      // source) lives until a full GC, so one is made per frame no more (issue 5).
+      let inView: Uint8Array | null = null;
+      let outView: Uint8Array | null = null;
+      const input = (): Uint8Array => {
+        if (!inView || inView.byteLength === 0) inView = comp.inputView(info.width, info.height);
+        return inView;
+      };
       let tq = performance.now();
       for await (const { index, sample } of decodeAhead(frames.frames(0), DECODE_AHEAD)) {
         const q0 = performance.now();
         st.decode += q0 - tq;
         let out: VideoSample;
         try {
-          await copier.copy(sample, () => comp.inputView(info.width, info.height));
+          await copier.copy(sample, input);
         } finally {
           sample.close();
         }
@@ -391,11 +469,12 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
           comp, info.width, info.height, a.tracks.subarray(index * 52, index * 52 + 52),
           a.head?.subarray(index * 4, index * 4 + 4),
         );
+        if (!outView || outView.buffer !== px.buffer || outView.byteOffset !== px.byteOffset || outView.byteLength !== px.byteLength) outView = px;
         const c1 = performance.now();
         st.compose += c1 - c0;
         const t = ts[index] + shift;
         // The one copy out of engine memory: the VideoFrame constructor copies the pixels.
-        const frame = new VideoFrame(px as Uint8Array<ArrayBuffer>, {
+        const frame = new VideoFrame(outView as Uint8Array<ArrayBuffer>, {
           format: 'RGBX', codedWidth: pw, codedHeight: ph, timestamp: Math.round(t * 1e6), duration: frameUs,
         });
         out = new VideoSample(frame, { timestamp: t, duration: 1 / info.fps });
@@ -427,23 +506,29 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
     const audioLoop = async () => {
       if (!audioSource || !v.audio) return;
       const sink = new AudioSampleSink(v.audio);
-      const pcm = new AudioCopier();
+      const pcm = new AudioBatcher();
+      const encode = async (batch: AudioSample | null) => {
+        if (!batch || !audioSource) return;
+        try {
+          await audioSource.add(batch);
+        } finally {
+          batch.close();
+        }
+      };
       for await (const raw of sink.samples()) {
         let s = raw;
-        let out: AudioSample | null = null;
         try {
           const t = s.timestamp + shift;
           if (t + s.duration <= 0) continue;
           if (t < 0) s = s.trim(Math.round(-t * s.sampleRate));
           await clock.reach(t - AUDIO_LEAD);
-          out = pcm.sample(s, Math.max(0, t));
-          await audioSource.add(out);
+          await encode(pcm.add(s, Math.max(0, t)));
         } finally {
-          out?.close();
           if (s !== raw) s.close();
           raw.close();
         }
       }
+      await encode(pcm.flush());
       audioSource.close();
     };
     await Promise.all([pacedVideoLoop(), audioLoop()]);

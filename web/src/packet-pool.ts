@@ -20,8 +20,9 @@ const MIN_CLASS = 10;
 export class PacketPool {
   /** Free buffers by size class k (2^k bytes). */
   private free: ArrayBuffer[][] = [];
-  /** Buffers lent out, with the length of the packet each holds. */
-  private lent = new Map<ArrayBuffer, number>();
+  /** Every buffer of the pool, with the length of the packet it holds while lent out (0: free).
+   * Entries are only ever added (a map whose entries come and go reallocates its table). */
+  private slots = new Map<ArrayBuffer, { n: number }>();
   private bytes = 0;
   /** Packets copied into the pool, and packets that got a fresh array (pool full or too large). */
   pooled = 0;
@@ -36,24 +37,26 @@ export class PacketPool {
     while (2 ** k < n) k++;
     let buf = this.free[k]?.pop();
     if (!buf) {
-      if (this.bytes + 2 ** k > this.maxBytes) {
+      if (this.bytes + 2 ** k > this.maxBytes || n === 0) {
         this.fresh++;
         return new Uint8Array(n);
       }
       buf = new ArrayBuffer(2 ** k);
       this.bytes += 2 ** k;
+      this.slots.set(buf, { n: 0 });
     }
+    const slot = this.slots.get(buf);
+    if (slot) slot.n = n;
     this.pooled++;
-    this.lent.set(buf, n);
     return new Uint8Array(buf, 0, n);
   }
 
   /** The file got `data`: if that is a whole packet of the pool, its buffer is free again. */
   written(data: Uint8Array): void {
     const buf = data.buffer as ArrayBuffer;
-    const n = this.lent.get(buf);
-    if (n === undefined || data.byteOffset !== 0 || data.byteLength !== n) return;
-    this.lent.delete(buf);
+    const slot = this.slots.get(buf);
+    if (!slot || slot.n === 0 || data.byteOffset !== 0 || data.byteLength !== slot.n) return;
+    slot.n = 0;
     let k = MIN_CLASS;
     while (2 ** k < buf.byteLength) k++;
     (this.free[k] ??= []).push(buf);
