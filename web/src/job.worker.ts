@@ -240,26 +240,6 @@ const DECODE_AHEAD = 6;
  * resampler's buffers all become garbage at once (a 5-minute model's export peaked there).
  */
 const AUDIO_LEAD = 1;
-/**
- * Opus frame length, µs: 60 ms rather than the encoder's 20 ms, a third as many packets (each one
- * a chunk, a packet and the muxer's objects for it, kept for a cluster: issue 5). Opus allows
- * up to 120 ms; at 96 kb/s longer frames cost no quality for speech.
- */
-const OPUS_FRAME_US = 60_000;
-
-/** Can this browser's Opus encoder take `OPUS_FRAME_US` frames? */
-async function opusFrameSupported(channels: number): Promise<boolean> {
-  try {
-    const r = await AudioEncoder.isConfigSupported({
-      codec: 'opus', sampleRate: 48_000, numberOfChannels: channels, bitrate: 96_000,
-      opus: { format: 'opus', frameDuration: OPUS_FRAME_US },
-    });
-    return !!r.supported;
-  } catch {
-    return false;
-  }
-}
-
 /** Audio frames (per channel) handed to the encoder at once (`AudioBatcher`): ≈ 0.2 s at 48 kHz. */
 const AUDIO_BATCH_FRAMES = 10 * 1024;
 
@@ -417,14 +397,9 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
       // (mediabunny's resampler copies every sample through JS buffers).
       const channels = v.audio.numberOfChannels;
       const ready = v.audio.sampleRate === 48_000 && channels >= 1 && channels <= 2;
-      const frameDuration = (await opusFrameSupported(ready ? channels : Math.min(2, Math.max(1, channels)))) ? OPUS_FRAME_US : null;
       audioSource = new AudioSampleSource({
         codec: 'opus', bitrate: 96_000,
         ...(ready ? {} : { transform: { sampleRate: 48_000, numberOfChannels: Math.min(2, Math.max(1, channels)) } }),
-        // mediabunny configures its AudioEncoder with this very object.
-        onEncoderConfig: (c) => {
-          if (frameDuration) c.opus = { ...c.opus, frameDuration };
-        },
       });
       output.addAudioTrack(audioSource);
     }
