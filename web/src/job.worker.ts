@@ -271,8 +271,9 @@ class VideoClock {
 }
 
 /**
- * Decoded audio samples → the AudioData the encoder gets, through one reused buffer, `BATCH`
- * decoded samples (AAC: 1024 frames each) at a time. mediabunny re-times decoded samples (to the
+ * Decoded audio samples → the AudioData the encoder gets, through one reused buffer,
+ * `AUDIO_BATCH_FRAMES` at a time (ten AAC samples of 1024 frames; contiguous ones only: a gap or a
+ * change of channels or rate hands over what was gathered first). mediabunny re-times decoded samples (to the
  * sample grid), so their AudioData's timestamp no longer matches and its encoder copied every
  * sample into a fresh buffer for a new AudioData; a buffer handed to the browser that way is
  * freed only by a full GC (issue 5). Here the AudioData is made from one buffer, with the
