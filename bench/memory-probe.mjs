@@ -3,6 +3,12 @@
 // syntheticModel), with optional GC'd live sizes and heap snapshots at a point of the export, and
 // (PROBE_HOOK=1) counters of the bytes the export worker reads and writes. PROBE_JSFLAGS passes
 // V8 flags (e.g. --trace-gc; with DEBUG=pw:browser the browser's output shows the GCs).
+// PROBE_TRACE=1 prints the export worker's heap at every sample; PROBE_DIST=dir serves another
+// build of the page (A/B); the page's export rate and stages are printed at the end.
+// PROBE_SAMPLING=1 (or =bytes, the sampling interval) prints the export worker's allocation
+// sites of objects that survived scavenges (a sampling heap profile with
+// includeObjectsCollectedByMajorGC; PROBE_SAMPLING_ALL=1: every allocation, scavenged too; the
+// page's source maps are not applied: sites are in dist/, build it with --minify false).
 //   node bench/memory-probe.mjs SECONDS [--gc] [--snap AT]   (AT: fraction of frames, e.g. 0.5)
 import { spawn } from 'node:child_process';
 import { mkdtempSync, rmSync, writeFileSync } from 'node:fs';
@@ -35,7 +41,7 @@ function freePort() {
   });
 }
 const port = await freePort();
-const child = spawn(process.execPath, [join(ROOT, 'node_modules/vite/bin/vite.js'), 'preview', '--host', '127.0.0.1', '--port', String(port), '--strictPort', '--bypass-lock'], { cwd: ROOT, stdio: 'ignore' });
+const child = spawn(process.execPath, [join(ROOT, 'node_modules/vite/bin/vite.js'), 'preview', ...(process.env.PROBE_DIST ? ['--outDir', process.env.PROBE_DIST] : []), '--host', '127.0.0.1', '--port', String(port), '--strictPort', '--bypass-lock'], { cwd: ROOT, stdio: 'ignore' });
 process.on('exit', () => child.kill('SIGKILL'));
 const url = `http://127.0.0.1:${port}/`;
 for (;;) {
@@ -53,6 +59,12 @@ wrap(self.EncodedVideoChunk && EncodedVideoChunk.prototype, 'copyTo', 'videoChun
 wrap(self.EncodedAudioChunk && EncodedAudioChunk.prototype, 'copyTo', 'audioChunk.copyTo', (v, a, t) => t.byteLength);
 wrap(self.AudioData && AudioData.prototype, 'copyTo', 'audioData.copyTo', (v, a) => a[0].byteLength);
 wrap(self.FileSystemSyncAccessHandle && FileSystemSyncAccessHandle.prototype, 'write', 'opfs.write', (v, a) => a[0].byteLength);
+wrap(self.WritableStreamDefaultWriter && WritableStreamDefaultWriter.prototype, 'write', 'stream.write', (v, a) => (a[0] && a[0].data ? a[0].data.byteLength : 0));
+const ctor = (name, size) => { const C = self[name]; if (!C) return; self[name] = new Proxy(C, { construct(t, a, nt) { add('new ' + name, size(a[0]) || 0); return Reflect.construct(t, a, nt); } }); };
+ctor('EncodedVideoChunk', (i) => i && i.data && i.data.byteLength);
+ctor('EncodedAudioChunk', (i) => i && i.data && i.data.byteLength);
+ctor('AudioData', (i) => i && i.data && i.data.byteLength);
+ctor('VideoFrame', (i) => i && i.byteLength);
 })();
 `;
 const profile = mkdtempSync(join(os.tmpdir(), 'probe-profile-'));
@@ -125,10 +137,21 @@ async function attach() {
       const { sessionId } = await cdp.send('Target.attachToTarget', { targetId: t.targetId, flatten: false });
       const name = t.type === 'page' ? 'page' : (/assets\/(\w+)\.worker/.exec(t.url)?.[1] ?? t.title ?? t.url);
       sessions.set(t.targetId, { sessionId, name: `${name}#${t.targetId.slice(0, 4)}` });
+      if (process.env.PROBE_SAMPLING && exporting && !/page|media|points/.test(name)) {
+        // Sampling heap profile of the export worker, keeping the samples of objects a full GC
+        // collected (what piles up until then); scavenged objects are dropped from it.
+        await send(sessionId, 'HeapProfiler.enable');
+        await send(sessionId, 'HeapProfiler.startSampling', { samplingInterval: Number(process.env.PROBE_SAMPLING) > 1 ? Number(process.env.PROBE_SAMPLING) : 8192, includeObjectsCollectedByMajorGC: true, includeObjectsCollectedByMinorGC: !!process.env.PROBE_SAMPLING_ALL });
+        sampled.push(sessionId);
+      }
     } catch { /* gone */ }
   }
 }
 const peaks = {};
+let exporting = false;
+const sampled = [];
+let traceT0 = Date.now();
+let lastProgress = 0;
 async function sample(tag = '') {
   await attach();
   const rows = [];
@@ -143,6 +166,7 @@ async function sample(tag = '') {
       const v = r?.result?.value;
       if (v && v !== 'null') rows.push(`${s.name} counters ${Object.entries(JSON.parse(v)).map(([k, e]) => `${k} ${e.n}× ${(e.bytes / MB).toFixed(1)}MB`).join(', ')}`);
     }
+    if (process.env.PROBE_TRACE && !tag && !/page|media|points/.test(s.name)) say(`trace ${s.name} t ${((Date.now() - traceT0) / 1000).toFixed(1)} used ${(h.usedSize / MB).toFixed(1)} back ${(h.backingStorageSize / MB).toFixed(1)} p ${(100 * lastProgress).toFixed(0)}%`);
     rows.push(`${s.name} used ${(h.usedSize / MB).toFixed(1)} back ${(h.backingStorageSize / MB).toFixed(1)} total ${(h.totalSize / MB).toFixed(1)}`);
   }));
   if (tag) say(`${tag}: ${rows.sort().join(' | ')}`);
@@ -154,16 +178,42 @@ if (GC) {
 }
 for (const k of Object.keys(peaks)) delete peaks[k];
 
+exporting = true;
+async function reportSampling() {
+for (const sid of sampled) {
+    const r = await Promise.race([send(sid, 'HeapProfiler.stopSampling'), new Promise((res) => setTimeout(() => res(null), 20000))]);
+    const prof = r?.profile;
+    if (!prof) { say(`sampling: no profile ${JSON.stringify(r?.error ?? null)}`); continue; }
+    // Self size per allocation site, with its two callers.
+    const by = new Map();
+    let total = 0;
+    const site = (f) => `${f.functionName || '(anon)'} ${f.url.split('/').pop()}:${f.lineNumber + 1}:${f.columnNumber + 1}`;
+    const walk = (n, stack) => {
+      const st = [site(n.callFrame), ...stack].slice(0, Number(process.env.PROBE_DEPTH || 3));
+      if (n.selfSize > 0) { const k = st.join(' < '); by.set(k, (by.get(k) || 0) + n.selfSize); total += n.selfSize; }
+      for (const c of n.children) walk(c, st);
+    };
+    walk(prof.head, []);
+    say(`sampling: ${(total / MB).toFixed(1)} MB sampled in all; top sites:`);
+    for (const [k, v] of [...by].sort((a, b) => b[1] - a[1]).slice(0, Number(process.env.PROBE_TOP || 30))) say(`  ${(v / MB).toFixed(2)} MB  ${k}`);
+  }
+}
 const dl = page.waitForEvent('download', { timeout: 3600000 });
 await page.click('#export-button');
 let done = false;
 let snapped = false;
-const progress = () => page.evaluate(() => { const p = document.getElementById('progress'); return p.hidden ? 1 : p.value / p.max; }).catch(() => 1);
+let sampledDone = false;
+let sampling = false;
+const progress = () => page.evaluate(() => { const p = document.getElementById('progress'); return p.hidden ? 1 : p.value / p.max; }).catch(() => 1).then((v) => (lastProgress = v));
+traceT0 = Date.now();
 const loop = (async () => {
   let k = 0;
   while (!done) {
     if ((await progress()) >= 1) { const m = await page.evaluate(() => document.getElementById('message').textContent); if (/fail/i.test(m)) { say(m); process.exit(1); } }
     await sample(k % 10 === 0 ? `export ${(100 * await progress()).toFixed(0)}%` : '');
+    // The worker ends with the export: its profile is taken just before.
+    if (sampled.length && lastProgress < 0.5) sampling = true;
+    if (sampling && !sampledDone && lastProgress >= Number(process.env.PROBE_SAMPLE_UNTIL || 0.95)) { sampledDone = true; await reportSampling(); }
     k++;
     if (!snapped && (snapAt !== null || GC) && (await progress()) >= (snapAt ?? 0.5)) {
       snapped = true;
@@ -190,6 +240,8 @@ const d = await dl;
 done = true;
 await loop;
 say(`export done in ${((Date.now() - t0) / 1000).toFixed(0)} s since track start`);
+const last = await page.evaluate(() => window.talkfaceDebug?.lastExport ?? null).catch(() => null);
+if (last) say(`export ${last.frames} frames at ${last.fps.toFixed(1)} fps; ms a frame: ${Object.entries(last.stages || {}).map(([k, v]) => `${k} ${v.toFixed(2)}`).join(', ')}`);
 for (const [k, p] of Object.entries(peaks).sort()) say(`peak ${k}: js ${(p.js / MB).toFixed(1)} (used ${(p.used / MB).toFixed(1)}, backing ${(p.back / MB).toFixed(1)})`);
 say(`sum of per-target peaks ${(Object.values(peaks).reduce((s, p) => s + p.js, 0) / MB).toFixed(1)}`);
 await d.delete().catch(() => {});

@@ -3,7 +3,7 @@
  * encoding). One worker per job; cancelling terminates it.
  */
 import {
-  AudioSample, AudioSampleSink, AudioSampleSource, BufferTarget, canEncodeAudio, canEncodeVideo, Output, StreamTarget, VideoSample,
+  AudioSample, AudioSampleSink, AudioSampleSource, BufferTarget, canEncodeAudio, canEncodeVideo, Output, VideoSample,
   VideoSampleSource, WebMOutputFormat,
 } from 'mediabunny';
 import { serve, transferring, type JobContext } from './bridge';
@@ -11,6 +11,7 @@ import {
   createCompositor, createTracker, fapu, loadEngine, type EngineCompositor, type TrackerGuide, type TrackMode,
 } from './engine';
 import { createExportFile, type ExportFile } from './export-store';
+import { PacketPool } from './packet-pool';
 import { RIGID_NUMBERS } from './detect/mapping';
 import { decodeAhead, FrameCopier, FrameReader, FrameSource, probeVideo, reopenSequential } from './video-io';
 
@@ -222,6 +223,12 @@ export interface ExportOutput {
   copyFallback: string | null;
 }
 
+/**
+ * Bytes of buffers the encoded packets may take at most (packet-pool.ts): the muxer holds about a
+ * cluster (≈ 2 s) of them plus the audio's lead, ≈ 1.5 MB at 4 Mb/s; beyond, fresh arrays.
+ */
+const PACKET_POOL_BYTES = 16 << 20;
+
 /** Encoded frames the export may have handed to the encoder and not yet seen accepted. */
 const IN_FLIGHT = 2;
 /** Decoded frames waiting for the compositor at most (see `decodeAhead`). */
@@ -233,6 +240,8 @@ const DECODE_AHEAD = 6;
  * resampler's buffers all become garbage at once (a 5-minute model's export peaked there).
  */
 const AUDIO_LEAD = 1;
+/** Audio frames (per channel) handed to the encoder at once (`AudioBatcher`): ≈ 0.2 s at 48 kHz. */
+const AUDIO_BATCH_FRAMES = 10 * 1024;
 
 /** The timestamp of the last video frame handed to the encoder, for the audio loop to wait on. */
 class VideoClock {
@@ -262,30 +271,73 @@ class VideoClock {
 }
 
 /**
- * Decoded audio samples → the AudioData the encoder gets, through one reused buffer. mediabunny
- * re-times decoded samples (to the sample grid), so their AudioData's timestamp no longer matches
- * and its encoder copied every sample into a fresh buffer for a new AudioData; a buffer handed to
- * the browser that way is freed only by a full GC (issue 5). Here the AudioData is made from one
- * buffer, with the timestamp mediabunny derives from the sample's (`trunc(t · 10⁶)`), so that
- * mediabunny hands it to the encoder as it is.
+ * Decoded audio samples → the AudioData the encoder gets, through one reused buffer,
+ * `AUDIO_BATCH_FRAMES` at a time (ten AAC samples of 1024 frames; contiguous ones only: a gap or a
+ * change of channels or rate hands over what was gathered first). mediabunny re-times decoded samples (to the
+ * sample grid), so their AudioData's timestamp no longer matches and its encoder copied every
+ * sample into a fresh buffer for a new AudioData; a buffer handed to the browser that way is
+ * freed only by a full GC (issue 5). Here the AudioData is made from one buffer, with the
+ * timestamp mediabunny derives from the sample's (`trunc(t · 10⁶)`), so that mediabunny hands it
+ * to the encoder as it is. Batching makes the encoder's path (its mutex, promises, AudioData
+ * clone: objects that outlive a scavenge) run once per batch rather than per decoded sample.
  */
-class AudioCopier {
+class AudioBatcher {
+  /** Planar: channel c at [c · cap, c · cap + filled). */
   private buf = new Float32Array(0);
+  private cap = 0;
+  private channels = 0;
+  private rate = 0;
+  private filled = 0;
+  private t0 = 0;
+  /** One decoded sample's plane, and views made once (a view handed to the browser lives until a full GC too). */
+  private scratch = new Float32Array(0);
+  private scratchView: Float32Array<ArrayBuffer> = new Float32Array(0);
+  private whole: Float32Array<ArrayBuffer> = new Float32Array(0);
 
-  sample(s: AudioSample, t: number): AudioSample {
+  /** Adds a decoded sample at `t` s; a batch to encode when one is complete (close it), else null. */
+  add(s: AudioSample, t: number): AudioSample | null {
     const frames = s.numberOfFrames;
     const channels = s.numberOfChannels;
-    if (this.buf.length < frames * channels) this.buf = new Float32Array(frames * channels);
+    const shapeChanged = channels !== this.channels || s.sampleRate !== this.rate;
+    const gap = Math.abs(t - (this.t0 + this.filled / (this.rate || 1))) * (this.rate || 1) >= 0.5;
+    let out: AudioSample | null = null;
+    if (this.filled > 0 && (shapeChanged || gap || this.filled + frames > this.cap)) out = this.flush();
+    if (shapeChanged || frames > this.cap) {
+      this.channels = channels;
+      this.rate = s.sampleRate;
+      this.cap = Math.max(frames, AUDIO_BATCH_FRAMES);
+      this.buf = new Float32Array(this.cap * channels);
+      this.whole = this.buf;
+    }
+    if (this.scratch.length < frames) this.scratch = new Float32Array(frames);
+    if (this.scratchView.length !== frames) this.scratchView = this.scratch.subarray(0, frames);
+    if (this.filled === 0) this.t0 = t;
     for (let c = 0; c < channels; c++) {
-      s.copyTo(this.buf.subarray(c * frames, (c + 1) * frames), { planeIndex: c, format: 'f32-planar' });
+      s.copyTo(this.scratchView, { planeIndex: c, format: 'f32-planar' });
+      this.buf.set(this.scratchView, c * this.cap + this.filled);
+    }
+    this.filled += frames;
+    return out;
+  }
+
+  /** The samples gathered so far as one AudioSample (null when none); close it. */
+  flush(): AudioSample | null {
+    const n = this.filled;
+    if (n === 0) return null;
+    this.filled = 0;
+    let data = this.whole;
+    if (n !== this.cap) {
+      // A short batch (a gap, the end): its planes moved together.
+      for (let c = 1; c < this.channels; c++) this.buf.copyWithin(c * n, c * this.cap, c * this.cap + n);
+      data = this.buf.subarray(0, n * this.channels);
     }
     // The AudioData copies the samples: the buffer is free again at once.
-    const data = new AudioData({
-      format: 'f32-planar', sampleRate: s.sampleRate, numberOfFrames: frames, numberOfChannels: channels,
-      timestamp: Math.trunc(t * 1e6), data: this.buf.subarray(0, frames * channels),
+    const audio = new AudioData({
+      format: 'f32-planar', sampleRate: this.rate, numberOfFrames: n, numberOfChannels: this.channels,
+      timestamp: Math.trunc(this.t0 * 1e6), data,
     });
-    const out = new AudioSample(data);
-    out.setTimestamp(t);
+    const out = new AudioSample(audio);
+    out.setTimestamp(this.t0);
     return out;
   }
 }
@@ -302,6 +354,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
   const v = await reopenSequential(await probeVideo(a.file), a.file);
   let compositor: EngineCompositor | null = null;
   let store: ExportFile | null = null;
+  let uninstallPool: (() => void) | null = null;
   let ok = false;
   try {
     const info = v.info;
@@ -326,10 +379,13 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
     const comp = compositor;
     const copier = new FrameCopier(info.width, info.height);
     const frames = new FrameSource(v);
-    // The WebM streams into a file on disk; without OPFS it is kept in memory.
-    store = a.outName ? await createExportFile(a.outName) : null;
+    // The WebM streams into a file on disk; without OPFS it is kept in memory. On disk, the encoded
+    // packets live in a pool whose buffers the file gives back as it writes them (packet-pool.ts).
+    const pool = new PacketPool(PACKET_POOL_BYTES);
+    store = a.outName ? await createExportFile(a.outName, (data) => pool.written(data)) : null;
+    if (store) uninstallPool = pool.install();
     const memory = store ? null : new BufferTarget();
-    const target = store ? new StreamTarget(store.writable) : (memory as BufferTarget);
+    const target = store ? store.target : (memory as BufferTarget);
     const output = new Output({ format: new WebMOutputFormat(), target });
     const videoSource = new VideoSampleSource({
       codec: videoCodec, bitrate: videoBitrate(pw, ph, info.fps), sizeChangeBehavior: 'deny',
@@ -364,13 +420,22 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
       // frame is composed while the encoder still has work queued.
       const inFlight: Promise<void>[] = [];
       let failed: unknown = null;
+      // The engine's input and output views, kept while they stay valid (same buffer, not detached
+      // by a memory growth): a view handed to the browser (the copy's destination, the VideoFrame's
+      // source) lives until a full GC, so one is made per frame no more (issue 5).
+      let inView: Uint8Array | null = null;
+      let outView: Uint8Array | null = null;
+      const input = (): Uint8Array => {
+        if (!inView || inView.byteLength === 0) inView = comp.inputView(info.width, info.height);
+        return inView;
+      };
       let tq = performance.now();
       for await (const { index, sample } of decodeAhead(frames.frames(0), DECODE_AHEAD)) {
         const q0 = performance.now();
         st.decode += q0 - tq;
         let out: VideoSample;
         try {
-          await copier.copy(sample, () => comp.inputView(info.width, info.height));
+          await copier.copy(sample, input);
         } finally {
           sample.close();
         }
@@ -380,11 +445,12 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
           comp, info.width, info.height, a.tracks.subarray(index * 52, index * 52 + 52),
           a.head?.subarray(index * 4, index * 4 + 4),
         );
+        if (!outView || outView.buffer !== px.buffer || outView.byteOffset !== px.byteOffset || outView.byteLength !== px.byteLength) outView = px;
         const c1 = performance.now();
         st.compose += c1 - c0;
         const t = ts[index] + shift;
         // The one copy out of engine memory: the VideoFrame constructor copies the pixels.
-        const frame = new VideoFrame(px as Uint8Array<ArrayBuffer>, {
+        const frame = new VideoFrame(outView as Uint8Array<ArrayBuffer>, {
           format: 'RGBX', codedWidth: pw, codedHeight: ph, timestamp: Math.round(t * 1e6), duration: frameUs,
         });
         out = new VideoSample(frame, { timestamp: t, duration: 1 / info.fps });
@@ -416,23 +482,29 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
     const audioLoop = async () => {
       if (!audioSource || !v.audio) return;
       const sink = new AudioSampleSink(v.audio);
-      const pcm = new AudioCopier();
+      const pcm = new AudioBatcher();
+      const encode = async (batch: AudioSample | null) => {
+        if (!batch || !audioSource) return;
+        try {
+          await audioSource.add(batch);
+        } finally {
+          batch.close();
+        }
+      };
       for await (const raw of sink.samples()) {
         let s = raw;
-        let out: AudioSample | null = null;
         try {
           const t = s.timestamp + shift;
           if (t + s.duration <= 0) continue;
           if (t < 0) s = s.trim(Math.round(-t * s.sampleRate));
           await clock.reach(t - AUDIO_LEAD);
-          out = pcm.sample(s, Math.max(0, t));
-          await audioSource.add(out);
+          await encode(pcm.add(s, Math.max(0, t)));
         } finally {
-          out?.close();
           if (s !== raw) s.close();
           raw.close();
         }
       }
+      await encode(pcm.flush());
       audioSource.close();
     };
     await Promise.all([pacedVideoLoop(), audioLoop()]);
@@ -456,6 +528,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
     ok = true;
     return transferring(result, result.buffer ? [result.buffer] : []);
   } finally {
+    uninstallPool?.();
     compositor?.free();
     v.input.dispose();
     if (!ok) await store?.discard();
