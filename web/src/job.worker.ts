@@ -13,7 +13,9 @@ import {
 import { createExportFile, type ExportFile } from './export-store';
 import { PacketPool } from './packet-pool';
 import { RIGID_NUMBERS } from './detect/mapping';
-import { decodeAhead, FrameCopier, FrameReader, FrameSource, probeVideo, reopenSequential } from './video-io';
+import {
+  decodeAhead, FrameCopier, FrameReader, FrameSource, openSequential, probeVideo, reopenSequential, type VideoInfo,
+} from './video-io';
 
 export interface TrackArgs {
   file: Blob;
@@ -188,6 +190,8 @@ export interface ExportArgs {
   hEdge: number;
   /** Name of the export file in OPFS (export-store.ts); the page deletes it on cancel. */
   outName?: string;
+  /** The page's probe of `file` (its media worker's `probeVideo`); absent: the export probes it. */
+  info?: VideoInfo;
 }
 
 /** Where a frame's time went in the export loop, ms a frame (the bench reports them). */
@@ -351,7 +355,7 @@ function composeFrame(
 
 async function exportWebm(a: ExportArgs, ctx: JobContext) {
   await loadEngine();
-  const v = await reopenSequential(await probeVideo(a.file), a.file);
+  const v = a.info ? await openSequential(a.file, a.info) : await reopenSequential(await probeVideo(a.file), a.file);
   let compositor: EngineCompositor | null = null;
   let store: ExportFile | null = null;
   let uninstallPool: (() => void) | null = null;

@@ -843,7 +843,7 @@ async function exportVideo(): Promise<void> {
     const head = S.tracks.head.slice();
     const r = await job.call<ExportOutput>('export', {
       file: S.video.file, photo, photoPoints: photoEditor.points.slice(), refPoints: S.refPoints.slice(),
-      tracks, head, edge: edgeValue(), hEdge: hEdgeValue(), outName,
+      tracks, head, edge: edgeValue(), hEdge: hEdgeValue(), outName, info: S.video.info,
     } satisfies ExportArgs, [photo.rgba.buffer, tracks.buffer, head.buffer], (p) => showProgress('export', p, 'exporting'));
     // A disk-backed File (OPFS) when the worker could stream to disk, else the bytes themselves.
     download(r.file ?? new Blob([r.buffer as ArrayBuffer], { type: 'video/webm' }), name);

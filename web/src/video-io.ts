@@ -85,6 +85,28 @@ export async function reopenSequential(v: OpenVideo, blob: Blob): Promise<OpenVi
   }
 }
 
+/**
+ * The video model opened for one pass from start to end (the export) when the page has already
+ * probed it (`info`, from `probeVideo` in the media worker): the file's index is not parsed and its
+ * frame table not read a second time (on a 5-minute model ≈ 1.5 MB of objects that the export
+ * worker kept until its first full GC; issue 5). Where the ring source is not available, the file
+ * is probed and reopened as before.
+ */
+export async function openSequential(blob: Blob, info: VideoInfo): Promise<OpenVideo> {
+  const source = pooledBlobSource(blob, info.duration);
+  if (!source) return reopenSequential(await probeVideo(blob), blob);
+  const input = new Input({ formats: [MP4, WEBM], source });
+  try {
+    const video = await input.getPrimaryVideoTrack();
+    if (!video) throw new Error('This file has no video track.');
+    const audio = info.hasAudio ? await input.getPrimaryAudioTrack() : null;
+    return { input, video, audio, info };
+  } catch (e) {
+    input.dispose();
+    throw e;
+  }
+}
+
 /** Opens a video model and reads its frame table; throws a user-facing message when it cannot be used. */
 export async function probeVideo(blob: Blob): Promise<OpenVideo> {
   const input = openInput(blob);
