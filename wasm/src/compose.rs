@@ -1533,11 +1533,8 @@ impl Raster<'_, '_> {
                 let (dx, dy) = ((rr.0 - l.0) * inv, (rr.1 - l.1) * inv);
                 let (ls, rs) = (lerp2(n[0].s, n[2].s, ty), lerp2(n[1].s, n[3].s, ty));
                 let (sdx, sdy) = ((rs.0 - ls.0) * inv, (rs.1 - ls.1) * inv);
-                let clear = match self.map.teeth_box {
-                    Some(b) if photo_ok => b,
-                    // (An empty box: no r is clear of it.)
-                    _ => (f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY),
-                };
+                // The box r must be clear of to take the interpolated photo position.
+                let clear = self.map.teeth_box.filter(|_| photo_ok);
                 // Each row's first lookup starts from the row above's.
                 let mut guess = row_guess;
                 let mut first = true;
@@ -1548,7 +1545,7 @@ impl Raster<'_, '_> {
                     }
                     let t = (x - cx) as f32;
                     let (rx, ry) = (l.0 + dx * t, l.1 + dy * t);
-                    if photo_ok && (rx < clear.0 || rx > clear.2 || ry < clear.1 || ry > clear.3) {
+                    if clear.is_some_and(|b| rx < b.0 || rx > b.2 || ry < b.1 || ry > b.3) {
                         let c = sample(&self.map.src.photo, (ls.0 + sdx * t, ls.1 + sdy * t));
                         self.store(i, c);
                         self.stats.interpolated += 1;
