@@ -12,6 +12,7 @@ import {
 } from './engine';
 import { createExportFile, type ExportFile } from './export-store';
 import { PacketPool } from './packet-pool';
+import { TrackFeed, type TrackChannel } from './track-feed';
 import { RIGID_NUMBERS } from './detect/mapping';
 import {
   decodeAhead, FrameCopier, FrameReader, FrameSource, openSequential, probeVideo, reopenSequential, type VideoInfo,
@@ -183,9 +184,8 @@ export interface ExportArgs {
   photo: { rgba: Uint8Array; width: number; height: number };
   photoPoints: Float32Array;
   refPoints: Float32Array;
-  tracks: Float32Array;
-  /** The head's similarity per frame (`TrackOutput.head`); absent = the head never moved. */
-  head?: Float32Array;
+  /** The page's tracks (points and head per frame), streamed chunk by chunk (track-feed.ts). */
+  tracks: TrackChannel;
   edge: number;
   hEdge: number;
   /** Name of the export file in OPFS (export-store.ts); the page deletes it on cancel. */
@@ -357,6 +357,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
   await loadEngine();
   const v = a.info ? await openSequential(a.file, a.info) : await reopenSequential(await probeVideo(a.file), a.file);
   let compositor: EngineCompositor | null = null;
+  let feed: TrackFeed | null = null;
   let store: ExportFile | null = null;
   let uninstallPool: (() => void) | null = null;
   let ok = false;
@@ -382,6 +383,8 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
     compositor = createCompositor(a.photo.rgba, pw, ph, a.photoPoints, a.refPoints, a.edge, a.hEdge);
     const comp = compositor;
     const copier = new FrameCopier(info.width, info.height);
+    const tracks = new TrackFeed(a.tracks.port, a.tracks.frames, a.tracks.withHead);
+    feed = tracks;
     const frames = new FrameSource(v);
     // The WebM streams into a file on disk; without OPFS it is kept in memory. On disk, the encoded
     // packets live in a pool whose buffers the file gives back as it writes them (packet-pool.ts).
@@ -435,6 +438,13 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
       };
       let tq = performance.now();
       for await (const { index, sample } of decodeAhead(frames.frames(0), DECODE_AHEAD)) {
+        try {
+          const wait = tracks.ready(index);
+          if (wait) await wait;
+        } catch (e) {
+          sample.close();
+          throw e;
+        }
         const q0 = performance.now();
         st.decode += q0 - tq;
         let out: VideoSample;
@@ -446,8 +456,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
         const c0 = performance.now();
         st.copyIn += c0 - q0;
         const px = composeFrame(
-          comp, info.width, info.height, a.tracks.subarray(index * 52, index * 52 + 52),
-          a.head?.subarray(index * 4, index * 4 + 4),
+          comp, info.width, info.height, tracks.points(index), tracks.head(index),
         );
         if (!outView || outView.buffer !== px.buffer || outView.byteOffset !== px.byteOffset || outView.byteLength !== px.byteLength) outView = px;
         const c1 = performance.now();
@@ -533,6 +542,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
     return transferring(result, result.buffer ? [result.buffer] : []);
   } finally {
     uninstallPool?.();
+    feed?.close();
     compositor?.free();
     v.input.dispose();
     if (!ok) await store?.discard();

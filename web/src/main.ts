@@ -14,6 +14,7 @@ import { openRecorder } from './recorder';
 import { placePoints, warmDetector, type Placement } from './autoplace';
 import type { ExportArgs, ExportOutput, TrackOutput } from './job.worker';
 import { exportFileName, removeExportFile, sweepExportFiles } from './export-store';
+import { serveTracks } from './track-feed';
 import type { VideoInfo } from './video-io';
 import type { TrackMode } from './engine';
 import { detectEveryFrame, GuideUnavailableError, type GuidePass } from './guide-pass';
@@ -836,15 +837,17 @@ async function exportVideo(): Promise<void> {
   job = new WorkerBridge(newJobWorker);
   const name = `${baseName(S.photo.name)}-talking.webm`;
   let done = false;
+  let stopTracks: (() => void) | null = null;
   try {
     const photo = { rgba: S.photo.rgba.slice(), width: S.photo.width, height: S.photo.height };
-    // Copies of the page's own arrays, moved (not copied again) to the worker.
-    const tracks = S.tracks.points.slice();
-    const head = S.tracks.head.slice();
+    // The tracks stay here: the worker asks for them chunk by chunk (track-feed.ts).
+    const channel = new MessageChannel();
+    stopTracks = serveTracks(channel.port1, S.tracks.points, S.tracks.head);
+    const tracks = { port: channel.port2, frames: Math.floor(S.tracks.points.length / 52), withHead: true };
     const r = await job.call<ExportOutput>('export', {
       file: S.video.file, photo, photoPoints: photoEditor.points.slice(), refPoints: S.refPoints.slice(),
-      tracks, head, edge: edgeValue(), hEdge: hEdgeValue(), outName, info: S.video.info,
-    } satisfies ExportArgs, [photo.rgba.buffer, tracks.buffer, head.buffer], (p) => showProgress('export', p, 'exporting'));
+      tracks, edge: edgeValue(), hEdge: hEdgeValue(), outName, info: S.video.info,
+    } satisfies ExportArgs, [photo.rgba.buffer, channel.port2], (p) => showProgress('export', p, 'exporting'));
     // A disk-backed File (OPFS) when the worker could stream to disk, else the bytes themselves.
     download(r.file ?? new Blob([r.buffer as ArrayBuffer], { type: 'video/webm' }), name);
     done = true;
@@ -864,6 +867,7 @@ async function exportVideo(): Promise<void> {
   } finally {
     job?.terminate();
     job = null;
+    stopTracks?.();
     if (!done) {
       // Cancelled or failed: the partial file goes (the terminated worker may hold it a moment).
       liveExports.delete(outName);
