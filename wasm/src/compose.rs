@@ -88,6 +88,10 @@
 //!   of their union: 2,737 → 2,693 teeth pixels (not kept). A per-pixel
 //!   closed-form inverse of both stages (no mesh): ≈ 9 ns per inverse but
 //!   ≥ 30 ns a pixel natively for the two stages, no faster than the mesh.
+//!   Session 7 (bench/results/issue5-compose7.md): one bilinear warp per
+//!   quad of V mapped forwards through the scaling division, 29.9 dB worst
+//!   (1.55 ms natively when cut finely enough for 45 dB); those quads as run
+//!   labels for the exact map, 44 dB, 0.85 ms wasm, but 26 dB on noise.
 //! * **V in photo coordinates, relative to the first frame**
 //!   ([`crate::scaling::relative_points`]): V's mouth is the photo's moved as
 //!   the video's moved since its first frame (head drift removed), so at the
