@@ -136,7 +136,12 @@ export class TrackFeed {
    * Null when frame `index` is in hand (or has no tracks), else a promise that resolves once it
    * is. Reading into a chunk sends the other one, if it holds earlier frames, for the next chunk.
    */
-  ready(index: number, retry = true): Promise<void> | null {
+  ready(index: number): Promise<void> | null {
+    return this.want(index, true);
+  }
+
+  /** `ready`; `retry`: after the wait, ask once more if the frame is still not in hand. */
+  private want(index: number, retry: boolean): Promise<void> | null {
     if (this.failure) throw this.failure;
     if (!(index >= 0 && index < this.frameCount)) return null;
     const here = this.holding(index);
@@ -161,7 +166,7 @@ export class TrackFeed {
       if (this.failure) throw this.failure;
       // In hand: this call sends the other chunk on. Else (a race of jumps) ask once more; after
       // that the frame has no tracks on the page's side (`points` is then empty).
-      if (this.holding(index) || retry) return this.ready(index, false) ?? undefined;
+      if (this.holding(index) || retry) return this.want(index, false) ?? undefined;
       return undefined;
     });
   }
