@@ -3,10 +3,12 @@
 // OpenCV.js and a bare WebCodecs transcode, in one run of headless Chromium, plus the native
 // criterion benches. Prints ONE table and writes it as JSON and markdown.
 //
-//   node bench/run.mjs [--smoke] [--rounds N] [--frames N] [--export-rounds N] [--no-micro] [--no-export]
+//   node bench/run.mjs [--smoke] [--rounds N] [--frames N] [--export-rounds N] [--memory-rounds N] [--no-micro] [--no-export]
 //        [--alt-dist DIR]  (also time the export of another build of the page, e.g. another branch's dist/)
 //        [--long-seconds S] [--short-seconds S] [--no-native] [--no-memory] [--out DIR]
 //
+// Memory: each model is tracked once and exported --memory-rounds times (3); its row is the export
+// with the median peak.
 // --smoke: a tiny synthetic clip, 1 round, tiny memory models, no native benches; results go to
 // .cache/bench/smoke.{json,md} (the full run writes bench/results/latest.{json,md}).
 import { spawn, spawnSync } from 'node:child_process';
@@ -49,6 +51,7 @@ function parseArgs(argv) {
     else if (a === '--rounds') o.rounds = num(a, argv[++i]);
     else if (a === '--frames') o.frames = num(a, argv[++i]);
     else if (a === '--export-rounds') o.exportRounds = num(a, argv[++i]);
+    else if (a === '--memory-rounds') o.memoryRounds = num(a, argv[++i]);
     else if (a === '--long-seconds') o.longSeconds = num(a, argv[++i]);
     else if (a === '--short-seconds') o.shortSeconds = num(a, argv[++i]);
     else if (a === '--out') o.out = resolve(argv[++i]);
@@ -56,10 +59,11 @@ function parseArgs(argv) {
     else throw new Error(`unknown argument ${a}`);
   }
   const d = o.smoke
-    ? { rounds: 1, frames: 8, exportRounds: 1, shortSeconds: 1, longSeconds: 2, native: false, memW: 320, memH: 240, out: CACHE, base: 'smoke' }
-    : { rounds: 7, frames: 60, exportRounds: 3, shortSeconds: 10, longSeconds: 300, native: o.native, memW: 1280, memH: 720, out: join(ROOT, 'bench', 'results'), base: 'latest' };
+    ? { rounds: 1, frames: 8, exportRounds: 1, memoryRounds: 1, shortSeconds: 1, longSeconds: 2, native: false, memW: 320, memH: 240, out: CACHE, base: 'smoke' }
+    : { rounds: 7, frames: 60, exportRounds: 3, memoryRounds: 3, shortSeconds: 10, longSeconds: 300, native: o.native, memW: 1280, memH: 720, out: join(ROOT, 'bench', 'results'), base: 'latest' };
   return {
     ...o, rounds: o.rounds ?? d.rounds, frames: o.frames ?? d.frames, exportRounds: o.exportRounds ?? d.exportRounds,
+    memoryRounds: Math.round(o.memoryRounds ?? d.memoryRounds),
     shortSeconds: o.shortSeconds ?? d.shortSeconds, longSeconds: o.longSeconds ?? d.longSeconds,
     native: o.smoke ? false : o.native, memW: d.memW, memH: d.memH, out: o.out ?? d.out, base: d.base,
   };
@@ -335,7 +339,11 @@ async function launchWithProfile() {
   };
 }
 
-async function memoryRun(servers, c, model) {
+/**
+ * Tracks `model` once, then exports it `rounds` times, each with its own peak; returns the round
+ * whose peak is the median, and every round's peak total.
+ */
+async function memoryRun(servers, c, model, rounds) {
   const run = await launchWithProfile();
   const { browser } = run;
   try {
@@ -345,11 +353,17 @@ async function memoryRun(servers, c, model) {
     await sampler.open();
     await sampler.sample();
     const before = { ...sampler.peak };
-    sampler.peak = { js: 0, wasm: 0, total: 0, pss: 0 };
-    const ex = await exportOnce(tp, async () => sampler.start(300));
-    const peak = await sampler.stop();
+    const done = [];
+    for (let r = 0; r < rounds; r++) {
+      sampler.peak = { js: 0, wasm: 0, total: 0, pss: 0 };
+      sampler.samples = 0;
+      const ex = await exportOnce(tp, async () => sampler.start(300));
+      done.push({ peak: await sampler.stop(), export: ex });
+      say(`memory: ${model.seconds} s model, export ${r + 1}/${rounds}: peak ${(done[r].peak.total / MB).toFixed(1)} MB`);
+    }
     await sampler.close();
-    return { before, peak, export: ex, profileOnDisk: true };
+    const mid = [...done].sort((a, b) => a.peak.total - b.peak.total)[(done.length - 1) >> 1];
+    return { before, peak: mid.peak, export: mid.export, totals: done.map((d) => d.peak.total), profileOnDisk: true };
   } finally {
     await run.close();
   }
@@ -437,7 +451,7 @@ function buildRows(R, o) {
         talkface: p.total / MB, peer: p.pss / MB, peerName: 'PSS of the renderer processes (page, workers, decoders)',
         note: `JS heap incl. ArrayBuffers ${fmt(p.js / MB, 1)} MB + wasm ${fmt(p.wasm / MB, 1)} MB; the exported WebM (${fmt(x.export.bytes / MB, 1)} MB) ${x.export.sink === 'opfs'
           ? 'streamed to an OPFS file (on disk: the bench gives the browser a real profile under /tmp), no copy in the page'
-          : 'is held in memory until the download'}; export ${x.export.fps} fps; ${p.samples} samples${p.at
+          : 'is held in memory until the download'}; ${x.totals.length > 1 ? `the median of ${x.totals.length} exports (${x.totals.map((t) => fmt(t / MB, 1)).join(', ')} MB), that export` : 'export'} ${x.export.fps} fps, ${p.samples} samples${p.at
           ? `; at the peak: ${p.at.map((t) => `${t.target || "job"} ${fmt(t.js / MB, 1)} + wasm ${fmt(t.wasm / MB, 1)}`).join(', ')} MB` : ''}` };
       if (id === 'memory-long') {
         r.ratio = l.peak.total / s.peak.total;
@@ -472,7 +486,7 @@ function markdown(rows, meta) {
   const lines = [
     `# talkface bench (${meta.smoke ? 'smoke' : 'full'} run, ${meta.date})`,
     '',
-    `Machine: ${meta.cpus} × ${meta.cpu}, load average ${meta.loadBefore.map((v) => v.toFixed(2)).join(' / ')} before, ${meta.loadAfter.map((v) => v.toFixed(2)).join(' / ')} after; ${meta.browser}. Inputs: ${meta.source}. Medians of ${meta.rounds} rounds (micro, ${meta.frames} frames each) and ${meta.exportRounds} export rounds, engines interleaved.`,
+    `Machine: ${meta.cpus} × ${meta.cpu}, load average ${meta.loadBefore.map((v) => v.toFixed(2)).join(' / ')} before, ${meta.loadAfter.map((v) => v.toFixed(2)).join(' / ')} after; ${meta.browser}. Inputs: ${meta.source}. Medians of ${meta.rounds} rounds (micro, ${meta.frames} frames each) and ${meta.exportRounds} export rounds, engines interleaved; memory: the median of ${meta.memoryRounds} export${meta.memoryRounds > 1 ? 's' : ''} of each model.`,
     '',
     '| measure | unit | talkface | talkface SIMD | peer / reference | ratio | target | met |',
     '|---|---|---|---|---|---|---|---|',
@@ -492,7 +506,7 @@ function markdown(rows, meta) {
 async function main() {
   const o = parseArgs(process.argv.slice(2));
   if (o.help) {
-    console.log(readFileSync(fileURLToPath(import.meta.url), 'utf8').split('\n').slice(1, 10).map((l) => l.replace(/^\/\/ ?/, '')).join('\n'));
+    console.log(readFileSync(fileURLToPath(import.meta.url), 'utf8').split('\n').slice(1, 13).map((l) => l.replace(/^\/\/ ?/, '')).join('\n'));
     return;
   }
   const t0 = Date.now();
@@ -530,7 +544,7 @@ async function main() {
       R.memory = {};
       for (const k of ['short', 'long']) {
         say(`memory: exporting the ${models[k].seconds} s model`);
-        const r = await memoryRun(servers, c, models[k]);
+        const r = await memoryRun(servers, c, models[k], o.memoryRounds);
         R.memory[k] = { ...r, model: { seconds: models[k].seconds, width: models[k].width, height: models[k].height, frames: models[k].frames } };
         say(`memory ${k}: peak JS ${(r.peak.js / MB).toFixed(1)} MB + wasm ${(r.peak.wasm / MB).toFixed(1)} MB, renderers PSS ${(r.peak.pss / MB).toFixed(0)} MB`);
       }
@@ -545,7 +559,7 @@ async function main() {
   const meta = {
     smoke: o.smoke, date: new Date().toISOString(), cpus: os.cpus().length, cpu: os.cpus()[0]?.model || '?',
     loadBefore, loadAfter: os.loadavg(), browser: R.browser, source: c.source, rounds: o.rounds, frames: o.frames,
-    exportRounds: o.exportRounds, seconds: (Date.now() - t0) / 1000,
+    exportRounds: o.exportRounds, memoryRounds: o.memoryRounds, seconds: (Date.now() - t0) / 1000,
   };
   const rows = buildRows(R, o);
   const md = markdown(rows, meta);
