@@ -51,9 +51,10 @@ const expected = (i) => ({
 function open(frames, chunk, pageFrames = frames) {
   const { TrackFeed, serveTracks } = feedModule;
   const t = tracks(pageFrames);
-  const channel = new MessageChannel();
-  const stop = serveTracks(channel.port1, t.points, t.head);
-  const feed = new TrackFeed(channel.port2, frames, true, chunk);
+  const served = serveTracks(t.points, t.head);
+  // The export may run over more frames than the page has tracks for.
+  const feed = new TrackFeed({ ...served.tracks, frames }, chunk);
+  const stop = served.stop;
   return { feed, done: () => { feed.close(); stop(); } };
 }
 
@@ -90,9 +91,10 @@ test('frames the page has no tracks for give empty points, not a hang', async ()
 test('without head data the head is undefined', async () => {
   const { TrackFeed, serveTracks } = feedModule;
   const t = tracks(10);
-  const channel = new MessageChannel();
-  const stop = serveTracks(channel.port1, t.points, undefined);
-  const feed = new TrackFeed(channel.port2, 10, false);
+  const { tracks: channel, stop } = serveTracks(t.points, undefined);
+  assert.equal(channel.withHead, false);
+  assert.equal(channel.frames, 10);
+  const feed = new TrackFeed(channel);
   const r = await read(feed, 7);
   assert.deepEqual(r.points, expected(7).points);
   assert.equal(r.head, undefined);

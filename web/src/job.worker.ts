@@ -356,8 +356,8 @@ function composeFrame(
 async function exportWebm(a: ExportArgs, ctx: JobContext) {
   await loadEngine();
   const v = a.info ? await openSequential(a.file, a.info) : await reopenSequential(await probeVideo(a.file), a.file);
+  const tracks = new TrackFeed(a.tracks);
   let compositor: EngineCompositor | null = null;
-  let feed: TrackFeed | null = null;
   let store: ExportFile | null = null;
   let uninstallPool: (() => void) | null = null;
   let ok = false;
@@ -383,8 +383,6 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
     compositor = createCompositor(a.photo.rgba, pw, ph, a.photoPoints, a.refPoints, a.edge, a.hEdge);
     const comp = compositor;
     const copier = new FrameCopier(info.width, info.height);
-    const tracks = new TrackFeed(a.tracks.port, a.tracks.frames, a.tracks.withHead);
-    feed = tracks;
     const frames = new FrameSource(v);
     // The WebM streams into a file on disk; without OPFS it is kept in memory. On disk, the encoded
     // packets live in a pool whose buffers the file gives back as it writes them (packet-pool.ts).
@@ -542,7 +540,7 @@ async function exportWebm(a: ExportArgs, ctx: JobContext) {
     return transferring(result, result.buffer ? [result.buffer] : []);
   } finally {
     uninstallPool?.();
-    feed?.close();
+    tracks.close();
     compositor?.free();
     v.input.dispose();
     if (!ok) await store?.discard();

@@ -841,13 +841,13 @@ async function exportVideo(): Promise<void> {
   try {
     const photo = { rgba: S.photo.rgba.slice(), width: S.photo.width, height: S.photo.height };
     // The tracks stay here: the worker asks for them chunk by chunk (track-feed.ts).
-    const channel = new MessageChannel();
-    stopTracks = serveTracks(channel.port1, S.tracks.points, S.tracks.head);
-    const tracks = { port: channel.port2, frames: Math.floor(S.tracks.points.length / 52), withHead: true };
+    const served = serveTracks(S.tracks.points, S.tracks.head);
+    stopTracks = served.stop;
+    const { tracks } = served;
     const r = await job.call<ExportOutput>('export', {
       file: S.video.file, photo, photoPoints: photoEditor.points.slice(), refPoints: S.refPoints.slice(),
       tracks, edge: edgeValue(), hEdge: hEdgeValue(), outName, info: S.video.info,
-    } satisfies ExportArgs, [photo.rgba.buffer, channel.port2], (p) => showProgress('export', p, 'exporting'));
+    } satisfies ExportArgs, [photo.rgba.buffer, tracks.port], (p) => showProgress('export', p, 'exporting'));
     // A disk-backed File (OPFS) when the worker could stream to disk, else the bytes themselves.
     download(r.file ?? new Blob([r.buffer as ArrayBuffer], { type: 'video/webm' }), name);
     done = true;

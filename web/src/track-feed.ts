@@ -26,12 +26,14 @@ interface Request { start: number; buffer: ArrayBuffer }
 interface Reply { start: number; frames: number; buffer: ArrayBuffer }
 
 /**
- * Page side: answers the worker's chunk requests from `points` (frameCount × 52) and `head`
- * (frameCount × 4, or absent) until the returned function closes the port. The arrays must not
- * change while the export runs (the page is busy then).
+ * Page side: a channel for the export job (its port goes to the worker, transferred) that answers
+ * the worker's chunk requests from `points` (frameCount × 52) and `head` (frameCount × 4, or
+ * absent), until `stop` closes it. The arrays must not change while the export runs (the page is
+ * busy then).
  */
-export function serveTracks(port: MessagePort, points: Float32Array, head: Float32Array | undefined): () => void {
+export function serveTracks(points: Float32Array, head: Float32Array | undefined): { tracks: TrackChannel; stop: () => void } {
   const total = Math.floor(points.length / POINTS);
+  const { port1: port, port2 } = new MessageChannel();
   port.onmessage = (e: MessageEvent<Request>) => {
     const { start, buffer } = e.data;
     const cap = Math.floor(buffer.byteLength / 4 / (POINTS + HEAD));
@@ -46,9 +48,12 @@ export function serveTracks(port: MessagePort, points: Float32Array, head: Float
     port.postMessage({ start: first, frames, buffer } satisfies Reply, [buffer]);
   };
   port.start();
-  return () => {
-    port.onmessage = null;
-    port.close();
+  return {
+    tracks: { port: port2, frames: total, withHead: head !== undefined },
+    stop: () => {
+      port.onmessage = null;
+      port.close();
+    },
   };
 }
 
@@ -75,8 +80,16 @@ export class TrackFeed {
   private readonly cap: number;
   private failure: Error | null = null;
 
-  /** `frameCount`: frames the page has tracks for; `withHead`: the page sends the head's motion. */
-  constructor(private readonly port: MessagePort, readonly frameCount: number, readonly withHead: boolean, chunkFrames = FEED_FRAMES) {
+  private readonly port: MessagePort;
+  /** Frames the page has tracks for. */
+  readonly frameCount: number;
+  readonly withHead: boolean;
+
+  constructor(channel: TrackChannel, chunkFrames = FEED_FRAMES) {
+    const { port, frames: frameCount } = channel;
+    this.port = port;
+    this.frameCount = frameCount;
+    this.withHead = channel.withHead;
     this.cap = Math.max(1, Math.min(chunkFrames, frameCount));
     const slot = (): Slot => ({
       start: -1, frames: 0, buffer: new ArrayBuffer(this.cap * (POINTS + HEAD) * 4),
