@@ -355,8 +355,19 @@ impl InverseBilinear {
         self.refine_n::<1>(u0, v0, x, y)
     }
 
-    #[inline]
+    /// One Newton step from a close start, accepted within `tol` px.
+    #[inline(always)]
+    pub fn refine1_within(&self, u0: f32, v0: f32, x: f32, y: f32, tol: f32) -> Option<(f32, f32)> {
+        self.refine_tol::<1>(u0, v0, x, y, tol)
+    }
+
+    #[inline(always)]
     fn refine_n<const N: usize>(&self, u0: f32, v0: f32, x: f32, y: f32) -> Option<(f32, f32)> {
+        self.refine_tol::<N>(u0, v0, x, y, REFINE_TOL)
+    }
+
+    #[inline(always)]
+    fn refine_tol<const N: usize>(&self, u0: f32, v0: f32, x: f32, y: f32, tol: f32) -> Option<(f32, f32)> {
         // In f32, relative to vertex A so that the numbers stay small.
         let [a, b, c, e, f, g] = self.k32;
         let (x, y) = ((x as f64 - self.k.d) as f32, (y as f64 - self.k.h) as f32);
@@ -373,7 +384,7 @@ impl InverseBilinear {
         let uv = u * v;
         let (rx, ry) = (a * uv + b * u + c * v - x, e * uv + f * u + g * v - y);
         // NaN (a singular step) fails the comparison.
-        (rx * rx + ry * ry <= REFINE_TOL * REFINE_TOL).then_some((u, v))
+        (rx * rx + ry * ry <= tol * tol).then_some((u, v))
     }
 
     /// `(u, v)` with `T(u, v) = (x, y)`; the root inside `[0,1]²` when there

@@ -17,8 +17,19 @@
 //!   sampled bilinearly. V is never stored and the source is sampled once,
 //!   so the result is as sharp as one warp. Label images of the target's and
 //!   V's quads (painted each frame by row spans) give k and j.
-//! * **An adaptive mesh for the composed map** (ours; the thesis warps
-//!   pixel by pixel). The map q → source position is smooth inside each pair
+//! * **Runs along rows** ([`runs`], ours; the thesis warps pixel by pixel).
+//!   In the full case the map is evaluated row by row in runs of pixels with
+//!   the same target quad k and V quad j (j painted from V's quads moved
+//!   into the target division, and checked at each run's ends), exactly at
+//!   the runs' ends and at most 16 px apart, quadratic in between. On the
+//!   bench's inputs (below) 46.7 dB worst, 55.8 dB mean against the exact
+//!   map, and 0.90–0.91 against 1.13–1.15 ms a frame for the mesh (wasm
+//!   SIMD in Node, interleaved; issue 5, session 8). The synthetic scenes:
+//!   51–78 dB on the drawn face, 30–57 dB on noise, whose low end is Alg. 4.3
+//!   finding another contour on noise (without it: 36–56 dB; the mesh 39–85).
+//! * **An adaptive mesh** for the reduced division (whose fade needs the
+//!   target's (u, v) at every pixel), and the default before the runs.
+//!   The map q → source position is smooth inside each pair
 //!   of quads and continuous across their edges, so it is evaluated exactly
 //!   only at nodes: a 16 px grid over R1, and in each cell the edge
 //!   midpoints and the centre. When these five lie within [`MAP_TOL`]
@@ -152,6 +163,8 @@ use crate::quads::{
 };
 use crate::scaling::{clamp_scale, inner_gap, mouth_scale, relative_points, target_points, MouthScale, REDUCE_BELOW};
 use crate::warp::{sample_bilinear_u8, DstQuad};
+
+mod runs;
 
 /// V's quads: the 27 of §4.1.1 and the apron below them.
 const N_V: usize = N_MOUTH_QUADS + N_MOUTH_APRON;
@@ -293,6 +306,8 @@ pub struct Compositor {
     label: Vec<u8>,
     /// The target scaling quad k + 1 that covers the window pixel (0: none).
     inside: Vec<u8>,
+    /// V's quad j + 1 whose image Q′j covers the window pixel (see [`runs`]).
+    qlabel: Vec<u8>,
     /// The coarsest nodes of the composed map over R1 (see [`Raster`]).
     grid: Vec<Node>,
     /// Edge-midpoint nodes at even window pixels, shared by neighbouring
@@ -417,6 +432,7 @@ impl Compositor {
             vbuf,
             label: vec![0; n],
             inside: vec![0; n],
+            qlabel: vec![0; n],
             grid: Vec::with_capacity((win.width() / MAP_CELL + 2) * (win.height() / MAP_CELL + 2)),
             shared: vec![(0, Node::default()); shared_width(win) * (win.height() / 2 + MAP_CELL)],
             stamp: 0,
@@ -660,10 +676,14 @@ impl Compositor {
         let mut frame_quads = [Coeffs::default(); N_V];
         frame_quads[..N_MOUTH_QUADS].copy_from_slice(&mouth_quads(&f).map(|q| q.coeffs()));
         let (ww, wh) = (self.win.width(), self.win.height());
-        self.label.fill(0);
-        for (j, q) in vq.iter().enumerate() {
-            if let Some(r) = local_rect(q, &self.win) {
-                paint(&mut self.label, ww, self.win, &vdst[j], r, j as u8 + 1, false);
+        // The run raster (see `runs`) finds V's quads without this image.
+        let use_runs = !self.params.exact_map && !scale.reduced;
+        if !use_runs {
+            self.label.fill(0);
+            for (j, q) in vq.iter().enumerate() {
+                if let Some(r) = local_rect(q, &self.win) {
+                    paint(&mut self.label, ww, self.win, &vdst[j], r, j as u8 + 1, false);
+                }
             }
         }
 
@@ -735,6 +755,7 @@ impl Compositor {
                 ref mut vbuf,
                 ref mut fade,
                 ref inside,
+                ref mut qlabel,
                 ref label,
                 ref mut grid,
                 ref mut shared,
@@ -756,7 +777,7 @@ impl Compositor {
                         height: ph,
                     },
                     frame,
-                    label,
+                    label: if use_runs { &[] } else { label },
                     win,
                     vdst: &vdst,
                     photo_quads: &photo_quads,
@@ -769,49 +790,51 @@ impl Compositor {
                 shared.iter_mut().for_each(|e| e.0 = 0);
                 *stamp = 1;
             }
-            let mut ras = Raster {
-                map: &map,
-                shared,
-                stamp: *stamp,
-                sw: shared_width(win),
-                stats: MapStats::default(),
-                vbuf,
-                fade,
-                ww,
-                r1,
-            };
-            if params.exact_map {
+            let mut stats = MapStats::default();
+            if use_runs {
+                // Q′: V's quads moved into the target division (see `runs`).
+                let active: [bool; N_SCALING_QUADS] = std::array::from_fn(|k| tgt.is_active(k));
+                let sdst: [DstQuad; N_SCALING_QUADS] = sq.map(|q| DstQuad::new(&q));
+                let q = runs::target_images(&vq, &sdst, &tq, &active);
                 for y in r1.y0..r1.y1 {
-                    let mut near = Node::default();
-                    for x in r1.x0..r1.x1 {
-                        if inside[y * ww + x] != 0 {
-                            near = map.node(x as i32, y as i32, &near);
-                            ras.put(x as i32, y as i32, &near);
+                    qlabel[y * ww + r1.x0..y * ww + r1.x1].fill(0);
+                }
+                for (j, q) in q.iter().enumerate() {
+                    if let Some(r) = local_rect(q, &win) {
+                        let r = Rect {
+                            x0: r.x0.max(r1.x0),
+                            y0: r.y0.max(r1.y0),
+                            x1: r.x1.min(r1.x1),
+                            y1: r.y1.min(r1.y1),
+                        };
+                        if r.x0 < r.x1 && r.y0 < r.y1 {
+                            paint(qlabel, ww, win, &DstQuad::new(q), r, j as u8 + 1, false);
                         }
                     }
                 }
+                let runs = runs::Runs {
+                    map: &map,
+                    qlabel,
+                    ww,
+                    r1,
+                };
+                runs.raster(vbuf, &mut stats);
             } else {
-                let g = MAP_CELL;
-                let nx = r1.width().div_ceil(g);
-                let ny = r1.height().div_ceil(g);
-                grid.clear();
-                for j in 0..=ny {
-                    let mut near = Node::default();
-                    for i in 0..=nx {
-                        near = map.node((r1.x0 + i * g) as i32, (r1.y0 + j * g) as i32, &near);
-                        grid.push(near);
-                    }
-                }
-                ras.stats.nodes += grid.len();
-                let at = |i: usize, j: usize| grid[j * (nx + 1) + i];
-                for j in 0..ny {
-                    for i in 0..nx {
-                        let c = [at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)];
-                        ras.cell((r1.x0 + i * g) as i32, (r1.y0 + j * g) as i32, g as i32, &c);
-                    }
-                }
+                let mut ras = Raster {
+                    map: &map,
+                    shared,
+                    stamp: *stamp,
+                    sw: shared_width(win),
+                    stats,
+                    vbuf,
+                    fade,
+                    ww,
+                    r1,
+                };
+                ras.mesh(params.exact_map, grid);
+                stats = ras.stats;
             }
-            self.stats = ras.stats;
+            self.stats = stats;
         }
         // The region: Alg. 4.3–4.4 in the full case, the division itself otherwise.
         let (w1, h1) = (r1.width(), r1.height());
@@ -1022,6 +1045,14 @@ impl Sources<'_> {
     /// is a nearby lookup's result (the start of the Newton step).
     #[inline]
     fn locate(&self, x: f32, y: f32, guess: LastHit, predicted: bool) -> Option<(usize, (f32, f32))> {
+        if self.label.is_empty() {
+            // No label image: the guess's quad, then every quad.
+            let g = (guess.quad as usize).checked_sub(1).filter(|&j| j < N_V);
+            return g
+                .into_iter()
+                .chain((0..N_V).filter(|&j| Some(j) != g))
+                .find_map(|j| self.vdst[j].hit(x, y).map(|uv| (j, uv)));
+        }
         let mut found = None;
         let l = self.label_near(x, y);
         if l > 0 {
@@ -1073,8 +1104,16 @@ impl Sources<'_> {
             quad: j as u8 + 1,
             uv: (u, v),
         };
-        let (u, v) = (u as f64, v as f64);
-        let (sx, sy) = self.photo_quads[j].eval(u, v);
+        (hit, self.place(j, u as f64, v as f64))
+    }
+
+    /// §4.4.1 at (u, v) of V's quad j: the photo position, the frame position and the frame's weight.
+    #[inline]
+    fn place(&self, j: usize, u: f64, v: f64) -> Place {
+        let Some(pq) = self.photo_quads.get(j) else {
+            return ((0.0, 0.0), (0.0, 0.0), 0.0);
+        };
+        let (sx, sy) = pq.eval(u, v);
         let s = (sx as f32, sy as f32);
         if TEETH.contains(&j) && self.teeth_weight > 0.0 {
             // Teeth quads run from the upper lip (v = 0) to the lower lip
@@ -1087,9 +1126,9 @@ impl Sources<'_> {
             let edge_px = if m > 0.0 { m } else { 0.0 } * (tvx * tvx + tvy * tvy).sqrt();
             let w = self.teeth_weight * (edge_px as f32 / TEETH_EDGE_PX).clamp(0.0, 1.0);
             let (fx, fy) = self.frame_quads[j].eval(u, v);
-            return (hit, (s, (fx as f32, fy as f32), w));
+            return (s, (fx as f32, fy as f32), w);
         }
-        (hit, (s, s, 0.0))
+        (s, s, 0.0)
     }
 
     /// The colour for photo position `s`, frame position `f` and frame weight `w`.
@@ -1298,6 +1337,43 @@ fn shared_width(win: Rect) -> usize {
 }
 
 impl Raster<'_, '_> {
+    /// V″ over R1: exactly at every pixel with `exact`, else by the adaptive
+    /// mesh from a [`MAP_CELL`] grid of nodes (kept in `grid`).
+    fn mesh(&mut self, exact: bool, grid: &mut Vec<Node>) {
+        let (r1, ww) = (self.r1, self.ww);
+        if exact {
+            for y in r1.y0..r1.y1 {
+                let mut near = Node::default();
+                for x in r1.x0..r1.x1 {
+                    if self.map.tag[y * ww + x] != 0 {
+                        near = self.map.node(x as i32, y as i32, &near);
+                        self.put(x as i32, y as i32, &near);
+                    }
+                }
+            }
+            return;
+        }
+        let g = MAP_CELL;
+        let nx = r1.width().div_ceil(g);
+        let ny = r1.height().div_ceil(g);
+        grid.clear();
+        for j in 0..=ny {
+            let mut near = Node::default();
+            for i in 0..=nx {
+                near = self.map.node((r1.x0 + i * g) as i32, (r1.y0 + j * g) as i32, &near);
+                grid.push(near);
+            }
+        }
+        self.stats.nodes += grid.len();
+        let at = |i: usize, j: usize| grid[j * (nx + 1) + i];
+        for j in 0..ny {
+            for i in 0..nx {
+                let c = [at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)];
+                self.cell((r1.x0 + i * g) as i32, (r1.y0 + j * g) as i32, g as i32, &c);
+            }
+        }
+    }
+
     /// The exact node at (x, y) (see [`Map::node`]), evaluated once per frame
     /// at even pixels: a cell's right and bottom midpoints are its
     /// neighbours' left and top ones, and both are warm-started from the

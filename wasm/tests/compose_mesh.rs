@@ -1,4 +1,4 @@
-//! The compositor's adaptive mesh against its exact per-pixel map, its
+//! The compositor's fast map (runs, and the mesh for the reduced division) against its exact per-pixel map, its
 //! canvas (only the last region restored), and separate shape points.
 
 mod compose_support;
@@ -53,7 +53,7 @@ fn scenes() -> Vec<(String, MouthPoints)> {
 }
 
 #[test]
-fn the_mesh_matches_the_exact_map() {
+fn the_fast_map_matches_the_exact_map() {
     let photos = [
         ("drawn face", draw_face(PW, PH, &photo_points(), &PHOTO_STYLE)),
         ("noise", noise_image(PW, PH, 7)),
@@ -73,15 +73,15 @@ fn the_mesh_matches_the_exact_map() {
             let r = ia.region;
             let p = psnr(&a, &b, PW, Some(r));
             let worst = a.iter().zip(&b).map(|(x, y)| (*x as i32 - *y as i32).abs()).max().unwrap_or(0);
-            eprintln!("{pname}, {name}: mesh vs exact PSNR {p:.1} dB over {r:?} (largest difference {worst}); {st:?}");
+            eprintln!("{pname}, {name}: fast vs exact PSNR {p:.1} dB over {r:?} (largest difference {worst}); {st:?}");
             assert_eq!(ia.region.width() > 0, ib.region.width() > 0, "{name}");
-            // On a face the mesh is invisible; on noise (every 0.1 px shows) it is still close.
+            // On a face the difference is invisible; on noise (every 0.1 px shows) it is still close.
             let min = if *pname == "noise" { 30.0 } else { 45.0 };
             assert!(p >= min, "{pname}, {name}: {p} dB");
             // (The reduced division's edge is not the identity: it is faded instead, and evaluated finely.)
             assert!(
                 ia.scale.reduced || st.interpolated > 2 * (st.exact + st.teeth),
-                "{pname}, {name}: the mesh should interpolate most pixels: {st:?}"
+                "{pname}, {name}: most pixels should be interpolated: {st:?}"
             );
         }
     }
