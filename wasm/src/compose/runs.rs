@@ -351,3 +351,79 @@ impl Runs<'_, '_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 4 × 4 grid of 25 px quads from (10, 20), each corner moved by `warp`.
+    fn grid(warp: impl Fn(Pt) -> Pt) -> [Quad; N_SCALING_QUADS] {
+        let p = |i: usize, j: usize| warp(Pt::new(10.0 + 25.0 * i as f32, 20.0 + 25.0 * j as f32));
+        std::array::from_fn(|k| {
+            let (i, j) = (k % 4, k / 4);
+            Quad::new(p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1))
+        })
+    }
+
+    /// Quads of V scattered over the grid, sharing vertices, a few reaching past it.
+    fn v_quads() -> [Quad; N_V] {
+        let p = |i: usize, j: usize| {
+            Pt::new(
+                4.0 + 17.3 * i as f32 + 2.1 * j as f32,
+                12.0 + 13.7 * j as f32 - 1.3 * i as f32,
+            )
+        };
+        std::array::from_fn(|q| {
+            let (i, j) = (q % 6, q / 6);
+            Quad::new(p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1))
+        })
+    }
+
+    fn close(a: &Quad, b: &Quad, tol: f32) -> bool {
+        a.0.iter()
+            .zip(&b.0)
+            .all(|(p, q)| (p.x - q.x).abs() <= tol && (p.y - q.y).abs() <= tol)
+    }
+
+    #[test]
+    fn the_same_division_moves_nothing() {
+        let g = grid(|p| p);
+        let src = g.map(|q| DstQuad::new(&q));
+        let v = v_quads();
+        let moved = target_images(&v, &src, &g, &[true; N_SCALING_QUADS]);
+        for (a, b) in moved.iter().zip(&v) {
+            assert!(close(a, b, 1e-3), "{a:?} vs {b:?}");
+        }
+    }
+
+    #[test]
+    fn an_affine_division_moves_every_vertex_affinely_even_outside_it() {
+        let f = |p: Pt| Pt::new(1.1 * p.x + 0.2 * p.y + 5.0, -0.1 * p.x + 0.9 * p.y - 3.0);
+        let src = grid(|p| p).map(|q| DstQuad::new(&q));
+        let v = v_quads();
+        // Some of V's vertices lie outside the grid (x < 10 or y < 20): the nearest quad's extension moves them.
+        assert!(v.iter().any(|q| q.0.iter().any(|p| p.x < 10.0 || p.y < 20.0)));
+        let moved = target_images(&v, &src, &grid(f), &[true; N_SCALING_QUADS]);
+        for (a, b) in moved.iter().zip(&v) {
+            let want = Quad::new(f(b.0[0]), f(b.0[1]), f(b.0[2]), f(b.0[3]));
+            assert!(close(a, &want, 1e-2), "{a:?} vs {want:?}");
+        }
+    }
+
+    #[test]
+    fn inactive_quads_are_not_used() {
+        // Quad 0 is inactive and its target is far away: the vertices over it move with their neighbours (not at all).
+        let mut active = [true; N_SCALING_QUADS];
+        active[0] = false;
+        let g = grid(|p| p);
+        let src = g.map(|q| DstQuad::new(&q));
+        let mut tgt = g;
+        tgt[0] = Quad(g[0].0.map(|p| Pt::new(p.x + 500.0, p.y + 500.0)));
+        let v = v_quads();
+        assert!(v.iter().any(|q| q.0.iter().any(|p| src[0].hit(p.x, p.y).is_some())));
+        let moved = target_images(&v, &src, &tgt, &active);
+        for (a, b) in moved.iter().zip(&v) {
+            assert!(close(a, b, 1e-2), "{a:?} vs {b:?}");
+        }
+    }
+}
