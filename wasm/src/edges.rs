@@ -65,56 +65,76 @@ pub fn edge_binary(img: &RgbaView, r: Rect, t: f32, out: &mut Vec<u8>) {
     edge_binary_from(img, r, t, r.y0, out)
 }
 
+/// Columns per chunk of [`edge_binary_from`]'s row buffers (on the stack).
+const CHUNK: usize = 256;
+
 /// [`edge_binary`] computed only for the rows of `r` from `y_from` (image
 /// row) down; the rows above are left 0. The same values as [`sobel_green`],
-/// in integers.
+/// in integers: each image row's green is copied once into a contiguous
+/// rolling buffer, the vertical [1, 2, 1] and [−1, 0, 1] sums are formed per
+/// column, then the horizontal ones (Eq. 3.5 is separable), in chunks of
+/// columns so the buffers stay on the stack.
 pub fn edge_binary_from(img: &RgbaView, r: Rect, t: f32, y_from: usize, out: &mut Vec<u8>) {
     let w = r.width();
     out.clear();
     out.resize(w * r.height(), 0);
     let (iw, ih) = (img.width, img.height);
-    if iw == 0 || ih == 0 || img.data.len() < iw * ih * 4 {
+    if iw == 0 || ih == 0 || img.data.len() < iw * ih * 4 || t.is_nan() {
+        return;
+    }
+    // The magnitude is an integer in 0..=2040: `m > t` ⇔ `m > ⌊t⌋` (clamped).
+    let thr = t.floor().clamp(-1.0, 2040.0) as i16;
+    let ys = r.y0.max(y_from);
+    if ys >= r.y1 {
         return;
     }
     let d = img.data;
     let stride = iw * 4;
-    for y in r.y0.max(y_from)..r.y1 {
-        let (ym, yc, yp) = (y.saturating_sub(1).min(ih - 1), y.min(ih - 1), (y + 1).min(ih - 1));
-        let rows = [&d[ym * stride..(ym + 1) * stride], &d[yc * stride..(yc + 1) * stride], &d[yp * stride..(yp + 1) * stride]];
-        let out_row = &mut out[(y - r.y0) * w..(y - r.y0 + 1) * w];
-        // Green of column x in row k, the border replicated.
-        let g = |k: usize, x: usize| rows[k][x.min(iw - 1) * 4 + 1] as i32;
-        let sobel = |x: usize| {
-            let (xm, xp) = (x.saturating_sub(1), x + 1);
-            let (z1, z2, z3) = (g(0, xm), g(0, x), g(0, xp));
-            let (z4, z6) = (g(1, xm), g(1, xp));
-            let (z7, z8, z9) = (g(2, xm), g(2, x), g(2, xp));
-            let gy = (z7 + 2 * z8 + z9) - (z1 + 2 * z2 + z3);
-            let gx = (z3 + 2 * z6 + z9) - (z1 + 2 * z4 + z7);
-            gy.abs() + gx.abs()
-        };
-        // Interior columns without clamping: green planes of the three rows side by side.
-        let (xs, xe) = (r.x0.max(1), r.x1.min(iw.saturating_sub(1)));
-        for x in r.x0..r.x1 {
-            if x < xs || x >= xe {
-                out_row[x - r.x0] = (sobel(x) as f32 > t) as u8;
+    // Green of image row `y` (clamped) at columns `x0 − 1 .. x0 + n + 1` (clamped) into `g`.
+    let load = |g: &mut [u8; CHUNK + 2], y: usize, x0: usize, n: usize| {
+        let row = &d[y.min(ih - 1) * stride..(y.min(ih - 1) + 1) * stride];
+        let g = &mut g[..n + 2];
+        // Columns inside the image: x0 − 1 + j for j in ja..jb.
+        let ja = (x0 == 0) as usize;
+        let jb = (iw + 1).saturating_sub(x0).clamp(ja, n + 2);
+        if ja < jb {
+            let px = &row[(x0 + ja - 1) * 4..(x0 + jb - 1) * 4];
+            for (o, p) in g[ja..jb].iter_mut().zip(px.chunks_exact(4)) {
+                *o = p[1];
             }
         }
-        if xs < xe {
-            let n = xe - xs;
-            let (a, b, c) = (
-                &rows[0][(xs - 1) * 4..(xe + 1) * 4],
-                &rows[1][(xs - 1) * 4..(xe + 1) * 4],
-                &rows[2][(xs - 1) * 4..(xe + 1) * 4],
-            );
-            let o = &mut out_row[xs - r.x0..xe - r.x0];
-            for k in 0..n {
-                let q = |s: &[u8], j: usize| s[(k + j) * 4 + 1] as i32;
-                let gy = (q(c, 0) + 2 * q(c, 1) + q(c, 2)) - (q(a, 0) + 2 * q(a, 1) + q(a, 2));
-                let gx = (q(a, 2) + 2 * q(b, 2) + q(c, 2)) - (q(a, 0) + 2 * q(b, 0) + q(c, 0));
-                o[k] = ((gy.abs() + gx.abs()) as f32 > t) as u8;
+        if ja > 0 {
+            g[0] = row[1];
+        }
+        let last = row[stride - 3];
+        g[jb..].fill(last);
+    };
+    let mut rows = [[0u8; CHUNK + 2]; 3];
+    let mut v1 = [0i16; CHUNK + 2];
+    let mut v2 = [0i16; CHUNK + 2];
+    let mut x0 = r.x0;
+    while x0 < r.x1 {
+        let n = (r.x1 - x0).min(CHUNK);
+        // rows[(l + 1) % 3] holds logical row l (l ≥ −1; rows outside the image clamped).
+        load(&mut rows[ys % 3], ys.saturating_sub(1), x0, n);
+        load(&mut rows[(ys + 1) % 3], ys, x0, n);
+        for y in ys..r.y1 {
+            load(&mut rows[(y + 2) % 3], y + 1, x0, n);
+            let (a, b, c) = (&rows[y % 3][..n + 2], &rows[(y + 1) % 3][..n + 2], &rows[(y + 2) % 3][..n + 2]);
+            for ((((s, df), &a), &b), &c) in v1[..n + 2].iter_mut().zip(v2[..n + 2].iter_mut()).zip(a).zip(b).zip(c) {
+                let (a, b, c) = (a as i16, b as i16, c as i16);
+                *s = a + 2 * b + c;
+                *df = c - a;
+            }
+            let o = &mut out[(y - r.y0) * w + (x0 - r.x0)..(y - r.y0) * w + (x0 - r.x0) + n];
+            let (v1, v2) = (&v1[..n + 2], &v2[..n + 2]);
+            for (k, o) in o.iter_mut().enumerate() {
+                let gy = v2[k] + 2 * v2[k + 1] + v2[k + 2];
+                let gx = v1[k + 2] - v1[k];
+                *o = (gy.abs() + gx.abs() > thr) as u8;
             }
         }
+        x0 += n;
     }
 }
 
@@ -153,6 +173,67 @@ mod tests {
             }
         }
         v
+    }
+
+    /// Alg. 3.3 pixel by pixel through [`sobel_green`].
+    fn ref_edge_binary_from(img: &RgbaView, r: Rect, t: f32, y_from: usize) -> Vec<u8> {
+        let mut out = vec![0u8; r.width() * r.height()];
+        for y in r.y0.max(y_from)..r.y1 {
+            for x in r.x0..r.x1 {
+                out[(y - r.y0) * r.width() + x - r.x0] = (sobel_green(img, x, y) > t) as u8;
+            }
+        }
+        out
+    }
+
+    /// Random images (noise, steps, flat areas), rectangles inside, across and
+    /// beyond the border, `y_from` above, inside and below them, and
+    /// thresholds around the integer magnitudes (fixed seed).
+    #[test]
+    fn edge_binary_from_matches_sobel_green() {
+        let mut seed = 0x5851_f42d_4c95_7f2du64;
+        let mut rnd = |n: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % n.max(1) as u64) as usize
+        };
+        let mut out = Vec::new();
+        for case in 0..400 {
+            let (w, h) = match case % 10 {
+                0 => (1, 1 + rnd(20)),
+                1 => (1 + rnd(20), 1),
+                2 => (2, 2),
+                3 => (300 + rnd(300), 1 + rnd(6)), // wider than a chunk
+                _ => (1 + rnd(64), 1 + rnd(40)),
+            };
+            let style = rnd(3);
+            let amp = [255, 60, 8][rnd(3)];
+            let salt = rnd(1 << 30);
+            let noise = |x: usize, y: usize| ((x * 73_856_093 ^ y * 19_349_663 ^ salt).wrapping_mul(2_654_435_761) >> 7) % (amp + 1);
+            let data = gray(w, h, |x, y| match style {
+                0 => noise(x, y) as u8,
+                1 => (if x * 3 + y * 2 > w + h { amp } else { 0 }) as u8,
+                _ => ((x * 37 + y * 11) % (amp + 1)) as u8,
+            });
+            let img = RgbaView::new("test", &data, w, h).unwrap();
+            let x0 = rnd(w + 2);
+            let y0 = rnd(h + 2);
+            let r = match case % 7 {
+                0 => Rect { x0: 0, y0: 0, x1: w, y1: h },
+                1 => Rect { x0, y0, x1: x0, y1: y0 + 3 }, // empty
+                2 => Rect { x0, y0, x1: w + 3, y1: h + 2 }, // beyond the border
+                _ => Rect { x0, y0, x1: x0 + rnd(w + 2), y1: y0 + rnd(h + 2) },
+            };
+            let y_from = match case % 4 {
+                0 => 0,
+                1 => r.y1 + rnd(3), // beyond the rect
+                _ => r.y0 + rnd(r.height() + 1),
+            };
+            let t = [0.0, 99.0, 100.0, 100.5, -1.0, -3.5, 2040.0, 2039.9, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 7.0, 31.999][rnd(13)];
+            edge_binary_from(&img, r, t, y_from, &mut out);
+            assert_eq!(out, ref_edge_binary_from(&img, r, t, y_from), "case {case}: {w}×{h}, {r:?}, from {y_from}, t {t}");
+        }
     }
 
     #[test]

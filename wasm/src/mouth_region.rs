@@ -64,45 +64,36 @@ pub fn extract(b: &mut [u8], w: usize, h: usize, r2: Rect, side_start: usize, h_
         y1: r2.y1.min(h),
     };
     for y in r2.y0..r2.y1 {
-        b[y * w + r2.x0..y * w + r2.x1].fill(0);
+        b[y * w + r2.x0..y * w + r2.x1.max(r2.x0)].fill(0);
     }
-    // Step 3: the vertical scans.
+    // Step 3: the vertical scans, run by run of white: black pixels stay
+    // black; each white run is blue (3.3.2, 3.3.5); a run longer than
+    // `h_edge` followed by black confirms the contour (3.3.3) and the rest
+    // of the column is white (3.3.6); a shorter one is noise (3.3.4).
     for x in 0..w {
         let start = if x >= r2.x0 && x < r2.x1 && r2.height() > 0 {
             r2.y1
         } else {
             side_start.min(h)
         };
-        let mut pre = BLACK;
-        let mut run = 0usize;
-        for y in start..h {
-            let i = y * w + x;
-            let c = if b[i] != 0 { WHITE } else { BLACK };
-            bprime[i] = match (pre, c) {
-                (BLUE, _) => WHITE,      // 3.3.6: below the contour
-                (BLACK, BLACK) => BLACK, // 3.3.1
-                (BLACK, _) => {
-                    // 3.3.2
-                    pre = WHITE;
-                    run = 1;
-                    BLUE
+        let mut y = start;
+        while y < h {
+            // The next white pixel.
+            while y < h && b[y * w + x] == 0 {
+                y += 1;
+            }
+            let s = y;
+            while y < h && b[y * w + x] != 0 {
+                bprime[y * w + x] = BLUE;
+                y += 1;
+            }
+            if y < h && y - s > h_edge {
+                for i in (y + 1..h).map(|yy| yy * w + x) {
+                    bprime[i] = WHITE;
                 }
-                (_, WHITE) => {
-                    // 3.3.5
-                    run += 1;
-                    BLUE
-                }
-                _ => {
-                    // C_pre = white, C = black
-                    if run > h_edge {
-                        pre = BLUE; // 3.3.3: the contour is confirmed
-                    } else {
-                        pre = BLACK; // 3.3.4: noise
-                        run = 0;
-                    }
-                    BLACK
-                }
-            };
+                break;
+            }
+            y += 1;
         }
     }
 }
@@ -117,15 +108,26 @@ pub fn fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut V
     if k == 0 || w < 2 {
         return;
     }
-    for y in 0..h {
-        let row = &mut keep[y * w..(y + 1) * w];
-        for x in 1..w {
-            let right = &row[x + 1..(x + 1 + k).min(w)];
-            if row[x] == 0 && row[x - 1] != 0 && right.iter().any(|&c| c != 0) {
-                row[x] = 1; // red: fill the gap
-            } else if row[x] != 0 && row[x - 1] == 0 && right.contains(&0) {
-                row[x] = 0; // green: remove the spike
+    // Only the transitions matter: scanning left to right with `v` the last
+    // (new) value, a run of the other value [s, e) is recoloured `v` when it
+    // is at most k wide and `v` follows it in the row (its first pixel then
+    // sees `v` among its k right neighbours, and so do the others), and is
+    // kept otherwise (its first pixel sees no `v`; the others see `v` on their left).
+    for row in keep.chunks_exact_mut(w).take(h) {
+        let mut v = row[0];
+        let mut x = 1;
+        while x < w {
+            let Some(p) = row[x..].iter().position(|&c| c != v) else {
+                break;
+            };
+            let s = x + p;
+            let e = row[s..].iter().position(|&c| c == v).map_or(w, |q| s + q);
+            if e < w && e - s <= k {
+                row[s..e].fill(v);
+            } else {
+                v = 1 - v;
             }
+            x = e;
         }
     }
 }
@@ -135,7 +137,7 @@ pub fn fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut V
 /// nearest pixel outside the mask (or outside R1) is Euclidean, computed
 /// exactly up to `width + 1` px by a row pass and a column pass in small
 /// integers (squared distances); farther pixels only need to know they are
-/// far. `dist` (squared row distances and one scratch row) and `alpha` are
+/// far. `dist` (squared row distances and each row's far run) and `alpha` are
 /// resized and reused.
 pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>, alpha: &mut Vec<f32>) {
     let width = if width.is_finite() && width > 0.0 {
@@ -148,9 +150,8 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
     // Row pass: horizontal distance to the nearest removed pixel, capped, then squared.
     // Each row also keeps its longest run of far pixels (row distance ≥ cap) as [a, b).
     dist.clear();
-    dist.resize(w * h + w + 2 * h, 0);
-    let (rows, rest) = dist.split_at_mut(w * h);
-    let (scratch, runs) = rest.split_at_mut(w);
+    dist.resize(w * h + 2 * h, 0);
+    let (rows, runs) = dist.split_at_mut(w * h);
     let small = w <= u16::MAX as usize;
     for y in 0..h {
         let row = &mut rows[y * w..(y + 1) * w];
@@ -166,9 +167,24 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
         while let Some(p) = krow[x..].iter().position(|&k| k != 0) {
             let s = x + p;
             let e = s + krow[s..].iter().position(|&k| k == 0).unwrap_or(n - s);
-            for (i, r) in row[s..e].iter_mut().enumerate() {
-                let d = (i + 1).min(e - s - i).min(c) as u16;
-                *r = d * d;
+            let run = &mut row[s..e];
+            if run.len() >= 2 * c - 1 {
+                // Rising over c − 1 pixels, far in the middle, falling over c − 1.
+                let (rise, rest) = run.split_at_mut(c - 1);
+                let (mid, fall) = rest.split_at_mut(rest.len() - (c - 1));
+                for (i, r) in rise.iter_mut().enumerate() {
+                    *r = ((i + 1) * (i + 1)) as u16;
+                }
+                mid.fill(cap2);
+                for (i, r) in fall.iter_mut().rev().enumerate() {
+                    *r = ((i + 1) * (i + 1)) as u16;
+                }
+            } else {
+                let l = run.len();
+                for (i, r) in run.iter_mut().enumerate() {
+                    let d = (i + 1).min(l - i).min(c) as u16;
+                    *r = d * d;
+                }
             }
             // Its far pixels (distance = cap): [s + cap − 1, e − cap + 1).
             if e - s + 1 >= 2 * c && e + 1 - c - (s + c - 1) > best.1 - best.0 {
@@ -183,13 +199,30 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
         }
     }
     // Column pass: d²(x, y) = min over |dy| < cap of dy² + row²(x, y+dy);
-    // rows beyond R1 count as removed (row distance 0). Where every row of
-    // the window is far, the pixel is far: only the rest is computed.
+    // rows beyond R1 count as removed (row distance 0). Removed pixels have
+    // alpha 0, so only each row's kept span is computed, and where every row
+    // of the window is far, the pixel is far: only the rest is computed.
+    // The alpha of d² < cap² comes from a table (`alpha`'s tail while we work).
+    let n = w * h;
     alpha.clear();
-    alpha.resize(w * h, 0.0);
+    alpha.resize(n + cap2 as usize + 1, 0.0);
+    let (alpha_img, lut) = alpha.split_at_mut(n);
+    for (s, l) in lut.iter_mut().enumerate() {
+        *l = if s >= cap2 as usize {
+            1.0
+        } else {
+            (((s as f32).sqrt() - 0.5) / width).clamp(0.0, 1.0)
+        };
+    }
     let reach = cap as usize - 1;
     for y in 0..h {
-        let (mut a, mut b) = (0usize, 0usize);
+        let krow = keep.get(y * w..).unwrap_or(&[]);
+        let krow = &krow[..krow.len().min(w)];
+        let Some(ks) = krow.iter().position(|&k| k != 0) else {
+            continue;
+        };
+        let ke = krow.iter().rposition(|&k| k != 0).map_or(ks, |e| e + 1);
+        let (mut a, mut b) = (ks, ks);
         if y >= reach && y + reach < h {
             a = 0;
             b = w;
@@ -198,45 +231,282 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
                 b = b.min(runs[2 * yy + 1] as usize);
             }
             if a >= b {
-                (a, b) = (0, 0);
+                (a, b) = (ks, ks);
             }
         }
-        let arow = &mut alpha[y * w..(y + 1) * w];
+        let arow = &mut alpha_img[y * w..(y + 1) * w];
         arow[a..b].fill(1.0);
-        for (x0, x1) in [(0, a), (b, w)] {
-            let sc = &mut scratch[x0..x1];
-            sc.copy_from_slice(&rows[y * w + x0..y * w + x1]);
-            for dy in 1..cap as usize {
-                let dy2 = (dy * dy) as u16;
-                for yy in [y.checked_sub(dy), (y + dy < h).then_some(y + dy)] {
-                    match yy {
-                        Some(yy) => {
-                            for (o, &r) in sc.iter_mut().zip(&rows[yy * w + x0..yy * w + x1]) {
-                                *o = (*o).min(dy2 + r);
-                            }
-                        }
-                        None => {
-                            for o in sc.iter_mut() {
-                                *o = (*o).min(dy2);
-                            }
-                        }
+        for (x0, x1) in [(ks, a), (b, ke)] {
+            // Blocks of `FB` columns covering [x0, x1), the last one moved
+            // left to end inside the row (any pixel of R1 may be computed).
+            let mut x = x0;
+            while x < x1 {
+                if w >= FB {
+                    let bx = x.min(w - FB);
+                    let d2 = column_min::<FB>(rows, w, h, y, bx, cap as usize);
+                    for (a, &s) in arow[bx..bx + FB].iter_mut().zip(&d2) {
+                        *a = lut[(s as usize).min(cap2 as usize)];
                     }
-                }
-            }
-            for (a, &s) in arow[x0..x1].iter_mut().zip(sc.iter()) {
-                *a = if s >= cap2 {
-                    1.0
+                    x = bx + FB;
                 } else {
-                    (((s as f32).sqrt() - 0.5) / width).clamp(0.0, 1.0)
-                };
+                    let [s] = column_min::<1>(rows, w, h, y, x, cap as usize);
+                    arow[x] = lut[(s as usize).min(cap2 as usize)];
+                    x += 1;
+                }
             }
         }
     }
+    alpha.truncate(n);
+}
+
+/// Columns per block of [`feather`]'s column pass.
+const FB: usize = 16;
+
+/// The column pass at `N` pixels from (x, y): min over |dy| < cap of
+/// dy² + row²(·, y + dy), rows beyond R1 counting 0.
+#[inline(always)]
+fn column_min<const N: usize>(rows: &[u16], w: usize, h: usize, y: usize, x: usize, cap: usize) -> [u16; N] {
+    let mut acc = [0u16; N];
+    acc.copy_from_slice(&rows[y * w + x..y * w + x + N]);
+    for dy in 1..cap {
+        let dy2 = (dy * dy) as u16;
+        for yy in [y.checked_sub(dy), (y + dy < h).then_some(y + dy)] {
+            match yy {
+                Some(yy) => {
+                    for (o, &r) in acc.iter_mut().zip(&rows[yy * w + x..yy * w + x + N]) {
+                        *o = (*o).min(dy2 + r);
+                    }
+                }
+                None => {
+                    for o in acc.iter_mut() {
+                        *o = (*o).min(dy2);
+                    }
+                }
+            }
+        }
+    }
+    acc
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Alg. 4.3 as first written: the state machine pixel by pixel.
+    fn ref_extract(b: &mut [u8], w: usize, h: usize, r2: Rect, side_start: usize, h_edge: usize, bprime: &mut Vec<u8>) {
+        bprime.clear();
+        bprime.resize(w * h, BLACK);
+        if b.len() < w * h {
+            return;
+        }
+        // Step 2: blank R2.
+        let r2 = Rect {
+            x0: r2.x0.min(w),
+            y0: r2.y0.min(h),
+            x1: r2.x1.min(w),
+            y1: r2.y1.min(h),
+        };
+        for y in r2.y0..r2.y1 {
+            b[y * w + r2.x0..y * w + r2.x1.max(r2.x0)].fill(0);
+        }
+        // Step 3: the vertical scans.
+        for x in 0..w {
+            let start = if x >= r2.x0 && x < r2.x1 && r2.height() > 0 {
+                r2.y1
+            } else {
+                side_start.min(h)
+            };
+            let mut pre = BLACK;
+            let mut run = 0usize;
+            for y in start..h {
+                let i = y * w + x;
+                let c = if b[i] != 0 { WHITE } else { BLACK };
+                bprime[i] = match (pre, c) {
+                    (BLUE, _) => WHITE,      // 3.3.6: below the contour
+                    (BLACK, BLACK) => BLACK, // 3.3.1
+                    (BLACK, _) => {
+                        // 3.3.2
+                        pre = WHITE;
+                        run = 1;
+                        BLUE
+                    }
+                    (_, WHITE) => {
+                        // 3.3.5
+                        run += 1;
+                        BLUE
+                    }
+                    _ => {
+                        // C_pre = white, C = black
+                        if run > h_edge {
+                            pre = BLUE; // 3.3.3: the contour is confirmed
+                        } else {
+                            pre = BLACK; // 3.3.4: noise
+                            run = 0;
+                        }
+                        BLACK
+                    }
+                };
+            }
+        }
+    }
+
+    /// Alg. 4.4 as first written: every pixel looks at its k right neighbours.
+    fn ref_fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut Vec<u8>) {
+        keep.clear();
+        keep.extend(bprime.iter().take(w * h).map(|&c| (c != WHITE) as u8));
+        keep.resize(w * h, 0);
+        if k == 0 || w < 2 {
+            return;
+        }
+        for y in 0..h {
+            let row = &mut keep[y * w..(y + 1) * w];
+            for x in 1..w {
+                let right = &row[x + 1..(x + 1 + k).min(w)];
+                if row[x] == 0 && row[x - 1] != 0 && right.iter().any(|&c| c != 0) {
+                    row[x] = 1; // red: fill the gap
+                } else if row[x] != 0 && row[x - 1] == 0 && right.contains(&0) {
+                    row[x] = 0; // green: remove the spike
+                }
+            }
+        }
+    }
+
+    /// The feather by brute force: the squared distance to the nearest removed
+    /// pixel (or pixel outside R1) within the cap, then the same alpha formula.
+    fn ref_feather(keep: &[u8], w: usize, h: usize, width: f32) -> Vec<f32> {
+        let width = if width.is_finite() && width > 0.0 { width.min(64.0) } else { 1.0 };
+        let cap = width.ceil() as i64 + 1;
+        let kept = |x: i64, y: i64| {
+            x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h && keep.get(y as usize * w + x as usize).is_some_and(|&k| k != 0)
+        };
+        let mut out = vec![0.0; w * h];
+        for y in 0..h as i64 {
+            for x in 0..w as i64 {
+                if !kept(x, y) {
+                    continue;
+                }
+                let mut best = cap * cap;
+                for dy in 1 - cap..cap {
+                    for dx in 1 - cap..cap {
+                        if !kept(x + dx, y + dy) {
+                            best = best.min(dx * dx + dy * dy);
+                        }
+                    }
+                }
+                out[y as usize * w + x as usize] = if best >= cap * cap {
+                    1.0
+                } else {
+                    (((best as f32).sqrt() - 0.5) / width).clamp(0.0, 1.0)
+                };
+            }
+        }
+        out
+    }
+
+    /// xorshift64 with a fixed seed.
+    fn rng(mut seed: u64) -> impl FnMut(usize) -> usize {
+        move |n: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            if n == 0 {
+                0
+            } else {
+                (seed % n as u64) as usize
+            }
+        }
+    }
+
+    /// Sizes with the edge cases first: empty, one column, one row.
+    fn size(case: usize, rnd: &mut impl FnMut(usize) -> usize, max_w: usize, max_h: usize) -> (usize, usize) {
+        match case {
+            0 => (0, 5),
+            1 => (5, 0),
+            2 => (1, 1 + rnd(max_h)),
+            3 => (1 + rnd(max_w), 1),
+            4 => (2, 1 + rnd(max_h)),
+            _ => (1 + rnd(max_w), 1 + rnd(max_h)),
+        }
+    }
+
+    /// A mask of random rectangles of 1 and 0 over noise of density `p`/8.
+    fn blobs(w: usize, h: usize, rnd: &mut impl FnMut(usize) -> usize) -> Vec<u8> {
+        let p = rnd(9);
+        let mut m: Vec<u8> = (0..w * h).map(|_| (rnd(8) < p) as u8).collect();
+        for k in 0..rnd(7) {
+            let (x0, y0) = (rnd(w), rnd(h));
+            let (x1, y1) = ((x0 + 1 + rnd(w)).min(w), (y0 + 1 + rnd(h)).min(h));
+            for y in y0..y1 {
+                m[y * w + x0..y * w + x1].fill((k % 3 != 2) as u8);
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn extract_matches_the_pixel_by_pixel_scan() {
+        let mut rnd = rng(0x9e37_79b9_7f4a_7c15);
+        let (mut got, mut want) = (Vec::new(), Vec::new());
+        for case in 0..600 {
+            let (w, h) = size(case % 40, &mut rnd, 70, 60);
+            let mut b = blobs(w, h, &mut rnd);
+            if case % 53 == 7 {
+                b.truncate(w * h / 2); // too short: all black
+            }
+            let r2 = Rect {
+                x0: rnd(w + 3),
+                y0: rnd(h + 3),
+                x1: rnd(w + 6),
+                y1: rnd(h + 6),
+            };
+            let side_start = rnd(h + 4);
+            let h_edge = rnd(6);
+            let mut b2 = b.clone();
+            extract(&mut b, w, h, r2, side_start, h_edge, &mut got);
+            ref_extract(&mut b2, w, h, r2, side_start, h_edge, &mut want);
+            assert_eq!(got, want, "case {case}: {w}×{h}, {r2:?}, start {side_start}, H_edge {h_edge}");
+            assert_eq!(b, b2, "case {case}: R2 blanked alike");
+        }
+    }
+
+    #[test]
+    fn fill_and_smooth_matches_the_pixel_by_pixel_scan() {
+        let mut rnd = rng(0x2545_f491_4f6c_dd1d);
+        let (mut got, mut want) = (Vec::new(), Vec::new());
+        for case in 0..600 {
+            let (w, h) = size(case % 40, &mut rnd, 70, 30);
+            let mut bp: Vec<u8> = blobs(w, h, &mut rnd).iter().map(|&c| [BLACK, WHITE, BLUE][(c as usize + rnd(2)) % 3]).collect();
+            if case % 53 == 7 {
+                bp.truncate(w * h / 2);
+            }
+            let k = [0, 1, 2, 3, 5, 8, 70][rnd(7)];
+            fill_and_smooth(&bp, w, h, k, &mut got);
+            ref_fill_and_smooth(&bp, w, h, k, &mut want);
+            assert_eq!(got, want, "case {case}: {w}×{h}, k {k}");
+        }
+    }
+
+    #[test]
+    fn feather_matches_the_brute_force_distance_bit_for_bit() {
+        let mut rnd = rng(0x0123_4567_89ab_cdef);
+        let (mut d, mut a) = (Vec::new(), Vec::new());
+        for case in 0..300 {
+            let widths = [1.0, 2.5, 3.0, 6.0, 7.3, 0.0, -2.0, f32::NAN, 13.0, 64.0, 100.0, 0.2];
+            let width = widths[case % widths.len()];
+            let big = width.is_finite() && width > 13.0;
+            let (w, h) = size(case % 30, &mut rnd, if big { 150 } else { 64 }, if big { 140 } else { 50 });
+            let mut keep = blobs(w, h, &mut rnd);
+            if case % 37 == 5 {
+                keep.truncate(w * h * 2 / 3); // missing pixels count as removed
+            }
+            feather(&keep, w, h, width, &mut d, &mut a);
+            let want = ref_feather(&keep, w, h, width);
+            assert_eq!(a.len(), want.len());
+            for (i, (g, r)) in a.iter().zip(&want).enumerate() {
+                assert_eq!(g.to_bits(), r.to_bits(), "case {case}: {w}×{h}, width {width}, pixel ({}, {})", i % w, i / w);
+            }
+        }
+    }
 
     #[test]
     fn scan_removes_below_a_thick_edge_and_keeps_noise() {
