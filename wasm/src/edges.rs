@@ -89,26 +89,6 @@ pub fn edge_binary_from(img: &RgbaView, r: Rect, t: f32, y_from: usize, out: &mu
         return;
     }
     let d = img.data;
-    let stride = iw * 4;
-    // Green of image row `y` (clamped) at columns `x0 − 1 .. x0 + n + 1` (clamped) into `g`.
-    let load = |g: &mut [u8; CHUNK + 2], y: usize, x0: usize, n: usize| {
-        let row = &d[y.min(ih - 1) * stride..(y.min(ih - 1) + 1) * stride];
-        let g = &mut g[..n + 2];
-        // Columns inside the image: x0 − 1 + j for j in ja..jb.
-        let ja = (x0 == 0) as usize;
-        let jb = (iw + 1).saturating_sub(x0).clamp(ja, n + 2);
-        if ja < jb {
-            let px = &row[(x0 + ja - 1) * 4..(x0 + jb - 1) * 4];
-            for (o, p) in g[ja..jb].iter_mut().zip(px.chunks_exact(4)) {
-                *o = p[1];
-            }
-        }
-        if ja > 0 {
-            g[0] = row[1];
-        }
-        let last = row[stride - 3];
-        g[jb..].fill(last);
-    };
     let mut rows = [[0u8; CHUNK + 2]; 3];
     let mut v1 = [0i16; CHUNK + 2];
     let mut v2 = [0i16; CHUNK + 2];
@@ -116,10 +96,10 @@ pub fn edge_binary_from(img: &RgbaView, r: Rect, t: f32, y_from: usize, out: &mu
     while x0 < r.x1 {
         let n = (r.x1 - x0).min(CHUNK);
         // rows[(l + 1) % 3] holds logical row l (l ≥ −1; rows outside the image clamped).
-        load(&mut rows[ys % 3], ys.saturating_sub(1), x0, n);
-        load(&mut rows[(ys + 1) % 3], ys, x0, n);
+        load_green(d, iw, ih, &mut rows[ys % 3], ys.saturating_sub(1), x0, n);
+        load_green(d, iw, ih, &mut rows[(ys + 1) % 3], ys, x0, n);
         for y in ys..r.y1 {
-            load(&mut rows[(y + 2) % 3], y + 1, x0, n);
+            load_green(d, iw, ih, &mut rows[(y + 2) % 3], y + 1, x0, n);
             let (a, b, c) = (&rows[y % 3][..n + 2], &rows[(y + 1) % 3][..n + 2], &rows[(y + 2) % 3][..n + 2]);
             for ((((s, df), &a), &b), &c) in v1[..n + 2].iter_mut().zip(v2[..n + 2].iter_mut()).zip(a).zip(b).zip(c) {
                 let (a, b, c) = (a as i16, b as i16, c as i16);
@@ -136,6 +116,29 @@ pub fn edge_binary_from(img: &RgbaView, r: Rect, t: f32, y_from: usize, out: &mu
         }
         x0 += n;
     }
+}
+
+/// Green of image row `y` (clamped) at columns `x0 − 1 .. x0 + n + 1`
+/// (clamped) into `g`: one row of [`edge_binary_from`]'s rolling buffer.
+#[inline(always)]
+fn load_green(d: &[u8], iw: usize, ih: usize, g: &mut [u8; CHUNK + 2], y: usize, x0: usize, n: usize) {
+    let stride = iw * 4;
+    let row = &d[y.min(ih - 1) * stride..(y.min(ih - 1) + 1) * stride];
+    let g = &mut g[..n + 2];
+    // Columns inside the image: x0 − 1 + j for j in ja..jb.
+    let ja = (x0 == 0) as usize;
+    let jb = (iw + 1).saturating_sub(x0).clamp(ja, n + 2);
+    if ja < jb {
+        let px = &row[(x0 + ja - 1) * 4..(x0 + jb - 1) * 4];
+        for (o, p) in g[ja..jb].iter_mut().zip(px.chunks_exact(4)) {
+            *o = p[1];
+        }
+    }
+    if ja > 0 {
+        g[0] = row[1];
+    }
+    let last = row[stride - 3];
+    g[jb..].fill(last);
 }
 
 /// Counts edge pixels (value 1) on the straight segment from (x, ya) to

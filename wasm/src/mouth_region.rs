@@ -148,9 +148,10 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
     let cap = width.ceil() as u16 + 1;
     let cap2 = cap * cap;
     // Row pass: horizontal distance to the nearest removed pixel, capped, then squared.
-    // Each row also keeps its longest run of far pixels (row distance ≥ cap) as [a, b).
+    // Each row also keeps its longest run of far pixels (row distance ≥ cap)
+    // as [a, b) and its kept span [ks, ke): runs[4y..4y + 4] = a, b, ks, ke.
     dist.clear();
-    dist.resize(w * h + 2 * h, 0);
+    dist.resize(w * h + 4 * h, 0);
     let (rows, runs) = dist.split_at_mut(w * h);
     let small = w <= u16::MAX as usize;
     for y in 0..h {
@@ -163,10 +164,14 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
         // pixel (or the row's end) is min(x − s + 1, e − x), capped.
         let c = cap as usize;
         let mut best = (0usize, 0usize);
+        let mut span = (0usize, 0usize);
         let mut x = 0;
-        while let Some(p) = krow[x..].iter().position(|&k| k != 0) {
-            let s = x + p;
-            let e = s + krow[s..].iter().position(|&k| k == 0).unwrap_or(n - s);
+        while let Some(s) = next_kept(krow, x) {
+            let e = next_removed(krow, s);
+            if span.1 == 0 {
+                span.0 = s;
+            }
+            span.1 = e;
             let run = &mut row[s..e];
             if run.len() >= 2 * c - 1 {
                 // Rising over c − 1 pixels, far in the middle, falling over c − 1.
@@ -194,8 +199,7 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
         }
         // (Runs are kept where rows fit in u16; wider rows are computed whole.)
         if small {
-            runs[2 * y] = best.0 as u16;
-            runs[2 * y + 1] = best.1 as u16;
+            runs[4 * y..4 * y + 4].copy_from_slice(&[best.0 as u16, best.1 as u16, span.0 as u16, span.1 as u16]);
         }
     }
     // Column pass: d²(x, y) = min over |dy| < cap of dy² + row²(x, y+dy);
@@ -216,19 +220,25 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
     }
     let reach = cap as usize - 1;
     for y in 0..h {
-        let krow = keep.get(y * w..).unwrap_or(&[]);
-        let krow = &krow[..krow.len().min(w)];
-        let Some(ks) = krow.iter().position(|&k| k != 0) else {
-            continue;
+        // The kept span [ks, ke) (found again where the row pass could not keep it).
+        let (ks, ke) = if small {
+            (runs[4 * y + 2] as usize, runs[4 * y + 3] as usize)
+        } else {
+            let krow = keep.get(y * w..).unwrap_or(&[]);
+            let krow = &krow[..krow.len().min(w)];
+            let ks = krow.iter().position(|&k| k != 0).unwrap_or(0);
+            (ks, krow.iter().rposition(|&k| k != 0).map_or(ks, |e| e + 1))
         };
-        let ke = krow.iter().rposition(|&k| k != 0).map_or(ks, |e| e + 1);
+        if ks >= ke {
+            continue;
+        }
         let (mut a, mut b) = (ks, ks);
         if y >= reach && y + reach < h {
             a = 0;
             b = w;
             for yy in y - reach..=y + reach {
-                a = a.max(runs[2 * yy] as usize);
-                b = b.min(runs[2 * yy + 1] as usize);
+                a = a.max(runs[4 * yy] as usize);
+                b = b.min(runs[4 * yy + 1] as usize);
             }
             if a >= b {
                 (a, b) = (ks, ks);
@@ -257,6 +267,39 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
         }
     }
     alpha.truncate(n);
+}
+
+/// The first `i ≥ from` with `k[i] != 0`, eight bytes at a time.
+#[inline]
+fn next_kept(k: &[u8], from: usize) -> Option<usize> {
+    let mut i = from;
+    while let Some(c) = k.get(i..i + 8) {
+        let v = u64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
+        if v != 0 {
+            return Some(i + (v.trailing_zeros() / 8) as usize);
+        }
+        i += 8;
+    }
+    k.get(i..)?.iter().position(|&c| c != 0).map(|p| i + p)
+}
+
+/// The first `i ≥ from` with `k[i] == 0`, or `k.len()`, eight bytes at a
+/// time (the lowest flagged byte of the zero-byte test is exact).
+#[inline]
+fn next_removed(k: &[u8], from: usize) -> usize {
+    const LO: u64 = 0x0101_0101_0101_0101;
+    const HI: u64 = 0x8080_8080_8080_8080;
+    let mut i = from;
+    while let Some(c) = k.get(i..i + 8) {
+        let v = u64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
+        let z = v.wrapping_sub(LO) & !v & HI;
+        if z != 0 {
+            return i + (z.trailing_zeros() / 8) as usize;
+        }
+        i += 8;
+    }
+    let rest = k.get(i..).unwrap_or(&[]);
+    i + rest.iter().position(|&c| c == 0).unwrap_or(rest.len())
 }
 
 /// Columns per block of [`feather`]'s column pass.
@@ -441,6 +484,19 @@ mod tests {
             }
         }
         m
+    }
+
+    /// Rows wider than u16 (where the row pass keeps no runs or spans).
+    #[test]
+    fn feather_of_very_wide_rows_matches_the_brute_force() {
+        let mut rnd = rng(0x7777_0000_1234_5678);
+        let (w, h) = (65_600, 4);
+        let keep: Vec<u8> = (0..w * h).map(|i| (i % w > 20 && rnd(50) != 0) as u8).collect();
+        let (mut d, mut a) = (Vec::new(), Vec::new());
+        for width in [1.0, 2.0] {
+            feather(&keep, w, h, width, &mut d, &mut a);
+            assert!(a.iter().zip(&ref_feather(&keep, w, h, width)).all(|(g, r)| g.to_bits() == r.to_bits()));
+        }
     }
 
     #[test]
