@@ -66,35 +66,40 @@ pub fn extract(b: &mut [u8], w: usize, h: usize, r2: Rect, side_start: usize, h_
     for y in r2.y0..r2.y1 {
         b[y * w + r2.x0..y * w + r2.x1.max(r2.x0)].fill(0);
     }
-    // Step 3: the vertical scans, run by run of white: black pixels stay
-    // black; each white run is blue (3.3.2, 3.3.5); a run longer than
-    // `h_edge` followed by black confirms the contour (3.3.3) and the rest
-    // of the column is white (3.3.6); a shorter one is noise (3.3.4).
+    // Step 3: the vertical scans, column by column (a row-by-row scan of
+    // all columns with their state in arrays was twice as slow in wasm).
     for x in 0..w {
         let start = if x >= r2.x0 && x < r2.x1 && r2.height() > 0 {
             r2.y1
         } else {
             side_start.min(h)
         };
-        let mut y = start;
-        while y < h {
-            // The next white pixel.
-            while y < h && b[y * w + x] == 0 {
-                y += 1;
-            }
-            let s = y;
-            while y < h && b[y * w + x] != 0 {
-                bprime[y * w + x] = BLUE;
-                y += 1;
-            }
-            if y < h && y - s > h_edge {
-                for i in (y + 1..h).map(|yy| yy * w + x) {
-                    bprime[i] = WHITE;
-                }
-                break;
-            }
+        extract_column(b, w, h, x, start, h_edge, bprime);
+    }
+}
+
+/// Alg. 4.3 step 3 in one column from row `start`, run by run of white:
+/// black pixels stay black; each white run is blue (3.3.2, 3.3.5); a run
+/// longer than `h_edge` followed by black confirms the contour (3.3.3) and
+/// the rest of the column is white (3.3.6); a shorter one is noise (3.3.4).
+fn extract_column(b: &[u8], w: usize, h: usize, x: usize, start: usize, h_edge: usize, bprime: &mut [u8]) {
+    let mut y = start;
+    while y < h {
+        while y < h && b[y * w + x] == 0 {
             y += 1;
         }
+        let s = y;
+        while y < h && b[y * w + x] != 0 {
+            bprime[y * w + x] = BLUE;
+            y += 1;
+        }
+        if y < h && y - s > h_edge {
+            for i in (y + 1..h).map(|yy| yy * w + x) {
+                bprime[i] = WHITE;
+            }
+            break;
+        }
+        y += 1;
     }
 }
 
@@ -103,8 +108,10 @@ pub fn extract(b: &mut [u8], w: usize, h: usize, r2: Rect, side_start: usize, h_
 /// pixels wide closed and removed along each row.
 pub fn fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut Vec<u8>) {
     keep.clear();
-    keep.extend(bprime.iter().take(w * h).map(|&c| (c != WHITE) as u8));
     keep.resize(w * h, 0);
+    for (k, &c) in keep.iter_mut().zip(bprime) {
+        *k = (c != WHITE) as u8;
+    }
     if k == 0 || w < 2 {
         return;
     }
@@ -117,11 +124,19 @@ pub fn fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut V
         let mut v = row[0];
         let mut x = 1;
         while x < w {
-            let Some(p) = row[x..].iter().position(|&c| c != v) else {
-                break;
+            // (`keep` is 0 or 1: the next 1 is the next kept, the next 0 the next removed.)
+            let (s, e) = if v == 0 {
+                let Some(s) = next_kept(row, x) else {
+                    break;
+                };
+                (s, next_removed(row, s))
+            } else {
+                let s = next_removed(row, x);
+                if s >= w {
+                    break;
+                }
+                (s, next_kept(row, s).unwrap_or(w))
             };
-            let s = x + p;
-            let e = row[s..].iter().position(|&c| c == v).map_or(w, |q| s + q);
             if e < w && e - s <= k {
                 row[s..e].fill(v);
             } else {
@@ -523,6 +538,19 @@ mod tests {
             assert_eq!(got, want, "case {case}: {w}×{h}, {r2:?}, start {side_start}, H_edge {h_edge}");
             assert_eq!(b, b2, "case {case}: R2 blanked alike");
         }
+    }
+
+    /// Columns taller than u16.
+    #[test]
+    fn extract_of_very_tall_columns_matches_the_pixel_by_pixel_scan() {
+        let mut rnd = rng(0x1357_9bdf_2468_ace0);
+        let (w, h) = (3, 70_000);
+        let b: Vec<u8> = (0..w * h).map(|i| (i / w > 69_990 || rnd(4) == 0) as u8).collect();
+        let (mut got, mut want) = (Vec::new(), Vec::new());
+        let r2 = Rect { x0: 1, y0: 0, x1: 2, y1: 10 };
+        extract(&mut b.clone(), w, h, r2, 5, 2, &mut got);
+        ref_extract(&mut b.clone(), w, h, r2, 5, 2, &mut want);
+        assert_eq!(got, want);
     }
 
     #[test]
