@@ -213,7 +213,7 @@ mod tests {
             let style = rnd(3);
             let amp = [255, 60, 8][rnd(3)];
             let salt = rnd(1 << 30);
-            let noise = |x: usize, y: usize| ((x * 73_856_093 ^ y * 19_349_663 ^ salt).wrapping_mul(2_654_435_761) >> 7) % (amp + 1);
+            let noise = |x: usize, y: usize| (((x * 73_856_093) ^ (y * 19_349_663) ^ salt).wrapping_mul(2_654_435_761) >> 7) % (amp + 1);
             let data = gray(w, h, |x, y| match style {
                 0 => noise(x, y) as u8,
                 1 => (if x * 3 + y * 2 > w + h { amp } else { 0 }) as u8,
