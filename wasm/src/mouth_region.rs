@@ -119,7 +119,8 @@ pub fn fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut V
     // (new) value, a run of the other value [s, e) is recoloured `v` when it
     // is at most k wide and `v` follows it in the row (its first pixel then
     // sees `v` among its k right neighbours, and so do the others), and is
-    // kept otherwise (its first pixel sees no `v`; the others see `v` on their left).
+    // kept otherwise (its first pixel sees no `v` on its right; the others
+    // then match their left neighbour).
     for row in keep.chunks_exact_mut(w).take(h) {
         let mut v = row[0];
         let mut x = 1;
