@@ -147,6 +147,124 @@ pub fn sample_u32_at(data: &[u8], w: usize, xi: usize, yi: usize, fx: u32, fy: u
     lerp(lerp(p00, p10, fx), lerp(p01, p11, fx), fy)
 }
 
+/// [`sample_u32_at`] at a 16.16 fixed-point position: the integer part is
+/// `x >> 16`, the fraction rounded to 1/256 px as `((x & 0xFFFF) + 128) >> 8`
+/// (so it may be 256); 0 when the 2×2 block is outside `data`.
+#[inline(always)]
+pub fn sample_fixed_u32(data: &[u8], w: usize, x: i32, y: i32) -> u32 {
+    let (xi, yi) = ((x >> 16) as usize, (y >> 16) as usize);
+    let fx = (((x & 0xFFFF) + 128) >> 8) as u32;
+    let fy = (((y & 0xFFFF) + 128) >> 8) as u32;
+    sample_u32_at(data, w, xi, yi, fx, fy)
+}
+
+/// Bilinear samples of `data` (`w` pixels a row) along a span whose 16.16
+/// position is stepped by forward differences (the compositor's row segments,
+/// §4.3.3): pixel t is [`sample_fixed_u32`] at `p`, then `p += d1; d1 += d2`
+/// with wrapping adds. Writes `out.len() / 4` RGBA pixels (a trailing partial
+/// pixel is left as it is); a pixel whose 2×2 block is outside `data` is 0.
+/// With wasm `simd128` two pixels are lerped at once in 16-bit lanes with
+/// the same integer arithmetic, so every build gives the same bytes.
+pub fn sample_span_fixed(data: &[u8], w: usize, p: (i32, i32), d1: (i32, i32), d2: (i32, i32), out: &mut [u8]) {
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    {
+        if span_simd(data, w, p, d1, d2, out) {
+            return;
+        }
+    }
+    span_scalar(data, w, p, d1, d2, out);
+}
+
+/// The per-pixel span of [`sample_span_fixed`] (the reference for the SIMD one).
+#[inline]
+fn span_scalar(data: &[u8], w: usize, p: (i32, i32), d1: (i32, i32), d2: (i32, i32), out: &mut [u8]) {
+    let ((mut x, mut y), (mut dx, mut dy)) = (p, d1);
+    for o in out.chunks_exact_mut(4) {
+        o.copy_from_slice(&sample_fixed_u32(data, w, x, y).to_le_bytes());
+        x = x.wrapping_add(dx);
+        y = y.wrapping_add(dy);
+        dx = dx.wrapping_add(d2.0);
+        dy = dy.wrapping_add(d2.1);
+    }
+}
+
+/// [`sample_span_fixed`] with wasm SIMD, two pixels an iteration; `false`
+/// (nothing written) when the sizes are outside the exact 32-bit index range.
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+#[inline]
+fn span_simd(data: &[u8], w: usize, p: (i32, i32), d1: (i32, i32), d2: (i32, i32), out: &mut [u8]) -> bool {
+    use core::arch::wasm32::*;
+    // Pixel indices 4·(yi·w + xi) with |xi|, |yi| < 2¹⁵ stay exact in i32.
+    if w == 0 || w > MAX_SIDE || data.len() > i32::MAX as usize {
+        return false;
+    }
+    let row = w * 4;
+    // A block at byte index i is inside when 0 ≤ i ≤ lim (as u32, so i < 0 is not).
+    let Some(lim) = data.len().checked_sub(row + 8) else {
+        let n = out.len() / 4 * 4;
+        out.iter_mut().take(n).for_each(|b| *b = 0);
+        return true;
+    };
+    let lim = lim as u32;
+    let ((x, y), (dx, dy), (ddx, ddy)) = (p, d1, d2);
+    // Lanes (x, y) of pixels t and t + 1, stepped by two pixels.
+    let mut pos = i32x4(x, y, x.wrapping_add(dx), y.wrapping_add(dy));
+    let mut d = i32x4(dx, dy, dx.wrapping_add(ddx), dy.wrapping_add(ddy));
+    let dd = i32x4(ddx, ddy, ddx, ddy);
+    let dd2 = i32x4_add(dd, dd);
+    let scale = i32x4(4, row as i32, 4, row as i32);
+    let (frac, half, full) = (i32x4_splat(0xFFFF), i32x4_splat(128), u16x8_splat(256));
+    let round = u16x8_splat(128);
+    let z = u8x16_splat(0);
+    let lerp = |p: v128, q: v128, f: v128| {
+        // p·(256 − f) + q·f + 128 ≤ 255·256 + 128 in each u16 lane.
+        u16x8_shr(u16x8_add(u16x8_add(u16x8_mul(p, u16x8_sub(full, f)), u16x8_mul(q, f)), round), 8)
+    };
+    let mut pairs = out.chunks_exact_mut(8);
+    for o in &mut pairs {
+        let ix = i32x4_mul(i32x4_shr(pos, 16), scale);
+        let ix = i32x4_add(ix, i32x4_shuffle::<1, 0, 3, 2>(ix, ix));
+        let (i0, i1) = (i32x4_extract_lane::<0>(ix) as u32, i32x4_extract_lane::<2>(ix) as u32);
+        // (fx, fy) of both pixels, then each spread over its pixel's four u16 lanes.
+        let f = i32x4_shr(i32x4_add(v128_and(pos, frac), half), 8);
+        let fx = i16x8_shuffle::<0, 0, 0, 0, 4, 4, 4, 4>(f, f);
+        let fy = i16x8_shuffle::<2, 2, 2, 2, 6, 6, 6, 6>(f, f);
+        if i0 <= lim && i1 <= lim {
+            let (i0, i1) = (i0 as usize, i1 as usize);
+            // SAFETY: i ≤ len − row − 8, so bytes i..i + 8 and i + row..i + row + 8
+            // are in `data` for both pixels, and `o` has 8 bytes; v128 loads and
+            // stores have no alignment requirement.
+            unsafe {
+                let s = data.as_ptr();
+                let a = v128_load64_lane::<1>(v128_load64_zero(s.add(i0) as *const u64), s.add(i1) as *const u64);
+                let b = v128_load64_lane::<1>(
+                    v128_load64_zero(s.add(i0 + row) as *const u64),
+                    s.add(i1 + row) as *const u64,
+                );
+                // Left and right pixels of both blocks' rows, widened to u16.
+                let al = i8x16_shuffle::<0, 16, 1, 16, 2, 16, 3, 16, 8, 16, 9, 16, 10, 16, 11, 16>(a, z);
+                let ar = i8x16_shuffle::<4, 16, 5, 16, 6, 16, 7, 16, 12, 16, 13, 16, 14, 16, 15, 16>(a, z);
+                let bl = i8x16_shuffle::<0, 16, 1, 16, 2, 16, 3, 16, 8, 16, 9, 16, 10, 16, 11, 16>(b, z);
+                let br = i8x16_shuffle::<4, 16, 5, 16, 6, 16, 7, 16, 12, 16, 13, 16, 14, 16, 15, 16>(b, z);
+                let v = lerp(lerp(al, ar, fx), lerp(bl, br, fx), fy);
+                v128_store64_lane::<0>(u8x16_narrow_i16x8(v, v), o.as_mut_ptr() as *mut u64);
+            }
+        } else {
+            let (x0, x1) = (i32x4_extract_lane::<0>(pos), i32x4_extract_lane::<2>(pos));
+            let (y0, y1) = (i32x4_extract_lane::<1>(pos), i32x4_extract_lane::<3>(pos));
+            o[..4].copy_from_slice(&sample_fixed_u32(data, w, x0, y0).to_le_bytes());
+            o[4..].copy_from_slice(&sample_fixed_u32(data, w, x1, y1).to_le_bytes());
+        }
+        pos = i32x4_add(pos, i32x4_add(d, i32x4_add(d, dd)));
+        d = i32x4_add(d, dd2);
+    }
+    if let Some(o) = pairs.into_remainder().get_mut(..4) {
+        let (x, y) = (i32x4_extract_lane::<0>(pos), i32x4_extract_lane::<1>(pos));
+        o.copy_from_slice(&sample_fixed_u32(data, w, x, y).to_le_bytes());
+    }
+    true
+}
+
 /// The pixels whose centres may lie in `q`: its bounding box grown by a
 /// hair, clipped to a `width` × `height` buffer; `None` when empty or not finite.
 pub fn quad_rect(q: &Quad, width: usize, height: usize) -> Option<Rect> {
@@ -392,6 +510,110 @@ pub fn warp_quad(
 mod tests {
     use super::*;
     use crate::points::Pt;
+
+    /// The compositor's former per-pixel loop, the reference for [`sample_span_fixed`].
+    fn span_reference(data: &[u8], w: usize, p: (i32, i32), d1: (i32, i32), d2: (i32, i32), out: &mut [u8]) {
+        let ((mut x, mut y), (mut dx, mut dy)) = (p, d1);
+        for o in out.chunks_exact_mut(4) {
+            let (xi, yi) = ((x >> 16) as usize, (y >> 16) as usize);
+            let (fx, fy) = ((((x & 0xFFFF) + 128) >> 8) as u32, (((y & 0xFFFF) + 128) >> 8) as u32);
+            o.copy_from_slice(&sample_u32_at(data, w, xi, yi, fx, fy).to_le_bytes());
+            x = x.wrapping_add(dx);
+            y = y.wrapping_add(dy);
+            dx = dx.wrapping_add(d2.0);
+            dy = dy.wrapping_add(d2.1);
+        }
+    }
+
+    /// xorshift64*: fixed-seed test data.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+        }
+        fn range(&mut self, lo: i64, hi: i64) -> i32 {
+            (lo + (self.next() % (hi - lo + 1) as u64) as i64) as i32
+        }
+    }
+
+    /// Compares the span with the reference; bytes past the last whole pixel stay untouched.
+    fn check_span(data: &[u8], w: usize, p: (i32, i32), d1: (i32, i32), d2: (i32, i32), len: usize) -> bool {
+        let (mut a, mut b) = (vec![0xA5u8; len], vec![0xA5u8; len]);
+        sample_span_fixed(data, w, p, d1, d2, &mut a);
+        span_reference(data, w, p, d1, d2, &mut b);
+        a == b
+    }
+
+    #[test]
+    fn span_matches_per_pixel_sampling() {
+        let (w, h) = (37usize, 23usize);
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let data: Vec<u8> = (0..w * h * 4).map(|_| rng.next() as u8).collect();
+        let (wf, hf) = ((w as i64) << 16, (h as i64) << 16);
+        let mut nonzero = 0usize;
+        for k in 0..4000 {
+            // Mostly near the image (incl. negative and past the border), some anywhere.
+            let p = if k % 8 == 7 {
+                (rng.next() as i32, rng.next() as i32)
+            } else {
+                (rng.range(-3 << 16, wf + (3 << 16)), rng.range(-3 << 16, hf + (3 << 16)))
+            };
+            let (d1, d2) = match k % 4 {
+                0 => ((rng.range(-1 << 17, 1 << 17), rng.range(-1 << 17, 1 << 17)), (0, 0)),
+                1 => (
+                    (rng.range(-1 << 17, 1 << 17), rng.range(-1 << 16, 1 << 16)),
+                    (rng.range(-900, 900), rng.range(-900, 900)),
+                ),
+                2 => ((rng.next() as i32, rng.next() as i32), (rng.next() as i32, rng.next() as i32)),
+                _ => ((rng.range(-300, 300), 0), (0, rng.range(-40, 40))),
+            };
+            let len = rng.range(0, 4 * 45) as usize; // incl. zero and partial pixels
+            assert!(check_span(&data, w, p, d1, d2, len), "span {k}: p {p:?} d1 {d1:?} d2 {d2:?} len {len}");
+            let mut o = vec![0u8; len];
+            sample_span_fixed(&data, w, p, d1, d2, &mut o);
+            nonzero += o.iter().filter(|&&v| v != 0).count();
+        }
+        assert!(nonzero > 100_000, "the spans sampled the image ({nonzero} nonzero bytes)");
+    }
+
+    #[test]
+    fn span_edge_cases() {
+        let (w, h) = (5usize, 4usize);
+        let data: Vec<u8> = (0..w * h * 4).map(|i| (i * 7 + 3) as u8).collect();
+        let one = 1 << 16;
+        // Whole-pixel positions return the pixels exactly, along a row.
+        let mut o = [0u8; 12];
+        sample_span_fixed(&data, w, (one, 2 * one), (one, 0), (0, 0), &mut o);
+        assert_eq!(o[..], data[(2 * w + 1) * 4..(2 * w + 4) * 4]);
+        // Half way between two pixels of a row (each channel rounded half up).
+        sample_span_fixed(&data, w, (one / 2, 0), (0, 0), (0, 0), &mut o[..4]);
+        let mid: Vec<u8> = (0..4).map(|c| ((data[c] as u32 + data[4 + c] as u32 + 1) / 2) as u8).collect();
+        assert_eq!(o[..4], mid[..]);
+        // A block not inside the data is 0: below the last row, before the first.
+        sample_span_fixed(&data, w, (0, (h as i32 - 1) * one), (0, -one), (0, 0), &mut o[..8]);
+        assert_eq!(o[..4], [0; 4]);
+        assert_eq!(o[4..8], data[(2 * w) * 4..(2 * w + 1) * 4]);
+        sample_span_fixed(&data, w, (-one, -one), (0, 0), (0, 0), &mut o[..4]);
+        assert_eq!(o[..4], [0; 4]);
+        let extremes = [i32::MIN, i32::MIN + 1, -1, 0, 1, 0x7FFF, 0x8000, i32::MAX - 1, i32::MAX];
+        for &a in &extremes {
+            for &b in &extremes {
+                assert!(check_span(&data, w, (a, b), (b, a), (a, b), 4 * 9 + 3));
+                assert!(check_span(&data, w, (a, 0), (0, b), (b, a), 4 * 6));
+            }
+        }
+        // Data too short for any 2×2 block, empty data, empty and partial output.
+        for &(w, n) in &[(5usize, 47usize), (5, 0), (1, 4), (0, 16), (2, 16)] {
+            let d = &data[..n];
+            for &p in &[(0, 0), (one, 0), (0, one), (-one, -one)] {
+                assert!(check_span(d, w, p, (one / 3, one / 5), (7, -9), 4 * 7 + 2), "w {w} n {n} p {p:?}");
+            }
+        }
+        sample_span_fixed(&data, w, (0, 0), (one, 0), (0, 0), &mut []);
+    }
 
     #[test]
     fn sampling_clamps_and_interpolates() {

@@ -25,12 +25,12 @@
 //! this one, the same (k, j) run's end in the row above, or the
 //! interpolation of the segment's ends.
 
-use super::{sample, sample_fixed, LastHit, Map, MapStats, Node, N_V};
+use super::{sample, LastHit, Map, MapStats, Node, N_V};
 use crate::bilinear::Quad;
 use crate::edges::Rect;
 use crate::points::Pt;
 use crate::quads::{N_SCALING_QUADS, TEETH};
-use crate::warp::DstQuad;
+use crate::warp::{sample_span_fixed, DstQuad};
 
 /// Largest distance in pixels between exact points along a run of photo pixels.
 pub const RUN_STEP: usize = 16;
@@ -324,16 +324,10 @@ impl Runs<'_, '_> {
                         let inner = |s: (f32, f32)| s.0 >= bow && s.1 >= bow && s.0 < pw - bow && s.1 < ph - bow;
                         if inner(p) && inner(q) {
                             // 16.16 fixed point, stepped by forward differences.
-                            let (mut px, mut py) = (fix(p.0), fix(p.1));
-                            let (mut dx, mut dy) = (fix(d1.0 + d2.0), fix(d1.1 + d2.1));
-                            let (ddx, ddy) = (fix(2.0 * d2.0), fix(2.0 * d2.1));
-                            for o in out.chunks_exact_mut(4) {
-                                o.copy_from_slice(&sample_fixed(photo.data, photo.width, px, py).to_le_bytes());
-                                px = px.wrapping_add(dx);
-                                py = py.wrapping_add(dy);
-                                dx = dx.wrapping_add(ddx);
-                                dy = dy.wrapping_add(ddy);
-                            }
+                            let at = (fix(p.0), fix(p.1));
+                            let step = (fix(d1.0 + d2.0), fix(d1.1 + d2.1));
+                            let step2 = (fix(2.0 * d2.0), fix(2.0 * d2.1));
+                            sample_span_fixed(photo.data, photo.width, at, step, step2, out);
                         } else {
                             for (t, o) in out.chunks_exact_mut(4).enumerate() {
                                 let t = t as f32;
