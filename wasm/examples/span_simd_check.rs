@@ -5,11 +5,12 @@
 //! ```text
 //! RUSTFLAGS="-C target-feature=+simd128" cargo build --release -p talkface \
 //!     --example span_simd_check --target wasm32-unknown-unknown --target-dir target/simd
-//! node wasm/examples/span_simd_check.mjs target/simd/wasm32-unknown-unknown/release/examples/span_simd_check.wasm
+//! node wasm/examples/span_simd_check.mjs target/simd/wasm32-unknown-unknown/release/examples/span_simd_check.wasm [--bench]
 //! ```
 //!
 //! The wasm exports `check() -> u32`, the number of mismatching spans (of
-//! 20 000 fixed-seed random ones); natively `main` prints it.
+//! 20 000 fixed-seed random ones), and `bench(len, reps)` for the timing the
+//! script prints with `--bench`; natively `main` prints the mismatches.
 #![cfg_attr(target_arch = "wasm32", no_main)]
 
 use talkface::warp::{sample_fixed_u32, sample_span_fixed};
@@ -74,4 +75,24 @@ pub extern "C" fn check() -> u32 {
 #[cfg(not(target_arch = "wasm32"))]
 fn main() {
     println!("span mismatches: {}", check());
+}
+
+/// Times nothing itself: samples `reps` spans of `len` pixels (a gentle curve
+/// across a 512² image) for a caller that times it; returns a checksum.
+#[no_mangle]
+pub extern "C" fn bench(len: u32, reps: u32) -> u32 {
+    use std::sync::OnceLock;
+    static IMG: OnceLock<Vec<u8>> = OnceLock::new();
+    let data = IMG.get_or_init(|| {
+        let mut rng = Rng(7);
+        (0..512 * 512 * 4).map(|_| rng.next() as u8).collect()
+    });
+    let mut out = vec![0u8; len as usize * 4];
+    let mut sum = 0u32;
+    for r in 0..reps {
+        let p = ((100 << 16) + (r as i32 % 64) * 40_000, (200 << 16) + (r as i32 % 97) * 30_000);
+        sample_span_fixed(data, 512, p, (60_000, 3_000), (17, -11), &mut out);
+        sum = sum.wrapping_add(out.first().copied().unwrap_or(0) as u32);
+    }
+    sum
 }

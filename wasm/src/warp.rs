@@ -194,8 +194,8 @@ fn span_scalar(data: &[u8], w: usize, p: (i32, i32), d1: (i32, i32), d2: (i32, i
 #[inline]
 fn span_simd(data: &[u8], w: usize, p: (i32, i32), d1: (i32, i32), d2: (i32, i32), out: &mut [u8]) -> bool {
     use core::arch::wasm32::*;
-    // Pixel indices 4·(yi·w + xi) with |xi|, |yi| < 2¹⁵ stay exact in i32.
-    if w == 0 || w > MAX_SIDE || data.len() > i32::MAX as usize {
+    // Pixel indices 4·(yi·w + xi) with |xi|, |yi| < 2¹⁵ and 4·w < 2¹⁵ are exact in i32.
+    if w == 0 || w * 4 > i16::MAX as usize || data.len() > i32::MAX as usize {
         return false;
     }
     let row = w * 4;
@@ -212,43 +212,26 @@ fn span_simd(data: &[u8], w: usize, p: (i32, i32), d1: (i32, i32), d2: (i32, i32
     let mut d = i32x4(dx, dy, dx.wrapping_add(ddx), dy.wrapping_add(ddy));
     let dd = i32x4(ddx, ddy, ddx, ddy);
     let dd2 = i32x4_add(dd, dd);
-    let scale = i32x4(4, row as i32, 4, row as i32);
-    let (frac, half, full) = (i32x4_splat(0xFFFF), i32x4_splat(128), u16x8_splat(256));
-    let round = u16x8_splat(128);
-    let z = u8x16_splat(0);
-    let lerp = |p: v128, q: v128, f: v128| {
-        // p·(256 − f) + q·f + 128 ≤ 255·256 + 128 in each u16 lane.
-        u16x8_shr(u16x8_add(u16x8_add(u16x8_mul(p, u16x8_sub(full, f)), u16x8_mul(q, f)), round), 8)
-    };
-    let mut pairs = out.chunks_exact_mut(8);
-    for o in &mut pairs {
-        let ix = i32x4_mul(i32x4_shr(pos, 16), scale);
-        let ix = i32x4_add(ix, i32x4_shuffle::<1, 0, 3, 2>(ix, ix));
-        let (i0, i1) = (i32x4_extract_lane::<0>(ix) as u32, i32x4_extract_lane::<2>(ix) as u32);
+    let scale = i16x8(4, row as i16, 4, row as i16, 0, 0, 0, 0);
+    let (frac, half) = (i32x4_splat(0xFFFF), i32x4_splat(128));
+    // Byte indices and fractions of pixels t and t + 1 at `pos`.
+    let at = |pos: v128| {
+        // 4·xi + row·yi of both pixels (|xi|, |yi| < 2¹⁵ fit i16 lanes).
+        let sh = i32x4_shr(pos, 16);
+        let ix = i32x4_dot_i16x8(i16x8_narrow_i32x4(sh, sh), scale);
+        let (i0, i1) = (i32x4_extract_lane::<0>(ix) as u32, i32x4_extract_lane::<1>(ix) as u32);
         // (fx, fy) of both pixels, then each spread over its pixel's four u16 lanes.
         let f = i32x4_shr(i32x4_add(v128_and(pos, frac), half), 8);
         let fx = i16x8_shuffle::<0, 0, 0, 0, 4, 4, 4, 4>(f, f);
         let fy = i16x8_shuffle::<2, 2, 2, 2, 6, 6, 6, 6>(f, f);
+        (i0, i1, fx, fy)
+    };
+    let mut pairs = out.chunks_exact_mut(8);
+    for o in &mut pairs {
+        let (i0, i1, fx, fy) = at(pos);
         if i0 <= lim && i1 <= lim {
-            let (i0, i1) = (i0 as usize, i1 as usize);
-            // SAFETY: i ≤ len − row − 8, so bytes i..i + 8 and i + row..i + row + 8
-            // are in `data` for both pixels, and `o` has 8 bytes; v128 loads and
-            // stores have no alignment requirement.
-            unsafe {
-                let s = data.as_ptr();
-                let a = v128_load64_lane::<1>(v128_load64_zero(s.add(i0) as *const u64), s.add(i1) as *const u64);
-                let b = v128_load64_lane::<1>(
-                    v128_load64_zero(s.add(i0 + row) as *const u64),
-                    s.add(i1 + row) as *const u64,
-                );
-                // Left and right pixels of both blocks' rows, widened to u16.
-                let al = i8x16_shuffle::<0, 16, 1, 16, 2, 16, 3, 16, 8, 16, 9, 16, 10, 16, 11, 16>(a, z);
-                let ar = i8x16_shuffle::<4, 16, 5, 16, 6, 16, 7, 16, 12, 16, 13, 16, 14, 16, 15, 16>(a, z);
-                let bl = i8x16_shuffle::<0, 16, 1, 16, 2, 16, 3, 16, 8, 16, 9, 16, 10, 16, 11, 16>(b, z);
-                let br = i8x16_shuffle::<4, 16, 5, 16, 6, 16, 7, 16, 12, 16, 13, 16, 14, 16, 15, 16>(b, z);
-                let v = lerp(lerp(al, ar, fx), lerp(bl, br, fx), fy);
-                v128_store64_lane::<0>(u8x16_narrow_i16x8(v, v), o.as_mut_ptr() as *mut u64);
-            }
+            // SAFETY: i0, i1 ≤ lim; `o` has 8 bytes; no alignment requirement.
+            unsafe { v128_store64_lane::<0>(span_pair(data, row, i0, i1, fx, fy), o.as_mut_ptr() as *mut u64) };
         } else {
             let (x0, x1) = (i32x4_extract_lane::<0>(pos), i32x4_extract_lane::<2>(pos));
             let (y0, y1) = (i32x4_extract_lane::<1>(pos), i32x4_extract_lane::<3>(pos));
@@ -259,10 +242,56 @@ fn span_simd(data: &[u8], w: usize, p: (i32, i32), d1: (i32, i32), d2: (i32, i32
         d = i32x4_add(d, dd2);
     }
     if let Some(o) = pairs.into_remainder().get_mut(..4) {
-        let (x, y) = (i32x4_extract_lane::<0>(pos), i32x4_extract_lane::<1>(pos));
-        o.copy_from_slice(&sample_fixed_u32(data, w, x, y).to_le_bytes());
+        let (i0, _, fx, fy) = at(pos);
+        if i0 <= lim {
+            // SAFETY: i0 ≤ lim; `o` has 4 bytes; no alignment requirement.
+            unsafe { v128_store32_lane::<0>(span_pair(data, row, i0, i0, fx, fy), o.as_mut_ptr() as *mut u32) };
+        } else {
+            let (x, y) = (i32x4_extract_lane::<0>(pos), i32x4_extract_lane::<1>(pos));
+            o.copy_from_slice(&sample_fixed_u32(data, w, x, y).to_le_bytes());
+        }
     }
     true
+}
+
+/// The bilinear samples of the 2×2 blocks at byte indices `i0` and `i1` of
+/// `data` (rows `row` bytes apart) with fractions `fx`, `fy` (each spread over
+/// its pixel's four u16 lanes), as RGBA bytes in the low 8 bytes; the integer
+/// arithmetic of [`sample_u32_at`].
+///
+/// # Safety
+/// `i + row + 8 ≤ data.len()` for both indices.
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+#[inline(always)]
+unsafe fn span_pair(
+    data: &[u8],
+    row: usize,
+    i0: u32,
+    i1: u32,
+    fx: core::arch::wasm32::v128,
+    fy: core::arch::wasm32::v128,
+) -> core::arch::wasm32::v128 {
+    use core::arch::wasm32::*;
+    let (i0, i1, s) = (i0 as usize, i1 as usize, data.as_ptr());
+    // SAFETY: bytes i..i + 8 and i + row..i + row + 8 are in `data` (the
+    // caller's guarantee); v128 lane loads have no alignment requirement.
+    let (a, b) = unsafe {
+        let a = v128_load64_lane::<1>(v128_load64_zero(s.add(i0) as *const u64), s.add(i1) as *const u64);
+        let b = v128_load64_lane::<1>(v128_load64_zero(s.add(i0 + row) as *const u64), s.add(i1 + row) as *const u64);
+        (a, b)
+    };
+    // Left and right pixels of both blocks' rows, widened to u16.
+    let a = i32x4_shuffle::<0, 2, 1, 3>(a, a);
+    let b = i32x4_shuffle::<0, 2, 1, 3>(b, b);
+    let (al, ar) = (u16x8_extend_low_u8x16(a), u16x8_extend_high_u8x16(a));
+    let (bl, br) = (u16x8_extend_low_u8x16(b), u16x8_extend_high_u8x16(b));
+    let lerp = |p: v128, q: v128, f: v128| {
+        // p·(256 − f) + q·f + 128 ≤ 255·256 + 128 in each u16 lane.
+        let (full, round) = (u16x8_splat(256), u16x8_splat(128));
+        u16x8_shr(u16x8_add(u16x8_add(u16x8_mul(p, u16x8_sub(full, f)), u16x8_mul(q, f)), round), 8)
+    };
+    let v = lerp(lerp(al, ar, fx), lerp(bl, br, fx), fy);
+    u8x16_narrow_i16x8(v, v)
 }
 
 /// The pixels whose centres may lie in `q`: its bounding box grown by a
