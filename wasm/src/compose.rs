@@ -24,7 +24,9 @@
 //!   the runs' ends and at most 16 px apart, quadratic in between. On the
 //!   bench's inputs (below) 46.7 dB worst, 55.8 dB mean against the exact
 //!   map, and 0.90–0.91 against 1.13–1.15 ms a frame for the mesh (wasm
-//!   SIMD in Node, interleaved; issue 5, session 8). The synthetic scenes:
+//!   SIMD in Node, interleaved; issue 5, session 8; with the faster region
+//!   and feather of [`mouth_region`] and the SIMD span sampler
+//!   [`crate::warp::sample_span_fixed`], 0.68–0.69 ms). The synthetic scenes:
 //!   51–78 dB on the drawn face, 30–57 dB on noise, whose low end is Alg. 4.3
 //!   finding another contour on noise (without it: 36–56 dB; the mesh 39–85).
 //! * **An adaptive mesh** for the reduced division (whose fade needs the
