@@ -8,7 +8,7 @@ cargo test -q --workspace --release
 echo "== build"
 bash scripts/build-wasm.sh
 # The SIMD paths the native tests cannot reach, checked in the SIMD build itself.
-RUSTFLAGS="-C target-feature=+simd128" cargo build -q --release -p talkface --example span_simd_check \
+RUSTFLAGS="-C target-feature=+simd128" cargo build -q --release -p talkface --features selfcheck --example span_simd_check \
   --target wasm32-unknown-unknown --target-dir target/simd
 node wasm/examples/span_simd_check.mjs target/simd/wasm32-unknown-unknown/release/examples/span_simd_check.wasm
 node_modules/.bin/tsc --noEmit -p web

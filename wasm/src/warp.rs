@@ -535,76 +535,88 @@ pub fn warp_quad(
     Some(r)
 }
 
+/// The compositor's former per-pixel loop, the reference for [`sample_span_fixed`].
+#[cfg(any(test, feature = "selfcheck"))]
+fn span_reference(data: &[u8], w: usize, p: (i32, i32), d1: (i32, i32), d2: (i32, i32), out: &mut [u8]) {
+    let ((mut x, mut y), (mut dx, mut dy)) = (p, d1);
+    for o in out.chunks_exact_mut(4) {
+        let (xi, yi) = ((x >> 16) as usize, (y >> 16) as usize);
+        let (fx, fy) = ((((x & 0xFFFF) + 128) >> 8) as u32, (((y & 0xFFFF) + 128) >> 8) as u32);
+        o.copy_from_slice(&sample_u32_at(data, w, xi, yi, fx, fy).to_le_bytes());
+        x = x.wrapping_add(dx);
+        y = y.wrapping_add(dy);
+        dx = dx.wrapping_add(d2.0);
+        dy = dy.wrapping_add(d2.1);
+    }
+}
+
+/// Compares the span with the reference; bytes past the last whole pixel stay untouched.
+#[cfg(any(test, feature = "selfcheck"))]
+fn check_span(data: &[u8], w: usize, p: (i32, i32), d1: (i32, i32), d2: (i32, i32), len: usize) -> bool {
+    let (mut a, mut b) = (vec![0xA5u8; len], vec![0xA5u8; len]);
+    sample_span_fixed(data, w, p, d1, d2, &mut a);
+    span_reference(data, w, p, d1, d2, &mut b);
+    a == b
+}
+
+/// [`sample_span_fixed`] against the per-pixel sampler on `spans` fixed-seed
+/// random spans (positions near, across and far past a 41 × 29 image, steps
+/// from small to any i32, lengths from 0 to 64 pixels plus a partial one,
+/// the data cut short now and then): how many differ (whole pixels and the
+/// untouched tail), and how many bytes were sampled nonzero. The tests run
+/// it natively; `examples/span_simd_check` runs it in the SIMD build, whose
+/// path the native tests cannot reach (feature `selfcheck`).
+#[cfg(any(test, feature = "selfcheck"))]
+pub fn span_self_check(spans: usize) -> (usize, usize) {
+    // xorshift64*
+    let mut state = 0x0123_4567_89AB_CDEFu64;
+    let mut next = move || {
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        state.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    };
+    let (w, h) = (41usize, 29usize);
+    let data: Vec<u8> = (0..w * h * 4).map(|_| next() as u8).collect();
+    let mut range = move |lo: i64, hi: i64| (lo + (next() % (hi - lo + 1) as u64) as i64) as i32;
+    let (wf, hf) = ((w as i64) << 16, (h as i64) << 16);
+    let mut a = vec![0u8; 4 * 64 + 3];
+    let (mut bad, mut nonzero) = (0, 0);
+    let any = i32::MIN as i64..=i32::MAX as i64;
+    for k in 0..spans {
+        let p = if k % 8 == 7 {
+            (range(*any.start(), *any.end()), range(*any.start(), *any.end()))
+        } else {
+            (range(-3 << 16, wf + (3 << 16)), range(-3 << 16, hf + (3 << 16)))
+        };
+        let (d1, d2) = match k % 4 {
+            0 => ((range(-1 << 17, 1 << 17), range(-1 << 17, 1 << 17)), (0, 0)),
+            1 => ((range(-1 << 17, 1 << 17), range(-1 << 16, 1 << 16)), (range(-900, 900), range(-900, 900))),
+            2 => (
+                (range(*any.start(), *any.end()), range(*any.start(), *any.end())),
+                (range(*any.start(), *any.end()), range(*any.start(), *any.end())),
+            ),
+            _ => ((range(-300, 300), 0), (0, range(-40, 40))),
+        };
+        let len = range(0, a.len() as i64) as usize;
+        let n = if k % 16 == 5 { range(0, data.len() as i64) as usize } else { data.len() };
+        let d = &data[..n];
+        bad += !check_span(d, w, p, d1, d2, len) as usize;
+        sample_span_fixed(d, w, p, d1, d2, &mut a[..len]);
+        nonzero += a[..len / 4 * 4].iter().filter(|&&v| v != 0).count();
+    }
+    (bad, nonzero)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::points::Pt;
 
-    /// The compositor's former per-pixel loop, the reference for [`sample_span_fixed`].
-    fn span_reference(data: &[u8], w: usize, p: (i32, i32), d1: (i32, i32), d2: (i32, i32), out: &mut [u8]) {
-        let ((mut x, mut y), (mut dx, mut dy)) = (p, d1);
-        for o in out.chunks_exact_mut(4) {
-            let (xi, yi) = ((x >> 16) as usize, (y >> 16) as usize);
-            let (fx, fy) = ((((x & 0xFFFF) + 128) >> 8) as u32, (((y & 0xFFFF) + 128) >> 8) as u32);
-            o.copy_from_slice(&sample_u32_at(data, w, xi, yi, fx, fy).to_le_bytes());
-            x = x.wrapping_add(dx);
-            y = y.wrapping_add(dy);
-            dx = dx.wrapping_add(d2.0);
-            dy = dy.wrapping_add(d2.1);
-        }
-    }
-
-    /// xorshift64*: fixed-seed test data.
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> u64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-        }
-        fn range(&mut self, lo: i64, hi: i64) -> i32 {
-            (lo + (self.next() % (hi - lo + 1) as u64) as i64) as i32
-        }
-    }
-
-    /// Compares the span with the reference; bytes past the last whole pixel stay untouched.
-    fn check_span(data: &[u8], w: usize, p: (i32, i32), d1: (i32, i32), d2: (i32, i32), len: usize) -> bool {
-        let (mut a, mut b) = (vec![0xA5u8; len], vec![0xA5u8; len]);
-        sample_span_fixed(data, w, p, d1, d2, &mut a);
-        span_reference(data, w, p, d1, d2, &mut b);
-        a == b
-    }
-
     #[test]
     fn span_matches_per_pixel_sampling() {
-        let (w, h) = (37usize, 23usize);
-        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
-        let data: Vec<u8> = (0..w * h * 4).map(|_| rng.next() as u8).collect();
-        let (wf, hf) = ((w as i64) << 16, (h as i64) << 16);
-        let mut nonzero = 0usize;
-        for k in 0..4000 {
-            // Mostly near the image (incl. negative and past the border), some anywhere.
-            let p = if k % 8 == 7 {
-                (rng.next() as i32, rng.next() as i32)
-            } else {
-                (rng.range(-3 << 16, wf + (3 << 16)), rng.range(-3 << 16, hf + (3 << 16)))
-            };
-            let (d1, d2) = match k % 4 {
-                0 => ((rng.range(-1 << 17, 1 << 17), rng.range(-1 << 17, 1 << 17)), (0, 0)),
-                1 => (
-                    (rng.range(-1 << 17, 1 << 17), rng.range(-1 << 16, 1 << 16)),
-                    (rng.range(-900, 900), rng.range(-900, 900)),
-                ),
-                2 => ((rng.next() as i32, rng.next() as i32), (rng.next() as i32, rng.next() as i32)),
-                _ => ((rng.range(-300, 300), 0), (0, rng.range(-40, 40))),
-            };
-            let len = rng.range(0, 4 * 45) as usize; // incl. zero and partial pixels
-            assert!(check_span(&data, w, p, d1, d2, len), "span {k}: p {p:?} d1 {d1:?} d2 {d2:?} len {len}");
-            let mut o = vec![0u8; len];
-            sample_span_fixed(&data, w, p, d1, d2, &mut o);
-            nonzero += o.iter().filter(|&&v| v != 0).count();
-        }
+        let (bad, nonzero) = span_self_check(20_000);
+        assert_eq!(bad, 0, "spans that differ from the per-pixel sampler");
         assert!(nonzero > 100_000, "the spans sampled the image ({nonzero} nonzero bytes)");
     }
 
@@ -619,7 +631,7 @@ mod tests {
         assert_eq!(o[..], data[(2 * w + 1) * 4..(2 * w + 4) * 4]);
         // Half way between two pixels of a row (each channel rounded half up).
         sample_span_fixed(&data, w, (one / 2, 0), (0, 0), (0, 0), &mut o[..4]);
-        let mid: Vec<u8> = (0..4).map(|c| ((data[c] as u32 + data[4 + c] as u32 + 1) / 2) as u8).collect();
+        let mid: Vec<u8> = (0..4).map(|c| (data[c] as u32 + data[4 + c] as u32).div_ceil(2) as u8).collect();
         assert_eq!(o[..4], mid[..]);
         // A block not inside the data is 0: below the last row, before the first.
         sample_span_fixed(&data, w, (0, (h as i32 - 1) * one), (0, -one), (0, 0), &mut o[..8]);
