@@ -304,7 +304,7 @@ pub struct Compositor {
     win: Rect,
     /// V″ over the window (RGBA), the photo where nothing was composed.
     vbuf: Vec<u8>,
-    /// Quad j + 1 of V's division at each window pixel, 0 for none.
+    /// Quad j + 1 of V's division at each window pixel, 0 for none (painted for the mesh only).
     label: Vec<u8>,
     /// The target scaling quad k + 1 that covers the window pixel (0: none).
     inside: Vec<u8>,
@@ -1013,6 +1013,7 @@ type Place = ((f32, f32), (f32, f32), f32);
 struct Sources<'a> {
     photo: RgbaView<'a>,
     frame: RgbaView<'a>,
+    /// V's label image; empty when not painted (then [`Sources::locate`] tests the quads).
     label: &'a [u8],
     win: Rect,
     vdst: &'a [DstQuad; N_V],
