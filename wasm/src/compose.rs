@@ -27,7 +27,7 @@
 //!   SIMD in Node, interleaved; issue 5, session 8; with the faster region
 //!   and feather of [`mouth_region`] and the SIMD span sampler
 //!   [`crate::warp::sample_span_fixed`], 0.68–0.69 ms). The synthetic scenes:
-//!   51–78 dB on the drawn face, 30–57 dB on noise, whose low end is Alg. 4.3
+//!   50.9–77.7 dB on the drawn face, 30–57 dB on noise, whose low end is Alg. 4.3
 //!   finding another contour on noise (without it: 36–56 dB; the mesh 39–85).
 //! * **An adaptive mesh** for the reduced division (whose fade needs the
 //!   target's (u, v) at every pixel), and the default before the runs.
@@ -739,7 +739,8 @@ impl Compositor {
         }
 
         // Compose V″ over R1 (see `Raster`).
-        let teeth_box = (teeth_weight > 0.0).then(|| {
+        // (The mesh's: the runs know which of their pixels are teeth.)
+        let teeth_box = (teeth_weight > 0.0 && !use_runs).then(|| {
             let mut b = (f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY);
             for q in &vq[TEETH] {
                 let (x0, y0, x1, y1) = q.bounds();
@@ -814,12 +815,7 @@ impl Compositor {
                         }
                     }
                 }
-                let runs = runs::Runs {
-                    map: &map,
-                    qlabel,
-                    ww,
-                    r1,
-                };
+                let runs = runs::Runs { map: &map, qlabel, r1 };
                 runs.raster(vbuf, &mut stats);
             } else {
                 let mut ras = Raster {
@@ -1324,6 +1320,14 @@ fn lerp2(a: (f32, f32), b: (f32, f32), t: f32) -> (f32, f32) {
     (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t)
 }
 
+/// `v` in 16.16 fixed point, rounded half away from zero (as `round`, which
+/// is a library call in wasm).
+#[inline(always)]
+fn to_fixed(v: f32) -> i32 {
+    let t = v as f64 * 65536.0;
+    (t + 0.5f64.copysign(t)) as i32
+}
+
 /// [`crate::warp::sample_inner_u32`] at a position in 16.16 fixed point (rounded to
 /// 1/256 px as there); 0 outside `data`.
 #[inline(always)]
@@ -1572,12 +1576,7 @@ impl Raster<'_, '_> {
                 let tags = &self.map.tag[row..row + self.ww];
                 let vrow = &mut self.vbuf[row * 4..(row + self.ww) * 4];
                 // The row's positions in 16.16 fixed point (inner cells).
-                // (Rounded half away from zero, as `round`, which is a library call in wasm.)
-                let fix = |v: f32| {
-                    let t = v as f64 * 65536.0;
-                    (t + 0.5f64.copysign(t)) as i32
-                };
-                let (lx, ly, fdx, fdy) = (fix(l.0), fix(l.1), fix(dx), fix(dy));
+                let (lx, ly, fdx, fdy) = (to_fixed(l.0), to_fixed(l.1), to_fixed(dx), to_fixed(dy));
                 let (xa, xb) = (x0.max(0) as usize, x1.max(x0).max(0) as usize);
                 let (tags, vrow) = (&tags[xa..xb], &mut vrow[xa * 4..xb * 4]);
                 let mut written = 0;

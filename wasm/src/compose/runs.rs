@@ -25,7 +25,7 @@
 //! this one, the same (k, j) run's end in the row above, or the
 //! interpolation of the segment's ends.
 
-use super::{sample, LastHit, Map, MapStats, Node, N_V};
+use super::{lerp2, sample, to_fixed, LastHit, Map, MapStats, Node, N_V};
 use crate::bilinear::Quad;
 use crate::edges::Rect;
 use crate::points::Pt;
@@ -125,7 +125,6 @@ pub(super) struct Runs<'m, 'a> {
     pub map: &'m Map<'a>,
     /// V's quad j + 1 per window pixel, painted from Q′j (0: none).
     pub qlabel: &'m [u8],
-    pub ww: usize,
     pub r1: Rect,
 }
 
@@ -175,17 +174,12 @@ impl Runs<'_, '_> {
     pub fn raster(&self, vbuf: &mut [u8], stats: &mut MapStats) {
         let m = self.map;
         let r1 = self.r1;
-        let ww = self.ww;
+        let ww = m.win.width();
         let teeth_on = m.src.teeth_weight > 0.0;
         // The solutions at the start and the end of each (k, j + 1) run of the row above.
         let mut above = [[(NAN2, NAN2, NAN2, NAN2); N_V + 1]; N_SCALING_QUADS];
         let photo = &m.src.photo;
         let (pw, ph) = (photo.width as f32 - 1.001, photo.height as f32 - 1.001);
-        let fix = |v: f32| {
-            // Rounded half away from zero (`round` is a library call in wasm).
-            let t = v as f64 * 65536.0;
-            (t + 0.5f64.copysign(t)) as i32
-        };
         let mut near = Node::default();
         for y in r1.y0..r1.y1 {
             let gy = (y + m.win.y0) as f32;
@@ -273,18 +267,17 @@ impl Runs<'_, '_> {
                     } else {
                         first + (last - first) * (seg + 1) / n_seg
                     };
-                    let lerp = |p: (f32, f32), q: (f32, f32), t: f32| (p.0 + (q.0 - p.0) * t, p.1 + (q.1 - p.1) * t);
                     let s1 = if x1 == last {
                         b
                     } else {
                         let t = (x1 - x0) as f32 / (last - x0) as f32;
                         stats.nodes += 1;
-                        self.solve(x1, &run, lerp(s0.tk, b.tk, t), lerp(s0.vj, b.vj, t))
+                        self.solve(x1, &run, lerp2(s0.tk, b.tk, t), lerp2(s0.vj, b.vj, t))
                     };
                     let n = x1 - x0;
                     let mid = (!teeth && n >= QUAD_MIN && s1.ok).then(|| {
                         stats.nodes += 1;
-                        self.solve(x0 + n / 2, &run, lerp(s0.tk, s1.tk, 0.5), lerp(s0.vj, s1.vj, 0.5))
+                        self.solve(x0 + n / 2, &run, lerp2(s0.tk, s1.tk, 0.5), lerp2(s0.vj, s1.vj, 0.5))
                     });
                     if !s1.ok || mid.is_some_and(|s| !s.ok) {
                         // Quad j does not hold the whole run: the rest exactly.
@@ -324,9 +317,9 @@ impl Runs<'_, '_> {
                         let inner = |s: (f32, f32)| s.0 >= bow && s.1 >= bow && s.0 < pw - bow && s.1 < ph - bow;
                         if inner(p) && inner(q) {
                             // 16.16 fixed point, stepped by forward differences.
-                            let at = (fix(p.0), fix(p.1));
-                            let step = (fix(d1.0 + d2.0), fix(d1.1 + d2.1));
-                            let step2 = (fix(2.0 * d2.0), fix(2.0 * d2.1));
+                            let at = (to_fixed(p.0), to_fixed(p.1));
+                            let step = (to_fixed(d1.0 + d2.0), to_fixed(d1.1 + d2.1));
+                            let step2 = (to_fixed(2.0 * d2.0), to_fixed(2.0 * d2.1));
                             sample_span_fixed(photo.data, photo.width, at, step, step2, out);
                         } else {
                             for (t, o) in out.chunks_exact_mut(4).enumerate() {
