@@ -388,17 +388,19 @@ async function drivePage(page, o, info, say, deadline) {
   };
   /** Gives the page a file and waits until it has reacted (a new message or state, or its
    * progress bar) and then been quiet for a moment. A page that has not wired its inputs yet
-   * drops the file without a word: then the file is given again. */
+   * drops the file without a word: then the file is given again. A reaction counts from the
+   * first giving: one that comes late (a busy main thread) is not lost between two attempts,
+   * where the next attempt's identical message would change nothing. */
   const setFile = async (selector, path, what) => {
     const input = await page.$(selector);
     if (!input) throw new Error(`the page has no ${selector}: is dist/ an up-to-date build of talkface?`);
     newEntries(await snapshot());
+    const before = (await snapshot()).log.length;
+    let seen = before;
+    let reacted = false;
     for (let attempt = 0; attempt < 6; attempt++) {
-      const before = (await snapshot()).log.length;
       await input.setInputFiles(path);
       const t0 = Date.now();
-      let seen = before;
-      let reacted = false;
       let quietSince = Date.now();
       for (;;) {
         timeLeft();
