@@ -388,37 +388,42 @@ async function drivePage(page, o, info, say, deadline) {
   };
   /** Gives the page a file and waits until it has reacted (a new message or state, or its
    * progress bar) and then been quiet for a moment. A page that has not wired its inputs yet
-   * drops the file without a word: then the file is given again. A reaction counts from the
-   * first giving: one that comes late (a busy main thread) is not lost between two attempts,
-   * where the next attempt's identical message would change nothing. */
+   * drops the file without a word: then the file is given again, every 2 s, six times at most.
+   * A reaction counts from the first giving and is awaited for a minute: one that comes late
+   * (a main thread busy for seconds) is not lost, even when the file's later givings would only
+   * repeat the same message. */
   const setFile = async (selector, path, what) => {
     const input = await page.$(selector);
     if (!input) throw new Error(`the page has no ${selector}: is dist/ an up-to-date build of talkface?`);
     newEntries(await snapshot());
-    const before = (await snapshot()).log.length;
-    let seen = before;
+    let seen = (await snapshot()).log.length;
     let reacted = false;
-    for (let attempt = 0; attempt < 6; attempt++) {
-      await input.setInputFiles(path);
-      const t0 = Date.now();
-      let quietSince = Date.now();
-      for (;;) {
-        timeLeft();
-        const snap = await snapshot();
-        newEntries(snap);
-        const busy = !!(snap.progress && !snap.progress.hidden);
-        if (snap.log.length !== seen || busy) {
-          seen = snap.log.length;
-          reacted = true;
-          quietSince = Date.now();
-        }
-        if (reacted && !busy && Date.now() - quietSince > 250) return snap;
-        if (!reacted && Date.now() - t0 > 2000) break; // dropped: give it again
-        if (Date.now() - t0 > 120000) throw new Error(`the page did not finish reading the ${what}`);
-        await sleep(50);
+    let given = 0;
+    let givenAt = 0;
+    let quietSince = 0;
+    const t0 = Date.now();
+    for (;;) {
+      timeLeft();
+      if (!reacted && given < 6 && (given === 0 || Date.now() - givenAt > 2000)) {
+        await input.setInputFiles(path);
+        given++;
+        givenAt = Date.now();
       }
+      const snap = await snapshot();
+      newEntries(snap);
+      const busy = !!(snap.progress && !snap.progress.hidden);
+      if (snap.log.length !== seen || busy) {
+        seen = snap.log.length;
+        reacted = true;
+        quietSince = Date.now();
+      }
+      if (reacted && !busy && Date.now() - quietSince > 250) return snap;
+      if (!reacted && Date.now() - t0 > 60000) {
+        throw new Error(`the page does not react to the ${what} (${selector}; given ${given} times in 60 s)`);
+      }
+      if (Date.now() - t0 > 120000) throw new Error(`the page did not finish reading the ${what}`);
+      await sleep(50);
     }
-    throw new Error(`the page does not react to the ${what} (${selector})`);
   };
 
   // 1. The page is up: it has a state and is no longer loading its engine.
