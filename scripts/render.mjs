@@ -395,8 +395,9 @@ async function drivePage(page, o, info, say, deadline) {
   const setFile = async (selector, path, what) => {
     const input = await page.$(selector);
     if (!input) throw new Error(`the page has no ${selector}: is dist/ an up-to-date build of talkface?`);
-    newEntries(await snapshot());
-    let seen = (await snapshot()).log.length;
+    const first = await snapshot();
+    newEntries(first);
+    let seen = first.log.length;
     let reacted = false;
     let given = 0;
     let givenAt = 0;
