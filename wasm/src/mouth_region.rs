@@ -56,16 +56,7 @@ pub fn extract(b: &mut [u8], w: usize, h: usize, r2: Rect, side_start: usize, h_
     if b.len() < w * h {
         return;
     }
-    // Step 2: blank R2.
-    let r2 = Rect {
-        x0: r2.x0.min(w),
-        y0: r2.y0.min(h),
-        x1: r2.x1.min(w),
-        y1: r2.y1.min(h),
-    };
-    for y in r2.y0..r2.y1 {
-        b[y * w + r2.x0..y * w + r2.x1.max(r2.x0)].fill(0);
-    }
+    let r2 = blank_r2(b, w, h, r2);
     // Step 3: the vertical scans, column by column (a row-by-row scan of
     // all columns with their state in arrays was twice as slow in wasm).
     for x in 0..w {
@@ -76,6 +67,20 @@ pub fn extract(b: &mut [u8], w: usize, h: usize, r2: Rect, side_start: usize, h_
         };
         extract_column(b, w, h, x, start, h_edge, bprime);
     }
+}
+
+/// Alg. 4.3 step 2: R2, clamped to the image, blanked in `b` (`b` holds at least `w · h`).
+fn blank_r2(b: &mut [u8], w: usize, h: usize, r2: Rect) -> Rect {
+    let r2 = Rect {
+        x0: r2.x0.min(w),
+        y0: r2.y0.min(h),
+        x1: r2.x1.min(w),
+        y1: r2.y1.min(h),
+    };
+    for y in r2.y0..r2.y1 {
+        b[y * w + r2.x0..y * w + r2.x1.max(r2.x0)].fill(0);
+    }
+    r2
 }
 
 /// Alg. 4.3 step 3 in one column from row `start`, run by run of white:
@@ -358,16 +363,7 @@ mod tests {
         if b.len() < w * h {
             return;
         }
-        // Step 2: blank R2.
-        let r2 = Rect {
-            x0: r2.x0.min(w),
-            y0: r2.y0.min(h),
-            x1: r2.x1.min(w),
-            y1: r2.y1.min(h),
-        };
-        for y in r2.y0..r2.y1 {
-            b[y * w + r2.x0..y * w + r2.x1.max(r2.x0)].fill(0);
-        }
+        let r2 = blank_r2(b, w, h, r2);
         // Step 3: the vertical scans.
         for x in 0..w {
             let start = if x >= r2.x0 && x < r2.x1 && r2.height() > 0 {
