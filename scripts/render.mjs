@@ -513,7 +513,8 @@ async function drivePage(page, o, info, say, deadline) {
   return snap.debug;
 }
 
-/** The whole run; returns the page's `talkfaceDebug` at the end. */
+/** The whole run; returns the page's `talkfaceDebug` at the end. `o.initScript` (not a command-line
+ * option): a function run in the page before its own scripts, as tests use to make it slow. */
 export async function render(o, say = (l) => console.log(`[render] ${l}`)) {
   const started = Date.now();
   const deadline = started + o.timeout * 1000;
@@ -571,6 +572,7 @@ export async function render(o, say = (l) => console.log(`[render] ${l}`)) {
       return route.abort();
     });
     await context.addInitScript(recorder);
+    if (o.initScript) await context.addInitScript(o.initScript);
     const page = await context.newPage();
     say(`page ${server.url} in ${basename(chrome)}`);
     await page.goto(server.url, { waitUntil: 'load', timeout: 60000 });

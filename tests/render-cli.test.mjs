@@ -222,6 +222,30 @@ test('renders a synthetic clip with audio into a VP8/VP9 + Opus WebM of the same
   assert.ok(t.frames.every((f) => f.length === 26 && f.every(([x, y]) => Number.isFinite(x) && Number.isFinite(y))));
 });
 
+test('a page that answers late (its main thread blocked 3 s) is waited for, not given up on', { skip: browserSkip }, async () => {
+  const i = make();
+  const out = tmp('late.webm');
+  const { parseArgs, render: renderIn } = await import('../scripts/render.mjs');
+  // Blocks the page's main thread for 3 s right after the photo points file is given, once: the
+  // page's message comes after the CLI's first 2 s wait, and giving the file again repeats it.
+  const blockOnce = () => {
+    let blocked = false;
+    document.addEventListener('change', (e) => {
+      if (blocked || e.target.id !== 'photo-points-input') return;
+      blocked = true;
+      setTimeout(() => {
+        for (const t = performance.now(); performance.now() - t < 3000;);
+      });
+    }, true);
+  };
+  const lines = [];
+  await renderIn({ ...parseArgs(base(i, { '--out': out })), initScript: blockOnce }, (l) => lines.push(l));
+  assert.ok(lines.some((l) => /^exported in/.test(l)), lines.join('\n'));
+  const got = probe(out);
+  assert.equal(got.audio?.codec_name, 'opus');
+  assert.ok(got.frames > 0);
+});
+
 test('a video model without audio gives a silent WebM, and says so', { skip: browserSkip }, () => {
   const i = make();
   const out = tmp('silent-out.webm');
