@@ -51,26 +51,30 @@ pub const DEFAULT_H_EDGE: usize = 2;
 /// `side_start` is the first row scanned in columns that do not cross R2.
 /// Writes B′ into `bprime` (resized, allocation reused).
 pub fn extract(b: &mut [u8], w: usize, h: usize, r2: Rect, side_start: usize, h_edge: usize, bprime: &mut Vec<u8>) {
+    extract_by_columns(b, w, h, r2, side_start, bprime, |b, x, start, bprime| {
+        extract_column(b, w, h, x, start, h_edge, bprime)
+    });
+}
+
+/// Alg. 4.3 around its column scan: B′ reset, R2 (clamped to the image)
+/// blanked in `b`, then `column(b, x, start, bprime)` for each column from
+/// its first scanned row (column by column: a row-by-row scan of all
+/// columns with their state in arrays was twice as slow in wasm).
+fn extract_by_columns(
+    b: &mut [u8],
+    w: usize,
+    h: usize,
+    r2: Rect,
+    side_start: usize,
+    bprime: &mut Vec<u8>,
+    mut column: impl FnMut(&[u8], usize, usize, &mut [u8]),
+) {
     bprime.clear();
     bprime.resize(w * h, BLACK);
     if b.len() < w * h {
         return;
     }
-    let r2 = blank_r2(b, w, h, r2);
-    // Step 3: the vertical scans, column by column (a row-by-row scan of
-    // all columns with their state in arrays was twice as slow in wasm).
-    for x in 0..w {
-        let start = if x >= r2.x0 && x < r2.x1 && r2.height() > 0 {
-            r2.y1
-        } else {
-            side_start.min(h)
-        };
-        extract_column(b, w, h, x, start, h_edge, bprime);
-    }
-}
-
-/// Alg. 4.3 step 2: R2, clamped to the image, blanked in `b` (`b` holds at least `w · h`).
-fn blank_r2(b: &mut [u8], w: usize, h: usize, r2: Rect) -> Rect {
+    // Step 2: blank R2.
     let r2 = Rect {
         x0: r2.x0.min(w),
         y0: r2.y0.min(h),
@@ -80,7 +84,15 @@ fn blank_r2(b: &mut [u8], w: usize, h: usize, r2: Rect) -> Rect {
     for y in r2.y0..r2.y1 {
         b[y * w + r2.x0..y * w + r2.x1.max(r2.x0)].fill(0);
     }
-    r2
+    // Step 3: the vertical scans.
+    for x in 0..w {
+        let start = if x >= r2.x0 && x < r2.x1 && r2.height() > 0 {
+            r2.y1
+        } else {
+            side_start.min(h)
+        };
+        column(b, x, start, bprime);
+    }
 }
 
 /// Alg. 4.3 step 3 in one column from row `start`, run by run of white:
@@ -356,21 +368,9 @@ fn column_min<const N: usize>(rows: &[u16], w: usize, h: usize, y: usize, x: usi
 mod tests {
     use super::*;
 
-    /// Alg. 4.3 as first written: the state machine pixel by pixel.
+    /// Alg. 4.3 with its column scan as first written: the state machine pixel by pixel.
     fn ref_extract(b: &mut [u8], w: usize, h: usize, r2: Rect, side_start: usize, h_edge: usize, bprime: &mut Vec<u8>) {
-        bprime.clear();
-        bprime.resize(w * h, BLACK);
-        if b.len() < w * h {
-            return;
-        }
-        let r2 = blank_r2(b, w, h, r2);
-        // Step 3: the vertical scans.
-        for x in 0..w {
-            let start = if x >= r2.x0 && x < r2.x1 && r2.height() > 0 {
-                r2.y1
-            } else {
-                side_start.min(h)
-            };
+        extract_by_columns(b, w, h, r2, side_start, bprime, |b, x, start, bprime| {
             let mut pre = BLACK;
             let mut run = 0usize;
             for y in start..h {
@@ -402,7 +402,7 @@ mod tests {
                     }
                 };
             }
-        }
+        });
     }
 
     /// Alg. 4.4 as first written: every pixel looks at its k right neighbours.
