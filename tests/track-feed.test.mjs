@@ -101,3 +101,20 @@ test('without head data the head is undefined', async () => {
   feed.close();
   stop();
 });
+
+test('close while a chunk is at the page: the waiting read resolves with no points, later reads too', async () => {
+  const { TrackFeed, serveTracks } = feedModule;
+  const t = tracks(2000);
+  const served = serveTracks(t.points, t.head);
+  // The close comes before the page's answers can arrive (they are messages, delivered later).
+  const feed = new TrackFeed(served.tracks, 64);
+  const wait = feed.ready(1500); // a jump: both chunks are away, so this one waits
+  assert.ok(wait, 'frame 1500 is not in hand at once');
+  feed.close();
+  await within(wait);
+  assert.equal(feed.points(1500).length, 0);
+  assert.equal(feed.ready(3), null, 'after close: no wait');
+  assert.equal(feed.points(3).length, 0);
+  assert.equal(feed.head(3), undefined);
+  served.stop();
+});

@@ -114,6 +114,46 @@ async function trackAndCheck(page, frameCount) {
   assert.match(m.text, new RegExp(`Tracked ${frameCount} frames`));
 }
 
+/** The result canvas's pixels as displayed (its size follows the layout). */
+function resultPixels(page) {
+  return page.evaluate(() => {
+    const c = document.querySelector('#result-canvas');
+    return Array.from(c.getContext('2d').getImageData(0, 0, c.width, c.height).data);
+  });
+}
+
+function goTo(page, index) {
+  return page.evaluate((i) => {
+    const s = document.querySelector('#frame-slider');
+    s.value = String(i);
+    s.dispatchEvent(new Event('input', { bubbles: true }));
+  }, index);
+}
+
+/**
+ * The preview composes a tracked frame from its tracks (the media worker reads them from the
+ * page): at frame `open`, where the synthetic mouth is wide open, the talking photo must differ
+ * from the one at the reference frame (≈ the photo) in at least `minPixels` pixels.
+ */
+async function previewShowsTracks(page, open, minPixels = 50) {
+  await goTo(page, 0);
+  await page.waitForFunction(() => /^1 \//.test(document.querySelector('#frame-label').textContent));
+  await page.waitForTimeout(300);
+  const atRef = await resultPixels(page);
+  await goTo(page, open);
+  let changed = 0;
+  for (const t0 = Date.now(); Date.now() - t0 < 10000; await page.waitForTimeout(100)) {
+    const now = await resultPixels(page);
+    if (now.length !== atRef.length) continue;
+    changed = 0;
+    for (let i = 0; i < now.length; i += 4) {
+      if (Math.abs(now[i] - atRef[i]) + Math.abs(now[i + 1] - atRef[i + 1]) + Math.abs(now[i + 2] - atRef[i + 2]) > 60) changed++;
+    }
+    if (changed >= minPixels) return changed;
+  }
+  assert.fail(`the preview of frame ${open + 1} shows no mouth movement (${changed} pixels changed)`);
+}
+
 async function scrubAndPlay(page, frameCount) {
   // Click the chart in its middle: the frame follows.
   const chart = await page.locator('#chart').boundingBox();
@@ -277,6 +317,8 @@ describe('talkface page, the whole user path', { skip: missing ?? false }, () =>
     await page.waitForFunction(() => document.querySelectorAll('#photo-problems li').length === 0);
 
     await trackAndCheck(page, 75);
+    // Frame 7: the synthetic mouth's first widest opening (sin at 1.2 Hz, 30 fps).
+    console.log(`preview: ${await previewShowsTracks(page, 6)} pixels changed at frame 7`);
     await scrubAndPlay(page, 75);
     assert.ok((await page.evaluate(() => window.__audioStarts)).some((d) => Math.abs(d - 2.5) < 0.2), 'the model audio played');
 

@@ -725,10 +725,30 @@ function pushComposer(): void {
   }, 60);
 }
 
+/** Closes the channel the media worker reads the tracks from (see `showTracksInPreview`). */
+let stopPreviewTracks: (() => void) | null = null;
+
+/**
+ * Lets the media worker read `S.tracks` chunk by chunk (track-feed.ts), or tells it there are
+ * none: the page keeps the only copy (issue 5: 5 minutes of tracks are ≈ 2 MB).
+ */
+function showTracksInPreview(): void {
+  stopPreviewTracks?.();
+  stopPreviewTracks = null;
+  if (!media) return;
+  if (!S.tracks) {
+    media.send('setTracks', null);
+    return;
+  }
+  const served = serveTracks(S.tracks.points, S.tracks.head);
+  stopPreviewTracks = served.stop;
+  media.send('setTracks', { tracks: served.tracks }, [served.tracks.port]);
+}
+
 function invalidateTracks(): void {
-  if (S.tracks) {
+  if (S.tracks || stopPreviewTracks) {
     S.tracks = null;
-    media?.send('setTracks', { points: null });
+    showTracksInPreview();
   }
   timeline.series = null;
   timeline.render();
@@ -785,10 +805,7 @@ async function track(only?: TrackMode): Promise<void> {
       file: S.video.file, refIndex: S.refIndex, refPoints: S.refPoints, mode, edge: edgeValue(), guide, guideRigid,
     }, guide && guideRigid ? [guide.buffer, guideRigid.buffer] : [], (p) => showProgress('track', p, 'tracking'));
     S.tracks = out;
-    // The preview's own copy, moved rather than cloned (a clone would leave the slice as garbage).
-    const points = out.points.slice();
-    const head = out.head.slice();
-    media?.send('setTracks', { points, head }, [points.buffer, head.buffer]);
+    showTracksInPreview();
     timeline.series = out;
     const secs = (performance.now() - t0) / 1000;
     const lost = out.states.length - out.decoded;
@@ -1330,6 +1347,7 @@ function clearVideo(): void {
   S.video = null;
   S.refPoints = null;
   S.tracks = null;
+  showTracksInPreview();
   S.refIndex = 0;
   S.current = 0;
   S.audio = null;

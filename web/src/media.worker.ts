@@ -8,6 +8,7 @@ import { serve, transferring, type JobContext } from './bridge';
 import { createCompositor, loadEngine, type EngineCompositor } from './engine';
 import { AudioSampleSink } from 'mediabunny';
 import type { InputAudioTrack, VideoSample } from 'mediabunny';
+import { TrackFeed, type TrackChannel } from './track-feed';
 import { FrameCopier, FrameReader, FrameSource, probeVideo, sequentialAudio, type OpenVideo } from './video-io';
 
 let open: OpenVideo | null = null;
@@ -19,21 +20,31 @@ let stillReader: FrameReader | null = null;
 let photo: { rgba: Uint8Array; width: number; height: number } | null = null;
 let compositor: EngineCompositor | null = null;
 let composerKey: { photoPoints: Float32Array; refPoints: Float32Array; edge: number; hEdge: number } | null = null;
-let tracks: Float32Array | null = null; // frameCount × 52
-let heads: Float32Array | null = null; // frameCount × 4, the head's similarity (or null: never moved)
+/**
+ * The page's tracks, read chunk by chunk (track-feed.ts): the page keeps the only copy, so this
+ * worker's memory does not grow with the model's length (issue 5).
+ */
+let feed: TrackFeed | null = null;
 let playGen = 0;
 let clockIndex = 0;
 let clockWaiter: (() => void) | null = null;
 
-function framePoints(i: number): Float32Array | null {
-  if (!tracks || !open) return null;
-  if ((i + 1) * 52 > tracks.length) return null;
-  return tracks.subarray(i * 52, (i + 1) * 52);
-}
-
-function headOf(i: number): Float32Array | undefined {
-  if (!heads || !tracks || (i + 1) * 4 > heads.length) return undefined;
-  return heads.subarray(i * 4, (i + 1) * 4);
+/**
+ * Frame i's tracked points and head, or null (not tracked, or the tracks were replaced while
+ * they were on their way). Valid until the next call: only `composeNow` calls it, one at a time.
+ */
+async function trackedPoints(i: number): Promise<{ points: Float32Array; head: Float32Array | undefined } | null> {
+  const f = feed;
+  if (!f || !open) return null;
+  try {
+    const wait = f.ready(i);
+    if (wait) await wait;
+  } catch {
+    return null; // the page could not send them: shown untracked rather than failing the frame
+  }
+  if (f !== feed) return null;
+  const points = f.points(i);
+  return points.length === 52 ? { points, head: f.head(i) } : null;
 }
 
 function ensureCompositor(): EngineCompositor | null {
@@ -83,15 +94,18 @@ function composeBitmap(sample: VideoSample, i: number): Promise<ImageBitmap | nu
 }
 
 async function composeNow(sample: VideoSample, i: number): Promise<ImageBitmap | null> {
-  const pts = framePoints(i) ?? (composerKey && i === refIndex ? composerKey.refPoints : null);
-  if (!pts || !reader || !photo || !ensureCompositor()) return null;
+  const refOnly = () => (composerKey && i === refIndex ? composerKey.refPoints : null);
+  if (!(await trackedPoints(i)) && !refOnly()) return null;
+  if (!reader || !photo || !ensureCompositor()) return null;
   const rgba = await sampleRgba(sample);
+  // Looked up again: a message handled while the frame was copied may have replaced them.
+  const tracked = await trackedPoints(i);
+  const pts = tracked?.points ?? refOnly();
   let out: Uint8Array;
   try {
-    // Looked up again: a message handled while the frame was copied may have replaced it.
     const c = ensureCompositor();
-    if (!c) return null;
-    out = c.compose(rgba, reader.width, reader.height, pts, framePoints(i) ? headOf(i) : undefined);
+    if (!c || !pts || !reader) return null;
+    out = c.compose(rgba, reader.width, reader.height, pts, tracked?.head);
     composeError = null;
   } catch (e) {
     composeError = e instanceof Error ? e.message : String(e);
@@ -178,8 +192,8 @@ serve({
     openFile = args.file;
     sink = new FrameSource(open);
     reader = new FrameReader(open.info.width, open.info.height);
-    tracks = null;
-    heads = null;
+    feed?.close();
+    feed = null;
     resetCompositor();
     return { info: open.info };
   },
@@ -252,9 +266,10 @@ serve({
     resetCompositor();
   },
 
-  setTracks(args: { points: Float32Array | null; head?: Float32Array | null }) {
-    tracks = args.points;
-    heads = args.head ?? null;
+  /** The page's tracks as a channel to read them from (track-feed.ts), or null: none. */
+  setTracks(args: { tracks: TrackChannel } | null) {
+    feed?.close();
+    feed = args ? new TrackFeed(args.tracks) : null;
   },
 
   clock(args: { index: number }) {

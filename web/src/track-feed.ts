@@ -1,7 +1,7 @@
 /**
- * The tracks of an export, streamed from the page to the export worker chunk by chunk, so the
- * worker does not hold a second copy of every frame's points (issue 5: an export's memory must
- * not grow with the model's length; 5 minutes of tracks are ≈ 2 MB).
+ * The tracks, streamed from the page chunk by chunk to the export worker and to the media
+ * worker (the preview), so that no worker holds a second copy of every frame's points (issue 5:
+ * memory must not grow with the model's length; 5 minutes of tracks are ≈ 2 MB).
  *
  * The page keeps its tracks and answers the worker over a MessagePort. The worker owns two
  * chunk buffers; each travels to the page and back transferred (not copied), so neither side
@@ -13,7 +13,7 @@ export const FEED_FRAMES = 512;
 const POINTS = 52;
 const HEAD = 4;
 
-/** What the export job gets: the port to ask on, and what the page has. */
+/** What a worker gets: the port to ask on, and what the page has. */
 export interface TrackChannel {
   port: MessagePort;
   /** Frames the page has tracks for. */
@@ -26,10 +26,10 @@ interface Request { start: number; buffer: ArrayBuffer }
 interface Reply { start: number; frames: number; buffer: ArrayBuffer }
 
 /**
- * Page side: a channel for the export job (its port goes to the worker, transferred) that answers
+ * Page side: a channel for one worker (its port goes to the worker, transferred) that answers
  * the worker's chunk requests from `points` (frameCount × 52) and `head` (frameCount × 4, or
- * absent), until `stop` closes it. The arrays must not change while the export runs (the page is
- * busy then).
+ * absent), until `stop` closes it. The arrays must not change while it is open (the page
+ * replaces its tracks, it never edits them).
  */
 export function serveTracks(points: Float32Array, head: Float32Array | undefined): { tracks: TrackChannel; stop: () => void } {
   const total = Math.floor(points.length / POINTS);
@@ -79,6 +79,7 @@ export class TrackFeed {
   private readonly slots: [Slot, Slot];
   private readonly cap: number;
   private failure: Error | null = null;
+  private closed = false;
 
   private readonly port: MessagePort;
   /** Frames the page has tracks for. */
@@ -141,6 +142,7 @@ export class TrackFeed {
   }
 
   private holding(index: number): Slot | null {
+    if (this.closed) return null;
     for (const s of this.slots) if (s.buffer && index >= s.start && index < s.start + s.frames) return s;
     return null;
   }
@@ -155,6 +157,7 @@ export class TrackFeed {
 
   /** `ready`; `retry`: after the wait, ask once more if the frame is still not in hand. */
   private want(index: number, retry: boolean): Promise<void> | null {
+    if (this.closed) return null;
     if (this.failure) throw this.failure;
     if (!(index >= 0 && index < this.frameCount)) return null;
     const here = this.holding(index);
@@ -176,6 +179,7 @@ export class TrackFeed {
       } else wait = Promise.race(this.slots.map((s) => s.arrived));
     }
     return wait.then(() => {
+      if (this.closed) return undefined;
       if (this.failure) throw this.failure;
       // In hand: this call sends the other chunk on. Else (a race of jumps) ask once more; after
       // that the frame has no tracks on the page's side (`points` is then empty).
@@ -201,8 +205,14 @@ export class TrackFeed {
     return s.head.subarray(i * HEAD, i * HEAD + HEAD);
   }
 
+  /**
+   * Stops reading: a `ready` still waiting (its chunk away at the page) resolves, and from then
+   * on every frame has no points (`points` is empty), as past the page's last frame.
+   */
   close(): void {
+    this.closed = true;
     this.port.onmessage = null;
     this.port.close();
+    for (const s of this.slots) this.wake(s);
   }
 }
