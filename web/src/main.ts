@@ -746,7 +746,7 @@ function showTracksInPreview(): void {
 }
 
 function invalidateTracks(): void {
-  if (S.tracks || stopPreviewTracks) {
+  if (S.tracks) {
     S.tracks = null;
     showTracksInPreview();
   }

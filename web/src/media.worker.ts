@@ -95,10 +95,10 @@ function composeBitmap(sample: VideoSample, i: number): Promise<ImageBitmap | nu
 
 async function composeNow(sample: VideoSample, i: number): Promise<ImageBitmap | null> {
   const refOnly = () => (composerKey && i === refIndex ? composerKey.refPoints : null);
-  if (!(await trackedPoints(i)) && !refOnly()) return null;
-  if (!reader || !photo || !ensureCompositor()) return null;
+  // Untracked and not the reference frame: nothing to compose, so the frame is not even copied.
+  if ((!feed && !refOnly()) || !reader || !photo || !ensureCompositor()) return null;
   const rgba = await sampleRgba(sample);
-  // Looked up again: a message handled while the frame was copied may have replaced them.
+  // Looked up after the copy: a message handled meanwhile may have replaced the tracks.
   const tracked = await trackedPoints(i);
   const pts = tracked?.points ?? refOnly();
   let out: Uint8Array;

@@ -142,7 +142,6 @@ export class TrackFeed {
   }
 
   private holding(index: number): Slot | null {
-    if (this.closed) return null;
     for (const s of this.slots) if (s.buffer && index >= s.start && index < s.start + s.frames) return s;
     return null;
   }
@@ -179,7 +178,6 @@ export class TrackFeed {
       } else wait = Promise.race(this.slots.map((s) => s.arrived));
     }
     return wait.then(() => {
-      if (this.closed) return undefined;
       if (this.failure) throw this.failure;
       // In hand: this call sends the other chunk on. Else (a race of jumps) ask once more; after
       // that the frame has no tracks on the page's side (`points` is then empty).
@@ -213,6 +211,10 @@ export class TrackFeed {
     this.closed = true;
     this.port.onmessage = null;
     this.port.close();
-    for (const s of this.slots) this.wake(s);
+    for (const s of this.slots) {
+      s.buffer = null;
+      s.frames = 0;
+      this.wake(s);
+    }
   }
 }
