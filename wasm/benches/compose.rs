@@ -43,11 +43,7 @@ fn bench_compose(c: &mut Criterion) {
     let view2 = RgbaView::new("photo", &photo2, w, h).unwrap();
     let mut comp2 = Compositor::new(view2, &small, &first, ComposeParams::default()).unwrap();
     c.bench_function("compose/512x512 open mouth (MW0 70)", |b| {
-        b.iter(|| {
-            comp2
-                .compose(black_box(fview), black_box(&frame_pts), &mut out)
-                .unwrap()
-        })
+        b.iter(|| comp2.compose(black_box(fview), black_box(&frame_pts), &mut out).unwrap())
     });
 }
 
@@ -57,18 +53,8 @@ fn bench_warp(c: &mut Criterion) {
     let view = RgbaView::new("src", &src, w, h).unwrap();
     let mut dst = vec![0u8; w * h * 4];
     // A lip-sized quad (about 60 × 40 px) onto a moved, skewed one.
-    let sq = Quad::new(
-        Pt::new(200.0, 320.0),
-        Pt::new(262.0, 318.0),
-        Pt::new(258.0, 362.0),
-        Pt::new(204.0, 356.0),
-    );
-    let dq = Quad::new(
-        Pt::new(190.0, 315.0),
-        Pt::new(258.0, 322.0),
-        Pt::new(262.0, 372.0),
-        Pt::new(196.0, 360.0),
-    );
+    let sq = Quad::new(Pt::new(200.0, 320.0), Pt::new(262.0, 318.0), Pt::new(258.0, 362.0), Pt::new(204.0, 356.0));
+    let dq = Quad::new(Pt::new(190.0, 315.0), Pt::new(258.0, 322.0), Pt::new(262.0, 372.0), Pt::new(196.0, 360.0));
     c.bench_function("warp/one 65x55 quad", |b| {
         b.iter(|| {
             let mut out = RgbaMut::new("dst", &mut dst, w, h).unwrap();

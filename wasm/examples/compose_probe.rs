@@ -9,7 +9,6 @@ use talkface::{RgbaView, P};
 mod scene;
 use scene::{face, open};
 
-
 /// This thread's time on a CPU in ns (Linux), so that other processes' load does not count.
 fn cpu_ns() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;

@@ -24,10 +24,8 @@ fn cpu_ns() -> Option<u64> {
 }
 
 fn filled(named: &[(String, f32, f32)]) -> Option<MouthPoints> {
-    let given: Vec<(P, Pt)> = named
-        .iter()
-        .filter_map(|(n, x, y)| P::from_name(n).map(|p| (p, Pt::new(*x, *y))))
-        .collect();
+    let given: Vec<(P, Pt)> =
+        named.iter().filter_map(|(n, x, y)| P::from_name(n).map(|p| (p, Pt::new(*x, *y)))).collect();
     fill_from_partial(&given).ok()
 }
 
@@ -57,9 +55,8 @@ fn main() {
         println!("skipping: ../shared/fixtures is absent");
         return;
     }
-    let json = |p: &str| -> serde_json::Value {
-        serde_json::from_str(&std::fs::read_to_string(fx.join(p)).unwrap()).unwrap()
-    };
+    let json =
+        |p: &str| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(fx.join(p)).unwrap()).unwrap() };
     let img = image::open(fx.join("photos/woman-frontal.jpg")).unwrap().to_rgba8();
     let (pw, ph) = (img.width() as usize, img.height() as usize);
     let photo = img.into_raw();
@@ -73,7 +70,8 @@ fn main() {
     let pp = filled(&named).unwrap();
     let clip = json("reference/d10.json");
     let (vw, vh) = (clip["width"].as_u64().unwrap() as usize, clip["height"].as_u64().unwrap() as usize);
-    let names: Vec<String> = clip["points"].as_array().unwrap().iter().map(|v| v.as_str().unwrap().to_string()).collect();
+    let names: Vec<String> =
+        clip["points"].as_array().unwrap().iter().map(|v| v.as_str().unwrap().to_string()).collect();
     let pts: Vec<Option<MouthPoints>> = clip["frames"]
         .as_array()
         .unwrap()
@@ -86,7 +84,9 @@ fn main() {
             let named: Vec<(String, f32, f32)> = names
                 .iter()
                 .zip(f.as_array()?)
-                .map(|(n, p)| (n.clone(), p[0].as_f64().unwrap_or(f64::NAN) as f32, p[1].as_f64().unwrap_or(f64::NAN) as f32))
+                .map(|(n, p)| {
+                    (n.clone(), p[0].as_f64().unwrap_or(f64::NAN) as f32, p[1].as_f64().unwrap_or(f64::NAN) as f32)
+                })
                 .collect();
             filled(&named)
         })
@@ -109,11 +109,13 @@ fn main() {
         frames.push(f);
     }
     let _ = child.wait();
-    let used: Vec<(usize, MouthPoints)> = (1..frames.len()).filter_map(|i| pts.get(i).copied().flatten().map(|p| (i, p))).collect();
+    let used: Vec<(usize, MouthPoints)> =
+        (1..frames.len()).filter_map(|i| pts.get(i).copied().flatten().map(|p| (i, p))).collect();
 
     let view = RgbaView::new("photo", &photo, pw, ph).unwrap();
     let mut fast = Compositor::new(view, &pp, &first, ComposeParams::default()).unwrap();
-    let mut exact = Compositor::new(view, &pp, &first, ComposeParams { exact_map: true, ..ComposeParams::default() }).unwrap();
+    let mut exact =
+        Compositor::new(view, &pp, &first, ComposeParams { exact_map: true, ..ComposeParams::default() }).unwrap();
     let mut canvas = fast.canvas();
 
     // Quality and stats, once.
@@ -158,7 +160,13 @@ fn main() {
         }
     }
     let k = used.len().max(1);
-    let rows: usize = used.iter().map(|(_, p)| { let (a, b) = fast.frame_rows(p, vh); b - a }).sum();
+    let rows: usize = used
+        .iter()
+        .map(|(_, p)| {
+            let (a, b) = fast.frame_rows(p, vh);
+            b - a
+        })
+        .sum();
     println!("frame rows read (Compositor::frame_rows): {:.1} of {vh} on average", rows as f64 / k as f64);
     println!(
         "{} frames: mesh vs exact {worst:.1} dB worst, {:.1} mean; per frame: {} nodes, {} exact, {} interpolated (photo position), {} teeth; hash {hash:016x}",
@@ -171,7 +179,10 @@ fn main() {
     );
 
     if cmp.is_some() {
-        println!("against TALKFACE_CMP: {cworst:.1} dB worst, {:.1} mean over the finite ones", csum / cn.max(1) as f64);
+        println!(
+            "against TALKFACE_CMP: {cworst:.1} dB worst, {:.1} mean over the finite ones",
+            csum / cn.max(1) as f64
+        );
     }
     // Timing: as the wasm Compositor, into a canvas.
     let mut best = f64::INFINITY;
@@ -192,9 +203,5 @@ fn main() {
         all.push(cpu);
     }
     all.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    println!(
-        "cpu ms/frame: min {best:.3}, median {:.3}, max {:.3}",
-        all[all.len() / 2],
-        all[all.len() - 1]
-    );
+    println!("cpu ms/frame: min {best:.3}, median {:.3}, max {:.3}", all[all.len() / 2], all[all.len() - 1]);
 }

@@ -42,7 +42,16 @@ struct Args {
 }
 
 fn parse() -> Result<Args, String> {
-    let mut a = Args { pcm: String::new(), rate: 16000.0, fps: 25.0, size: 480, seed: 3, points: None, tracks: None, still: false };
+    let mut a = Args {
+        pcm: String::new(),
+        rate: 16000.0,
+        fps: 25.0,
+        size: 480,
+        seed: 3,
+        points: None,
+        tracks: None,
+        still: false,
+    };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
         if k == "--still" {
@@ -124,12 +133,9 @@ fn schedule(db: &[f32], zcr: &[f32], fps: f32, mw: f32, still: bool) -> Vec<Mout
         .map(|i| {
             let t = i as f32 / fps;
             let zn = ((zcr[i] - z_lo) / (z_hi - z_lo)).clamp(0.0, 1.0);
-            let width_scale = (1.0 - 0.08 * open[i] + 0.06 * (zn - 0.4) * level[i].min(open[i] * 3.0)).clamp(0.85, 1.08);
-            let offset = if still {
-                (0.0, 0.0)
-            } else {
-                (1.5 * (tau * t / 3.1).sin(), 1.0 * (tau * t / 2.3).sin())
-            };
+            let width_scale =
+                (1.0 - 0.08 * open[i] + 0.06 * (zn - 0.4) * level[i].min(open[i] * 3.0)).clamp(0.85, 1.08);
+            let offset = if still { (0.0, 0.0) } else { (1.5 * (tau * t / 3.1).sin(), 1.0 * (tau * t / 2.3).sin()) };
             MouthPose { open: open[i] * 0.45 * mw, width_scale: if i == 0 { 1.0 } else { width_scale }, offset }
         })
         .collect()
@@ -140,7 +146,8 @@ fn r2(v: f32) -> f64 {
 }
 
 fn face_json(m: &MouthPoints, w: usize, h: usize) -> String {
-    let pts: Vec<String> = NAMES.iter().zip(m.0.iter()).map(|(n, p)| format!("    \"{n}\": [{}, {}]", r2(p.x), r2(p.y))).collect();
+    let pts: Vec<String> =
+        NAMES.iter().zip(m.0.iter()).map(|(n, p)| format!("    \"{n}\": [{}, {}]", r2(p.x), r2(p.y))).collect();
     format!("{{\n  \"format\": \"talkface.face/1\",\n  \"width\": {w},\n  \"height\": {h},\n  \"points\": {{\n{}\n  }}\n}}\n", pts.join(",\n"))
 }
 
@@ -148,7 +155,9 @@ fn tracks_json(all: &[MouthPoints], fps: f32, poses: &[MouthPose]) -> String {
     let names: Vec<String> = NAMES.iter().map(|n| format!("\"{n}\"")).collect();
     let frames: Vec<String> = all
         .iter()
-        .map(|m| format!("[{}]", m.0.iter().map(|p| format!("[{},{}]", r2(p.x), r2(p.y))).collect::<Vec<_>>().join(",")))
+        .map(|m| {
+            format!("[{}]", m.0.iter().map(|p| format!("[{},{}]", r2(p.x), r2(p.y))).collect::<Vec<_>>().join(","))
+        })
         .collect();
     let open: Vec<String> = poses.iter().map(|p| format!("{}", r2(p.open))).collect();
     format!(

@@ -154,10 +154,7 @@ impl Coeffs {
     #[inline]
     pub fn eval(&self, u: f64, v: f64) -> (f64, f64) {
         let uv = u * v;
-        (
-            self.a * uv + self.b * u + self.c * v + self.d,
-            self.e * uv + self.f * u + self.g * v + self.h,
-        )
+        (self.a * uv + self.b * u + self.c * v + self.d, self.e * uv + self.f * u + self.g * v + self.h)
     }
 }
 
@@ -189,20 +186,7 @@ impl InverseBilinear {
         let k = q.coeffs();
         let Coeffs { a, b, c, d, e, f, g, h } = k;
         let finite = [a, b, c, d, e, f, g, h].iter().all(|v| v.is_finite());
-        let k = if finite {
-            k
-        } else {
-            Coeffs {
-                a: 0.0,
-                b: 0.0,
-                c: 0.0,
-                d: 0.0,
-                e: 0.0,
-                f: 0.0,
-                g: 0.0,
-                h: 0.0,
-            }
-        };
+        let k = if finite { k } else { Coeffs { a: 0.0, b: 0.0, c: 0.0, d: 0.0, e: 0.0, f: 0.0, g: 0.0, h: 0.0 } };
         let Coeffs { a, b, c, d, e, f, g, h } = k;
         let area = (b * g - c * f).abs().max((b * (g + e) - (c + a) * f).abs());
         let size2 = b * b + c * c + f * f + g * g;
@@ -398,11 +382,8 @@ impl InverseBilinear {
         }
         let mut best = self.analytic(x, y, !self.regular);
         if !best.exact() || (!self.regular && best.outside > UV_TOL as f64) {
-            let start = if best.u.is_finite() {
-                (best.u.clamp(-1.0, 2.0), best.v.clamp(-1.0, 2.0))
-            } else {
-                (0.5, 0.5)
-            };
+            let start =
+                if best.u.is_finite() { (best.u.clamp(-1.0, 2.0), best.v.clamp(-1.0, 2.0)) } else { (0.5, 0.5) };
             let n = self.newton(start.0, start.1, x, y);
             best.merge(n);
             if !self.regular && !best.inside() {
@@ -429,11 +410,7 @@ impl InverseBilinear {
             return None;
         }
         let mut b = best;
-        let start = if best.u.is_finite() {
-            (best.u.clamp(-0.5, 1.5), best.v.clamp(-0.5, 1.5))
-        } else {
-            (0.5, 0.5)
-        };
+        let start = if best.u.is_finite() { (best.u.clamp(-0.5, 1.5), best.v.clamp(-0.5, 1.5)) } else { (0.5, 0.5) };
         b.merge(self.newton(start.0, start.1, xd, yd));
         if !(b.exact() && b.outside <= tol) {
             b.merge(self.newton(0.5, 0.5, xd, yd));
@@ -452,12 +429,7 @@ struct Candidate {
 }
 
 impl Candidate {
-    const NONE: Candidate = Candidate {
-        u: f64::NAN,
-        v: f64::NAN,
-        r2: f64::INFINITY,
-        outside: f64::INFINITY,
-    };
+    const NONE: Candidate = Candidate { u: f64::NAN, v: f64::NAN, r2: f64::INFINITY, outside: f64::INFINITY };
 
     #[inline]
     fn exact(&self) -> bool {
@@ -493,12 +465,7 @@ impl Candidate {
                 0.0
             }
         };
-        let c = Candidate {
-            u,
-            v,
-            r2,
-            outside: out(u).max(out(v)),
-        };
+        let c = Candidate { u, v, r2, outside: out(u).max(out(v)) };
         if c.better_than(self) {
             *self = c;
         }
@@ -528,12 +495,7 @@ mod tests {
 
     #[test]
     fn unit_square_is_identity() {
-        let q = Quad::new(
-            Pt::new(0.0, 0.0),
-            Pt::new(1.0, 0.0),
-            Pt::new(1.0, 1.0),
-            Pt::new(0.0, 1.0),
-        );
+        let q = Quad::new(Pt::new(0.0, 0.0), Pt::new(1.0, 0.0), Pt::new(1.0, 1.0), Pt::new(0.0, 1.0));
         let (u, v) = q.inverse(Pt::new(0.25, 0.75));
         assert!((u - 0.25).abs() < 1e-6 && (v - 0.75).abs() < 1e-6);
     }
@@ -543,12 +505,7 @@ mod tests {
         // A skewed quad about 40 × 30 px: the mean of two solutions 8 px
         // apart is close enough for one step; a start far off is refused, not
         // returned unconverged.
-        let q = Quad::new(
-            Pt::new(100.0, 200.0),
-            Pt::new(141.0, 195.0),
-            Pt::new(146.0, 233.0),
-            Pt::new(97.0, 226.0),
-        );
+        let q = Quad::new(Pt::new(100.0, 200.0), Pt::new(141.0, 195.0), Pt::new(146.0, 233.0), Pt::new(97.0, 226.0));
         let inv = InverseBilinear::new(&q);
         let (a, b) = (inv.map(110.0, 210.0), inv.map(118.0, 210.0));
         let start = ((a.0 + b.0) * 0.5, (a.1 + b.1) * 0.5);

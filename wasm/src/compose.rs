@@ -257,12 +257,7 @@ pub struct ComposeInfo {
     pub teeth_weight: f32,
 }
 
-const EMPTY: Rect = Rect {
-    x0: 0,
-    y0: 0,
-    x1: 0,
-    y1: 0,
-};
+const EMPTY: Rect = Rect { x0: 0, y0: 0, x1: 0, y1: 0 };
 
 static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
@@ -351,10 +346,7 @@ fn check_view(what: &'static str, v: &RgbaView) -> Result<(), CoreError> {
 
 fn check_points(what: &str, m: &MouthPoints, min_mw0: f32) -> Result<(), CoreError> {
     if let Some(i) = m.0.iter().position(|p| !p.is_finite()) {
-        return Err(CoreError::Points(format!(
-            "{what}: point {} is not a finite number",
-            crate::points::NAMES[i]
-        )));
+        return Err(CoreError::Points(format!("{what}: point {} is not a finite number", crate::points::NAMES[i])));
     }
     let mw0 = m.mw0();
     if mw0 < min_mw0 {
@@ -408,9 +400,7 @@ impl Compositor {
             y1: clip((b.3 + 1.5 * mw).ceil() + 1.0, ph),
         };
         if win.width() < 2 || win.height() < 2 {
-            return Err(CoreError::Points(
-                "photo: the mouth points lie outside the photo".into(),
-            ));
+            return Err(CoreError::Points("photo: the mouth points lie outside the photo".into()));
         }
         let n = win.width() * win.height();
         let mut vbuf = vec![0u8; n * 4];
@@ -521,11 +511,7 @@ impl Compositor {
     ) -> Result<ComposeInfo, CoreError> {
         let expected = self.pw * self.ph * 4;
         if out.len() != expected {
-            return Err(CoreError::BufferSize {
-                what: "output frame",
-                expected,
-                actual: out.len(),
-            });
+            return Err(CoreError::BufferSize { what: "output frame", expected, actual: out.len() });
         }
         out.copy_from_slice(&self.photo);
         self.compose_region(frame, frame_points, shape_points, out)
@@ -559,11 +545,7 @@ impl Compositor {
 
     /// A photo-sized canvas holding the photo, for [`Compositor::compose_to`].
     pub fn canvas(&self) -> Canvas {
-        Canvas {
-            data: self.photo.clone(),
-            dirty: EMPTY,
-            owner: self.id,
-        }
+        Canvas { data: self.photo.clone(), dirty: EMPTY, owner: self.id }
     }
 
     /// [`Compositor::compose_shaped`] into a canvas that keeps the last
@@ -618,18 +600,10 @@ impl Compositor {
         let p = self.photo_pts;
         // Where the frame's inner mouth is (sampling) and what shape the mouth has.
         let f = well_formed(frame_points);
-        let sh = if std::ptr::eq(frame_points, shape_points) {
-            f
-        } else {
-            well_formed(shape_points)
-        };
+        let sh = if std::ptr::eq(frame_points, shape_points) { f } else { well_formed(shape_points) };
         let vt = relative_points(&p, &self.first_pts, &sh);
         let raw = mouth_scale(&p, &self.first_pts, &sh, self.params.reduce_below);
-        let photo_sp = if raw.reduced {
-            self.photo_sp.reduced(&p)
-        } else {
-            self.photo_sp
-        };
+        let photo_sp = if raw.reduced { self.photo_sp.reduced(&p) } else { self.photo_sp };
         let scale = clamp_scale(raw, &photo_sp);
         let mut tgt = target_points(&photo_sp, &scale);
         // V's scaling division: the photo's ring (V keeps the photo's nose
@@ -669,10 +643,7 @@ impl Compositor {
         let vdst: [DstQuad; N_V] = vq.map(|q| DstQuad::new(&q));
         let mut photo_quads = [Coeffs::default(); N_V];
         photo_quads[..N_MOUTH_QUADS].copy_from_slice(&self.photo_quads);
-        for (c, q) in photo_quads[N_MOUTH_QUADS..]
-            .iter_mut()
-            .zip(mouth_apron(&p, &p, apron_y).iter())
-        {
+        for (c, q) in photo_quads[N_MOUTH_QUADS..].iter_mut().zip(mouth_apron(&p, &p, apron_y).iter()) {
             *c = q.coeffs();
         }
         let mut frame_quads = [Coeffs::default(); N_V];
@@ -698,22 +669,14 @@ impl Compositor {
                 if let Some(r) = local_rect(q, &self.win) {
                     r1 = Some(match r1 {
                         None => r,
-                        Some(a) => Rect {
-                            x0: a.x0.min(r.x0),
-                            y0: a.y0.min(r.y0),
-                            x1: a.x1.max(r.x1),
-                            y1: a.y1.max(r.y1),
-                        },
+                        Some(a) => {
+                            Rect { x0: a.x0.min(r.x0), y0: a.y0.min(r.y0), x1: a.x1.max(r.x1), y1: a.y1.max(r.y1) }
+                        }
                     });
                 }
             }
         }
-        let info0 = ComposeInfo {
-            region: EMPTY,
-            pasted: 0,
-            scale,
-            teeth_weight,
-        };
+        let info0 = ComposeInfo { region: EMPTY, pasted: 0, scale, teeth_weight };
         // Restore V″ from the photo where the previous frame wrote.
         if let Some(last) = self.last_r1.take() {
             self.restore(last);
@@ -774,11 +737,7 @@ impl Compositor {
                 reduced: scale.reduced,
                 teeth_box,
                 src: Sources {
-                    photo: RgbaView {
-                        data: photo,
-                        width: pw,
-                        height: ph,
-                    },
+                    photo: RgbaView { data: photo, width: pw, height: ph },
                     frame,
                     label: if use_runs { &[] } else { label },
                     win,
@@ -804,12 +763,8 @@ impl Compositor {
                 }
                 for (j, q) in q.iter().enumerate() {
                     if let Some(r) = local_rect(q, &win) {
-                        let r = Rect {
-                            x0: r.x0.max(r1.x0),
-                            y0: r.y0.max(r1.y0),
-                            x1: r.x1.min(r1.x1),
-                            y1: r.y1.min(r1.y1),
-                        };
+                        let r =
+                            Rect { x0: r.x0.max(r1.x0), y0: r.y0.max(r1.y0), x1: r.x1.min(r1.x1), y1: r.y1.min(r1.y1) };
                         if r.x0 < r.x1 && r.y0 < r.y1 {
                             paint(qlabel, ww, win, &DstQuad::new(q), r, j as u8 + 1, false);
                         }
@@ -818,17 +773,8 @@ impl Compositor {
                 let runs = runs::Runs { map: &map, qlabel, r1 };
                 runs.raster(vbuf, &mut stats);
             } else {
-                let mut ras = Raster {
-                    map: &map,
-                    shared,
-                    stamp: *stamp,
-                    sw: shared_width(win),
-                    stats,
-                    vbuf,
-                    fade,
-                    ww,
-                    r1,
-                };
+                let mut ras =
+                    Raster { map: &map, shared, stamp: *stamp, sw: shared_width(win), stats, vbuf, fade, ww, r1 };
                 ras.mesh(params.exact_map, grid);
                 stats = ras.stats;
             }
@@ -839,43 +785,20 @@ impl Compositor {
         let extract = self.params.extract && !scale.reduced;
         self.extracted = extract;
         if extract {
-            let view = RgbaView {
-                data: &self.vbuf,
-                width: ww,
-                height: wh,
-            };
+            let view = RgbaView { data: &self.vbuf, width: ww, height: wh };
             let margin = 2.0 * self.ps;
             let (bx0, by0, bx1, by1) = box_bounds(&tq);
             let ox = (self.win.x0 + r1.x0) as f32;
             let oy = (self.win.y0 + r1.y0) as f32;
             let r2 = Rect::from_corners_clipped(bx0 - ox, by0 - oy, bx1 - ox, by1 - oy, margin, w1, h1);
             let corner_y = (p[P::P8_4].y + p[P::P8_3].y) * 0.5 - oy;
-            let side_start = if corner_y.is_finite() {
-                corner_y.clamp(0.0, h1 as f32) as usize
-            } else {
-                0
-            };
+            let side_start = if corner_y.is_finite() { corner_y.clamp(0.0, h1 as f32) as usize } else { 0 };
             // Alg. 4.3's scans start below R2 and at the corners' row: no edges are needed above.
-            let first_row = if r2.height() > 0 && r2.width() > 0 {
-                side_start.min(r2.y1)
-            } else {
-                side_start
-            };
+            let first_row = if r2.height() > 0 && r2.width() > 0 { side_start.min(r2.y1) } else { side_start };
             edge_binary_from(&view, r1, self.params.edge_threshold, r1.y0 + first_row, &mut self.edges);
-            mouth_region::extract(
-                &mut self.edges,
-                w1,
-                h1,
-                r2,
-                side_start,
-                self.params.h_edge,
-                &mut self.bprime,
-            );
-            let k = if self.params.smooth_k > 0 {
-                self.params.smooth_k
-            } else {
-                (3.0 * self.ps).round().max(1.0) as usize
-            };
+            mouth_region::extract(&mut self.edges, w1, h1, r2, side_start, self.params.h_edge, &mut self.bprime);
+            let k =
+                if self.params.smooth_k > 0 { self.params.smooth_k } else { (3.0 * self.ps).round().max(1.0) as usize };
             mouth_region::fill_and_smooth(&self.bprime, w1, h1, k, &mut self.keep);
             for (y, krow) in self.keep.chunks_exact_mut(w1.max(1)).take(h1).enumerate() {
                 let row = (y + r1.y0) * ww + r1.x0;
@@ -887,24 +810,14 @@ impl Compositor {
             self.keep.clear();
             for y in 0..h1 {
                 let row = (y + r1.y0) * ww + r1.x0;
-                self.keep
-                    .extend(self.inside[row..row + w1].iter().map(|&t| (t != 0) as u8));
+                self.keep.extend(self.inside[row..row + w1].iter().map(|&t| (t != 0) as u8));
             }
         }
-        let fw = if self.params.feather_px > 0.0 {
-            self.params.feather_px
-        } else {
-            (6.0 * self.ps).max(3.0)
-        };
+        let fw = if self.params.feather_px > 0.0 { self.params.feather_px } else { (6.0 * self.ps).max(3.0) };
         mouth_region::feather(&self.keep, w1, h1, fw, &mut self.dist, &mut self.alpha);
 
         // Paste.
-        let mut region = Rect {
-            x0: usize::MAX,
-            y0: usize::MAX,
-            x1: 0,
-            y1: 0,
-        };
+        let mut region = Rect { x0: usize::MAX, y0: usize::MAX, x1: 0, y1: 0 };
         let mut pasted = 0;
         for y in 0..h1 {
             let wy = y + r1.y0;
@@ -955,11 +868,7 @@ impl Compositor {
         if pasted == 0 {
             region = info0.region;
         }
-        Ok(ComposeInfo {
-            region,
-            pasted,
-            ..info0
-        })
+        Ok(ComposeInfo { region, pasted, ..info0 })
     }
 
     /// Copies the photo back into `vbuf` over `r` (window coordinates).
@@ -973,7 +882,6 @@ impl Compositor {
         }
     }
 }
-
 
 /// The quad (+ 1, 0 for none) and (u, v) of the previous lookup in V, the
 /// starting point of the next one's Newton step.
@@ -1099,10 +1007,7 @@ impl Sources<'_> {
         let Some((j, (u, v))) = self.locate(x, y, guess, predicted) else {
             return (LastHit::default(), ((x, y), (x, y), 0.0));
         };
-        let hit = LastHit {
-            quad: j as u8 + 1,
-            uv: (u, v),
-        };
+        let hit = LastHit { quad: j as u8 + 1, uv: (u, v) };
         (hit, self.place(j, u as f64, v as f64))
     }
 
@@ -1207,12 +1112,7 @@ impl Map<'_> {
         let gy = (y + self.win.y0 as i32) as f32;
         let k = self.tag_at(x, y);
         if k == 0 {
-            return Node {
-                r: (gx, gy),
-                s: (gx, gy),
-                f: (gx, gy),
-                ..Node::default()
-            };
+            return Node { r: (gx, gy), s: (gx, gy), f: (gx, gy), ..Node::default() };
         }
         let d = &self.tdst[k - 1];
         let (u, v) = if near.k as usize == k && d.inv.is_regular() {
@@ -1227,11 +1127,7 @@ impl Map<'_> {
         };
         let (rx, ry) = self.scoef[k - 1].eval(u as f64, v as f64);
         let (rx, ry) = (rx as f32, ry as f32);
-        let fade = if self.reduced {
-            smoothstep(quads::scaling_fade(k - 1, u, v))
-        } else {
-            1.0
-        };
+        let fade = if self.reduced { smoothstep(quads::scaling_fade(k - 1, u, v)) } else { 1.0 };
         let (hit, (s, f, w)) = self.src.at_from(rx, ry, near.hit, predicted);
         Node {
             uv: (u, v),
@@ -1457,10 +1353,7 @@ impl Raster<'_, '_> {
                 m.node_from(cx, cy + h, &predict(&c[0], &c[2]), true),
             )
         } else {
-            (
-                self.shared_node(cx + h, cy, &predict(&c[0], &c[1])),
-                self.shared_node(cx, cy + h, &predict(&c[0], &c[2])),
-            )
+            (self.shared_node(cx + h, cy, &predict(&c[0], &c[1])), self.shared_node(cx, cy + h, &predict(&c[0], &c[2])))
         };
         let ce = m.node_from(cx + h, cy + h, &predict(&tm, &predict(&c[2], &c[3])), true);
         self.stats.nodes += 1;
@@ -1559,10 +1452,7 @@ impl Raster<'_, '_> {
         for y in y0..y1 {
             let ty = (y - cy) as f32 * inv;
             let row = y as usize * self.ww;
-            let (fl, fr) = (
-                n[0].fade + (n[2].fade - n[0].fade) * ty,
-                n[1].fade + (n[3].fade - n[1].fade) * ty,
-            );
+            let (fl, fr) = (n[0].fade + (n[2].fade - n[0].fade) * ty, n[1].fade + (n[3].fade - n[1].fade) * ty);
             let df = (fr - fl) * inv;
             if !teeth {
                 let l = lerp2(n[0].s, n[2].s, ty);

@@ -213,7 +213,9 @@ mod tests {
             let style = rnd(3);
             let amp = [255, 60, 8][rnd(3)];
             let salt = rnd(1 << 30);
-            let noise = |x: usize, y: usize| (((x * 73_856_093) ^ (y * 19_349_663) ^ salt).wrapping_mul(2_654_435_761) >> 7) % (amp + 1);
+            let noise = |x: usize, y: usize| {
+                (((x * 73_856_093) ^ (y * 19_349_663) ^ salt).wrapping_mul(2_654_435_761) >> 7) % (amp + 1)
+            };
             let data = gray(w, h, |x, y| match style {
                 0 => noise(x, y) as u8,
                 1 => (if x * 3 + y * 2 > w + h { amp } else { 0 }) as u8,
@@ -224,7 +226,7 @@ mod tests {
             let y0 = rnd(h + 2);
             let r = match case % 7 {
                 0 => Rect { x0: 0, y0: 0, x1: w, y1: h },
-                1 => Rect { x0, y0, x1: x0, y1: y0 + 3 }, // empty
+                1 => Rect { x0, y0, x1: x0, y1: y0 + 3 },   // empty
                 2 => Rect { x0, y0, x1: w + 3, y1: h + 2 }, // beyond the border
                 _ => Rect { x0, y0, x1: x0 + rnd(w + 2), y1: y0 + rnd(h + 2) },
             };
@@ -233,9 +235,27 @@ mod tests {
                 1 => r.y1 + rnd(3), // beyond the rect
                 _ => r.y0 + rnd(r.height() + 1),
             };
-            let t = [0.0, 99.0, 100.0, 100.5, -1.0, -3.5, 2040.0, 2039.9, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 7.0, 31.999][rnd(13)];
+            let t = [
+                0.0,
+                99.0,
+                100.0,
+                100.5,
+                -1.0,
+                -3.5,
+                2040.0,
+                2039.9,
+                f32::NAN,
+                f32::INFINITY,
+                f32::NEG_INFINITY,
+                7.0,
+                31.999,
+            ][rnd(13)];
             edge_binary_from(&img, r, t, y_from, &mut out);
-            assert_eq!(out, ref_edge_binary_from(&img, r, t, y_from), "case {case}: {w}×{h}, {r:?}, from {y_from}, t {t}");
+            assert_eq!(
+                out,
+                ref_edge_binary_from(&img, r, t, y_from),
+                "case {case}: {w}×{h}, {r:?}, from {y_from}, t {t}"
+            );
         }
     }
 

@@ -21,10 +21,9 @@ pub enum CoreError {
 impl fmt::Display for CoreError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            CoreError::BufferSize { what, expected, actual } => write!(
-                f,
-                "{what}: RGBA buffer has {actual} bytes, expected {expected} (width × height × 4)"
-            ),
+            CoreError::BufferSize { what, expected, actual } => {
+                write!(f, "{what}: RGBA buffer has {actual} bytes, expected {expected} (width × height × 4)")
+            }
             CoreError::ImageSize { what, width, height } => {
                 write!(f, "{what}: image size {width}×{height} is not usable")
             }

@@ -12,10 +12,10 @@ pub mod points;
 // Tracking (thesis ch. 3).
 pub mod closed_mouth;
 pub mod edges;
-/// Head motion for moving video models (§1.3.2 assumes a head that does not move quickly; §6.2 (4)).
-pub mod head_motion;
 /// Detector-guided tracking (§6.2 (1): automatic detection of the feature points).
 pub mod guide;
+/// Head motion for moving video models (§1.3.2 assumes a head that does not move quickly; §6.2 (4)).
+pub mod head_motion;
 /// The head's similarity from a face detector's rigid landmarks (guided tracking).
 pub mod landmark_head;
 pub mod mouth_state;

@@ -75,22 +75,13 @@ fn extract_by_columns(
         return;
     }
     // Step 2: blank R2.
-    let r2 = Rect {
-        x0: r2.x0.min(w),
-        y0: r2.y0.min(h),
-        x1: r2.x1.min(w),
-        y1: r2.y1.min(h),
-    };
+    let r2 = Rect { x0: r2.x0.min(w), y0: r2.y0.min(h), x1: r2.x1.min(w), y1: r2.y1.min(h) };
     for y in r2.y0..r2.y1 {
         b[y * w + r2.x0..y * w + r2.x1.max(r2.x0)].fill(0);
     }
     // Step 3: the vertical scans.
     for x in 0..w {
-        let start = if x >= r2.x0 && x < r2.x1 && r2.height() > 0 {
-            r2.y1
-        } else {
-            side_start.min(h)
-        };
+        let start = if x >= r2.x0 && x < r2.x1 && r2.height() > 0 { r2.y1 } else { side_start.min(h) };
         column(b, x, start, bprime);
     }
 }
@@ -173,11 +164,7 @@ pub fn fill_and_smooth(bprime: &[u8], w: usize, h: usize, k: usize, keep: &mut V
 /// far. `dist` (squared row distances and each row's far run) and `alpha` are
 /// resized and reused.
 pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>, alpha: &mut Vec<f32>) {
-    let width = if width.is_finite() && width > 0.0 {
-        width.min(64.0)
-    } else {
-        1.0
-    };
+    let width = if width.is_finite() && width > 0.0 { width.min(64.0) } else { 1.0 };
     let cap = width.ceil() as u16 + 1;
     let cap2 = cap * cap;
     // Row pass: horizontal distance to the nearest removed pixel, capped, then squared.
@@ -245,11 +232,7 @@ pub fn feather(keep: &[u8], w: usize, h: usize, width: f32, dist: &mut Vec<u16>,
     alpha.resize(n + cap2 as usize + 1, 0.0);
     let (alpha_img, lut) = alpha.split_at_mut(n);
     for (s, l) in lut.iter_mut().enumerate() {
-        *l = if s >= cap2 as usize {
-            1.0
-        } else {
-            (((s as f32).sqrt() - 0.5) / width).clamp(0.0, 1.0)
-        };
+        *l = if s >= cap2 as usize { 1.0 } else { (((s as f32).sqrt() - 0.5) / width).clamp(0.0, 1.0) };
     }
     let reach = cap as usize - 1;
     for y in 0..h {
@@ -432,7 +415,11 @@ mod tests {
         let width = if width.is_finite() && width > 0.0 { width.min(64.0) } else { 1.0 };
         let cap = width.ceil() as i64 + 1;
         let kept = |x: i64, y: i64| {
-            x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h && keep.get(y as usize * w + x as usize).is_some_and(|&k| k != 0)
+            x >= 0
+                && y >= 0
+                && (x as usize) < w
+                && (y as usize) < h
+                && keep.get(y as usize * w + x as usize).is_some_and(|&k| k != 0)
         };
         let mut out = vec![0.0; w * h];
         for y in 0..h as i64 {
@@ -448,11 +435,8 @@ mod tests {
                         }
                     }
                 }
-                out[y as usize * w + x as usize] = if best >= cap * cap {
-                    1.0
-                } else {
-                    (((best as f32).sqrt() - 0.5) / width).clamp(0.0, 1.0)
-                };
+                out[y as usize * w + x as usize] =
+                    if best >= cap * cap { 1.0 } else { (((best as f32).sqrt() - 0.5) / width).clamp(0.0, 1.0) };
             }
         }
         out
@@ -521,12 +505,7 @@ mod tests {
             if case % 53 == 7 {
                 b.truncate(w * h / 2); // too short: all black
             }
-            let r2 = Rect {
-                x0: rnd(w + 3),
-                y0: rnd(h + 3),
-                x1: rnd(w + 6),
-                y1: rnd(h + 6),
-            };
+            let r2 = Rect { x0: rnd(w + 3), y0: rnd(h + 3), x1: rnd(w + 6), y1: rnd(h + 6) };
             let side_start = rnd(h + 4);
             let h_edge = rnd(6);
             let mut b2 = b.clone();
@@ -556,7 +535,8 @@ mod tests {
         let (mut got, mut want) = (Vec::new(), Vec::new());
         for case in 0..600 {
             let (w, h) = size(case % 40, &mut rnd, 70, 30);
-            let mut bp: Vec<u8> = blobs(w, h, &mut rnd).iter().map(|&c| [BLACK, WHITE, BLUE][(c as usize + rnd(2)) % 3]).collect();
+            let mut bp: Vec<u8> =
+                blobs(w, h, &mut rnd).iter().map(|&c| [BLACK, WHITE, BLUE][(c as usize + rnd(2)) % 3]).collect();
             if case % 53 == 7 {
                 bp.truncate(w * h / 2);
             }
@@ -584,7 +564,13 @@ mod tests {
             let want = ref_feather(&keep, w, h, width);
             assert_eq!(a.len(), want.len());
             for (i, (g, r)) in a.iter().zip(&want).enumerate() {
-                assert_eq!(g.to_bits(), r.to_bits(), "case {case}: {w}×{h}, width {width}, pixel ({}, {})", i % w, i / w);
+                assert_eq!(
+                    g.to_bits(),
+                    r.to_bits(),
+                    "case {case}: {w}×{h}, width {width}, pixel ({}, {})",
+                    i % w,
+                    i / w
+                );
             }
         }
     }
@@ -602,20 +588,7 @@ mod tests {
             b[y * w + 1] = 1;
         }
         let mut bp = Vec::new();
-        extract(
-            &mut b,
-            w,
-            h,
-            Rect {
-                x0: 0,
-                y0: 0,
-                x1: 0,
-                y1: 0,
-            },
-            0,
-            2,
-            &mut bp,
-        );
+        extract(&mut b, w, h, Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, 0, 2, &mut bp);
         let col = |x: usize| (0..h).map(|y| bp[y * w + x]).collect::<Vec<_>>();
         assert_eq!(col(0), vec![0, 0, 0, 0, 2, 2, 2, 0, 1, 1, 1, 1]);
         assert_eq!(col(1), vec![0, 0, 0, 0, 0, 2, 2, 0, 0, 0, 0, 0]);
@@ -625,20 +598,7 @@ mod tests {
         for y in 4..7 {
             b2[y * w] = 1;
         }
-        extract(
-            &mut b2,
-            w,
-            h,
-            Rect {
-                x0: 0,
-                y0: 0,
-                x1: 0,
-                y1: 0,
-            },
-            0,
-            3,
-            &mut bp,
-        );
+        extract(&mut b2, w, h, Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, 0, 3, &mut bp);
         assert!(bp.iter().all(|&c| c != WHITE));
     }
 
@@ -648,20 +608,7 @@ mod tests {
         let mut b = vec![1u8; w * h]; // all edges
         let mut bp = Vec::new();
         // R2 covers columns 1–2, rows 0–4; sides start at row 6.
-        extract(
-            &mut b,
-            w,
-            h,
-            Rect {
-                x0: 1,
-                y0: 0,
-                x1: 3,
-                y1: 5,
-            },
-            6,
-            2,
-            &mut bp,
-        );
+        extract(&mut b, w, h, Rect { x0: 1, y0: 0, x1: 3, y1: 5 }, 6, 2, &mut bp);
         assert!((0..5).all(|y| b[y * w + 1] == 0 && b[y * w + 2] == 0));
         // Side columns: rows < 6 kept black, rows 6.. are one long white run: blue (never confirmed).
         assert_eq!(bp[0], BLACK);
@@ -672,23 +619,17 @@ mod tests {
     #[test]
     fn gaps_are_filled_and_spikes_removed() {
         let w = 12;
-        let b: Vec<u8> = [0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0, 0]
-            .iter()
-            .map(|&c| if c == 1 { WHITE } else { BLACK })
-            .collect();
+        let b: Vec<u8> =
+            [0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0, 0].iter().map(|&c| if c == 1 { WHITE } else { BLACK }).collect();
         let mut keep = Vec::new();
         fill_and_smooth(&b, w, 1, 2, &mut keep);
         assert_eq!(keep, vec![1; 12], "gaps of 1 and 2 px are filled");
-        let b: Vec<u8> = [1, 1, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1]
-            .iter()
-            .map(|&c| if c == 1 { WHITE } else { BLACK })
-            .collect();
+        let b: Vec<u8> =
+            [1, 1, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1].iter().map(|&c| if c == 1 { WHITE } else { BLACK }).collect();
         fill_and_smooth(&b, w, 1, 2, &mut keep);
         assert_eq!(keep, vec![0; 12], "spikes of 1 and 2 px are removed");
-        let b: Vec<u8> = [0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 0]
-            .iter()
-            .map(|&c| if c == 1 { WHITE } else { BLACK })
-            .collect();
+        let b: Vec<u8> =
+            [0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 0].iter().map(|&c| if c == 1 { WHITE } else { BLACK }).collect();
         fill_and_smooth(&b, w, 1, 2, &mut keep);
         assert_eq!(keep, vec![1, 1, 1, 0, 0, 0, 0, 1, 1, 1, 1, 1], "a 4 px gap stays");
     }
@@ -743,7 +684,8 @@ mod tests {
                         0.0
                     } else {
                         let (xi, yi) = (x as i64, y as i64);
-                        let mut best = [xi + 1, w as i64 - xi, yi + 1, h as i64 - yi].iter().map(|v| v * v).min().unwrap_or(0);
+                        let mut best =
+                            [xi + 1, w as i64 - xi, yi + 1, h as i64 - yi].iter().map(|v| v * v).min().unwrap_or(0);
                         for yy in 0..h {
                             for xx in 0..w {
                                 if keep[yy * w + xx] == 0 {
@@ -760,7 +702,10 @@ mod tests {
                         }
                     };
                     let got = a[y * w + x];
-                    assert!((got - want).abs() < 1e-6, "case {case} ({w}×{h}, width {width}) at ({x}, {y}): {got} vs {want}");
+                    assert!(
+                        (got - want).abs() < 1e-6,
+                        "case {case} ({w}×{h}, width {width}) at ({x}, {y}): {got} vs {want}"
+                    );
                 }
             }
         }

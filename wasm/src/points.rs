@@ -81,18 +81,38 @@ pub enum P {
 
 /// All point ids in index order.
 pub const ALL: [P; N_POINTS] = [
-    P::P8_4, P::P8_6, P::P8_9, P::P8_1, P::P8_10, P::P8_5, P::P8_3,
-    P::P84_88, P::P8_8, P::P88_82, P::P8_2, P::P82_87, P::P8_7, P::P87_83,
-    P::P2_4, P::P2_7, P::P2_2, P::P2_6, P::P2_5, P::P2_9, P::P2_3, P::P2_8,
-    P::P2_1, P::P10_8, P::P10_7, P::P9_15,
+    P::P8_4,
+    P::P8_6,
+    P::P8_9,
+    P::P8_1,
+    P::P8_10,
+    P::P8_5,
+    P::P8_3,
+    P::P84_88,
+    P::P8_8,
+    P::P88_82,
+    P::P8_2,
+    P::P82_87,
+    P::P8_7,
+    P::P87_83,
+    P::P2_4,
+    P::P2_7,
+    P::P2_2,
+    P::P2_6,
+    P::P2_5,
+    P::P2_9,
+    P::P2_3,
+    P::P2_8,
+    P::P2_1,
+    P::P10_8,
+    P::P10_7,
+    P::P9_15,
 ];
 
 /// The thesis's names, in index order; these are the keys of `.face.json` files.
 pub const NAMES: [&str; N_POINTS] = [
-    "8.4", "8.6", "8.9", "8.1", "8.10", "8.5", "8.3",
-    "P84_88", "8.8", "P88_82", "8.2", "P82_87", "8.7", "P87_83",
-    "2.4", "2.7", "2.2", "2.6", "2.5", "2.9", "2.3", "2.8",
-    "2.1", "10.8", "10.7", "9.15",
+    "8.4", "8.6", "8.9", "8.1", "8.10", "8.5", "8.3", "P84_88", "8.8", "P88_82", "8.2", "P82_87", "8.7", "P87_83",
+    "2.4", "2.7", "2.2", "2.6", "2.5", "2.9", "2.3", "2.8", "2.1", "10.8", "10.7", "9.15",
 ];
 
 /// Left/right partners (left = smaller x first), mirrored by the symmetry adjustment.
@@ -266,9 +286,7 @@ impl MouthPoints {
         }
         let mw0 = self.mw0();
         if mw0 < 4.0 {
-            out.push(format!(
-                "the mouth corners are {mw0:.1} px apart or crossed: 8.4 must be left of 8.3"
-            ));
+            out.push(format!("the mouth corners are {mw0:.1} px apart or crossed: 8.4 must be left of 8.3"));
         }
         let outer_top = self[P::P8_1].y;
         let outer_bottom = self[P::P8_2].y;
@@ -517,14 +535,8 @@ fn fit_affine(given: &[(P, Pt)]) -> Option<Affine> {
     }
     let sx = solve3(m, bx)?;
     let sy = solve3(m, by)?;
-    let out = Affine {
-        a: sx[0] as f32,
-        b: sx[1] as f32,
-        c: sx[2] as f32,
-        d: sy[0] as f32,
-        e: sy[1] as f32,
-        f: sy[2] as f32,
-    };
+    let out =
+        Affine { a: sx[0] as f32, b: sx[1] as f32, c: sx[2] as f32, d: sy[0] as f32, e: sy[1] as f32, f: sy[2] as f32 };
     let finite = [out.a, out.b, out.c, out.d, out.e, out.f].iter().all(|v| v.is_finite());
     // A usable fit spans a mouth at least 2 px wide and does not flatten it.
     let half_width = (out.a * out.a + out.d * out.d).sqrt();

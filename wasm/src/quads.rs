@@ -503,16 +503,10 @@ impl ScalingPoints {
         let s = pixel_scale(m);
         let mut r = *self;
         let (c4, c3) = (m[P::P8_4], m[P::P8_3]);
-        r.p10_8 = Pt::new(
-            c4.x - (c4.x - self.p10_8.x) / 3.0,
-            (self.p108_84.y - 5.0 * s).min(self.a.y - 2.0 * s),
-        );
+        r.p10_8 = Pt::new(c4.x - (c4.x - self.p10_8.x) / 3.0, (self.p108_84.y - 5.0 * s).min(self.a.y - 2.0 * s));
         r.p108_84.x = r.p10_8.x;
         r.p108_21.x = r.p10_8.x;
-        r.p10_7 = Pt::new(
-            c3.x + (self.p10_7.x - c3.x) / 3.0,
-            (self.p107_83.y - 5.0 * s).min(self.c.y - 2.0 * s),
-        );
+        r.p10_7 = Pt::new(c3.x + (self.p10_7.x - c3.x) / 3.0, (self.p107_83.y - 5.0 * s).min(self.c.y - 2.0 * s));
         r.p107_83.x = r.p10_7.x;
         r.p107_21.x = r.p10_7.x;
         let y = m[P::P8_2].y + (m[P::P2_1].y - m[P::P8_2].y) / 4.0;

@@ -61,13 +61,7 @@ pub struct MouthScale {
 }
 
 impl MouthScale {
-    pub const IDENTITY: MouthScale = MouthScale {
-        rx: 0.0,
-        ry: 0.0,
-        mx: 0.0,
-        my: 0.0,
-        reduced: false,
-    };
+    pub const IDENTITY: MouthScale = MouthScale { rx: 0.0, ry: 0.0, mx: 0.0, my: 0.0, reduced: false };
 }
 
 /// Eq. 4.18–4.21 (see the module doc for our reading of 4.20/4.21).
@@ -87,13 +81,7 @@ pub fn mouth_scale(photo: &MouthPoints, first: &MouthPoints, frame: &MouthPoints
     let mx = rx * mw0;
     let my = safe((mh0v - dmh0) * mw0, dmw0);
     let fin = |v: f32| if v.is_finite() { v } else { 0.0 };
-    MouthScale {
-        rx: fin(rx),
-        ry: fin(ry),
-        mx: fin(mx),
-        my: fin(my),
-        reduced: mw0v < reduce_below * dmw0,
-    }
+    MouthScale { rx: fin(rx), ry: fin(ry), mx: fin(mx), my: fin(my), reduced: mw0v < reduce_below * dmw0 }
 }
 
 /// `Mx`, `My` clamped so that the box of `sp` moved by Alg. 4.2 step 1.4
@@ -107,11 +95,7 @@ pub fn clamp_scale(s: MouthScale, sp: &ScalingPoints) -> MouthScale {
     let mx_lo = -0.7 * width;
     let my_hi = MAX_SHIFT_MW0 * width;
     let my_lo = -0.7 * height;
-    MouthScale {
-        mx: s.mx.clamp(mx_lo.min(0.0), mx_hi.max(0.0)),
-        my: s.my.clamp(my_lo.min(0.0), my_hi.max(0.0)),
-        ..s
-    }
+    MouthScale { mx: s.mx.clamp(mx_lo.min(0.0), mx_hi.max(0.0)), my: s.my.clamp(my_lo.min(0.0), my_hi.max(0.0)), ..s }
 }
 
 /// Alg. 4.2 step 1.4: the photo's scaling points with the box moved by `s`
@@ -121,11 +105,7 @@ pub fn target_points(sp: &ScalingPoints, s: &MouthScale) -> ScalingPoints {
     // The upper lip rises a third of My but at most 70 % of the way to the
     // nose base; the lower lip takes the rest.
     let room_up = (sp.a.y.min(sp.b.y).min(sp.c.y) - sp.p9_15.y).max(0.0);
-    let up = if s.my > 0.0 {
-        (s.my / 3.0).min(0.7 * room_up)
-    } else {
-        s.my / 3.0
-    };
+    let up = if s.my > 0.0 { (s.my / 3.0).min(0.7 * room_up) } else { s.my / 3.0 };
     let (hx, down) = (s.mx * 0.5, s.my - up);
     for p in [&mut t.a, &mut t.b, &mut t.c] {
         p.y -= up;
@@ -147,11 +127,7 @@ pub fn target_points(sp: &ScalingPoints, s: &MouthScale) -> ScalingPoints {
 /// result is made [`well_formed`]. All three inputs should be well formed.
 pub fn relative_points(photo: &MouthPoints, first: &MouthPoints, frame: &MouthPoints) -> MouthPoints {
     let mw = photo.mw0().abs();
-    let s = if first.mw0().abs() > 1e-3 {
-        mw / first.mw0().abs()
-    } else {
-        1.0
-    };
+    let s = if first.mw0().abs() > 1e-3 { mw / first.mw0().abs() } else { 1.0 };
     let lim = MAX_SHIFT_MW0 * mw;
     let (tx, ty) = head_shift(first, frame);
     let mut out = *photo;
@@ -258,10 +234,7 @@ mod tests {
         assert!(s.my <= MAX_SHIFT_MW0 * (sp.c.x - sp.a.x) + 1e-3);
         let t = target_points(&sp, &s);
         assert!(t.b.y > sp.p9_15.y, "the upper lip stays below the nose");
-        assert!(
-            ((t.e.y - t.b.y) - (sp.e.y - sp.b.y) - s.my).abs() < 1e-2,
-            "the opening is kept"
-        );
+        assert!(((t.e.y - t.b.y) - (sp.e.y - sp.b.y) - s.my).abs() < 1e-2, "the opening is kept");
         let mut point = first;
         point.0 = [Pt::new(5.0, 5.0); crate::points::N_POINTS];
         let s = clamp_scale(mouth_scale(&photo, &first, &point, REDUCE_BELOW), &sp);

@@ -32,8 +32,8 @@ use crate::edges::{Rect, DEFAULT_EDGE_THRESHOLD};
 use crate::error::CoreError;
 use crate::frame::{Plane, RgbaView};
 use crate::guide::{Guide, GuideParams, GuideUse};
-use crate::landmark_head::LandmarkHead;
 use crate::head_motion::{warp_rgba_into, HeadMotion, Similarity};
+use crate::landmark_head::LandmarkHead;
 use crate::mouth_state::{MouthState, StateDetector, DEFAULT_DEAD_BAND};
 use crate::ncc::{Content, Integral, Matcher, Offsets, Template};
 use crate::points::{pixel_scale, MouthPoints, Pt, ALL, N_POINTS, P};
@@ -807,7 +807,9 @@ impl Tracker {
     /// Stabilized mode, whose points live in the head's coordinates.
     pub fn set_guide(&mut self, params: GuideParams, detected: Option<&MouthPoints>) -> Result<(), CoreError> {
         if self.stab.is_some() {
-            return Err(CoreError::Parameter("detector guidance works with the robust, thesis and fixed modes, not stabilized".into()));
+            return Err(CoreError::Parameter(
+                "detector guidance works with the robust, thesis and fixed modes, not stabilized".into(),
+            ));
         }
         self.guide = Some(Guide::new(params, &self.ref_pts, detected));
         Ok(())
@@ -889,7 +891,11 @@ impl Tracker {
         Ok(out)
     }
 
-    fn track_guided_points(&mut self, frame: RgbaView, detected: Option<&MouthPoints>) -> Result<TrackedFrame, CoreError> {
+    fn track_guided_points(
+        &mut self,
+        frame: RgbaView,
+        detected: Option<&MouthPoints>,
+    ) -> Result<TrackedFrame, CoreError> {
         let mut out = self.track(frame)?;
         let Some(g) = self.guide.as_mut() else {
             return Ok(out);

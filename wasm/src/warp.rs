@@ -31,21 +31,13 @@ impl<'a> RgbaMut<'a> {
         }
         let expected = width * height * 4;
         if data.len() != expected {
-            return Err(CoreError::BufferSize {
-                what,
-                expected,
-                actual: data.len(),
-            });
+            return Err(CoreError::BufferSize { what, expected, actual: data.len() });
         }
         Ok(RgbaMut { data, width, height })
     }
 
     pub fn view(&self) -> RgbaView<'_> {
-        RgbaView {
-            data: self.data,
-            width: self.width,
-            height: self.height,
-        }
+        RgbaView { data: self.data, width: self.width, height: self.height }
     }
 }
 
@@ -310,12 +302,7 @@ pub fn quad_rect(q: &Quad, width: usize, height: usize) -> Option<Rect> {
             (e as usize).min(n)
         }
     };
-    let r = Rect {
-        x0: lo(x0, width),
-        y0: lo(y0, height),
-        x1: hi(x1, width),
-        y1: hi(y1, height),
-    };
+    let r = Rect { x0: lo(x0, width), y0: lo(y0, height), x1: hi(x1, width), y1: hi(y1, height) };
     (r.width() > 0 && r.height() > 0).then_some(r)
 }
 
@@ -354,11 +341,7 @@ impl DstQuad {
                 *e = [nx, ny, -(nx * a.x + ny * a.y)];
             }
         }
-        DstQuad {
-            quad: *quad,
-            inv,
-            edges,
-        }
+        DstQuad { quad: *quad, inv, edges }
     }
 
     /// [`DstQuad::hit`] helped by the (u, v) of a neighbouring pixel: a
@@ -462,10 +445,7 @@ pub struct QuadMap {
 impl QuadMap {
     /// Steps 1–2 of Alg. 4.1: coefficients of both quads.
     pub fn new(src: &Quad, dst: &Quad) -> Self {
-        QuadMap {
-            dst: DstQuad::new(dst),
-            src: src.coeffs(),
-        }
+        QuadMap { dst: DstQuad::new(dst), src: src.coeffs() }
     }
 
     /// Step 3 for one pixel: `Some((sx, sy, u, v))` when (x, y) lies in the
@@ -668,12 +648,7 @@ mod tests {
 
     #[test]
     fn rect_of_a_far_quad_is_none() {
-        let q = Quad::new(
-            Pt::new(-50.0, -50.0),
-            Pt::new(-40.0, -50.0),
-            Pt::new(-40.0, -40.0),
-            Pt::new(-50.0, -40.0),
-        );
+        let q = Quad::new(Pt::new(-50.0, -50.0), Pt::new(-40.0, -50.0), Pt::new(-40.0, -40.0), Pt::new(-50.0, -40.0));
         assert!(quad_rect(&q, 10, 10).is_none());
     }
 }

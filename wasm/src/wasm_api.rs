@@ -6,10 +6,10 @@ use wasm_bindgen::prelude::*;
 use crate::compose::{Canvas, ComposeParams, Compositor};
 use crate::error::CoreError;
 use crate::frame::RgbaView;
+use crate::guide::{GuideParams, GuideUse};
 use crate::head_motion::Similarity;
 use crate::mouth_state::MouthState;
 use crate::points::{self, MouthPoints, Pt, P};
-use crate::guide::{GuideParams, GuideUse};
 use crate::tracker::{TrackMode, TrackedFrame, Tracker, TrackerParams};
 
 fn js_err(e: CoreError) -> JsError {
@@ -299,7 +299,10 @@ impl JsTracker {
         // An empty or short list is no face: the engine keeps the last head.
         pairs_into(landmarks, &mut self.landmarks);
         let frame = view("video frame", &self.input, self.width, self.height)?;
-        self.inner.track_guided_head(frame, d.as_ref(), Some(&self.landmarks)).map(|t| TrackResult::from(&t)).map_err(js_err)
+        self.inner
+            .track_guided_head(frame, d.as_ref(), Some(&self.landmarks))
+            .map(|t| TrackResult::from(&t))
+            .map_err(js_err)
     }
 }
 
@@ -484,10 +487,7 @@ impl Session {
         let pts = MouthPoints::from_flat(&result.points).map_err(js_err)?;
         let shape = MouthPoints::from_flat(&result.shape_points).map_err(js_err)?;
         let img = view("video frame", &self.tracker.input, w, h)?;
-        self.compositor
-            .inner
-            .compose_to(img, &pts, &shape, &mut self.compositor.canvas)
-            .map_err(js_err)?;
+        self.compositor.inner.compose_to(img, &pts, &shape, &mut self.compositor.canvas).map_err(js_err)?;
         Ok(result)
     }
 

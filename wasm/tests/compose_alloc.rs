@@ -51,16 +51,11 @@ fn compose_does_not_allocate_per_frame() {
     let mut narrow = first;
     narrow[P::P8_4].x += 20.0;
     narrow[P::P8_3].x -= 20.0;
-    let frames: Vec<_> = [
-        jaw_drop(&first, 0.0),
-        jaw_drop(&first, 30.0),
-        narrow,
-        jaw_drop(&first, 12.0),
-        first.translated(300.0, 0.0),
-    ]
-    .iter()
-    .map(|m| (*m, draw_face(vw, vh, m, &VIDEO_STYLE)))
-    .collect();
+    let frames: Vec<_> =
+        [jaw_drop(&first, 0.0), jaw_drop(&first, 30.0), narrow, jaw_drop(&first, 12.0), first.translated(300.0, 0.0)]
+            .iter()
+            .map(|m| (*m, draw_face(vw, vh, m, &VIDEO_STYLE)))
+            .collect();
     let mut out = vec![0u8; pw * ph * 4];
     // The counter sees allocations while armed.
     ARMED.with(|a| a.set(true));
@@ -81,12 +76,7 @@ fn compose_does_not_allocate_per_frame() {
             ARMED.with(|a| a.set(false));
             let info = r.unwrap();
             pasted += info.pasted;
-            assert_eq!(
-                after - before,
-                0,
-                "round {round}: compose allocated {} times",
-                after - before
-            );
+            assert_eq!(after - before, 0, "round {round}: compose allocated {} times", after - before);
         }
     }
     assert!(pasted > 10_000);

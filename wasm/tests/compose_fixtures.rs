@@ -26,30 +26,21 @@ fn load_json(path: &Path) -> serde_json::Value {
 }
 
 fn filled(named: &[(&str, f32, f32)]) -> MouthPoints {
-    let given: Vec<(P, Pt)> = named
-        .iter()
-        .filter_map(|&(n, x, y)| P::from_name(n).map(|p| (p, Pt::new(x, y))))
-        .collect();
+    let given: Vec<(P, Pt)> =
+        named.iter().filter_map(|&(n, x, y)| P::from_name(n).map(|p| (p, Pt::new(x, y)))).collect();
     fill_from_partial(&given).unwrap()
 }
 
 fn photo_points(json: &serde_json::Value) -> MouthPoints {
     let obj = json["points"].as_object().unwrap();
-    let named: Vec<(&str, f32, f32)> = obj
-        .iter()
-        .map(|(k, v)| (k.as_str(), v[0].as_f64().unwrap() as f32, v[1].as_f64().unwrap() as f32))
-        .collect();
+    let named: Vec<(&str, f32, f32)> =
+        obj.iter().map(|(k, v)| (k.as_str(), v[0].as_f64().unwrap() as f32, v[1].as_f64().unwrap() as f32)).collect();
     filled(&named)
 }
 
 /// The filled points of every frame of a clip reference (None where no face was found).
 fn clip_points(json: &serde_json::Value) -> Vec<Option<MouthPoints>> {
-    let names: Vec<&str> = json["points"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap())
-        .collect();
+    let names: Vec<&str> = json["points"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
     let faces = json["face"].as_array().unwrap();
     json["frames"]
         .as_array()
@@ -64,18 +55,10 @@ fn clip_points(json: &serde_json::Value) -> Vec<Option<MouthPoints>> {
             let named: Vec<(&str, f32, f32)> = names
                 .iter()
                 .zip(pts)
-                .map(|(n, p)| {
-                    (
-                        *n,
-                        p[0].as_f64().unwrap_or(f64::NAN) as f32,
-                        p[1].as_f64().unwrap_or(f64::NAN) as f32,
-                    )
-                })
+                .map(|(n, p)| (*n, p[0].as_f64().unwrap_or(f64::NAN) as f32, p[1].as_f64().unwrap_or(f64::NAN) as f32))
                 .collect();
-            let given: Vec<(P, Pt)> = named
-                .iter()
-                .filter_map(|&(n, x, y)| P::from_name(n).map(|p| (p, Pt::new(x, y))))
-                .collect();
+            let given: Vec<(P, Pt)> =
+                named.iter().filter_map(|&(n, x, y)| P::from_name(n).map(|p| (p, Pt::new(x, y)))).collect();
             fill_from_partial(&given).ok()
         })
         .collect()
@@ -90,10 +73,7 @@ fn dump_dir() -> PathBuf {
 }
 
 fn save(dir: &Path, name: &str, img: &[u8], w: usize, h: usize) {
-    image::RgbaImage::from_raw(w as u32, h as u32, img.to_vec())
-        .unwrap()
-        .save(dir.join(name))
-        .unwrap();
+    image::RgbaImage::from_raw(w as u32, h as u32, img.to_vec()).unwrap().save(dir.join(name)).unwrap();
 }
 
 #[test]
@@ -107,18 +87,12 @@ fn woman_frontal_driven_by_d18() {
     let photo = photo_img.into_raw();
     let pp = photo_points(&load_json(&fx.join("reference/woman-frontal.json")));
     let clip = load_json(&fx.join("reference/d18.json"));
-    let (vw, vh) = (
-        clip["width"].as_u64().unwrap() as usize,
-        clip["height"].as_u64().unwrap() as usize,
-    );
+    let (vw, vh) = (clip["width"].as_u64().unwrap() as usize, clip["height"].as_u64().unwrap() as usize);
     let frames = clip_points(&clip);
     let first = frames.iter().flatten().next().copied().unwrap();
 
     let view = RgbaView::new("photo", &photo, pw, ph).unwrap();
-    let params = ComposeParams {
-        extract: std::env::var("TALKFACE_NO_EXTRACT").is_err(),
-        ..ComposeParams::default()
-    };
+    let params = ComposeParams { extract: std::env::var("TALKFACE_NO_EXTRACT").is_err(), ..ComposeParams::default() };
     let mut comp = Compositor::new(view, &pp, &first, params).unwrap();
 
     let mut child = match Command::new("ffmpeg")
@@ -139,10 +113,7 @@ fn woman_frontal_driven_by_d18() {
     let mut out = vec![0u8; pw * ph * 4];
     let dir = dump_dir();
     let keep = [0usize, 20, 45, 75, 120, 134, 150, 185];
-    let every: usize = std::env::var("TALKFACE_DUMP_EVERY")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(0);
+    let every: usize = std::env::var("TALKFACE_DUMP_EVERY").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
     let mut n = 0;
     let mut worst_still = f64::INFINITY;
     let (mut composed, mut refused) = (0, 0);

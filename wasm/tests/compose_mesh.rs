@@ -10,10 +10,7 @@ use talkface::{Pt, RgbaView, P};
 
 fn compositor(photo: &[u8], exact: bool) -> Compositor {
     let view = RgbaView::new("photo", photo, PW, PH).unwrap();
-    let params = ComposeParams {
-        exact_map: exact,
-        ..ComposeParams::default()
-    };
+    let params = ComposeParams { exact_map: exact, ..ComposeParams::default() };
     Compositor::new(view, &photo_points(), &video_first(), params).unwrap()
 }
 
@@ -38,10 +35,8 @@ fn narrow(m: &MouthPoints) -> MouthPoints {
 
 /// The frames of the tests: opening, a pucker (reduced division), a wider mouth.
 fn scenes() -> Vec<(String, MouthPoints)> {
-    let mut v: Vec<(String, MouthPoints)> = [0.0, 3.0, 8.0, 18.0, 30.0]
-        .iter()
-        .map(|&n| (format!("jaw drop {n}"), jaw_drop(&video_first(), n)))
-        .collect();
+    let mut v: Vec<(String, MouthPoints)> =
+        [0.0, 3.0, 8.0, 18.0, 30.0].iter().map(|&n| (format!("jaw drop {n}"), jaw_drop(&video_first(), n))).collect();
     v.push(("pucker".into(), narrow(&video_first())));
     let mut wide = jaw_drop(&video_first(), 12.0);
     wide[P::P8_4].x -= 10.0;
@@ -54,17 +49,11 @@ fn scenes() -> Vec<(String, MouthPoints)> {
 
 #[test]
 fn the_fast_map_matches_the_exact_map() {
-    let photos = [
-        ("drawn face", draw_face(PW, PH, &photo_points(), &PHOTO_STYLE)),
-        ("noise", noise_image(PW, PH, 7)),
-    ];
+    let photos = [("drawn face", draw_face(PW, PH, &photo_points(), &PHOTO_STYLE)), ("noise", noise_image(PW, PH, 7))];
     for (pname, photo) in photos.iter() {
         let mut fast = compositor(photo, false);
         let mut exact = compositor(photo, true);
-        let style = Style {
-            teeth: VIDEO_STYLE.mouth,
-            ..VIDEO_STYLE
-        };
+        let style = Style { teeth: VIDEO_STYLE.mouth, ..VIDEO_STYLE };
         for (name, pts) in scenes() {
             let frame = draw_face(VW, VH, &pts, &style);
             let (a, ia) = compose(&mut fast, &frame, &pts);
@@ -139,10 +128,7 @@ fn rotated(m: &MouthPoints, c: Pt, deg: f32, t: (f32, f32)) -> MouthPoints {
 #[test]
 fn shape_points_drive_the_shape_and_frame_points_the_sampling() {
     let photo = draw_face(PW, PH, &photo_points(), &PHOTO_STYLE);
-    let style = Style {
-        teeth: VIDEO_STYLE.mouth,
-        ..VIDEO_STYLE
-    };
+    let style = Style { teeth: VIDEO_STYLE.mouth, ..VIDEO_STYLE };
     // Shape points equal to the frame points: the same as compose, bit for bit.
     let mut c = compositor(&photo, false);
     for (name, pts) in scenes() {

@@ -28,11 +28,7 @@ fn outside_equal(out: &[u8], photo: &[u8], r: Rect) -> usize {
                 continue;
             }
             let i = (y * PW + x) * 4;
-            assert_eq!(
-                &out[i..i + 4],
-                &photo[i..i + 4],
-                "pixel ({x},{y}) outside the region {r:?} changed"
-            );
+            assert_eq!(&out[i..i + 4], &photo[i..i + 4], "pixel ({x},{y}) outside the region {r:?} changed");
             n += 1;
         }
     }
@@ -51,13 +47,8 @@ fn a_pixels_outside_the_region_are_the_photo_bit_for_bit() {
             let r = info.region;
             if n > 0.0 {
                 assert!(info.pasted > 1000, "seed {seed} n {n}: {info:?}");
-                let changed = (0..PW * PH)
-                    .filter(|&i| out[i * 4..i * 4 + 4] != photo[i * 4..i * 4 + 4])
-                    .count();
-                assert!(
-                    changed > 500,
-                    "seed {seed} n {n}: the mouth did not change ({changed} px)"
-                );
+                let changed = (0..PW * PH).filter(|&i| out[i * 4..i * 4 + 4] != photo[i * 4..i * 4 + 4]).count();
+                assert!(changed > 500, "seed {seed} n {n}: the mouth did not change ({changed} px)");
             }
             assert!(r.x1 <= PW && r.y1 <= PH);
             let win = c.window();
@@ -78,10 +69,7 @@ fn b_a_still_video_leaves_the_photo_as_it_is() {
         let (out, info) = compose(&mut c, &frame, &first);
         let whole = psnr(&out, &photo, PW, None);
         let region = psnr(&out, &photo, PW, Some(info.region));
-        eprintln!(
-            "still video: PSNR {whole:.1} dB whole, {region:.1} dB over the region {:?}",
-            info.region
-        );
+        eprintln!("still video: PSNR {whole:.1} dB whole, {region:.1} dB over the region {:?}", info.region);
         assert!(info.region.width() > 50 && info.region.height() > 50, "{info:?}");
         assert!(whole >= 40.0 && region >= 40.0, "whole {whole} region {region}");
     }
@@ -136,10 +124,7 @@ fn mouth_height(out: &[u8]) -> f32 {
 #[test]
 fn c_opening_the_video_mouth_opens_the_photos_mouth_in_proportion() {
     let photo = draw_face(PW, PH, &photo_points(), &PHOTO_STYLE);
-    let style = Style {
-        teeth: VIDEO_STYLE.mouth,
-        ..VIDEO_STYLE
-    };
+    let style = Style { teeth: VIDEO_STYLE.mouth, ..VIDEO_STYLE };
     let mut c = compositor(&photo, ComposeParams::default());
     let ratio = photo_points().mw0() / video_first().mw0();
     let rest = dark_gap(&photo) as f32;
@@ -153,22 +138,13 @@ fn c_opening_the_video_mouth_opens_the_photos_mouth_in_proportion() {
         dump(&format!("open_{n}_frame.png"), &frame, VW, VH);
         let gap = dark_gap(&out) as f32;
         let want = rest + n * ratio;
-        eprintln!(
-            "video opens {n} px: photo gap {gap} px (expected about {want:.1}); {:?}",
-            info.scale
-        );
+        eprintln!("video opens {n} px: photo gap {gap} px (expected about {want:.1}); {:?}", info.scale);
         assert!(gap > last || n == 0.0, "the gap must grow: {gap} after {last}");
-        assert!(
-            (gap - want).abs() <= 2.0_f32.max(0.15 * want),
-            "n {n}: gap {gap}, expected {want}"
-        );
+        assert!((gap - want).abs() <= 2.0_f32.max(0.15 * want), "n {n}: gap {gap}, expected {want}");
         // The whole mouth (Alg. 4.2's box) opens by the same amount.
         let grow = mouth_height(&out) - rest_height;
         eprintln!("   mouth height grew {grow} px (expected about {:.1})", n * ratio);
-        assert!(
-            (grow - n * ratio).abs() <= 2.0_f32.max(0.1 * n * ratio),
-            "n {n}: mouth grew {grow}"
-        );
+        assert!((grow - n * ratio).abs() <= 2.0_f32.max(0.1 * n * ratio), "n {n}: mouth grew {grow}");
         last = gap;
     }
 }
@@ -241,10 +217,7 @@ fn d_absurd_points_never_panic() {
             Err(e) => {
                 errs += 1;
                 let msg = e.to_string();
-                assert!(
-                    msg.contains("mouth") || msg.contains("point"),
-                    "{name}: unclear message {msg}"
-                );
+                assert!(msg.contains("mouth") || msg.contains("point"), "{name}: unclear message {msg}");
                 assert_eq!(out, photo, "{name}: on Err the output is the photo");
             }
         }
@@ -257,15 +230,8 @@ fn d_absurd_points_never_panic() {
     let view = RgbaView::new("frame", &frame, VW, VH).unwrap();
     assert!(matches!(c.compose(view, &nan, &mut out), Err(CoreError::Points(_))));
     let mut short = vec![0u8; 10];
-    assert!(matches!(
-        c.compose(view, &first, &mut short),
-        Err(CoreError::BufferSize { .. })
-    ));
-    let bad_view = RgbaView {
-        data: &frame[..100],
-        width: VW,
-        height: VH,
-    };
+    assert!(matches!(c.compose(view, &first, &mut short), Err(CoreError::BufferSize { .. })));
+    let bad_view = RgbaView { data: &frame[..100], width: VW, height: VH };
     assert!(c.compose(bad_view, &first, &mut out).is_err());
 }
 
@@ -274,20 +240,13 @@ fn d_bad_photo_or_first_frame_points_are_refused_with_a_message() {
     let photo = draw_face(PW, PH, &photo_points(), &PHOTO_STYLE);
     let view = RgbaView::new("photo", &photo, PW, PH).unwrap();
     let tiny = fit_to_box(100.0, 100.0, 105.0, 103.0).unwrap();
-    let e = Compositor::new(view, &tiny, &video_first(), ComposeParams::default())
-        .err()
-        .unwrap();
+    let e = Compositor::new(view, &tiny, &video_first(), ComposeParams::default()).err().unwrap();
     assert!(e.to_string().contains("mouth is 5.0 px wide"), "{e}");
-    let e = Compositor::new(view, &photo_points(), &tiny, ComposeParams::default())
-        .err()
-        .unwrap();
+    let e = Compositor::new(view, &photo_points(), &tiny, ComposeParams::default()).err().unwrap();
     assert!(e.to_string().contains("first video frame"), "{e}");
     let outside = photo_points().translated(5000.0, 5000.0);
     assert!(Compositor::new(view, &outside, &video_first(), ComposeParams::default()).is_err());
-    let bad = ComposeParams {
-        edge_threshold: f32::NAN,
-        ..ComposeParams::default()
-    };
+    let bad = ComposeParams { edge_threshold: f32::NAN, ..ComposeParams::default() };
     assert!(Compositor::new(view, &photo_points(), &video_first(), bad).is_err());
 }
 
@@ -318,11 +277,7 @@ fn narrow_mouths_use_the_reduced_division() {
             })
             .count()
     };
-    eprintln!(
-        "lip pixels on the corner row: photo {}, output {}",
-        lips(&photo),
-        lips(&out)
-    );
+    eprintln!("lip pixels on the corner row: photo {}, output {}", lips(&photo), lips(&out));
     assert!(lips(&out) + 6 < lips(&photo));
 }
 

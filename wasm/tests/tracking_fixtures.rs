@@ -30,7 +30,12 @@ fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
 /// Detections per frame (`None` where the detector found no face).
 type Detections = Vec<Option<talkface::MouthPoints>>;
 
-fn run_guided(dir: &std::path::Path, clip: &str, params: TrackerParams, guide: Option<(GuideParams, &Detections)>) -> Stats {
+fn run_guided(
+    dir: &std::path::Path,
+    clip: &str,
+    params: TrackerParams,
+    guide: Option<(GuideParams, &Detections)>,
+) -> Stats {
     let mode = params.mode;
     let reference = load_reference(&dir.join(format!("reference/{clip}.json")));
     let (w, h) = (reference.width, reference.height);

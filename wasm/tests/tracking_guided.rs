@@ -123,8 +123,16 @@ fn gain_zero_is_robust_and_stabilized_refuses_guidance() {
 
 /// Rigid landmarks of the synthetic face (eye corners, nose, forehead, temples),
 /// relative to the mouth's centre, before the head's motion.
-const RIGID: [(f32, f32); 8] =
-    [(-60.0, -85.0), (-25.0, -85.0), (25.0, -85.0), (60.0, -85.0), (0.0, -45.0), (0.0, -120.0), (-80.0, -60.0), (80.0, -60.0)];
+const RIGID: [(f32, f32); 8] = [
+    (-60.0, -85.0),
+    (-25.0, -85.0),
+    (25.0, -85.0),
+    (60.0, -85.0),
+    (0.0, -45.0),
+    (0.0, -120.0),
+    (-80.0, -60.0),
+    (80.0, -60.0),
+];
 
 #[test]
 fn head_from_rigid_landmarks_leaves_only_the_mouths_own_motion() {
@@ -132,10 +140,13 @@ fn head_from_rigid_landmarks_leaves_only_the_mouths_own_motion() {
     let poses = face.schedule(ScheduleKind::Talking, N);
     let centre = face.points(&poses[0])[talkface::P::P9_15];
     let rigid = |sim: &Similarity, noise: &mut Noise| -> Vec<Pt> {
-        RIGID.iter().map(|&(x, y)| {
-            let p = sim.apply(Pt::new(centre.x + x, centre.y + y));
-            Pt::new(p.x + 0.5 * noise.next(), p.y + 0.5 * noise.next())
-        }).collect()
+        RIGID
+            .iter()
+            .map(|&(x, y)| {
+                let p = sim.apply(Pt::new(centre.x + x, centre.y + y));
+                Pt::new(p.x + 0.5 * noise.next(), p.y + 0.5 * noise.next())
+            })
+            .collect()
     };
     let mut scratch = Vec::new();
     let mut buf = vec![0u8; W * W * 4];
@@ -154,7 +165,8 @@ fn head_from_rigid_landmarks_leaves_only_the_mouths_own_motion() {
         let own = head(0, centre).apply_points(&face.points(pose));
         let det = detection(&truth, i, &mut noise);
         let shift = if WRONG.contains(&i) { 80.0 } else { 0.0 };
-        let lm: Option<Vec<Pt>> = det.map(|_| rigid(&sim, &mut noise).iter().map(|p| Pt::new(p.x + shift, p.y)).collect());
+        let lm: Option<Vec<Pt>> =
+            det.map(|_| rigid(&sim, &mut noise).iter().map(|p| Pt::new(p.x + shift, p.y)).collect());
         let r = t.track_guided_head(RgbaView::new("f", &buf, W, W).unwrap(), det.as_ref(), lm.as_deref()).unwrap();
         kept += (!r.head_ok) as usize;
         for p in ALL {

@@ -226,7 +226,8 @@ fn flat_windows_are_zero_and_nothing_is_nan() {
         assert!(m.scores().0.iter().all(|&g| g == 0.0));
     }
     // Black and white extremes: exact, finite.
-    let bw = Plane { data: (0..w * h).map(|i| if (i / 7) % 2 == 0 { 0.0 } else { 255.0 }).collect(), width: w, height: h };
+    let bw =
+        Plane { data: (0..w * h).map(|i| if (i / 7) % 2 == 0 { 0.0 } else { 255.0 }).collect(), width: w, height: h };
     integ.build(&bw, Rect { x0: 0, y0: 0, x1: w, y1: h });
     let mut t = Template::new();
     assert!(t.extract(&bw, (14, 14), Content::square(9)));
@@ -239,13 +240,26 @@ fn tiny_images_do_not_panic() {
     for (w, h) in [(1usize, 1usize), (2, 1), (1, 3), (3, 2), (8, 1), (9, 9)] {
         let a = random_plane(&mut rng, w, h);
         let mut integ = Integral::new();
-        for area in [Rect { x0: 0, y0: 0, x1: w, y1: h }, Rect { x0: 0, y0: 0, x1: 0, y1: 0 }, Rect { x0: 5, y0: 5, x1: 50, y1: 50 }] {
+        for area in [
+            Rect { x0: 0, y0: 0, x1: w, y1: h },
+            Rect { x0: 0, y0: 0, x1: 0, y1: 0 },
+            Rect { x0: 5, y0: 5, x1: 50, y1: 50 },
+        ] {
             integ.build(&a, area);
-            for c in [Content::square(0), Content::square(1), Content::square(4), Content { s_start: 0, s_end: 9, t_start: 2, t_end: 0 }] {
+            for c in [
+                Content::square(0),
+                Content::square(1),
+                Content::square(4),
+                Content { s_start: 0, s_end: 9, t_start: 2, t_end: 0 },
+            ] {
                 for at in [(0i64, 0i64), (w as i64 - 1, h as i64 - 1), (-1, 0), (w as i64, 0)] {
                     let mut t = Template::new();
                     t.extract(&a, at, c);
-                    for off in [Offsets::square(0), Offsets::square(3), Offsets { dx_min: 2, dx_max: -2, dy_min: 0, dy_max: 0 }] {
+                    for off in [
+                        Offsets::square(0),
+                        Offsets::square(3),
+                        Offsets { dx_min: 2, dx_max: -2, dy_min: 0, dy_max: 0 },
+                    ] {
                         let mut m = Matcher::new();
                         let r = m.search(&a, &integ, &t, off, true);
                         assert!(r.gamma.is_finite() && r.sub_x.is_finite() && r.sub_y.is_finite());

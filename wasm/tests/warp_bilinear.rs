@@ -64,14 +64,8 @@ fn inverse_of_forward_is_identity_on_random_convex_quads() {
             let (u2, v2) = inv.map(p.x, p.y);
             let p2 = q.forward(u2, v2);
             worst = worst.max(dist(p, p2));
-            assert!(
-                dist(p, p2) < 1e-3,
-                "quad {q:?}: ({u},{v}) -> {p:?} -> ({u2},{v2}) -> {p2:?}"
-            );
-            assert!(
-                inv.contains(p.x, p.y, UV_TOL).is_some(),
-                "inside point reported outside: {q:?} ({u},{v})"
-            );
+            assert!(dist(p, p2) < 1e-3, "quad {q:?}: ({u},{v}) -> {p:?} -> ({u2},{v2}) -> {p2:?}");
+            assert!(inv.contains(p.x, p.y, UV_TOL).is_some(), "inside point reported outside: {q:?} ({u},{v})");
             n += 1;
         }
     }
@@ -106,10 +100,7 @@ fn parallelograms_rectangles_and_trapezoids_solve_the_linear_case() {
             let p = q.forward(u, v);
             let (u2, v2) = inv.map(p.x, p.y);
             assert!(dist(p, q.forward(u2, v2)) < 1e-3, "{q:?} ({u},{v}) -> ({u2},{v2})");
-            assert!(
-                (u - u2).abs() < 1e-3 && (v - v2).abs() < 1e-3,
-                "{q:?} ({u},{v}) -> ({u2},{v2})"
-            );
+            assert!((u - u2).abs() < 1e-3 && (v - v2).abs() < 1e-3, "{q:?} ({u},{v}) -> ({u2},{v2})");
         }
     }
 }
@@ -118,17 +109,9 @@ fn parallelograms_rectangles_and_trapezoids_solve_the_linear_case() {
 fn hand_computed_quad() {
     // A(0,0) B(4,0) C(6,3) D(0,3): a = 6−4+0−0 = 2, b = 4, c = 0, d = 0,
     // e = 3−0+0−3 = 0, f = 0, g = 3, h = 0, so T(u,v) = (2uv + 4u, 3v).
-    let q = Quad::new(
-        Pt::new(0.0, 0.0),
-        Pt::new(4.0, 0.0),
-        Pt::new(6.0, 3.0),
-        Pt::new(0.0, 3.0),
-    );
+    let q = Quad::new(Pt::new(0.0, 0.0), Pt::new(4.0, 0.0), Pt::new(6.0, 3.0), Pt::new(0.0, 3.0));
     let k = q.coeffs();
-    assert_eq!(
-        [k.a, k.b, k.c, k.d, k.e, k.f, k.g, k.h],
-        [2.0, 4.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.0]
-    );
+    assert_eq!([k.a, k.b, k.c, k.d, k.e, k.f, k.g, k.h], [2.0, 4.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.0]);
     // For (3.5, 1.5): H = ag − ce = 6, I = 9, J = −6: 6v² + 9v − 6 = 0, v = (−9 + 15)/12 = 0.5;
     // E = af − be = 0, so the u equation is linear: −15u + 10.5 = 0, u = 0.7.
     let (u, v) = q.inverse(Pt::new(3.5, 1.5));
@@ -140,10 +123,7 @@ fn hand_computed_quad() {
         let p = q.forward(uv.0, uv.1);
         assert!(dist(p, q.0[c]) < 1e-6);
         let (u, v) = q.inverse(q.0[c]);
-        assert!(
-            (u - uv.0).abs() < 1e-5 && (v - uv.1).abs() < 1e-5,
-            "corner {c}: ({u},{v})"
-        );
+        assert!((u - uv.0).abs() < 1e-5 && (v - uv.1).abs() < 1e-5, "corner {c}: ({u},{v})");
     }
     // A point outside maps outside [0,1]².
     let inv = InverseBilinear::new(&q);
@@ -190,11 +170,7 @@ fn degenerate_concave_and_crossed_quads_give_finite_output() {
                 base.x + rng.range(-3.0 * s - 5.0, 3.0 * s + 5.0),
                 base.y + rng.range(-3.0 * s - 5.0, 3.0 * s + 5.0),
             );
-            assert!(
-                finite_in_range(inv.map(p.x, p.y)),
-                "{q:?} at {p:?}: {:?}",
-                inv.map(p.x, p.y)
-            );
+            assert!(finite_in_range(inv.map(p.x, p.y)), "{q:?} at {p:?}: {:?}", inv.map(p.x, p.y));
             if let Some(uv) = inv.contains(p.x, p.y, UV_TOL) {
                 assert!(finite_in_range(uv));
             }
@@ -223,12 +199,7 @@ fn degenerate_concave_and_crossed_quads_give_finite_output() {
 
 #[test]
 fn non_finite_vertices_do_not_poison_the_result() {
-    let q = Quad::new(
-        Pt::new(f32::NAN, 0.0),
-        Pt::new(1.0, f32::INFINITY),
-        Pt::new(1.0, 1.0),
-        Pt::new(0.0, 1.0),
-    );
+    let q = Quad::new(Pt::new(f32::NAN, 0.0), Pt::new(1.0, f32::INFINITY), Pt::new(1.0, 1.0), Pt::new(0.0, 1.0));
     let inv = InverseBilinear::new(&q);
     assert!(finite_in_range(inv.map(0.5, 0.5)));
     assert!(inv.contains(0.5, 0.5, UV_TOL).is_none_or(finite_in_range));

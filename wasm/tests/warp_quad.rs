@@ -43,12 +43,7 @@ fn warping_a_quad_onto_itself_reproduces_the_source() {
     let (w, h) = (64, 48);
     let src = noise(w, h, 7);
     let view = RgbaView::new("src", &src, w, h).unwrap();
-    let q = Quad::new(
-        Pt::new(5.3, 4.1),
-        Pt::new(50.2, 9.7),
-        Pt::new(44.6, 40.9),
-        Pt::new(9.8, 33.0),
-    );
+    let q = Quad::new(Pt::new(5.3, 4.1), Pt::new(50.2, 9.7), Pt::new(44.6, 40.9), Pt::new(9.8, 33.0));
     let mut dst = vec![7u8; w * h * 4];
     let mut out = RgbaMut::new("dst", &mut dst, w, h).unwrap();
     let r = warp_quad(&view, &q, &mut out, &q, |_, _| 1.0).unwrap();
@@ -87,12 +82,7 @@ fn affine_case_matches_the_analytic_map() {
     }
     let view = RgbaView::new("src", &src, w, h).unwrap();
     // Source parallelogram and its image under the affine map M(p) = L·p + t.
-    let s = Quad::new(
-        Pt::new(10.0, 10.0),
-        Pt::new(60.0, 14.0),
-        Pt::new(66.0, 60.0),
-        Pt::new(16.0, 56.0),
-    );
+    let s = Quad::new(Pt::new(10.0, 10.0), Pt::new(60.0, 14.0), Pt::new(66.0, 60.0), Pt::new(16.0, 56.0));
     let (l11, l12, l21, l22, tx, ty) = (0.8f32, -0.3f32, 0.25f32, 0.9f32, 20.0f32, -2.0f32);
     let m = |p: Pt| Pt::new(l11 * p.x + l12 * p.y + tx, l21 * p.x + l22 * p.y + ty);
     let d = Quad(s.0.map(m));
@@ -117,16 +107,8 @@ fn affine_case_matches_the_analytic_map() {
             if want_r > 254.0 || want_g > 254.0 {
                 continue;
             }
-            assert!(
-                (dst[i] as f32 - want_r).abs() <= 0.51,
-                "({x},{y}) R {} vs {want_r}",
-                dst[i]
-            );
-            assert!(
-                (dst[i + 1] as f32 - want_g).abs() <= 0.51,
-                "({x},{y}) G {} vs {want_g}",
-                dst[i + 1]
-            );
+            assert!((dst[i] as f32 - want_r).abs() <= 0.51, "({x},{y}) R {} vs {want_r}", dst[i]);
+            assert!((dst[i + 1] as f32 - want_g).abs() <= 0.51, "({x},{y}) G {} vs {want_g}", dst[i + 1]);
             n += 1;
         }
     }
@@ -146,18 +128,8 @@ fn three_by_three_by_hand() {
     let view = RgbaView::new("src", &src, 3, 3).unwrap();
     // Destination 5×5; the whole source square (0,0)-(2,2) onto (0,0)-(4,4):
     // destination (x, y) samples the source at (x/2, y/2).
-    let s = Quad::new(
-        Pt::new(0.0, 0.0),
-        Pt::new(2.0, 0.0),
-        Pt::new(2.0, 2.0),
-        Pt::new(0.0, 2.0),
-    );
-    let d = Quad::new(
-        Pt::new(0.0, 0.0),
-        Pt::new(4.0, 0.0),
-        Pt::new(4.0, 4.0),
-        Pt::new(0.0, 4.0),
-    );
+    let s = Quad::new(Pt::new(0.0, 0.0), Pt::new(2.0, 0.0), Pt::new(2.0, 2.0), Pt::new(0.0, 2.0));
+    let d = Quad::new(Pt::new(0.0, 0.0), Pt::new(4.0, 0.0), Pt::new(4.0, 4.0), Pt::new(0.0, 4.0));
     let mut dst = vec![0u8; 5 * 5 * 4];
     let mut out = RgbaMut::new("dst", &mut dst, 5, 5).unwrap();
     warp_quad(&view, &s, &mut out, &d, |_, _| 1.0).unwrap();
@@ -176,12 +148,7 @@ fn weight_blends_and_zero_weight_leaves_pixels() {
     let (w, h) = (20, 20);
     let src = vec![200u8; w * h * 4];
     let view = RgbaView::new("src", &src, w, h).unwrap();
-    let q = Quad::new(
-        Pt::new(2.0, 2.0),
-        Pt::new(17.0, 2.0),
-        Pt::new(17.0, 17.0),
-        Pt::new(2.0, 17.0),
-    );
+    let q = Quad::new(Pt::new(2.0, 2.0), Pt::new(17.0, 2.0), Pt::new(17.0, 17.0), Pt::new(2.0, 17.0));
     let mut dst = vec![100u8; w * h * 4];
     let mut out = RgbaMut::new("dst", &mut dst, w, h).unwrap();
     // Left half α = 0.5, right half α = 0.
@@ -199,30 +166,10 @@ fn absurd_quads_do_not_panic() {
     let mut dst = vec![0u8; w * h * 4];
     let quads = [
         Quad([Pt::new(8.0, 8.0); 4]),
-        Quad::new(
-            Pt::new(0.0, 0.0),
-            Pt::new(15.0, 15.0),
-            Pt::new(15.0, 0.0),
-            Pt::new(0.0, 15.0),
-        ),
-        Quad::new(
-            Pt::new(-1e9, 0.0),
-            Pt::new(1e9, 0.0),
-            Pt::new(1e9, 1e9),
-            Pt::new(-1e9, 1e9),
-        ),
-        Quad::new(
-            Pt::new(f32::NAN, 0.0),
-            Pt::new(3.0, 0.0),
-            Pt::new(3.0, 3.0),
-            Pt::new(0.0, 3.0),
-        ),
-        Quad::new(
-            Pt::new(1.0, 1.0),
-            Pt::new(14.0, 1.0),
-            Pt::new(1.0, 1.0),
-            Pt::new(14.0, 14.0),
-        ),
+        Quad::new(Pt::new(0.0, 0.0), Pt::new(15.0, 15.0), Pt::new(15.0, 0.0), Pt::new(0.0, 15.0)),
+        Quad::new(Pt::new(-1e9, 0.0), Pt::new(1e9, 0.0), Pt::new(1e9, 1e9), Pt::new(-1e9, 1e9)),
+        Quad::new(Pt::new(f32::NAN, 0.0), Pt::new(3.0, 0.0), Pt::new(3.0, 3.0), Pt::new(0.0, 3.0)),
+        Quad::new(Pt::new(1.0, 1.0), Pt::new(14.0, 1.0), Pt::new(1.0, 1.0), Pt::new(14.0, 14.0)),
     ];
     for dq in quads.iter() {
         for sq in quads.iter() {

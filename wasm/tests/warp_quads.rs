@@ -29,11 +29,7 @@ fn dist_to_polygon(poly: &[Pt], x: f32, y: f32) -> f32 {
         let (a, b) = (poly[i], poly[(i + 1) % n]);
         let (dx, dy) = (b.x - a.x, b.y - a.y);
         let l2 = dx * dx + dy * dy;
-        let t = if l2 > 0.0 {
-            (((x - a.x) * dx + (y - a.y) * dy) / l2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
+        let t = if l2 > 0.0 { (((x - a.x) * dx + (y - a.y) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
         let (px, py) = (a.x + t * dx, a.y + t * dy);
         best = best.min(((x - px).powi(2) + (y - py).powi(2)).sqrt());
     }
@@ -42,11 +38,7 @@ fn dist_to_polygon(poly: &[Pt], x: f32, y: f32) -> f32 {
 
 fn area(poly: &[Pt]) -> f32 {
     let n = poly.len();
-    (0..n)
-        .map(|i| poly[i].x * poly[(i + 1) % n].y - poly[(i + 1) % n].x * poly[i].y)
-        .sum::<f32>()
-        .abs()
-        * 0.5
+    (0..n).map(|i| poly[i].x * poly[(i + 1) % n].y - poly[(i + 1) % n].x * poly[i].y).sum::<f32>().abs() * 0.5
 }
 
 /// Every pixel centre at least `margin` inside `outline` is covered by one of `quads`.
@@ -148,11 +140,7 @@ fn the_27_quads_cover_the_outline_on_closed_and_open_mouths() {
             // have a nearly flat or slightly reflex vertex.
             for (i, qq) in q.iter().enumerate() {
                 let collapsed = [4, 7, 23, 24].contains(&i);
-                assert!(
-                    collapsed || qq.is_strictly_convex(),
-                    "{name}: quad {} folds: {qq:?}",
-                    i + 1
-                );
+                assert!(collapsed || qq.is_strictly_convex(), "{name}: quad {} folds: {qq:?}", i + 1);
             }
         }
         assert_covered(name, &outline, &q, 0.02);
@@ -167,10 +155,8 @@ fn the_27_quads_cover_the_outline_on_closed_and_open_mouths() {
 fn teeth_quads_are_exactly_the_inner_mouth() {
     for (name, m) in mouths() {
         let q = mouth_quads(&m);
-        let inner: Vec<Pt> = [P::P2_4, P::P2_7, P::P2_2, P::P2_6, P::P2_5, P::P2_8, P::P2_3, P::P2_9]
-            .iter()
-            .map(|&p| m[p])
-            .collect();
+        let inner: Vec<Pt> =
+            [P::P2_4, P::P2_7, P::P2_2, P::P2_6, P::P2_5, P::P2_8, P::P2_3, P::P2_9].iter().map(|&p| m[p]).collect();
         let mut n = 0;
         for y in 250..500 {
             for x in 0..400 {
@@ -189,10 +175,7 @@ fn teeth_quads_are_exactly_the_inner_mouth() {
                         "{name}: inner-mouth pixel ({x},{y}) teeth {in_teeth} other {in_other}"
                     );
                 } else {
-                    assert!(
-                        !in_teeth,
-                        "{name}: pixel ({x},{y}) outside the inner lips is in a teeth quad"
-                    );
+                    assert!(!in_teeth, "{name}: pixel ({x},{y}) outside the inner lips is in a teeth quad");
                 }
             }
         }
@@ -212,10 +195,7 @@ fn the_scaling_division_covers_its_outline_full_and_reduced() {
         let full = ScalingPoints::from_points(&m);
         for sp in [full, full.reduced(&m)] {
             let q = sp.quads();
-            let active: Vec<Quad> = (0..N_SCALING_QUADS)
-                .filter(|&i| sp.is_active(i))
-                .map(|i| q[i])
-                .collect();
+            let active: Vec<Quad> = (0..N_SCALING_QUADS).filter(|&i| sp.is_active(i)).map(|i| q[i]).collect();
             assert_eq!(active.len(), if sp.reduced { 10 } else { 16 });
             let (o, n) = sp.outline();
             let label = format!("{name} (reduced: {})", sp.reduced);
@@ -224,18 +204,7 @@ fn the_scaling_division_covers_its_outline_full_and_reduced() {
             let box_q = [q[quads::DEBA], q[quads::EFCB]];
             let invs: Vec<InverseBilinear> = box_q.iter().map(InverseBilinear::new).collect();
             // The peaks 8.9/8.10 sit on the box's top edge (Eq. 4.16 puts B 1 px lower).
-            for p in [
-                P::P8_1,
-                P::P8_2,
-                P::P2_2,
-                P::P2_3,
-                P::P8_8,
-                P::P8_7,
-                P::P2_4,
-                P::P2_5,
-                P::P2_7,
-                P::P2_9,
-            ] {
+            for p in [P::P8_1, P::P8_2, P::P2_2, P::P2_3, P::P8_8, P::P8_7, P::P2_4, P::P2_5, P::P2_7, P::P2_9] {
                 assert!(
                     invs.iter().any(|q| q.contains(m[p].x, m[p].y, 1e-3).is_some()),
                     "{label}: {} outside the mouth box",
@@ -245,11 +214,7 @@ fn the_scaling_division_covers_its_outline_full_and_reduced() {
             // Proper quads do not fold.
             for (i, qq) in q.iter().enumerate() {
                 if sp.is_active(i) && ![0, 3, 6, 7].contains(&i) {
-                    assert!(
-                        qq.is_strictly_convex(),
-                        "{label}: scaling quad {} is not convex: {qq:?}",
-                        i + 1
-                    );
+                    assert!(qq.is_strictly_convex(), "{label}: scaling quad {} is not convex: {qq:?}", i + 1);
                 }
             }
         }

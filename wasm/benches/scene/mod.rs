@@ -17,21 +17,13 @@ pub fn face(w: usize, h: usize, m: &MouthPoints, seed: u32) -> Vec<u8> {
             let n = (s >> 24) as f32 / 25.0;
             let (fx, fy) = (x as f32, y as f32);
             let inside = ((fx - cx) / rx).powi(2) + ((fy - cy) / ry).powi(2) <= 1.0;
-            let mut c = if inside {
-                [220.0, 176.0, 150.0]
-            } else {
-                [70.0, 90.0, 60.0]
-            };
+            let mut c = if inside { [220.0, 176.0, 150.0] } else { [70.0, 90.0, 60.0] };
             let lip_top = m[P::P8_1].y;
             let lip_bot = m[P::P8_2].y;
             if (fx - cx).abs()
                 < hw * (1.0 - ((fy - (lip_top + lip_bot) * 0.5) / (lip_bot - lip_top)).powi(2) * 2.0).max(0.0)
             {
-                c = if fy > m[P::P2_2].y && fy < m[P::P2_3].y {
-                    [40.0, 12.0, 18.0]
-                } else {
-                    [190.0, 80.0, 90.0]
-                };
+                c = if fy > m[P::P2_2].y && fy < m[P::P2_3].y { [40.0, 12.0, 18.0] } else { [190.0, 80.0, 90.0] };
             }
             let i = (y * w + x) * 4;
             for k in 0..3 {

@@ -146,12 +146,7 @@ impl Runs<'_, '_> {
         let Some(j) = j else {
             // Outside V's division the photo shows at r.
             let ok = m.src.locate(rx, ry, LastHit::default(), false).is_none();
-            return Solved {
-                tk,
-                vj: NAN2,
-                at: (rx, ry),
-                ok,
-            };
+            return Solved { tk, vj: NAN2, at: (rx, ry), ok };
         };
         let dv = &m.src.vdst[j].inv;
         let vj = dv
@@ -237,11 +232,7 @@ impl Runs<'_, '_> {
                     x = end;
                     continue;
                 };
-                let (gk, gj) = if prev.2 .0.is_nan() {
-                    (a.tk, a.vj)
-                } else {
-                    (prev.2, prev.3)
-                };
+                let (gk, gj) = if prev.2 .0.is_nan() { (a.tk, a.vj) } else { (prev.2, prev.3) };
                 let mut b = a;
                 while last > first {
                     let s = self.solve(last, &run, gk, gj);
@@ -262,11 +253,7 @@ impl Runs<'_, '_> {
                 let mut x0 = first;
                 let mut s0 = a;
                 for seg in 0..n_seg {
-                    let x1 = if seg + 1 == n_seg {
-                        last
-                    } else {
-                        first + (last - first) * (seg + 1) / n_seg
-                    };
+                    let x1 = if seg + 1 == n_seg { last } else { first + (last - first) * (seg + 1) / n_seg };
                     let s1 = if x1 == last {
                         b
                     } else {
@@ -355,10 +342,7 @@ mod tests {
     /// Quads of V scattered over the grid, sharing vertices, a few reaching past it.
     fn v_quads() -> [Quad; N_V] {
         let p = |i: usize, j: usize| {
-            Pt::new(
-                4.0 + 17.3 * i as f32 + 2.1 * j as f32,
-                12.0 + 13.7 * j as f32 - 1.3 * i as f32,
-            )
+            Pt::new(4.0 + 17.3 * i as f32 + 2.1 * j as f32, 12.0 + 13.7 * j as f32 - 1.3 * i as f32)
         };
         std::array::from_fn(|q| {
             let (i, j) = (q % 6, q / 6);
@@ -367,9 +351,7 @@ mod tests {
     }
 
     fn close(a: &Quad, b: &Quad, tol: f32) -> bool {
-        a.0.iter()
-            .zip(&b.0)
-            .all(|(p, q)| (p.x - q.x).abs() <= tol && (p.y - q.y).abs() <= tol)
+        a.0.iter().zip(&b.0).all(|(p, q)| (p.x - q.x).abs() <= tol && (p.y - q.y).abs() <= tol)
     }
 
     #[test]

@@ -82,23 +82,11 @@ pub fn draw_face(w: usize, h: usize, m: &MouthPoints, st: &Style) -> Vec<u8> {
     let ry = 3.2 * hw;
     let rx = 2.4 * hw;
     let cy = chin.y - ry;
-    let upper: Vec<Pt> = [
-        P::P8_4,
-        P::P8_6,
-        P::P8_9,
-        P::P8_1,
-        P::P8_10,
-        P::P8_5,
-        P::P8_3,
-        P::P2_5,
-        P::P2_6,
-        P::P2_2,
-        P::P2_7,
-        P::P2_4,
-    ]
-    .iter()
-    .map(|&p| m[p])
-    .collect();
+    let upper: Vec<Pt> =
+        [P::P8_4, P::P8_6, P::P8_9, P::P8_1, P::P8_10, P::P8_5, P::P8_3, P::P2_5, P::P2_6, P::P2_2, P::P2_7, P::P2_4]
+            .iter()
+            .map(|&p| m[p])
+            .collect();
     let lower: Vec<Pt> = [
         P::P8_4,
         P::P84_88,
@@ -118,10 +106,8 @@ pub fn draw_face(w: usize, h: usize, m: &MouthPoints, st: &Style) -> Vec<u8> {
     .iter()
     .map(|&p| m[p])
     .collect();
-    let inner: Vec<Pt> = [P::P2_4, P::P2_7, P::P2_2, P::P2_6, P::P2_5, P::P2_8, P::P2_3, P::P2_9]
-        .iter()
-        .map(|&p| m[p])
-        .collect();
+    let inner: Vec<Pt> =
+        [P::P2_4, P::P2_7, P::P2_2, P::P2_6, P::P2_5, P::P2_8, P::P2_3, P::P2_9].iter().map(|&p| m[p]).collect();
     let open = m[P::P2_3].y - m[P::P2_2].y;
     for y in 0..h {
         for x in 0..w {
@@ -185,12 +171,7 @@ pub fn noise_image(w: usize, h: usize, seed: u64) -> Vec<u8> {
 /// PSNR (dB) of the RGB channels over `r` (the whole image when `None`); infinite when equal.
 pub fn psnr(a: &[u8], b: &[u8], w: usize, r: Option<Rect>) -> f64 {
     let h = a.len() / 4 / w;
-    let r = r.unwrap_or(Rect {
-        x0: 0,
-        y0: 0,
-        x1: w,
-        y1: h,
-    });
+    let r = r.unwrap_or(Rect { x0: 0, y0: 0, x1: w, y1: h });
     let mut se = 0f64;
     let mut n = 0usize;
     for y in r.y0..r.y1 {
