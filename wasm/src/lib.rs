@@ -2,36 +2,30 @@
 //! after Huang, "A Study on Automatic Creation of Virtual Faces with Dynamic Mouth
 //! Movements from Single Images Using Video Models" (NCTU, 2009).
 //!
+//! The modules follow the thesis: [`tracking`] is chapter 3 (the feature
+//! point tracker), [`creation`] chapter 4 (virtual face creation), [`beyond`]
+//! what the thesis leaves as future work (§6.2: head motion, detector
+//! guidance). [`points`] is the mouth model of chapter 2. Every module is
+//! also re-exported at the crate root (`talkface::ncc` is
+//! `talkface::tracking::ncc`).
+//!
 //! Every algorithm is plain Rust over slices; `wasm_api` is the thin
 //! wasm-bindgen layer and is compiled only for `wasm32`.
+
+#![warn(missing_docs)]
 
 pub mod error;
 pub mod frame;
 pub mod points;
-
-// Tracking (thesis ch. 3).
-pub mod closed_mouth;
-pub mod edges;
-/// Detector-guided tracking (§6.2 (1): automatic detection of the feature points).
-pub mod guide;
-/// Head motion for moving video models (§1.3.2 assumes a head that does not move quickly; §6.2 (4)).
-pub mod head_motion;
-/// The head's similarity from a face detector's rigid landmarks (guided tracking).
-pub mod landmark_head;
-pub mod mouth_state;
-pub mod ncc;
-pub mod ncc_int;
 pub mod synth;
-pub mod tracker;
-pub mod windows;
 
-// Virtual face creation (thesis ch. 4).
-pub mod bilinear;
-pub mod compose;
-pub mod mouth_region;
-pub mod quads;
-pub mod scaling;
-pub mod warp;
+pub mod beyond;
+pub mod creation;
+pub mod tracking;
+
+pub use beyond::{guide, head_motion, landmark_head};
+pub use creation::{bilinear, compose, mouth_region, quads, scaling, warp};
+pub use tracking::{closed_mouth, edges, mouth_state, ncc, ncc_int, tracker, windows};
 
 #[cfg(target_arch = "wasm32")]
 mod wasm_api;
