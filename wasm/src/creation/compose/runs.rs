@@ -25,7 +25,8 @@
 //! this one, the same (k, j) run's end in the row above, or the
 //! interpolation of the segment's ends.
 
-use super::{lerp2, sample, to_fixed, LastHit, Map, MapStats, Node, N_V};
+use super::map::{lerp2, sample, to_fixed, LastHit, Map, Node};
+use super::{MapStats, N_V};
 use crate::bilinear::Quad;
 use crate::edges::Rect;
 use crate::points::Pt;
@@ -61,6 +62,17 @@ struct Solved {
 }
 
 const NAN2: (f32, f32) = (f32::NAN, f32::NAN);
+
+/// A run's (u, v) in the target quad and (u′, v′) in V's quad at its start and its end.
+type Ends = ((f32, f32), (f32, f32), (f32, f32), (f32, f32));
+
+/// Where the raster writes, what it counts, and the last exact node (the
+/// next exact pixel's Newton start).
+struct Out<'v> {
+    vbuf: &'v mut [u8],
+    stats: &'v mut MapStats,
+    near: Node,
+}
 
 /// What a run's pixels share: the row (photo y), the target quad k, V's quad j and whether j is a teeth quad.
 #[derive(Clone, Copy)]
@@ -170,158 +182,181 @@ impl Runs<'_, '_> {
         let m = self.map;
         let r1 = self.r1;
         let ww = m.win.width();
-        let teeth_on = m.src.teeth_weight > 0.0;
         // The solutions at the start and the end of each (k, j + 1) run of the row above.
         let mut above = [[(NAN2, NAN2, NAN2, NAN2); N_V + 1]; N_SCALING_QUADS];
-        let photo = &m.src.photo;
-        let (pw, ph) = (photo.width as f32 - 1.001, photo.height as f32 - 1.001);
-        let mut near = Node::default();
+        let mut o = Out { vbuf, stats, near: Node::default() };
         for y in r1.y0..r1.y1 {
-            let gy = (y + m.win.y0) as f32;
             let row = y * ww;
             let (Some(tags), Some(labels)) = (m.tag.get(row..row + ww), self.qlabel.get(row..row + ww)) else {
                 return;
             };
-            let mut exact = |x: usize, vbuf: &mut [u8], stats: &mut MapStats| {
-                near = m.node(x as i32, y as i32, &near);
-                let c = m.src.shade(near.s, near.f, near.w);
-                if let Some(o) = vbuf.get_mut((row + x) * 4..(row + x) * 4 + 4) {
-                    o.copy_from_slice(&c);
-                }
-                stats.exact += 1;
-            };
-            // The run just left of this one: its last pixel, k, j + 1 and solution.
-            let mut left: Option<(usize, usize, usize, Solved)> = None;
-            let mut x = r1.x0;
-            while x < r1.x1 {
-                let k1 = tags[x] as usize;
-                if k1 == 0 || k1 > N_SCALING_QUADS {
-                    x += 1;
-                    left = None;
-                    continue;
-                }
-                let l = labels[x];
-                let mut end = x + 1;
-                while end < r1.x1 && tags[end] as usize == k1 && labels[end] == l {
-                    end += 1;
-                }
-                let k = k1 - 1;
-                let jl = (l as usize).min(N_V);
-                let j = jl.checked_sub(1);
-                let teeth = teeth_on && j.is_some_and(|j| TEETH.contains(&j));
-                let run = Run { gy, k, j, teeth };
-                let prev = above[k][jl];
-                let touching = left.filter(|l| l.0 + 1 == x);
-                // The run's ends, moved inwards past pixels that are not in quad j.
-                let gk = touching.filter(|l| l.1 == k).map_or(prev.0, |l| l.3.tk);
-                let gj = touching.filter(|l| l.2 == jl).map_or(prev.1, |l| l.3.vj);
-                let (mut first, mut last) = (x, end - 1);
-                let mut a = None;
-                while first <= last {
-                    let s = self.solve(first, &run, gk, gj);
-                    stats.nodes += 1;
-                    if s.ok {
-                        a = Some(s);
-                        break;
-                    }
-                    exact(first, vbuf, stats);
-                    first += 1;
-                }
-                let Some(a) = a else {
-                    left = None;
-                    x = end;
-                    continue;
-                };
-                let (gk, gj) = if prev.2 .0.is_nan() { (a.tk, a.vj) } else { (prev.2, prev.3) };
-                let mut b = a;
-                while last > first {
-                    let s = self.solve(last, &run, gk, gj);
-                    stats.nodes += 1;
-                    if s.ok {
-                        b = s;
-                        break;
-                    }
-                    exact(last, vbuf, stats);
-                    last -= 1;
-                }
-                above[k][jl] = (a.tk, a.vj, b.tk, b.vj);
-                left = Some((end - 1, k, jl, b));
+            self.row(&mut o, &mut above, y, tags, labels);
+        }
+    }
 
-                // Segments [x0, x1] between exact points, the last one inclusive.
-                let step = if teeth { TEETH_STEP } else { RUN_STEP };
-                let n_seg = (last - first).div_ceil(step).max(1);
-                let mut x0 = first;
-                let mut s0 = a;
-                for seg in 0..n_seg {
-                    let x1 = if seg + 1 == n_seg { last } else { first + (last - first) * (seg + 1) / n_seg };
-                    let s1 = if x1 == last {
-                        b
-                    } else {
-                        let t = (x1 - x0) as f32 / (last - x0) as f32;
-                        stats.nodes += 1;
-                        self.solve(x1, &run, lerp2(s0.tk, b.tk, t), lerp2(s0.vj, b.vj, t))
-                    };
-                    let n = x1 - x0;
-                    let mid = (!teeth && n >= QUAD_MIN && s1.ok).then(|| {
-                        stats.nodes += 1;
-                        self.solve(x0 + n / 2, &run, lerp2(s0.tk, s1.tk, 0.5), lerp2(s0.vj, s1.vj, 0.5))
-                    });
-                    if !s1.ok || mid.is_some_and(|s| !s.ok) {
-                        // Quad j does not hold the whole run: the rest exactly.
-                        for xx in x0..=last {
-                            exact(xx, vbuf, stats);
-                        }
-                        break;
-                    }
-                    let stop = if x1 == last { x1 + 1 } else { x1 };
-                    let Some(out) = vbuf.get_mut((row + x0) * 4..(row + stop) * 4) else {
-                        break;
-                    };
-                    let (p, q) = (s0.at, s1.at);
-                    let inv = 1.0 / n.max(1) as f32;
-                    if teeth {
-                        let jq = j.unwrap_or(0);
-                        let d = ((q.0 - p.0) * inv, (q.1 - p.1) * inv);
-                        for (t, o) in out.chunks_exact_mut(4).enumerate() {
-                            let t = t as f32;
-                            let (s, f, w) = m.src.place(jq, (p.0 + d.0 * t) as f64, (p.1 + d.1 * t) as f64);
-                            o.copy_from_slice(&m.src.shade(s, f, w));
-                        }
-                        stats.teeth += stop - x0;
-                    } else {
-                        // p + d1·t + d2·t² through the midpoint (a line without one).
-                        let (d1, d2) = match mid {
-                            Some(ms) => {
-                                let (h, nf) = ((n / 2) as f32, n as f32);
-                                let c2 = |a: f32, m: f32, b: f32| ((m - a) / h - (b - a) / nf) / (h - nf);
-                                let c2 = (c2(p.0, ms.at.0, q.0), c2(p.1, ms.at.1, q.1));
-                                (((q.0 - p.0) * inv - c2.0 * nf, (q.1 - p.1) * inv - c2.1 * nf), c2)
-                            }
-                            None => (((q.0 - p.0) * inv, (q.1 - p.1) * inv), (0.0, 0.0)),
-                        };
-                        // The curve strays from its chord by at most |c2|·n²/4.
-                        let bow = (d2.0.abs() + d2.1.abs()) * (n * n) as f32 * 0.25 + 0.01;
-                        let inner = |s: (f32, f32)| s.0 >= bow && s.1 >= bow && s.0 < pw - bow && s.1 < ph - bow;
-                        if inner(p) && inner(q) {
-                            // 16.16 fixed point, stepped by forward differences.
-                            let at = (to_fixed(p.0), to_fixed(p.1));
-                            let step = (to_fixed(d1.0 + d2.0), to_fixed(d1.1 + d2.1));
-                            let step2 = (to_fixed(2.0 * d2.0), to_fixed(2.0 * d2.1));
-                            sample_span_fixed(photo.data, photo.width, at, step, step2, out);
-                        } else {
-                            for (t, o) in out.chunks_exact_mut(4).enumerate() {
-                                let t = t as f32;
-                                let s = (p.0 + (d1.0 + d2.0 * t) * t, p.1 + (d1.1 + d2.1 * t) * t);
-                                o.copy_from_slice(&sample(photo, s));
-                            }
-                        }
-                        stats.interpolated += stop - x0;
-                    }
-                    x0 = x1;
-                    s0 = s1;
-                }
-                x = end;
+    /// The exact map at window pixel (x, y), from the last exact pixel's node.
+    fn exact(&self, o: &mut Out, x: usize, y: usize) {
+        let m = self.map;
+        let row = y * m.win.width();
+        o.near = m.node(x as i32, y as i32, &o.near);
+        let c = m.src.shade(o.near.s, o.near.f, o.near.w);
+        if let Some(px) = o.vbuf.get_mut((row + x) * 4..(row + x) * 4 + 4) {
+            px.copy_from_slice(&c);
+        }
+        o.stats.exact += 1;
+    }
+
+    /// Window row `y` of R1, run by run; `tags` and `labels` are the row's
+    /// target quads and quads of V, `above` the row above's run ends.
+    fn row(&self, o: &mut Out, above: &mut [[Ends; N_V + 1]; N_SCALING_QUADS], y: usize, tags: &[u8], labels: &[u8]) {
+        let m = self.map;
+        let r1 = self.r1;
+        let gy = (y + m.win.y0) as f32;
+        let teeth_on = m.src.teeth_weight > 0.0;
+        // The run just left of this one: its last pixel, k, j + 1 and solution.
+        let mut left: Option<(usize, usize, usize, Solved)> = None;
+        let mut x = r1.x0;
+        while x < r1.x1 {
+            let k1 = tags[x] as usize;
+            if k1 == 0 || k1 > N_SCALING_QUADS {
+                x += 1;
+                left = None;
+                continue;
             }
+            let l = labels[x];
+            let mut end = x + 1;
+            while end < r1.x1 && tags[end] as usize == k1 && labels[end] == l {
+                end += 1;
+            }
+            let k = k1 - 1;
+            let jl = (l as usize).min(N_V);
+            let j = jl.checked_sub(1);
+            let teeth = teeth_on && j.is_some_and(|j| TEETH.contains(&j));
+            let run = Run { gy, k, j, teeth };
+            let prev = above[k][jl];
+            let touching = left.filter(|l| l.0 + 1 == x);
+            // The run's ends, moved inwards past pixels that are not in quad j.
+            let gk = touching.filter(|l| l.1 == k).map_or(prev.0, |l| l.3.tk);
+            let gj = touching.filter(|l| l.2 == jl).map_or(prev.1, |l| l.3.vj);
+            let (mut first, mut last) = (x, end - 1);
+            let mut a = None;
+            while first <= last {
+                let s = self.solve(first, &run, gk, gj);
+                o.stats.nodes += 1;
+                if s.ok {
+                    a = Some(s);
+                    break;
+                }
+                self.exact(o, first, y);
+                first += 1;
+            }
+            let Some(a) = a else {
+                left = None;
+                x = end;
+                continue;
+            };
+            let (gk, gj) = if prev.2 .0.is_nan() { (a.tk, a.vj) } else { (prev.2, prev.3) };
+            let mut b = a;
+            while last > first {
+                let s = self.solve(last, &run, gk, gj);
+                o.stats.nodes += 1;
+                if s.ok {
+                    b = s;
+                    break;
+                }
+                self.exact(o, last, y);
+                last -= 1;
+            }
+            above[k][jl] = (a.tk, a.vj, b.tk, b.vj);
+            left = Some((end - 1, k, jl, b));
+            self.segments(o, y, &run, (first, last), a, b);
+            x = end;
+        }
+    }
+
+    /// The pixels `first..=last` of `run` in row `y`, whose ends solved to
+    /// `a` and `b`: segments between exact points at most [`RUN_STEP`] px
+    /// apart ([`TEETH_STEP`] for teeth), each interpolated (quadratically
+    /// through its midpoint when long enough); when a segment's end or
+    /// midpoint is not in the run's quad of V, the rest is exact.
+    fn segments(&self, o: &mut Out, y: usize, run: &Run, (first, last): (usize, usize), a: Solved, b: Solved) {
+        let m = self.map;
+        let row = y * m.win.width();
+        let photo = &m.src.photo;
+        let (pw, ph) = (photo.width as f32 - 1.001, photo.height as f32 - 1.001);
+        let (j, teeth) = (run.j, run.teeth);
+        // Segments [x0, x1] between exact points, the last one inclusive.
+        let step = if teeth { TEETH_STEP } else { RUN_STEP };
+        let n_seg = (last - first).div_ceil(step).max(1);
+        let mut x0 = first;
+        let mut s0 = a;
+        for seg in 0..n_seg {
+            let x1 = if seg + 1 == n_seg { last } else { first + (last - first) * (seg + 1) / n_seg };
+            let s1 = if x1 == last {
+                b
+            } else {
+                let t = (x1 - x0) as f32 / (last - x0) as f32;
+                o.stats.nodes += 1;
+                self.solve(x1, run, lerp2(s0.tk, b.tk, t), lerp2(s0.vj, b.vj, t))
+            };
+            let n = x1 - x0;
+            let mid = (!teeth && n >= QUAD_MIN && s1.ok).then(|| {
+                o.stats.nodes += 1;
+                self.solve(x0 + n / 2, run, lerp2(s0.tk, s1.tk, 0.5), lerp2(s0.vj, s1.vj, 0.5))
+            });
+            if !s1.ok || mid.is_some_and(|s| !s.ok) {
+                // Quad j does not hold the whole run: the rest exactly.
+                for xx in x0..=last {
+                    self.exact(o, xx, y);
+                }
+                return;
+            }
+            let stop = if x1 == last { x1 + 1 } else { x1 };
+            let Some(out) = o.vbuf.get_mut((row + x0) * 4..(row + stop) * 4) else {
+                return;
+            };
+            let (p, q) = (s0.at, s1.at);
+            let inv = 1.0 / n.max(1) as f32;
+            if teeth {
+                let jq = j.unwrap_or(0);
+                let d = ((q.0 - p.0) * inv, (q.1 - p.1) * inv);
+                for (t, o) in out.chunks_exact_mut(4).enumerate() {
+                    let t = t as f32;
+                    let (s, f, w) = m.src.place(jq, (p.0 + d.0 * t) as f64, (p.1 + d.1 * t) as f64);
+                    o.copy_from_slice(&m.src.shade(s, f, w));
+                }
+                o.stats.teeth += stop - x0;
+            } else {
+                // p + d1·t + d2·t² through the midpoint (a line without one).
+                let (d1, d2) = match mid {
+                    Some(ms) => {
+                        let (h, nf) = ((n / 2) as f32, n as f32);
+                        let c2 = |a: f32, m: f32, b: f32| ((m - a) / h - (b - a) / nf) / (h - nf);
+                        let c2 = (c2(p.0, ms.at.0, q.0), c2(p.1, ms.at.1, q.1));
+                        (((q.0 - p.0) * inv - c2.0 * nf, (q.1 - p.1) * inv - c2.1 * nf), c2)
+                    }
+                    None => (((q.0 - p.0) * inv, (q.1 - p.1) * inv), (0.0, 0.0)),
+                };
+                // The curve strays from its chord by at most |c2|·n²/4.
+                let bow = (d2.0.abs() + d2.1.abs()) * (n * n) as f32 * 0.25 + 0.01;
+                let inner = |s: (f32, f32)| s.0 >= bow && s.1 >= bow && s.0 < pw - bow && s.1 < ph - bow;
+                if inner(p) && inner(q) {
+                    // 16.16 fixed point, stepped by forward differences.
+                    let at = (to_fixed(p.0), to_fixed(p.1));
+                    let step = (to_fixed(d1.0 + d2.0), to_fixed(d1.1 + d2.1));
+                    let step2 = (to_fixed(2.0 * d2.0), to_fixed(2.0 * d2.1));
+                    sample_span_fixed(photo.data, photo.width, at, step, step2, out);
+                } else {
+                    for (t, o) in out.chunks_exact_mut(4).enumerate() {
+                        let t = t as f32;
+                        let s = (p.0 + (d1.0 + d2.0 * t) * t, p.1 + (d1.1 + d2.1 * t) * t);
+                        o.copy_from_slice(&sample(photo, s));
+                    }
+                }
+                o.stats.interpolated += stop - x0;
+            }
+            x0 = x1;
+            s0 = s1;
         }
     }
 }
