@@ -1,0 +1,125 @@
+//! Detector-guided tracking on top of [`Tracker::track`] (thesis §6.2 (1):
+//! automatic detection of the feature points): a face detector's points pull
+//! the tracked ones ([`crate::guide`]), and its rigid landmarks give the
+//! head's motion ([`crate::landmark_head`]).
+
+use super::{TrackedFrame, Tracker};
+use crate::error::CoreError;
+use crate::frame::RgbaView;
+use crate::guide::{Guide, GuideParams, GuideUse};
+use crate::landmark_head::LandmarkHead;
+use crate::points::{MouthPoints, Pt};
+
+impl Tracker {
+    /// Switches on detector-guided tracking ([`crate::guide`]): from now on
+    /// [`Tracker::track_guided`] pulls the points towards a face detector's.
+    /// `detected` is the detector's result on the first frame (the frame the
+    /// tracker started from), `None` when it found no face there. Not in
+    /// Stabilized mode, whose points live in the head's coordinates.
+    pub fn set_guide(&mut self, params: GuideParams, detected: Option<&MouthPoints>) -> Result<(), CoreError> {
+        if self.stab.is_some() {
+            return Err(CoreError::Parameter(
+                "detector guidance works with the robust, thesis and fixed modes, not stabilized".into(),
+            ));
+        }
+        self.guide = Some(Guide::new(params, &self.ref_pts, detected));
+        Ok(())
+    }
+
+    /// [`Tracker::track`], then the fusion with the detector's points for
+    /// this frame ([`crate::guide`]); the fused points are where the next
+    /// frame's search starts. Without [`Tracker::set_guide`] (or with
+    /// `detected` `None`) it is `track`.
+    ///
+    /// Against the fixtures' reference landmarks (MediaPipe Face Mesh in
+    /// Python), with Face Mesh in the page as the detector (its points on
+    /// every frame cached from the eval's harness page; `TRACK_GUIDES=dir
+    /// cargo test --release --test tracking_fixtures guided_gains`), mean /
+    /// p95 px over the 9 named points. Started from the detector's own
+    /// frame-0 points, as the page's automatic placement starts
+    /// (`TRACK_START_DETECTED=1`):
+    ///
+    /// | gain | d18 | d10 | d3 |
+    /// |---|---|---|---|
+    /// | 0 (Robust) | 3.97 / 10.1 | 6.27 / 13.8 | 5.92 / 15.9 |
+    /// | 0.5 | 1.10 / 2.36 | 2.06 / 4.51 | 1.71 / 4.05 |
+    /// | 0.7 | 0.96 / 1.66 | 1.47 / 2.80 | 1.44 / 2.56 |
+    /// | **0.85** | 0.90 / 1.29 | 1.15 / 1.83 | 1.30 / 1.91 |
+    /// | 1 (detector alone) | 0.87 / 1.12 | 1.02 / 1.23 | 1.20 / 1.48 |
+    ///
+    /// Started from the reference's frame 0 instead (Face Mesh's untracked
+    /// first run, 2–5 px off its later frames; the offset keeps that error):
+    /// 0.77 / 3.87, 1.97 / 3.02, 2.06 / 4.79 at 0.85 (Robust 3.82 / 8.39,
+    /// 4.66 / 11.5, 5.91 / 15.8). What is left at gain 1 is the two Face
+    /// Mesh implementations' disagreement (a constant 0.6–0.9 px, see
+    /// web/src/detect). The gain is below 1 so that NCC's frame-to-frame
+    /// motion still smooths the detector's jitter, which this reference
+    /// (the same model) cannot show; on the synthetic clip with a noisy,
+    /// biased detector (`tests/tracking_guided.rs`) 0.85 gives 0.98 px,
+    /// gain 1 1.06, 0.5 1.09, against 2.20 for Robust and 1.91 for the
+    /// detector alone (its bias included).
+    pub fn track_guided(&mut self, frame: RgbaView, detected: Option<&MouthPoints>) -> Result<TrackedFrame, CoreError> {
+        self.track_guided_head(frame, detected, None)
+    }
+
+    /// Head-motion compensation for guided tracking (issue 4; thesis §1.3.2
+    /// assumes a still head): from now on [`Tracker::track_guided_head`]
+    /// gives each frame the head's similarity from the detector's rigid
+    /// landmarks ([`crate::landmark_head`]), `reference` being them on the
+    /// first frame. Returns false (and compensates nothing) when those are
+    /// unusable, e.g. the detector found no face there. Not in Stabilized
+    /// mode, which has its own head estimate.
+    pub fn set_guide_head(&mut self, reference: &[Pt]) -> Result<bool, CoreError> {
+        if self.stab.is_some() {
+            return Err(CoreError::Parameter("stabilized mode estimates the head itself".into()));
+        }
+        self.guide_head = LandmarkHead::new(reference);
+        Ok(self.guide_head.is_some())
+    }
+
+    /// [`Tracker::track_guided`], and with [`Tracker::set_guide_head`] the
+    /// head's similarity from this frame's rigid `landmarks` (`None`: no face
+    /// found) in [`TrackedFrame::head`], with [`TrackedFrame::shape_points`]
+    /// the points with it undone: what the compositor carries to the photo.
+    /// The points themselves stay in frame coordinates, where the detector
+    /// (which follows the head) and NCC track them; the thesis's tracking is
+    /// unchanged, only what reaches the photo loses the head's motion.
+    pub fn track_guided_head(
+        &mut self,
+        frame: RgbaView,
+        detected: Option<&MouthPoints>,
+        landmarks: Option<&[Pt]>,
+    ) -> Result<TrackedFrame, CoreError> {
+        let mut out = self.track_guided_points(frame, detected)?;
+        if let Some(h) = self.guide_head.as_mut() {
+            let (sim, ok) = h.estimate(landmarks);
+            out.head = sim;
+            out.head_ok = ok;
+            out.shape_points = sim.inverse().apply_points(&out.points);
+            out.mw0 = out.shape_points.mw0();
+            out.mh0 = out.shape_points.mh0();
+        }
+        Ok(out)
+    }
+
+    fn track_guided_points(
+        &mut self,
+        frame: RgbaView,
+        detected: Option<&MouthPoints>,
+    ) -> Result<TrackedFrame, CoreError> {
+        let mut out = self.track(frame)?;
+        let Some(g) = self.guide.as_mut() else {
+            return Ok(out);
+        };
+        let (fused, used) = g.fuse(&out.points, detected);
+        out.guide = used;
+        if used == GuideUse::Used {
+            out.points = fused;
+            out.shape_points = fused;
+            out.mw0 = fused.mw0();
+            out.mh0 = fused.mh0();
+            self.prev_pts = fused;
+        }
+        Ok(out)
+    }
+}
