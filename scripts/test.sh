@@ -4,7 +4,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh browser
 echo "== engine (cargo test)"
-cargo test -q --workspace --release
+if [ -d "${TALKFACE_FIXTURES:-../shared/fixtures}" ]; then cargo test -q --workspace --release -- --include-ignored; else cargo test -q --workspace --release; fi
 echo "== build"
 bash scripts/build-wasm.sh
 # The SIMD paths the native tests cannot reach, checked in the SIMD build itself.

@@ -1,9 +1,9 @@
 //! The compositor on real data: the woman-frontal photo driven by the d18
 //! video model (a man opening his mouth wide), with the MediaPipe reference
 //! points of each, completed by `points::fill_from_partial`. Frames are
-//! streamed from ffmpeg, never all decoded at once. Skips when
-//! `../shared/fixtures` is absent. PNGs of a few frames go to
-//! `$TALKFACE_DUMP` or a temp directory.
+//! streamed from ffmpeg, never all decoded at once. Ignored unless asked
+//! for (`--include-ignored`): it needs ../../shared/fixtures and ffmpeg. PNGs
+//! of a few frames go to `$TALKFACE_DUMP` or a temp directory.
 
 mod compose_support;
 
@@ -16,9 +16,13 @@ use talkface::compose::{ComposeParams, Compositor};
 use talkface::points::{fill_from_partial, MouthPoints};
 use talkface::{Pt, RgbaView, P};
 
-fn fixtures() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures");
-    dir.is_dir().then_some(dir)
+/// `$TALKFACE_FIXTURES`, else `<repo>/../shared/fixtures`.
+fn fixtures() -> PathBuf {
+    let dir = std::env::var_os("TALKFACE_FIXTURES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures"));
+    assert!(dir.is_dir(), "no fixtures folder at {}", dir.display());
+    dir
 }
 
 fn load_json(path: &Path) -> serde_json::Value {
@@ -77,11 +81,9 @@ fn save(dir: &Path, name: &str, img: &[u8], w: usize, h: usize) {
 }
 
 #[test]
+#[ignore = "needs ../../shared/fixtures and ffmpeg"]
 fn woman_frontal_driven_by_d18() {
-    let Some(fx) = fixtures() else {
-        eprintln!("skipping: ../shared/fixtures is absent");
-        return;
-    };
+    let fx = fixtures();
     let photo_img = image::open(fx.join("photos/woman-frontal.jpg")).unwrap().to_rgba8();
     let (pw, ph) = (photo_img.width() as usize, photo_img.height() as usize);
     let photo = photo_img.into_raw();
@@ -103,10 +105,7 @@ fn woman_frontal_driven_by_d18() {
         .spawn()
     {
         Ok(c) => c,
-        Err(e) => {
-            eprintln!("skipping: cannot run ffmpeg ({e})");
-            return;
-        }
+        Err(e) => panic!("cannot run ffmpeg ({e})"),
     };
     let mut stdout = child.stdout.take().unwrap();
     let mut frame = vec![0u8; vw * vh * 4];

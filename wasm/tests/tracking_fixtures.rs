@@ -1,11 +1,10 @@
 //! Tracking on the real video models against MediaPipe reference points.
-//! Skips cleanly without /work/shared/fixtures or ffmpeg.
+//! Ignored unless asked for (`--include-ignored`): they need ../../shared/fixtures and ffmpeg.
 
 mod common;
 
-use common::{fixtures, have_ffmpeg, load_reference, stats, Frames, Stats};
+use common::{fixtures, load_reference, stats, Frames, Stats};
 use talkface::frame::RgbaView;
-use talkface::guide::GuideParams;
 use talkface::head_motion::Similarity;
 use talkface::tracker::{RobustOptions, TrackMode, Tracker, TrackerParams};
 use talkface::{Pt, P};
@@ -23,35 +22,16 @@ fn run(dir: &std::path::Path, clip: &str, mode: TrackMode) -> Stats {
     run_with(dir, clip, TrackerParams { mode, ..TrackerParams::default() })
 }
 
+/// Tracks a clip with `params`; errors over the reference's named points. With TRACK_DUMP=dir,
+/// TRACK_DEBUG, TRACK_POINTS: pictures, per-frame and per-point errors.
 fn run_with(dir: &std::path::Path, clip: &str, params: TrackerParams) -> Stats {
-    run_guided(dir, clip, params, None)
-}
-
-/// Detections per frame (`None` where the detector found no face).
-type Detections = Vec<Option<talkface::MouthPoints>>;
-
-fn run_guided(
-    dir: &std::path::Path,
-    clip: &str,
-    params: TrackerParams,
-    guide: Option<(GuideParams, &Detections)>,
-) -> Stats {
     let mode = params.mode;
     let reference = load_reference(&dir.join(format!("reference/{clip}.json")));
     let (w, h) = (reference.width, reference.height);
     let mut frames = Frames::open(&dir.join(format!("video-models/{clip}.mp4")), w, h).expect("ffmpeg starts");
     let first = frames.next_frame().expect("a first frame").to_vec();
-    let mut start = reference.filled(0).expect("frame 0 has a face");
-    if let (Some((_, d)), Ok(_)) = (guide, std::env::var("TRACK_START_DETECTED")) {
-        // The detector's own first-frame points as the user's (the reference's frame 0 is
-        // Face Mesh's untracked first run, 2–5 px off its later frames).
-        start = d.first().copied().flatten().expect("a detection on frame 0");
-    }
+    let start = reference.filled(0).expect("frame 0 has a face");
     let mut tracker = Tracker::new(RgbaView::new("frame", &first, w, h).unwrap(), &start, params).unwrap();
-    let detected = |i: usize| guide.and_then(|(_, d)| d.get(i).copied().flatten());
-    if let Some((gp, _)) = guide {
-        tracker.set_guide(gp, detected(0).as_ref()).unwrap();
-    }
     if let (Ok(dir), TrackMode::Stabilized) = (std::env::var("TRACK_DUMP"), mode) {
         // The head patches picked on the first frame.
         let hm = talkface::head_motion::HeadMotion::new(&RgbaView::new("frame", &first, w, h).unwrap(), &start);
@@ -68,7 +48,7 @@ fn run_guided(
     let centre = Pt::new((start[P::P8_4].x + start[P::P8_3].x) * 0.5, (start[P::P8_1].y + start[P::P8_2].y) * 0.5);
     let (mut head_errs, mut head_moves) = (Vec::new(), Vec::new());
     while let Some(buf) = frames.next_frame() {
-        let t = tracker.track_guided(RgbaView::new("frame", buf, w, h).unwrap(), detected(i).as_ref()).unwrap();
+        let t = tracker.track(RgbaView::new("frame", buf, w, h).unwrap()).unwrap();
         let t_head = t.head;
         if let (Some(Some(a0)), Some(Some(ai)), TrackMode::Stabilized) = (anchors.first(), anchors.get(i), mode) {
             let ones = vec![1.0; a0.len()];
@@ -173,11 +153,9 @@ fn dump(path: &str, rgba: &[u8], w: usize, h: usize, pts: &talkface::MouthPoints
 }
 
 #[test]
+#[ignore = "needs ../../shared/fixtures and ffmpeg"]
 fn tracking_on_video_models() {
-    let Some(dir) = fixtures() else { return };
-    if !have_ffmpeg() {
-        return;
-    }
+    let dir = fixtures();
     let only: Option<String> = std::env::var("TRACK_CLIP").ok();
     let mut table = Vec::new();
     for clip in CLIPS {
@@ -224,11 +202,9 @@ fn tracking_on_video_models() {
 
 /// The first frame tracked again gives its points back, in every mode.
 #[test]
+#[ignore = "needs ../../shared/fixtures and ffmpeg"]
 fn first_frame_again_is_unchanged() {
-    let Some(dir) = fixtures() else { return };
-    if !have_ffmpeg() {
-        return;
-    }
+    let dir = fixtures();
     for clip in CLIPS {
         let reference = load_reference(&dir.join(format!("reference/{clip}.json")));
         let (w, h) = (reference.width, reference.height);
@@ -251,63 +227,15 @@ fn first_frame_again_is_unchanged() {
     }
 }
 
-/// With TRACK_GUIDES=dir (files `{clip}.json`: `{"frames": [[52 numbers] | null, …]}`, a face
-/// detector's 26 points per frame, e.g. Face Mesh from the eval's harness page): detector-guided
-/// Robust tracking at several gains.
+/// Robust with each departure switched off in turn (numbered as on
+/// `TrackMode::Robust`): each one, switched off, makes the mean error worse
+/// by at least [`DEPARTURE_GAIN`] on at least one clip.
 #[test]
-fn guided_gains() {
-    let Ok(gdir) = std::env::var("TRACK_GUIDES") else { return };
-    let Some(dir) = fixtures() else { return };
-    if !have_ffmpeg() {
-        return;
-    }
-    let gains: Vec<f32> = std::env::var("TRACK_GAINS")
-        .ok()
-        .map(|v| v.split(',').filter_map(|g| g.parse().ok()).collect())
-        .unwrap_or_else(|| vec![0.0, 0.3, 0.5, 0.7, 0.85, 1.0]);
-    for clip in CLIPS {
-        let path = std::path::Path::new(&gdir).join(format!("{clip}.json"));
-        let Ok(text) = std::fs::read_to_string(&path) else {
-            println!("{clip}: no {}", path.display());
-            continue;
-        };
-        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
-        let det: Detections = v["frames"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|f| {
-                let xy: Vec<f32> = f.as_array()?.iter().filter_map(|x| x.as_f64()).map(|x| x as f32).collect();
-                talkface::MouthPoints::from_flat(&xy).ok()
-            })
-            .collect();
-        let mut row = format!("{clip}:");
-        for &gain in &gains {
-            let gp = GuideParams { gain, ..GuideParams::default() };
-            let s = run_guided(&dir, clip, TrackerParams::default(), Some((gp, &det)));
-            row += &format!("  g{gain:.2} {:5.2}/{:5.2}/{:5.1}", s.mean, s.p95, s.max);
-        }
-        println!("{row}");
-        // The default gain must beat unguided tracking (measured about 3–5× on the mean).
-        let guided = run_guided(&dir, clip, TrackerParams::default(), Some((GuideParams::default(), &det)));
-        let plain = run_guided(&dir, clip, TrackerParams::default(), None);
-        assert!(guided.mean < 0.5 * plain.mean, "{clip}: guided {:.2} vs robust {:.2} px", guided.mean, plain.mean);
-    }
-}
-
-/// With TRACK_ABLATION set: Robust with each departure switched off in turn.
-#[test]
+#[ignore = "needs ../../shared/fixtures and ffmpeg"]
 fn robust_ablation() {
-    if std::env::var("TRACK_ABLATION").is_err() {
-        return;
-    }
-    let Some(dir) = fixtures() else { return };
-    if !have_ffmpeg() {
-        return;
-    }
+    let dir = fixtures();
     let all = RobustOptions::default();
-    let variants: [(&str, RobustOptions); 10] = [
-        ("all on", all),
+    let variants: [(&str, RobustOptions); 9] = [
         ("1 no head motion", RobustOptions { head_motion: false, ..all }),
         ("2 no jaw motion", RobustOptions { jaw_motion: false, ..all }),
         ("3 thesis windows", RobustOptions { point_windows: false, ..all }),
@@ -318,15 +246,28 @@ fn robust_ablation() {
         ("8 midline balanced", RobustOptions { free_midline: false, ..all }),
         ("9 no lip thickness", RobustOptions { lip_thickness: false, ..all }),
     ];
-    for (name, robust) in variants {
-        let mut row = format!("{name:<20}");
-        for clip in CLIPS {
-            let s = run_with(&dir, clip, TrackerParams { mode: TrackMode::Robust, robust, ..TrackerParams::default() });
-            row += &format!("  {clip} {:5.2}/{:5.2}", s.mean, s.p95);
-        }
-        println!("{row}");
+    let robust = |opts: RobustOptions| -> Vec<Stats> {
+        let params = TrackerParams { mode: TrackMode::Robust, robust: opts, ..TrackerParams::default() };
+        CLIPS.iter().map(|clip| run_with(&dir, clip, params)).collect()
+    };
+    let row = |name: &str, s: &[Stats]| {
+        let cells: Vec<String> =
+            CLIPS.iter().zip(s).map(|(c, s)| format!("{c} {:5.2}/{:5.2}", s.mean, s.p95)).collect();
+        println!("{name:<20}  {}", cells.join("  "));
+    };
+    let on = robust(all);
+    row("all on", &on);
+    for (name, opts) in variants {
+        let off = robust(opts);
+        row(name, &off);
+        let worst = off.iter().zip(&on).map(|(off, on)| off.mean / on.mean).fold(0.0f32, f32::max);
+        assert!(worst >= DEPARTURE_GAIN, "{name}: at most {worst:.3}× the mean error with it on");
     }
 }
+
+/// Each Robust departure's least gain on its best clip (measured: at least
+/// 1.06, departure 7 on d3).
+const DEPARTURE_GAIN: f32 = 1.02;
 
 /// Stabilized may be this much worse than Robust (mean and p95) on the
 /// clips: the clips' heads turn out of the image plane and the faces change

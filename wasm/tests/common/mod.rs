@@ -21,29 +21,22 @@ pub fn swaying_head(i: usize, centre: Pt, degrees: f32, scale: f32, shift: (f32,
     Similarity::about(centre, k, angle, dx, dy)
 }
 
-/// `<repo>/../shared/fixtures`, or `None` (with a printed reason) when absent.
-pub fn fixtures() -> Option<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        println!("skipped: no fixtures folder at {}", dir.display());
-        None
-    }
-}
-
-pub fn have_ffmpeg() -> bool {
-    let ok = Command::new("ffmpeg")
+/// The fixtures folder (`$TALKFACE_FIXTURES`, else `<repo>/../shared/fixtures`), with ffmpeg to
+/// decode its clips. Panics when either is missing: the tests that call it are `#[ignore]`d unless
+/// asked for (`--include-ignored`; scripts/test.sh asks when the folder exists).
+pub fn fixtures() -> PathBuf {
+    let dir = std::env::var_os("TALKFACE_FIXTURES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures"));
+    assert!(dir.is_dir(), "no fixtures folder at {}", dir.display());
+    let ffmpeg = Command::new("ffmpeg")
         .arg("-version")
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .status()
-        .map(|s| s.success())
-        .unwrap_or(false);
-    if !ok {
-        println!("skipped: ffmpeg is not installed");
-    }
-    ok
+        .is_ok_and(|s| s.success());
+    assert!(ffmpeg, "ffmpeg is not installed");
+    dir
 }
 
 /// Frames of a video, decoded to RGBA by an ffmpeg child process and read
