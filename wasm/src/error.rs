@@ -7,13 +7,32 @@ use std::fmt;
 #[derive(Debug, Clone, PartialEq)]
 pub enum CoreError {
     /// An RGBA buffer whose length is not `width * height * 4`.
-    BufferSize { what: &'static str, expected: usize, actual: usize },
+    BufferSize {
+        /// Which buffer.
+        what: &'static str,
+        /// Its length in bytes for its size.
+        expected: usize,
+        /// Its length as given.
+        actual: usize,
+    },
     /// An image with a zero or unreasonable dimension.
-    ImageSize { what: &'static str, width: usize, height: usize },
+    ImageSize {
+        /// Which image.
+        what: &'static str,
+        /// Its width in pixels.
+        width: usize,
+        /// Its height in pixels.
+        height: usize,
+    },
     /// A point list of the wrong length or with non-finite coordinates.
     Points(String),
     /// A frame whose size differs from the first frame of the video model.
-    FrameSizeChanged { expected: (usize, usize), actual: (usize, usize) },
+    FrameSizeChanged {
+        /// The first frame's width and height.
+        expected: (usize, usize),
+        /// This frame's.
+        actual: (usize, usize),
+    },
     /// A parameter outside its valid range.
     Parameter(String),
 }

@@ -10,8 +10,11 @@ pub const MAX_SIDE: usize = 8192;
 /// A borrowed RGBA image, as canvas `ImageData` lays it out.
 #[derive(Clone, Copy, Debug)]
 pub struct RgbaView<'a> {
+    /// The pixels, `width * height * 4` bytes.
     pub data: &'a [u8],
+    /// Width in pixels.
     pub width: usize,
+    /// Height in pixels.
     pub height: usize,
 }
 
@@ -49,12 +52,16 @@ impl<'a> RgbaView<'a> {
 /// A single-channel image of `f32`, reused between frames to avoid allocation.
 #[derive(Clone, Debug, Default)]
 pub struct Plane {
+    /// The values, `width * height`, row-major.
     pub data: Vec<f32>,
+    /// Width in pixels.
     pub width: usize,
+    /// Height in pixels.
     pub height: usize,
 }
 
 impl Plane {
+    /// A `width` × `height` plane of zeros.
     pub fn new(width: usize, height: usize) -> Self {
         Plane { data: vec![0.0; width * height], width, height }
     }
@@ -66,6 +73,10 @@ impl Plane {
         self.data.resize(width * height, 0.0);
     }
 
+    /// The value at column `x`, row `y`.
+    ///
+    /// # Panics
+    /// When (x, y) lies past the plane's last pixel.
     #[inline]
     pub fn get(&self, x: usize, y: usize) -> f32 {
         self.data[y * self.width + x]

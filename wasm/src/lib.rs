@@ -12,7 +12,9 @@
 //! Every algorithm is plain Rust over slices; `wasm_api` is the thin
 //! wasm-bindgen layer and is compiled only for `wasm32`.
 
-#![warn(missing_docs)]
+#![deny(missing_docs)]
+// `!(a <= b)` is deliberate throughout: a NaN takes the refusing branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod error;
 pub mod frame;

@@ -15,8 +15,8 @@
 //! | inner lower lip (3) | 2.9, 2.3, 2.8 |
 //! | face (4) | 2.1 chin, 10.8 left cheek, 10.7 right cheek, 9.15 nose base |
 //!
-//! 2.4 and 2.5 (the inner mouth corners of MPEG-4, which the "2.1–2.9"
-//! includes) close the inner contour; 9.15 (MPEG-4's nose base, the point the
+//! 2.4 and 2.5 (the inner mouth corners of MPEG-4, which MPEG-4's
+//! points 2.1–2.9 include) close the inner contour; 9.15 (MPEG-4's nose base, the point the
 //! MNS0 unit starts from) bounds the mouth region from above, which §1.3.3
 //! says lies "below the nose". They are our choice where the text is silent.
 //! The x positions of 8.6/8.5/8.8/8.7 and the P-points follow §3.3.4:
@@ -31,17 +31,22 @@ pub const N_POINTS: usize = 26;
 /// A point in image pixels (x right, y down).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Pt {
+    /// Column, in pixels (right is positive).
     pub x: f32,
+    /// Row, in pixels (down is positive).
     pub y: f32,
 }
 
 impl Pt {
+    /// The point (x, y).
     pub const fn new(x: f32, y: f32) -> Self {
         Pt { x, y }
     }
+    /// Whether both coordinates are finite numbers.
     pub fn is_finite(self) -> bool {
         self.x.is_finite() && self.y.is_finite()
     }
+    /// Euclidean distance √((x − o.x)² + (y − o.y)²) to `o`.
     pub fn dist(self, o: Pt) -> f32 {
         ((self.x - o.x).powi(2) + (self.y - o.y).powi(2)).sqrt()
     }
@@ -51,31 +56,57 @@ impl Pt {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[repr(u8)]
 pub enum P {
+    /// 8.4: left outer corner of the mouth.
     P8_4 = 0,
+    /// 8.6: outer upper lip between 8.4 and 8.9.
     P8_6,
+    /// 8.9: left peak of the upper lip.
     P8_9,
+    /// 8.1: top of the upper lip on the mid-line.
     P8_1,
+    /// 8.10: right peak of the upper lip.
     P8_10,
+    /// 8.5: outer upper lip between 8.10 and 8.3.
     P8_5,
+    /// 8.3: right outer corner of the mouth.
     P8_3,
+    /// Outer lower lip between 8.4 and 8.8 (§3.3.4).
     P84_88,
+    /// 8.8: outer lower lip, left.
     P8_8,
+    /// Outer lower lip between 8.8 and 8.2 (§3.3.4).
     P88_82,
+    /// 8.2: bottom of the lower lip on the mid-line.
     P8_2,
+    /// Outer lower lip between 8.2 and 8.7 (§3.3.4).
     P82_87,
+    /// 8.7: outer lower lip, right.
     P8_7,
+    /// Outer lower lip between 8.7 and 8.3 (§3.3.4).
     P87_83,
+    /// 2.4: left inner corner of the mouth.
     P2_4,
+    /// 2.7: inner upper lip, left.
     P2_7,
+    /// 2.2: inner upper lip on the mid-line.
     P2_2,
+    /// 2.6: inner upper lip, right.
     P2_6,
+    /// 2.5: right inner corner of the mouth.
     P2_5,
+    /// 2.9: inner lower lip, left.
     P2_9,
+    /// 2.3: inner lower lip on the mid-line.
     P2_3,
+    /// 2.8: inner lower lip, right.
     P2_8,
+    /// 2.1: the chin.
     P2_1,
+    /// 10.8: left cheek.
     P10_8,
+    /// 10.7: right cheek.
     P10_7,
+    /// 9.15: the nose base.
     P9_15,
 }
 
@@ -135,23 +166,32 @@ pub const MIDLINE: [P; 6] = [P::P8_1, P::P8_2, P::P2_2, P::P2_3, P::P2_1, P::P9_
 /// A point's group, for drawing and for filling missing points.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Group {
+    /// The outer contour of the upper lip (7 points).
     OuterUpper,
+    /// The outer contour of the lower lip (7 points).
     OuterLower,
+    /// The inner contour of the upper lip (5 points).
     InnerUpper,
+    /// The inner contour of the lower lip (3 points).
     InnerLower,
+    /// The chin, the cheeks and the nose base (4 points).
     Face,
 }
 
 impl P {
+    /// Index in [`MouthPoints`] (and in [`ALL`], [`NAMES`]).
     pub const fn index(self) -> usize {
         self as usize
     }
+    /// The thesis's name, e.g. `"8.4"` (see [`NAMES`]).
     pub const fn name(self) -> &'static str {
         NAMES[self as usize]
     }
+    /// The point named `name` (as in [`NAMES`]), `None` for an unknown name.
     pub fn from_name(name: &str) -> Option<P> {
         NAMES.iter().position(|n| *n == name).map(|i| ALL[i])
     }
+    /// The point's group (contour or face).
     pub fn group(self) -> Group {
         match self.index() {
             0..=6 => Group::OuterUpper,
@@ -212,6 +252,7 @@ impl MouthPoints {
         Ok(MouthPoints(pts))
     }
 
+    /// The points as `[x0, y0, x1, y1, …]` in index order (the inverse of [`MouthPoints::from_flat`]).
     pub fn to_flat(&self) -> Vec<f32> {
         self.0.iter().flat_map(|p| [p.x, p.y]).collect()
     }
@@ -317,11 +358,17 @@ impl MouthPoints {
 /// Points derived from the 26 for morphing (§4.4.1, Fig. 4.1's blue dots).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DerivedPoints {
+    /// P84_21: between 8.4 and the chin 2.1.
     pub p84_21: Pt,
+    /// P83_21: between 8.3 and the chin 2.1.
     pub p83_21: Pt,
+    /// P108_21: between the left cheek 10.8 and the chin.
     pub p108_21: Pt,
+    /// P107_21: between the right cheek 10.7 and the chin.
     pub p107_21: Pt,
+    /// P108_84: between the left cheek 10.8 and the corner 8.4.
     pub p108_84: Pt,
+    /// P107_83: between the right cheek 10.7 and the corner 8.3.
     pub p107_83: Pt,
     /// 2.1 moved down by 5 px (§4.4.1 item 7), the chin vertex used for warping.
     pub chin: Pt,
@@ -606,8 +653,8 @@ mod tests {
         for &(l, r) in PARTNERS.iter() {
             assert!(((s[l].x + s[r].x) * 0.5 - axis).abs() < 1e-4);
         }
-        for i in 0..N_POINTS {
-            assert_eq!(s.0[i].y, m.0[i].y, "y of {} must be kept", NAMES[i]);
+        for (i, name) in NAMES.iter().enumerate() {
+            assert_eq!(s.0[i].y, m.0[i].y, "y of {name} must be kept");
         }
         // Symmetric input is a fixed point.
         let t = s.symmetrized();
@@ -633,8 +680,8 @@ mod tests {
         let full = fit_to_box(300.0, 400.0, 380.0, 432.0).unwrap();
         let given: Vec<(P, Pt)> = REQUIRED_FOR_FILL.iter().map(|&p| (p, full[p])).collect();
         let filled = fill_from_partial(&given).unwrap();
-        for i in 0..N_POINTS {
-            assert!(filled.0[i].dist(full.0[i]) < 0.5, "{}: {:?} vs {:?}", NAMES[i], filled.0[i], full.0[i]);
+        for (i, name) in NAMES.iter().enumerate() {
+            assert!(filled.0[i].dist(full.0[i]) < 0.5, "{name}: {:?} vs {:?}", filled.0[i], full.0[i]);
         }
         // An opened inner lower lip drags its neighbours along.
         let mut open = given.clone();

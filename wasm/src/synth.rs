@@ -157,9 +157,11 @@ impl SynthFace {
         }
     }
 
+    /// Width of the face image in pixels.
     pub fn width(&self) -> usize {
         self.width
     }
+    /// Height of the face image in pixels.
     pub fn height(&self) -> usize {
         self.height
     }

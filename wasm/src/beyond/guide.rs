@@ -3,8 +3,7 @@
 //!
 //! The thesis tracks frame to frame by NCC (ch. 3) and names automatic
 //! detection of the feature points as future work (§6.2 (1)). Frame-to-frame
-//! matching is precise from one frame to the next but drifts: on the real
-//! clips the Robust tracker's error grows to 5–13 px by the last frame, and a
+//! matching is precise from one frame to the next but drifts, and a
 //! frame-to-frame method cannot notice. A landmark detector (MediaPipe Face
 //! Mesh in the page) has no memory, so it does not drift, but it jitters and
 //! may miss a face. This module fuses the two, per point, as a complementary
@@ -40,8 +39,7 @@ pub struct GuideParams {
 
 impl Default for GuideParams {
     /// Gain 0.85 and rejection at 0.35 MW0, chosen on the fixture clips
-    /// against their reference landmarks: see the table on
-    /// [`crate::tracker::Tracker::track_guided`].
+    /// against their reference landmarks (`docs/decisions/004-guide-gain.md`).
     fn default() -> Self {
         GuideParams { gain: 0.85, reject: 0.35 }
     }
@@ -80,6 +78,7 @@ impl Guide {
         Guide { params: GuideParams { gain, reject }, offset, mw_ref: reference.mw0().abs().max(4.0) }
     }
 
+    /// The parameters in use (clamped as [`Guide::new`] says).
     pub fn params(&self) -> GuideParams {
         self.params
     }

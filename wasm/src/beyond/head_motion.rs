@@ -40,13 +40,9 @@
 //! previous frame beyond 6 % in scale or 0.1 rad in rotation keeps the
 //! previous estimate and reports `ok = false`.
 //!
-//! Measured: on synthetic clips (rotation ±8°, scale 0.9–1.1, translation up
-//! to 12 px) the estimate maps the mouth within 0.06 px of the truth. On the
-//! real clips there is no ground truth for the head; against the similarity
-//! of the reference's rigid anchors (nose tip, outer eye corners, which are
-//! themselves noisy and move differently from the mouth when the head turns
-//! out of plane) it differs at the mouth centre by 3.1 / 5.9 / 7.8 px mean on
-//! d18 / d10 / d3, where those anchors move the mouth centre by 4 / 24 / 48 px.
+//! `tests/tracking_head.rs` checks the estimate against synthetic clips whose
+//! whole face moves by a known similarity; figures on the real clips are in
+//! `docs/decisions/003-stabilized-mode.md`.
 //!
 //! After [`HeadMotion::new`], `estimate` allocates nothing.
 
@@ -59,9 +55,13 @@ use crate::points::{MouthPoints, Pt, P};
 /// (scale √(a² + b²), rotation atan2(b, a)).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Similarity {
+    /// Scale times the cosine of the rotation.
     pub a: f32,
+    /// Scale times the sine of the rotation.
     pub b: f32,
+    /// Translation in x, pixels.
     pub tx: f32,
+    /// Translation in y, pixels.
     pub ty: f32,
 }
 
@@ -72,6 +72,7 @@ impl Default for Similarity {
 }
 
 impl Similarity {
+    /// The identity: a = 1, b = tx = ty = 0.
     pub const IDENTITY: Similarity = Similarity { a: 1.0, b: 0.0, tx: 0.0, ty: 0.0 };
 
     /// Scale `s`, rotation `angle` (radians) about `centre`, then translation (dx, dy).
@@ -85,6 +86,7 @@ impl Similarity {
         }
     }
 
+    /// The image of `p`: (a·x − b·y + tx, b·x + a·y + ty).
     #[inline]
     pub fn apply(&self, p: Pt) -> Pt {
         Pt::new(self.a * p.x - self.b * p.y + self.tx, self.b * p.x + self.a * p.y + self.ty)
@@ -110,6 +112,7 @@ impl Similarity {
         Similarity { a, b, tx: -(a * self.tx - b * self.ty), ty: -(b * self.tx + a * self.ty) }
     }
 
+    /// The scale √(a² + b²).
     pub fn scale(&self) -> f32 {
         (self.a * self.a + self.b * self.b).sqrt()
     }
@@ -119,6 +122,7 @@ impl Similarity {
         self.b.atan2(self.a)
     }
 
+    /// Whether all four parameters are finite numbers.
     pub fn is_finite(&self) -> bool {
         self.a.is_finite() && self.b.is_finite() && self.tx.is_finite() && self.ty.is_finite()
     }
@@ -182,6 +186,7 @@ pub struct HeadEstimate {
     pub sim: Similarity,
     /// Patches that agree with `sim`, of `patches` picked.
     pub inliers: usize,
+    /// Patches picked on the first frame.
     pub patches: usize,
     /// Mean γ of the inliers at full resolution.
     pub gamma: f32,

@@ -24,6 +24,7 @@ use crate::points::Pt;
 
 /// Plausible head scales against the reference frame.
 pub const MIN_SCALE: f32 = 0.5;
+/// Largest plausible head scale against the reference frame.
 pub const MAX_SCALE: f32 = 2.0;
 /// Largest RMS residual of the fit, as a share of the landmarks' RMS spread
 /// around their centroid: above it, the landmarks did not move as one rigid
@@ -32,7 +33,9 @@ pub const MAX_RESIDUAL: f32 = 0.08;
 /// Largest change from the last accepted frame: scale ratio, rotation
 /// (radians) and translation (share of the spread).
 pub const MAX_STEP_SCALE: f32 = 0.15;
+/// Largest rotation (radians) from the last accepted frame.
 pub const MAX_STEP_ANGLE: f32 = 0.2;
+/// Largest translation from the last accepted frame, as a share of the landmarks' spread.
 pub const MAX_STEP_MOVE: f32 = 0.6;
 
 /// The head's similarity frame by frame from the detector's rigid landmarks.

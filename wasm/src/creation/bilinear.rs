@@ -33,6 +33,7 @@ pub const UV_TOL: f32 = 1e-4;
 const RESIDUAL_TOL: f64 = 1e-4;
 
 impl Quad {
+    /// The quad with vertices A = T(0,0), B = T(1,0), C = T(1,1), D = T(0,1).
     pub const fn new(a: Pt, b: Pt, c: Pt, d: Pt) -> Self {
         Quad([a, b, c, d])
     }
@@ -80,6 +81,7 @@ impl Quad {
         b
     }
 
+    /// Whether every vertex is finite.
     pub fn is_finite(&self) -> bool {
         self.0.iter().all(|p| p.is_finite())
     }
@@ -139,13 +141,21 @@ impl Quad {
 /// The eight coefficients of Eq. 4.5–4.12 (in `f64`).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Coeffs {
+    /// Coefficient a of Eq. 4.5–4.12.
     pub a: f64,
+    /// Coefficient b of Eq. 4.5–4.12.
     pub b: f64,
+    /// Coefficient c of Eq. 4.5–4.12.
     pub c: f64,
+    /// Coefficient d of Eq. 4.5–4.12.
     pub d: f64,
+    /// Coefficient e of Eq. 4.5–4.12.
     pub e: f64,
+    /// Coefficient f of Eq. 4.5–4.12.
     pub f: f64,
+    /// Coefficient g of Eq. 4.5–4.12.
     pub g: f64,
+    /// Coefficient h of Eq. 4.5–4.12.
     pub h: f64,
 }
 
@@ -182,6 +192,7 @@ pub struct InverseBilinear {
 const REFINE_TOL: f32 = 1e-4;
 
 impl InverseBilinear {
+    /// The inverse map of `q` (Eq. 4.13–4.15), its coefficients prepared once.
     pub fn new(q: &Quad) -> Self {
         let k = q.coeffs();
         let Coeffs { a, b, c, d, e, f, g, h } = k;
@@ -489,6 +500,18 @@ impl Candidate {
     }
 }
 
+/// The `t` minimising |(rx, ry) − t·(wx, wy)|; 0.5 (the middle of the square)
+/// when the direction vanishes, as on a collapsed quad.
+#[inline]
+fn least_squares_scale(rx: f64, ry: f64, wx: f64, wy: f64) -> f64 {
+    let ww = wx * wx + wy * wy;
+    if ww > 1e-18 {
+        (rx * wx + ry * wy) / ww
+    } else {
+        0.5
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -521,17 +544,5 @@ mod tests {
         let q = Quad::new(p, p, p, p);
         let (u, v) = q.inverse(Pt::new(10.0, -2.0));
         assert!(u.is_finite() && v.is_finite());
-    }
-}
-
-/// The `t` minimising |(rx, ry) − t·(wx, wy)|; 0.5 (the middle of the square)
-/// when the direction vanishes, as on a collapsed quad.
-#[inline]
-fn least_squares_scale(rx: f64, ry: f64, wx: f64, wy: f64) -> f64 {
-    let ww = wx * wx + wy * wy;
-    if ww > 1e-18 {
-        (rx * wx + ry * wy) / ww
-    } else {
-        0.5
     }
 }

@@ -40,7 +40,9 @@ use crate::edges::Rect;
 
 /// B′ colours (Alg. 4.3).
 pub const BLACK: u8 = 0;
+/// B′ colour of a removed pixel.
 pub const WHITE: u8 = 1;
+/// B′ colour of a kept edge pixel.
 pub const BLUE: u8 = 2;
 
 /// §5.1 uses H_edge = 2 (and 5 for other photos).
@@ -58,8 +60,7 @@ pub fn extract(b: &mut [u8], w: usize, h: usize, r2: Rect, side_start: usize, h_
 
 /// Alg. 4.3 around its column scan: B′ reset, R2 (clamped to the image)
 /// blanked in `b`, then `column(b, x, start, bprime)` for each column from
-/// its first scanned row (column by column: a row-by-row scan of all
-/// columns with their state in arrays was twice as slow in wasm).
+/// its first scanned row, column by column.
 fn extract_by_columns(
     b: &mut [u8],
     w: usize,
@@ -677,7 +678,7 @@ mod tests {
             }
             let width = [1.0, 3.0, 5.5, 9.0][case % 4];
             feather(&keep, w, h, width, &mut d, &mut a);
-            let cap = (width as f32).ceil() + 1.0;
+            let cap = width.ceil() + 1.0;
             for y in 0..h {
                 for x in 0..w {
                     let want = if keep[y * w + x] == 0 {

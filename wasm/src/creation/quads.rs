@@ -113,12 +113,19 @@ use crate::points::{pixel_scale, DerivedPoints, MouthPoints, Pt, P};
 /// A vertex of a division: one of the 26 points or a derived point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum V {
+    /// One of the 26 hand-located points.
     M(P),
+    /// P84_21 (see [`DerivedPoints`]).
     P84_21,
+    /// P83_21.
     P83_21,
+    /// P108_21.
     P108_21,
+    /// P107_21.
     P107_21,
+    /// P108_84.
     P108_84,
+    /// P107_83.
     P107_83,
     /// 2.1 moved down 5 thesis pixels (§4.4.1 item 7).
     Chin,
@@ -134,9 +141,13 @@ pub const N_MOUTH_QUADS: usize = 27;
 /// Parts of the mouth division (§2.3.2, Fig. 2.6).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Part {
+    /// Quads of the upper lip.
     UpperLip,
+    /// The teeth quads 5–8 (the inner mouth).
     Teeth,
+    /// Quads of the lower lip.
     LowerLip,
+    /// Skin around the lips.
     Skin,
 }
 
@@ -385,16 +396,27 @@ pub const JAW: [usize; 2] = [6, 7];
 /// The vertices of the scaling division (Eq. 4.16, Fig. 4.9).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScalingPoints {
+    /// A: upper left of the mouth box (Eq. 4.16 (1)).
     pub a: Pt,
+    /// B: upper middle of the mouth box.
     pub b: Pt,
+    /// C: upper right of the mouth box.
     pub c: Pt,
+    /// D: lower left of the mouth box.
     pub d: Pt,
+    /// E: lower middle of the mouth box.
     pub e: Pt,
+    /// F: lower right of the mouth box.
     pub f: Pt,
+    /// The left cheek 10.8.
     pub p10_8: Pt,
+    /// The nose base 9.15.
     pub p9_15: Pt,
+    /// The right cheek 10.7.
     pub p10_7: Pt,
+    /// P108_84 (see [`DerivedPoints`]).
     pub p108_84: Pt,
+    /// P107_83.
     pub p107_83: Pt,
     /// P108_21 with y = P88_82.y (Eq. 4.16 (7)).
     pub p108_21: Pt,
@@ -409,9 +431,13 @@ pub struct ScalingPoints {
     /// The apron's bottom row (ours, see the module doc): under P108_21′,
     /// P84_21′, the chin, P83_21′ and P107_21′.
     pub gl: Pt,
+    /// The apron's bottom row under P84_21′.
     pub g84: Pt,
+    /// The apron's bottom row under the chin.
     pub gc: Pt,
+    /// The apron's bottom row under P83_21′.
     pub g83: Pt,
+    /// The apron's bottom row under P107_21′.
     pub gr: Pt,
     /// Built by Eq. 4.17 (narrow mouth): the jaw triangles are not used.
     pub reduced: bool,

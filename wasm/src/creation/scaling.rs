@@ -50,7 +50,9 @@ pub const MAX_SHIFT_MW0: f32 = 1.5;
 /// The scaling of one frame (Eq. 4.18–4.21), in photo pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MouthScale {
+    /// Rx of Eq. 4.18: the relative change of the video's mouth width.
     pub rx: f32,
+    /// Ry of Eq. 4.18: the relative change of the video's mouth height.
     pub ry: f32,
     /// Total change of the mouth width; each corner moves `mx/2`.
     pub mx: f32,
@@ -61,6 +63,7 @@ pub struct MouthScale {
 }
 
 impl MouthScale {
+    /// No change: the photo's own mouth.
     pub const IDENTITY: MouthScale = MouthScale { rx: 0.0, ry: 0.0, mx: 0.0, my: 0.0, reduced: false };
 }
 

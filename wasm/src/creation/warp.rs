@@ -18,8 +18,11 @@ use crate::frame::{RgbaView, MAX_SIDE};
 /// A mutable RGBA image (row-major, 4 bytes a pixel), the destination of a warp.
 #[derive(Debug)]
 pub struct RgbaMut<'a> {
+    /// The pixels, `width * height * 4` bytes.
     pub data: &'a mut [u8],
+    /// Width in pixels.
     pub width: usize,
+    /// Height in pixels.
     pub height: usize,
 }
 
@@ -36,6 +39,7 @@ impl<'a> RgbaMut<'a> {
         Ok(RgbaMut { data, width, height })
     }
 
+    /// The same image, read-only.
     pub fn view(&self) -> RgbaView<'_> {
         RgbaView { data: self.data, width: self.width, height: self.height }
     }
@@ -315,7 +319,9 @@ pub fn quad_rect(q: &Quad, width: usize, height: usize) -> Option<Rect> {
 /// over its neighbours; (u, v) is then the preimage in `[0,1]²`.
 #[derive(Clone, Copy, Debug)]
 pub struct DstQuad {
+    /// The destination quad.
     pub quad: Quad,
+    /// Its inverse bilinear map (Eq. 4.13–4.15).
     pub inv: InverseBilinear,
     /// For a regular quad, its edges as `nx·x + ny·y + c` = signed distance
     /// in pixels, positive inside: a cheap rejection before the inverse map.
@@ -327,6 +333,7 @@ pub struct DstQuad {
 const EDGE_REJECT_PX: f32 = 0.01;
 
 impl DstQuad {
+    /// The destination quad `quad` with its inverse map and, for a regular quad, its edges.
     pub fn new(quad: &Quad) -> Self {
         let inv = InverseBilinear::new(quad);
         let mut edges = [[0.0; 3]; 4];
@@ -438,7 +445,9 @@ impl DstQuad {
 /// The backward map of Alg. 4.1 from a destination quad to a source quad.
 #[derive(Clone, Copy, Debug)]
 pub struct QuadMap {
+    /// The destination quad (where the pixels are written).
     pub dst: DstQuad,
+    /// The source quad's forward map (where they are sampled).
     pub src: Coeffs,
 }
 

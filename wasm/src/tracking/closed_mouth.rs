@@ -100,6 +100,7 @@ pub struct ClosedMouth {
 }
 
 impl ClosedMouth {
+    /// A detector for Alg. 3.2 with `max_h` the closed-mouth height (1 thesis pixel, scaled) and `edge_threshold` Alg. 3.3's t.
     pub fn new(max_h: f32, edge_threshold: f32) -> Self {
         ClosedMouth { max_h, edge_threshold, edges: Vec::new() }
     }

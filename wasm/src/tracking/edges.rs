@@ -13,16 +13,22 @@ pub const DEFAULT_EDGE_THRESHOLD: f32 = 100.0;
 /// An axis-aligned pixel rectangle, `x0..x1` × `y0..y1` (end exclusive).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Rect {
+    /// First column.
     pub x0: usize,
+    /// First row.
     pub y0: usize,
+    /// Column after the last.
     pub x1: usize,
+    /// Row after the last.
     pub y1: usize,
 }
 
 impl Rect {
+    /// x1 − x0, 0 when empty.
     pub fn width(&self) -> usize {
         self.x1.saturating_sub(self.x0)
     }
+    /// y1 − y0, 0 when empty.
     pub fn height(&self) -> usize {
         self.y1.saturating_sub(self.y0)
     }

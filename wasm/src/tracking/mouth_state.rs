@@ -37,7 +37,9 @@
 /// The two states of §3.2.1.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MouthState {
+    /// The mouth is opening (the initial state, §3.3.2).
     Opening,
+    /// The mouth is closing.
     Closing,
 }
 
@@ -47,11 +49,13 @@ pub const DEFAULT_DEAD_BAND: f32 = 0.5;
 /// What [`StateDetector::update`] found for one frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StateUpdate {
+    /// The state after this frame.
     pub state: MouthState,
     /// True for a changed frame (wDiff or hDiff outside the dead band).
     pub changed: bool,
     /// wDiff and hDiff after the dead band (0 inside it).
     pub w_diff: f32,
+    /// hDiff after the dead band (0 inside it).
     pub h_diff: f32,
 }
 
@@ -81,6 +85,7 @@ impl StateDetector {
         }
     }
 
+    /// The current state.
     pub fn state(&self) -> MouthState {
         self.state
     }

@@ -42,9 +42,13 @@ use crate::ncc_int::{dot_rows, int_sums, to_u8_values, INT_KERNEL, MAX_INT_PIXEL
 /// the window spans x ∈ [P.x − s_start, P.x + s_end], y ∈ [P.y − t_start, P.y + t_end].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Content {
+    /// S_start: distance from P to the window's left border.
     pub s_start: i32,
+    /// S_end: distance from P to the right border.
     pub s_end: i32,
+    /// T_start: distance from P to the top border.
     pub t_start: i32,
+    /// T_end: distance from P to the bottom border.
     pub t_end: i32,
 }
 
@@ -53,9 +57,11 @@ impl Content {
     pub const fn square(half: i32) -> Self {
         Content { s_start: half, s_end: half, t_start: half, t_end: half }
     }
+    /// Width in pixels: S_start + S_end + 1.
     pub fn width(&self) -> i32 {
         self.s_start + self.s_end + 1
     }
+    /// Height in pixels: T_start + T_end + 1.
     pub fn height(&self) -> i32 {
         self.t_start + self.t_end + 1
     }
@@ -64,9 +70,13 @@ impl Content {
 /// The offsets (dx, dy) the content window is tried at, inclusive ranges.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Offsets {
+    /// Smallest dx.
     pub dx_min: i32,
+    /// Largest dx.
     pub dx_max: i32,
+    /// Smallest dy.
     pub dy_min: i32,
+    /// Largest dy.
     pub dy_max: i32,
 }
 
@@ -84,9 +94,11 @@ impl Offsets {
             dy_max: self.dy_max + sy,
         }
     }
+    /// Number of dx values.
     pub fn cols(&self) -> usize {
         (self.dx_max - self.dx_min + 1).max(0) as usize
     }
+    /// Number of dy values.
     pub fn rows(&self) -> usize {
         (self.dy_max - self.dy_min + 1).max(0) as usize
     }
@@ -121,6 +133,7 @@ impl Default for Integral {
 }
 
 impl Integral {
+    /// Empty integral images (sized by [`Integral::build`] or [`Integral::reserve`]).
     pub fn new() -> Self {
         Self::default()
     }
@@ -185,8 +198,8 @@ impl Integral {
         self.ints = ints;
 
         // Integer running sums of a row fit an i32 while w · 255² < 2³¹.
-        // Only in wasm, where it measured faster (V8: 0.21 vs 0.35 ms for a
-        // 300×250 area); natively (x86-64) the f64 loop below was faster.
+        // Only in wasm, where it is the faster loop; natively (x86-64) the
+        // f64 loop below is (docs/decisions/005-ncc-kernels.md).
         if ints && w <= MAX_INT_PIXELS && cfg!(target_arch = "wasm32") {
             // The running sums along a row are an integer chain (exact, a
             // quarter of the latency of an f64 one) into `run`; adding the
@@ -278,6 +291,7 @@ pub struct Template {
 }
 
 impl Template {
+    /// An empty template (filled by [`Template::extract`]).
     pub fn new() -> Self {
         Self::default()
     }
@@ -385,6 +399,7 @@ impl Template {
     pub fn content(&self) -> Option<Content> {
         self.content
     }
+    /// The pixel P the window was cut around.
     pub fn anchor(&self) -> (i64, i64) {
         self.anchor
     }
@@ -399,10 +414,12 @@ impl Template {
 pub struct Match {
     /// Integer offset of the best γ from the template's anchor.
     pub dx: i32,
+    /// Integer dy of the best γ.
     pub dy: i32,
     /// Sub-pixel refinement in [−0.5, 0.5]: the vertex of a quadratic fitted
     /// to γ around the best offset (0 when not asked or not a peak).
     pub sub_x: f32,
+    /// Sub-pixel refinement of dy in [−0.5, 0.5].
     pub sub_y: f32,
     /// γ at the integer offset; 0 for flat windows; −1 when nothing was searched.
     pub gamma: f32,
@@ -557,6 +574,7 @@ pub fn gamma_at(cur: &Plane, integ: &Integral, tpl: &Template, dx: i32, dy: i32)
 }
 
 impl Matcher {
+    /// A matcher with no γ map yet.
     pub fn new() -> Self {
         Self::default()
     }

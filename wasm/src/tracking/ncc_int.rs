@@ -17,9 +17,8 @@
 //! version of the same loop (LLVM vectorises it).
 //!
 //! The plain wasm build (no SIMD) keeps the f32 path ([`INT_KERNEL`] is
-//! false there): measured in V8, a scalar integer loop plus the 8-bit copies
-//! was 10–15 % slower than the f32 loop, and a packed-pair variant (two
-//! offsets per 64-bit multiply-add, tried on this branch) did not recover it.
+//! false there): without SIMD a scalar integer loop plus the 8-bit copies is
+//! slower than the f32 loop (docs/decisions/005-ncc-kernels.md).
 
 /// Whether searches on 8-bit planes use this kernel (all builds but plain wasm).
 pub const INT_KERNEL: bool = !cfg!(all(target_arch = "wasm32", not(target_feature = "simd128")));
@@ -132,7 +131,7 @@ pub fn dot_rows(t: &[i16], pitch: usize, th: usize, img: &[i16], stride: usize, 
         return;
     }
     // Last index read: row th − 1, offset n − 1, column pitch − 1.
-    let fits = pitch % 8 == 0
+    let fits = pitch.is_multiple_of(8)
         && t.len() >= pitch * th
         && (th - 1)
             .checked_mul(stride)

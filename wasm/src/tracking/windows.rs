@@ -38,21 +38,28 @@ use crate::points::{pixel_scale, MouthPoints, N_POINTS, P};
 
 /// The thesis's initial content window (35×35) and search window (41×41), §3.3.1.
 pub const THESIS_CONTENT: i32 = 35;
+/// The thesis's search window (41×41), §3.3.1.
 pub const THESIS_SEARCH: i32 = 41;
 
 /// Search distances [X_start, X_end, Y_start, Y_end] from P (§3.3, Fig. 3.6).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Search {
+    /// X_start: how far left of P the window's centre may move.
     pub x_start: i32,
+    /// X_end: how far right.
     pub x_end: i32,
+    /// Y_start: how far up.
     pub y_start: i32,
+    /// Y_end: how far down.
     pub y_end: i32,
 }
 
 /// The windows of one point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PointWindow {
+    /// The content window cut around the point.
     pub content: Content,
+    /// The search window around it.
     pub search: Search,
 }
 
@@ -104,13 +111,17 @@ impl PointWindow {
 /// The windows of all 26 points for the current mouth state.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WindowSet {
+    /// One window per point, in index order.
     pub windows: [PointWindow; N_POINTS],
     /// Content half-size (thesis: 17) and search margin (thesis: 3) at this video's scale.
     pub half: i32,
+    /// Search margin in pixels (thesis: 3).
     pub margin: i32,
     /// addX = 2.2.y − 8.1.y and addY = 2·addX of the first frame (§3.3.1 (5)–(6)), ≥ 1.
     pub add_x: i32,
+    /// addY = 2·addX.
     pub add_y: i32,
+    /// The mouth state the windows are edited for.
     pub state: MouthState,
 }
 
@@ -155,6 +166,7 @@ impl WindowSet {
         w.set_content(c);
     }
 
+    /// The windows of point `p`.
     pub fn get(&self, p: P) -> PointWindow {
         self.windows[p.index()]
     }

@@ -219,7 +219,7 @@ impl Raster<'_, '_> {
         // a kink the fill's error is then about half the deviation found at
         // the cell's midpoints, and twice the tolerance keeps it within
         // MAP_TOL. (Larger cells keep MAP_TOL: between nodes 4 px or more
-        // apart a thin quad can hide, as relaxing them showed: 36.5 dB.)
+        // apart a thin quad can hide.)
         let tol = if g == 4 { 2.0 * MAP_TOL } else { MAP_TOL };
         let ok = if teethy { err(|n| n.r) } else { err(|n| n.s) } <= tol;
         // Near the teeth, where the photo position passes the check too, the

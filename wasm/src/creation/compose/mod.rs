@@ -141,7 +141,7 @@ pub struct ComposeParams {
     /// Thesis pixels of extra inner opening over which the teeth fade from the photo's to the video's.
     pub teeth_ramp: f32,
     /// Evaluate the composed map exactly at every pixel (the reference the
-    /// adaptive mesh is tested against; about 5× slower).
+    /// runs and the adaptive mesh are tested against; several times slower).
     pub exact_map: bool,
 }
 
@@ -380,6 +380,7 @@ impl Compositor {
         })
     }
 
+    /// Width and height of the photo in pixels.
     pub fn photo_size(&self) -> (usize, usize) {
         (self.pw, self.ph)
     }
@@ -394,6 +395,7 @@ impl Compositor {
         self.stats
     }
 
+    /// The parameters given to [`Compositor::new`].
     pub fn params(&self) -> &ComposeParams {
         &self.params
     }

@@ -16,10 +16,8 @@
 //!
 //! Along a run the map is exact at both ends and at most [`RUN_STEP`] px
 //! apart, and between those points quadratic through the segment's
-//! midpoint: linear segments gave 26.4 dB against the exact map on the
-//! noise scene with an 18 px jaw drop (the test asks ≥ 30), the parabola
-//! 30.4. Teeth runs interpolate V's
-//! (u′, v′) every [`TEETH_STEP`] px and take the choice between photo and
+//! midpoint (a line is not close enough on the noise scene of
+//! `tests/compose_mesh.rs`). Teeth runs interpolate V's (u′, v′) every [`TEETH_STEP`] px and take the choice between photo and
 //! frame and the lip fade per pixel, as the mesh does. Every Newton step
 //! starts from a neighbour's solution: the run to the left when it touches
 //! this one, the same (k, j) run's end in the row above, or the

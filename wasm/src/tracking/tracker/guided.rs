@@ -31,39 +31,14 @@ impl Tracker {
     /// frame's search starts. Without [`Tracker::set_guide`] (or with
     /// `detected` `None`) it is `track`.
     ///
-    /// Against the fixtures' reference landmarks (MediaPipe Face Mesh in
-    /// Python), with Face Mesh in the page as the detector (its points on
-    /// every frame cached from the eval's harness page; `TRACK_GUIDES=dir
-    /// cargo test --release --test tracking_fixtures guided_gains`), mean /
-    /// p95 px over the 9 named points. Started from the detector's own
-    /// frame-0 points, as the page's automatic placement starts
-    /// (`TRACK_START_DETECTED=1`):
-    ///
-    /// | gain | d18 | d10 | d3 |
-    /// |---|---|---|---|
-    /// | 0 (Robust) | 3.97 / 10.1 | 6.27 / 13.8 | 5.92 / 15.9 |
-    /// | 0.5 | 1.10 / 2.36 | 2.06 / 4.51 | 1.71 / 4.05 |
-    /// | 0.7 | 0.96 / 1.66 | 1.47 / 2.80 | 1.44 / 2.56 |
-    /// | **0.85** | 0.90 / 1.29 | 1.15 / 1.83 | 1.30 / 1.91 |
-    /// | 1 (detector alone) | 0.87 / 1.12 | 1.02 / 1.23 | 1.20 / 1.48 |
-    ///
-    /// Started from the reference's frame 0 instead (Face Mesh's untracked
-    /// first run, 2–5 px off its later frames; the offset keeps that error):
-    /// 0.77 / 3.87, 1.97 / 3.02, 2.06 / 4.79 at 0.85 (Robust 3.82 / 8.39,
-    /// 4.66 / 11.5, 5.91 / 15.8). What is left at gain 1 is the two Face
-    /// Mesh implementations' disagreement (a constant 0.6–0.9 px, see
-    /// web/src/detect). The gain is below 1 so that NCC's frame-to-frame
-    /// motion still smooths the detector's jitter, which this reference
-    /// (the same model) cannot show; on the synthetic clip with a noisy,
-    /// biased detector (`tests/tracking_guided.rs`) 0.85 gives 0.98 px,
-    /// gain 1 1.06, 0.5 1.09, against 2.20 for Robust and 1.91 for the
-    /// detector alone (its bias included).
+    /// What the default gain brings on the fixture clips:
+    /// `docs/decisions/004-guide-gain.md`.
     pub fn track_guided(&mut self, frame: RgbaView, detected: Option<&MouthPoints>) -> Result<TrackedFrame, CoreError> {
         self.track_guided_head(frame, detected, None)
     }
 
-    /// Head-motion compensation for guided tracking (issue 4; thesis §1.3.2
-    /// assumes a still head): from now on [`Tracker::track_guided_head`]
+    /// Head-motion compensation for guided tracking (thesis §1.3.2 assumes a
+    /// still head): from now on [`Tracker::track_guided_head`]
     /// gives each frame the head's similarity from the detector's rigid
     /// landmarks ([`crate::landmark_head`]), `reference` being them on the
     /// first frame. Returns false (and compensates nothing) when those are

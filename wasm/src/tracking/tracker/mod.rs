@@ -14,8 +14,7 @@
 //!
 //! Four modes ([`TrackMode`]): `FixedWindow` (the baseline), `Thesis`
 //! (chapter 3 as written), `Robust` (the default; its departures from the
-//! thesis, with the reason and the measured effect of each, are listed on
-//! [`TrackMode::Robust`]) and `Stabilized` (Robust in the head's coordinates:
+//! thesis are listed on [`TrackMode::Robust`]) and `Stabilized` (Robust in the head's coordinates:
 //! the thesis assumes a head facing the camera that does not move quickly,
 //! §1.3.2 (2)–(3), and asks for better tracking as future work, §6.2 (4);
 //! see [`TrackMode::Stabilized`]). Every mode reports the
@@ -61,36 +60,20 @@ pub enum TrackMode {
     /// detection and correction (Alg. 3.2–3.4); integer offsets as in the thesis.
     Thesis,
     /// The default. Chapter 3's order, states and closed-mouth correction,
-    /// with these departures. Each can be switched off ([`RobustOptions`]);
-    /// mean / p95 error in px over the 9 reference points on d18, d10, d3
-    /// (`TRACK_ABLATION=1 cargo test --release --test tracking_fixtures`):
-    ///
-    /// | | d18 | d10 | d3 |
-    /// |---|---|---|---|
-    /// | all on | 3.82 / 8.4 | 4.66 / 11.5 | 5.91 / 15.8 |
-    /// | without 1 | 3.73 / 8.5 | 22.2 / 40.7 | 29.0 / 68.4 |
-    /// | without 2 | 5.63 / 27.2 | 5.51 / 15.8 | 6.06 / 16.7 |
-    /// | without 3 | 4.56 / 11.3 | 9.54 / 21.0 | 6.29 / 17.2 |
-    /// | without 4 | 4.42 / 10.8 | 4.68 / 11.3 | 6.35 / 16.8 |
-    /// | without 5 | 4.54 / 9.6 | 8.91 / 17.8 | 6.41 / 16.4 |
-    /// | without 6 | 4.13 / 9.1 | 5.98 / 14.2 | 7.68 / 37.0 |
-    /// | without 7 | 3.82 / 8.4 | 4.66 / 11.5 | 6.30 / 17.2 |
-    /// | without 8 | 3.60 / 8.2 | 5.05 / 12.7 | 6.16 / 16.6 |
-    /// | without 9 | 3.85 / 8.4 | 5.42 / 13.2 | 5.90 / 16.0 |
-    /// | (FixedWindow) | 10.2 / 32.9 | 24.6 / 49.0 | 26.7 / 48.0 |
+    /// with these departures, each switched by a field of [`RobustOptions`]
+    /// (why each, and what each brings on the real clips:
+    /// `docs/decisions/002-robust-departures.md`; the fixture test
+    /// `robust_ablation` checks that each one helps):
     ///
     /// 1. **Head motion first.** A large region (nose base to upper lip,
     ///    cheek to cheek) is matched coarse-to-fine (quarter resolution over
     ///    ±0.35 MW0, then ±2 px at half resolution), frame to frame and then
     ///    against the first frame (drift-free, kept when γ ≥ 0.7). Points
-    ///    search their ±3 px around the moved position: the clips move the
-    ///    head by up to 16 px a frame, far beyond ±3 px.
+    ///    search their ±3 px around the moved position.
     /// 2. **Jaw motion.** The lower lip with the skin below it is matched the
-    ///    same way relative to the head (−0.45…+0.5 MW0 vertically; d10
-    ///    opens by 26 px in one frame). Lower-lip points start from there,
-    ///    scaled by 1 − t² across the mouth (the opening is lens-shaped); the
-    ///    chin 2.1 from 0.6 of it (on the clips the chin moves 0.5–0.8 as
-    ///    much as the lower lip).
+    ///    same way relative to the head (−0.45…+0.5 MW0 vertically). Lower-lip
+    ///    points start from there, scaled by 1 − t² across the mouth (the
+    ///    opening is lens-shaped); the chin 2.1 from 0.6 of it.
     /// 3. **Windows that hold what moves with the point**
     ///    ([`crate::windows::robust_windows`]): upper-lip points see the skin
     ///    above and the upper lip, lower-lip points the lower lip and the
@@ -104,28 +87,22 @@ pub enum TrackMode {
     ///    result (half resolution, then ±1 px) and wins when γ ≥ 0.8 and
     ///    within 0.05 of the frame-to-frame γ.
     /// 6. **Plausibility.** Each point stays in a box around its first-frame
-    ///    position moved with the head (0.06–0.8 MW0 by point), and the corners stay
-    ///    between the upper lip's peaks and the lower lip with a height
-    ///    difference following the peaks' tilt (the corners were the points
-    ///    most often lost).
+    ///    position moved with the head (0.06–0.8 MW0 by point), and the
+    ///    corners stay between the upper lip's peaks and the lower lip with a
+    ///    height difference following the peaks' tilt.
     /// 7. **Frame border.** A point whose window is mostly outside the frame
-    ///    keeps its predicted position instead of sticking to the border
-    ///    (d3's chin leaves the frame).
+    ///    keeps its predicted position instead of sticking to the border.
     /// 8. **Free mid-line.** §3.3.4 balances 2.2, 2.3 and 8.2 at x = 8.1.x;
-    ///    that assumes a frontal, symmetric mouth and costs accuracy on d3's
-    ///    turned head (it helps d18 a little, the frontal clip), so these
-    ///    three search freely. The side points keep §3.3.4's x rules, which
-    ///    define where along the lips they are (on the synthetic clip
-    ///    without them they slide along the contour: 4.0 px mean vs 2.1).
-    ///    Output symmetry is `MouthPoints::symmetrized`'s job.
+    ///    that assumes a frontal, symmetric mouth, so these three search
+    ///    freely. The side points keep §3.3.4's x rules, which define where
+    ///    along the lips they are. Output symmetry is
+    ///    `MouthPoints::symmetrized`'s job.
     /// 9. **Lip thickness.** After matching, the inner mid-line points keep
     ///    the first frame's lip thicknesses within ±30 %: 2.2.y − 8.1.y and
     ///    8.2.y − 2.3.y, and 2.3 stays between 2.2 and 8.2. The inner contour
     ///    borders the cavity and teeth, which appear and vanish (§3.1.2); the
-    ///    outer contour borders skin and matches steadily. On d10, after the
-    ///    head moves up, 2.3 slid ~10 px down onto the lower lip (mean 10.5
-    ///    px); with the rule 4.3 px (Stabilized 11.0 → 4.1). ±15 % or ±20 %
-    ///    measured no better. Closed mouths are still Alg. 3.4's (run after).
+    ///    outer contour borders skin and matches steadily. Closed mouths are
+    ///    still Alg. 3.4's (run after).
     Robust,
     /// Robust tracking in the head's coordinates. Per frame: the head's
     /// similarity relative to the first frame is estimated from rigid skin
@@ -136,29 +113,10 @@ pub enum TrackMode {
     /// that canvas (its frame-border rule maps windows back to the frame);
     /// the points are mapped back. [`TrackedFrame::shape_points`] are the
     /// points without the head's motion and [`TrackedFrame::head`] the
-    /// similarity. A nod, a turn in the image plane or a step towards the
-    /// camera no longer reads as mouth movement: on a synthetic clip whose
-    /// face turns by ±8° and scales by 0.9–1.1 with a still mouth, MW0 / MH0
-    /// of the shape points stay within 0.05 px of the first frame's (Robust's
-    /// points: 8 px); with the mouth talking, the error falls from 3.2 px
-    /// (Robust) to 1.9 px (`tests/tracking_head.rs`).
-    ///
-    /// On the real clips (mean / p95 / max px over the 9 reference points,
-    /// `cargo test --release --test tracking_fixtures -- --nocapture`), where
-    /// the heads also turn out of the image plane and the faces change
-    /// expression (neither is a similarity), it is level with Robust:
-    ///
-    /// | | d18 | d10 | d3 |
-    /// |---|---|---|---|
-    /// | Stabilized | 3.97 / 9.5 / 14.5 | 4.98 / 11.2 / 22.8 | 5.37 / 13.2 / 23.6 |
-    /// | Robust | 3.82 / 8.4 / 14.4 | 4.66 / 11.5 / 21.2 | 5.91 / 15.8 / 24.3 |
-    ///
-    /// Per point (mean px; 8.4 8.3 8.1 8.2 2.2 2.3 8.9 8.10 2.1): d18 4.3 4.0
-    /// 2.9 4.7 3.0 5.1 3.0 2.7 6.0; d10 4.2 5.0 5.7 4.8 5.8 4.1 4.9 4.2 6.2;
-    /// d3 8.1 3.3 5.1 4.4 5.2 3.6 5.5 4.2 9.0.
-    ///
-    /// The robust options apply to the inner Robust tracker. Cost: about
-    /// 3–6× Robust per frame (the head's patch searches dominate).
+    /// similarity, so a nod, a turn in the image plane or a step towards the
+    /// camera does not read as mouth movement (`tests/tracking_head.rs`; on
+    /// the real clips: `docs/decisions/003-stabilized-mode.md`). The robust
+    /// options apply to the inner Robust tracker.
     Stabilized,
 }
 
@@ -210,6 +168,7 @@ impl Default for RobustOptions {
 pub struct TrackerParams {
     /// Alg. 3.3's edge threshold t for the closed-mouth correction (100 in the thesis).
     pub edge_threshold: f32,
+    /// Which tracking method to run.
     pub mode: TrackMode,
     /// Alg. 3.1's dead band in pixels (see [`crate::mouth_state`]).
     pub dead_band: f32,
@@ -231,13 +190,17 @@ impl Default for TrackerParams {
 /// The result of one tracked frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrackedFrame {
+    /// The 26 points in image coordinates.
     pub points: MouthPoints,
+    /// The mouth state of Alg. 3.1.
     pub state: MouthState,
     /// A changed frame of §3.2 (the mouth size changed).
     pub changed: bool,
     /// [S1, S2, S3] of Alg. 3.2 after Alg. 3.4.
     pub closed: [bool; 3],
+    /// MW0 = 8.3.x − 8.4.x of the shape points.
     pub mw0: f32,
+    /// MH0 = 8.2.y − 8.9.y of the shape points.
     pub mh0: f32,
     /// The points with the head's motion removed, in the first frame's head
     /// coordinates (Stabilized mode); `points` in the other modes.
@@ -248,6 +211,7 @@ pub struct TrackedFrame {
     /// Head patches agreeing with `head`, and whether this frame's estimate
     /// was accepted (else the previous one was kept). 0 / true in the other modes.
     pub head_inliers: u32,
+    /// Whether this frame's head estimate was accepted.
     pub head_ok: bool,
     /// What [`Tracker::track_guided`] did with the frame's detection
     /// (`Missing` from [`Tracker::track`]).
@@ -459,6 +423,7 @@ impl Tracker {
         })
     }
 
+    /// The parameters given to [`Tracker::new`].
     pub fn params(&self) -> &TrackerParams {
         &self.params
     }

@@ -77,8 +77,12 @@ impl Stabilizer {
 /// point (x, y) is canvas pixel (x + pad, y + pad)).
 #[derive(Clone, Copy, Debug)]
 pub struct StabilizedFrame<'a> {
+    /// The canvas's pixels, `width * height * 4` bytes.
     pub rgba: &'a [u8],
+    /// Width of the canvas in pixels.
     pub width: usize,
+    /// Height of the canvas in pixels.
     pub height: usize,
+    /// The margin in pixels on every side.
     pub pad: f32,
 }
