@@ -8,13 +8,13 @@
 //! against the exact map (PSNR over each frame's region, worst and mean), and a
 //! hash of all outputs. With `TALKFACE_RAW=path` the composed frames are
 //! written there (raw RGBA, one after the other) to compare two builds.
-//! Skips when `../shared/fixtures` is absent.
+//! Skips when `../shared/fixtures` (or `$TALKFACE_FIXTURES`) is absent.
 use std::io::{Read, Write};
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
-use talkface::compose::{ComposeParams, Compositor, MapStats};
+use talkface::compose::{Canvas, ComposeParams, Compositor, MapStats};
 use talkface::points::{fill_from_partial, MouthPoints};
 use talkface::{Pt, RgbaView, P};
 
@@ -47,32 +47,25 @@ fn psnr(a: &[u8], b: &[u8], w: usize, r: talkface::edges::Rect) -> f64 {
     10.0 * (255.0f64 * 255.0 / (se / n as f64)).log10()
 }
 
-fn main() {
-    let rounds: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(20);
-    let count: usize = std::env::args().nth(2).and_then(|a| a.parse().ok()).unwrap_or(60);
-    let fx = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures");
-    if !fx.is_dir() {
-        println!("skipping: ../shared/fixtures is absent");
-        return;
-    }
-    let json =
-        |p: &str| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(fx.join(p)).unwrap()).unwrap() };
-    let img = image::open(fx.join("photos/woman-frontal.jpg")).unwrap().to_rgba8();
-    let (pw, ph) = (img.width() as usize, img.height() as usize);
-    let photo = img.into_raw();
-    let wf = json("reference/woman-frontal.json");
-    let named: Vec<(String, f32, f32)> = wf["points"]
-        .as_object()
-        .unwrap()
-        .iter()
-        .map(|(k, v)| (k.clone(), v[0].as_f64().unwrap() as f32, v[1].as_f64().unwrap() as f32))
-        .collect();
-    let pp = filled(&named).unwrap();
-    let clip = json("reference/d10.json");
-    let (vw, vh) = (clip["width"].as_u64().unwrap() as usize, clip["height"].as_u64().unwrap() as usize);
+/// The bench's inputs: the photo and its points, the clip's decoded frames and
+/// the frames with points (index, points).
+struct Inputs {
+    photo: Vec<u8>,
+    pw: usize,
+    ph: usize,
+    pp: MouthPoints,
+    first: MouthPoints,
+    frames: Vec<Vec<u8>>,
+    vw: usize,
+    vh: usize,
+    used: Vec<(usize, MouthPoints)>,
+}
+
+/// The reference's points of a clip, frame by frame (`None` without a face).
+fn clip_points(clip: &serde_json::Value) -> Vec<Option<MouthPoints>> {
     let names: Vec<String> =
         clip["points"].as_array().unwrap().iter().map(|v| v.as_str().unwrap().to_string()).collect();
-    let pts: Vec<Option<MouthPoints>> = clip["frames"]
+    clip["frames"]
         .as_array()
         .unwrap()
         .iter()
@@ -90,7 +83,27 @@ fn main() {
                 .collect();
             filled(&named)
         })
+        .collect()
+}
+
+/// Loads the photo, the reference points and the first `count` frames of d10.
+fn load(fx: &Path, count: usize) -> Inputs {
+    let json =
+        |p: &str| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(fx.join(p)).unwrap()).unwrap() };
+    let img = image::open(fx.join("photos/woman-frontal.jpg")).unwrap().to_rgba8();
+    let (pw, ph) = (img.width() as usize, img.height() as usize);
+    let photo = img.into_raw();
+    let wf = json("reference/woman-frontal.json");
+    let named: Vec<(String, f32, f32)> = wf["points"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .map(|(k, v)| (k.clone(), v[0].as_f64().unwrap() as f32, v[1].as_f64().unwrap() as f32))
         .collect();
+    let pp = filled(&named).unwrap();
+    let clip = json("reference/d10.json");
+    let (vw, vh) = (clip["width"].as_u64().unwrap() as usize, clip["height"].as_u64().unwrap() as usize);
+    let pts = clip_points(&clip);
     let first = pts.iter().flatten().next().copied().unwrap();
     let mut child = Command::new("ffmpeg")
         .args(["-v", "error", "-i"])
@@ -111,14 +124,18 @@ fn main() {
     let _ = child.wait();
     let used: Vec<(usize, MouthPoints)> =
         (1..frames.len()).filter_map(|i| pts.get(i).copied().flatten().map(|p| (i, p))).collect();
+    Inputs { photo, pw, ph, pp, first, frames, vw, vh, used }
+}
 
-    let view = RgbaView::new("photo", &photo, pw, ph).unwrap();
-    let mut fast = Compositor::new(view, &pp, &first, ComposeParams::default()).unwrap();
+/// Composes every used frame once into `canvas` and prints the map's
+/// statistics, the PSNR against the exact map (and against `TALKFACE_CMP`)
+/// and the hash of all outputs.
+fn quality(inp: &Inputs, fast: &mut Compositor, canvas: &mut Canvas) {
+    let Inputs { pw, ph, vw, vh, .. } = *inp;
+    let view = RgbaView::new("photo", &inp.photo, pw, ph).unwrap();
     let mut exact =
-        Compositor::new(view, &pp, &first, ComposeParams { exact_map: true, ..ComposeParams::default() }).unwrap();
-    let mut canvas = fast.canvas();
-
-    // Quality and stats, once.
+        Compositor::new(view, &inp.pp, &inp.first, ComposeParams { exact_map: true, ..ComposeParams::default() })
+            .unwrap();
     let mut out_e = vec![0u8; pw * ph * 4];
     let (mut worst, mut sum, mut n) = (f64::INFINITY, 0.0, 0);
     let mut st = MapStats::default();
@@ -127,9 +144,9 @@ fn main() {
     let mut cmp = std::env::var("TALKFACE_CMP").ok().map(|p| std::fs::File::open(p).unwrap());
     let mut reference = vec![0u8; pw * ph * 4];
     let (mut cworst, mut csum, mut cn) = (f64::INFINITY, 0.0, 0);
-    for &(i, p) in &used {
-        let fv = RgbaView::new("frame", &frames[i], vw, vh).unwrap();
-        let info = fast.compose_to(fv, &p, &p, &mut canvas).unwrap();
+    for &(i, p) in &inp.used {
+        let fv = RgbaView::new("frame", &inp.frames[i], vw, vh).unwrap();
+        let info = fast.compose_to(fv, &p, &p, canvas).unwrap();
         let s = fast.last_map_stats();
         if std::env::var("TALKFACE_VERBOSE").is_ok() {
             println!("frame {i}: region {:?} teeth weight {:.2}: {s:?}", info.region, info.teeth_weight);
@@ -159,8 +176,9 @@ fn main() {
             }
         }
     }
-    let k = used.len().max(1);
-    let rows: usize = used
+    let k = inp.used.len().max(1);
+    let rows: usize = inp
+        .used
         .iter()
         .map(|(_, p)| {
             let (a, b) = fast.frame_rows(p, vh);
@@ -170,29 +188,33 @@ fn main() {
     println!("frame rows read (Compositor::frame_rows): {:.1} of {vh} on average", rows as f64 / k as f64);
     println!(
         "{} frames: mesh vs exact {worst:.1} dB worst, {:.1} mean; per frame: {} nodes, {} exact, {} interpolated (photo position), {} teeth; hash {hash:016x}",
-        used.len(),
+        inp.used.len(),
         sum / n.max(1) as f64,
         st.nodes / k,
         st.exact / k,
         st.interpolated / k,
         st.teeth / k
     );
-
     if cmp.is_some() {
         println!(
             "against TALKFACE_CMP: {cworst:.1} dB worst, {:.1} mean over the finite ones",
             csum / cn.max(1) as f64
         );
     }
-    // Timing: as the wasm Compositor, into a canvas.
+}
+
+/// Times `rounds` passes over the used frames, as the wasm Compositor
+/// composes (into a canvas), and prints the thread-CPU ms a frame.
+fn timing(inp: &Inputs, fast: &mut Compositor, canvas: &mut Canvas, rounds: usize) {
+    let k = inp.used.len().max(1);
     let mut best = f64::INFINITY;
     let mut all = Vec::new();
     for _ in 0..rounds {
         let t0 = Instant::now();
         let c0 = cpu_ns();
-        for &(i, p) in &used {
-            let fv = RgbaView::new("frame", &frames[i], vw, vh).unwrap();
-            fast.compose_to(fv, &p, &p, &mut canvas).unwrap();
+        for &(i, p) in &inp.used {
+            let fv = RgbaView::new("frame", &inp.frames[i], inp.vw, inp.vh).unwrap();
+            fast.compose_to(fv, &p, &p, canvas).unwrap();
         }
         let wall = t0.elapsed().as_secs_f64() * 1e3 / k as f64;
         let cpu = match (c0, cpu_ns()) {
@@ -204,4 +226,22 @@ fn main() {
     }
     all.sort_by(|a, b| a.partial_cmp(b).unwrap());
     println!("cpu ms/frame: min {best:.3}, median {:.3}, max {:.3}", all[all.len() / 2], all[all.len() - 1]);
+}
+
+fn main() {
+    let rounds: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(20);
+    let count: usize = std::env::args().nth(2).and_then(|a| a.parse().ok()).unwrap_or(60);
+    let fx = std::env::var_os("TALKFACE_FIXTURES")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures"));
+    if !fx.is_dir() {
+        println!("skipping: ../shared/fixtures is absent");
+        return;
+    }
+    let inp = load(&fx, count);
+    let view = RgbaView::new("photo", &inp.photo, inp.pw, inp.ph).unwrap();
+    let mut fast = Compositor::new(view, &inp.pp, &inp.first, ComposeParams::default()).unwrap();
+    let mut canvas = fast.canvas();
+    quality(&inp, &mut fast, &mut canvas);
+    timing(&inp, &mut fast, &mut canvas, rounds);
 }

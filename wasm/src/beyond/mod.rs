@@ -6,8 +6,9 @@
 //! better tracking as future work (§6.2 (1), (4)). [`head_motion`] estimates
 //! the head's similarity from rigid skin (the Stabilized mode of
 //! [`crate::tracker`]); [`landmark_head`] from a face detector's rigid
-//! landmarks; [`guide`] pulls the NCC tracker towards a face detector's points.
+//! landmarks; [`similarity`] is the transform both fit; [`guide`] pulls the NCC tracker towards a face detector's points.
 
 pub mod guide;
 pub mod head_motion;
 pub mod landmark_head;
+pub mod similarity;
