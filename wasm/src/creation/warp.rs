@@ -28,6 +28,10 @@ pub struct RgbaMut<'a> {
 
 impl<'a> RgbaMut<'a> {
     /// Checks the buffer length and the dimensions; `what` names the image in the message.
+    ///
+    /// # Errors
+    /// [`CoreError::BufferSize`] when `data` is not `width * height * 4` bytes,
+    /// [`CoreError::ImageSize`] for a zero side or one over [`MAX_SIDE`].
     pub fn new(what: &'static str, data: &'a mut [u8], width: usize, height: usize) -> Result<Self, CoreError> {
         if width == 0 || height == 0 || width > MAX_SIDE || height > MAX_SIDE {
             return Err(CoreError::ImageSize { what, width, height });

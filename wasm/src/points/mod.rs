@@ -238,6 +238,9 @@ impl std::ops::IndexMut<P> for MouthPoints {
 
 impl MouthPoints {
     /// From a flat `[x0, y0, x1, y1, …]` array of 52 finite numbers.
+    ///
+    /// # Errors
+    /// [`CoreError::Points`] when `xy` does not hold 52 numbers or one is not finite.
     pub fn from_flat(xy: &[f32]) -> Result<Self, CoreError> {
         if xy.len() != 2 * N_POINTS {
             return Err(CoreError::Points(format!(

@@ -44,6 +44,9 @@ const TEMPLATE_LIP_BOTTOM: f32 = 0.50;
 
 /// The template fitted to a box drawn tightly around the lips, corners at its
 /// left and right edges: x scales with the box width, y with its height.
+///
+/// # Errors
+/// [`CoreError::Points`] when the box is not finite or too small for a mouth.
 pub fn fit_to_box(x0: f32, y0: f32, x1: f32, y1: f32) -> Result<MouthPoints, CoreError> {
     if ![x0, y0, x1, y1].iter().all(|v| v.is_finite()) {
         return Err(CoreError::Points("the mouth box has a non-finite coordinate".into()));
@@ -77,6 +80,10 @@ pub const REQUIRED_FOR_FILL: [P; 4] = [P::P8_4, P::P8_3, P::P8_1, P::P8_2];
 /// the given points it depends on (its "anchors": an inner lower lip point
 /// follows 2.3, an outer lower lip point follows 8.2 and the corners, …), so
 /// that an open mouth in the given points opens the filled ones too.
+///
+/// # Errors
+/// [`CoreError::Points`] when a point of [`REQUIRED_FOR_FILL`] is missing or not finite, or the
+/// given points admit no fit.
 pub fn fill_from_partial(given: &[(P, Pt)]) -> Result<MouthPoints, CoreError> {
     for req in REQUIRED_FOR_FILL {
         if !given.iter().any(|(p, _)| *p == req) {

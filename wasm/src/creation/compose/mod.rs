@@ -11,20 +11,20 @@
 //! `docs/decisions/001-composed-map.md`):
 //!
 //! * **One resampling.** The two warps are composed per destination pixel
-//!   ([`map`]): a pixel q of the output lies in scaling quad k of the target
+//!   (`map`): a pixel q of the output lies in scaling quad k of the target
 //!   division (Alg. 4.2 step 1.4) at (u, v); the same (u, v) in V's scaling
 //!   quad k gives a point r of V; r lies in V's mouth quad j at (u′, v′); the
 //!   same (u′, v′) in the photo's quad j (or, for teeth, the frame's quad j)
 //!   is sampled bilinearly. V is never stored and the source is sampled
 //!   once, so the result is as sharp as one warp. Label images of the
-//!   target's and V's quads ([`paint`], by row spans) give k and j.
-//! * **Runs along rows** ([`runs`], ours; the thesis warps pixel by pixel).
+//!   target's and V's quads (`paint`, by row spans) give k and j.
+//! * **Runs along rows** (`runs`, ours; the thesis warps pixel by pixel).
 //!   In the full case the map is evaluated row by row in runs of pixels with
 //!   the same target quad k and V quad j (j painted from V's quads moved
 //!   into the target division, and checked at each run's ends), exactly at
-//!   the runs' ends and at most [`runs::RUN_STEP`] px apart, quadratic in
+//!   the runs' ends and at most `runs::RUN_STEP` px apart, quadratic in
 //!   between.
-//! * **An adaptive mesh** ([`mesh`]) for the reduced division, whose fade
+//! * **An adaptive mesh** (`mesh`) for the reduced division, whose fade
 //!   needs the target's (u, v) at every pixel. The map is smooth inside each
 //!   pair of quads and continuous across their edges, so it is evaluated
 //!   exactly only at nodes: a 16 px grid over R1, and in each cell the edge
@@ -59,7 +59,7 @@
 //!   `teeth_ramp` thesis pixels: a mouth at rest keeps the photo's lips, an
 //!   open one shows the video's teeth and tongue. Within a pixel of the lips
 //!   the video's pixels fade out, which anti-aliases the lip edge.
-//! * **Region** ([`region`]). The target scaling division (reduced by
+//! * **Region** (`region`). The target scaling division (reduced by
 //!   Eq. 4.17 when the mouth is narrow) bounds what may be pasted; in the
 //!   full case Alg. 4.3 cuts it at the face contour found in the edges
 //!   (Alg. 3.3, threshold t) of the composed image, and Alg. 4.4 smooths that
@@ -299,6 +299,11 @@ fn check_points(what: &str, m: &MouthPoints, min_mw0: f32) -> Result<(), CoreErr
 impl Compositor {
     /// Copies the photo once and sizes every buffer. `photo_points` are the
     /// photo's 26 points, `first_frame_points` those of the video's first frame.
+    ///
+    /// # Errors
+    /// [`CoreError::BufferSize`] or [`CoreError::ImageSize`] for a bad photo,
+    /// [`CoreError::Parameter`] for parameters out of range, [`CoreError::Points`] for points that
+    /// are not finite, a mouth narrower than [`MIN_MOUTH_PX`] or mouth points outside the photo.
     pub fn new(
         photo: RgbaView,
         photo_points: &MouthPoints,
@@ -417,7 +422,7 @@ impl Compositor {
         (self.alpha.len() == r.width() * r.height()).then_some((r, &self.alpha[..]))
     }
 
-    /// The last frame's B′ of Alg. 4.3 ([`mouth_region::BLACK`], `WHITE`,
+    /// The last frame's B′ of Alg. 4.3 ([`crate::mouth_region::BLACK`], `WHITE`,
     /// `BLUE`) over R1, when the extraction ran (full division only).
     pub fn last_extraction(&self) -> Option<(Rect, &[u8])> {
         let r = self.last_rect()?;
@@ -427,6 +432,9 @@ impl Compositor {
     /// Writes the talking frame for `frame` (with its 26 points) into `out`,
     /// a photo-sized RGBA buffer. On `Err` for bad points `out` holds the photo.
     /// The same as [`Compositor::compose_shaped`] with the frame's points as shape points.
+    ///
+    /// # Errors
+    /// As [`Compositor::compose_shaped`].
     pub fn compose(
         &mut self,
         frame: RgbaView,
@@ -443,6 +451,12 @@ impl Compositor {
     /// and the teeth weight. With a tracker that removes the head's motion,
     /// `shape_points` are the frame's points in the reference frame's head
     /// coordinates, so a head that turns or tilts does not reshape the mouth.
+    ///
+    /// # Errors
+    /// [`CoreError::BufferSize`] when `out` is not photo-sized; [`CoreError::BufferSize`] or
+    /// [`CoreError::ImageSize`] for a bad frame; [`CoreError::Points`] for points that are not
+    /// finite or a mouth narrower than [`MIN_FRAME_MOUTH_FRACTION`] of the first frame's. `out`
+    /// then holds the photo.
     pub fn compose_shaped(
         &mut self,
         frame: RgbaView,
@@ -495,6 +509,10 @@ impl Compositor {
     /// of another compositor is first reset to this photo. Outside
     /// [`ComposeInfo::region`] the canvas is the photo, bit for bit; on `Err`
     /// it is the photo.
+    ///
+    /// # Errors
+    /// As [`Compositor::compose_shaped`] (except for `out`'s size); the canvas then holds the
+    /// photo.
     pub fn compose_to(
         &mut self,
         frame: RgbaView,

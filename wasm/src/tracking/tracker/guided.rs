@@ -16,6 +16,9 @@ impl Tracker {
     /// `detected` is the detector's result on the first frame (the frame the
     /// tracker started from), `None` when it found no face there. Not in
     /// Stabilized mode, whose points live in the head's coordinates.
+    ///
+    /// # Errors
+    /// [`CoreError::Parameter`] in Stabilized mode.
     pub fn set_guide(&mut self, params: GuideParams, detected: Option<&MouthPoints>) -> Result<(), CoreError> {
         if self.stab.is_some() {
             return Err(CoreError::Parameter(
@@ -33,6 +36,9 @@ impl Tracker {
     ///
     /// What the default gain brings on the fixture clips:
     /// `docs/decisions/004-guide-gain.md`.
+    ///
+    /// # Errors
+    /// As [`Tracker::track`].
     pub fn track_guided(&mut self, frame: RgbaView, detected: Option<&MouthPoints>) -> Result<TrackedFrame, CoreError> {
         self.track_guided_head(frame, detected, None)
     }
@@ -44,6 +50,9 @@ impl Tracker {
     /// first frame. Returns false (and compensates nothing) when those are
     /// unusable, e.g. the detector found no face there. Not in Stabilized
     /// mode, which has its own head estimate.
+    ///
+    /// # Errors
+    /// [`CoreError::Parameter`] in Stabilized mode.
     pub fn set_guide_head(&mut self, reference: &[Pt]) -> Result<bool, CoreError> {
         if self.stab.is_some() {
             return Err(CoreError::Parameter("stabilized mode estimates the head itself".into()));
@@ -59,6 +68,9 @@ impl Tracker {
     /// The points themselves stay in frame coordinates, where the detector
     /// (which follows the head) and NCC track them; the thesis's tracking is
     /// unchanged, only what reaches the photo loses the head's motion.
+    ///
+    /// # Errors
+    /// As [`Tracker::track`].
     pub fn track_guided_head(
         &mut self,
         frame: RgbaView,

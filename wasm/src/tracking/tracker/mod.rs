@@ -311,6 +311,10 @@ pub struct Tracker {
 
 impl Tracker {
     /// Starts tracking from the first frame and its 26 points.
+    ///
+    /// # Errors
+    /// [`CoreError::Points`] when a starting point is not finite, [`CoreError::Parameter`] for a
+    /// bad edge threshold; in Stabilized mode also the errors of the stabilised canvas.
     pub fn new(first: RgbaView, points: &MouthPoints, params: TrackerParams) -> Result<Tracker, CoreError> {
         if !points.0.iter().all(|p| p.is_finite()) {
             return Err(CoreError::Points("a starting point is not a finite number".into()));
@@ -442,6 +446,9 @@ impl Tracker {
     }
 
     /// Tracks the next frame.
+    ///
+    /// # Errors
+    /// [`CoreError::FrameSizeChanged`] when the frame's size differs from the first frame's.
     pub fn track(&mut self, frame: RgbaView) -> Result<TrackedFrame, CoreError> {
         if (frame.width, frame.height) != (self.width, self.height) {
             return Err(CoreError::FrameSizeChanged {
