@@ -51,6 +51,7 @@
 //! After [`HeadMotion::new`], `estimate` allocates nothing.
 
 use crate::edges::Rect;
+use crate::error::CoreError;
 use crate::frame::{Plane, RgbaView};
 use crate::ncc::{Content, Integral, Matcher, Offsets, Template};
 use crate::points::{MouthPoints, Pt, P};
@@ -121,6 +122,26 @@ impl Similarity {
 
     pub fn is_finite(&self) -> bool {
         self.a.is_finite() && self.b.is_finite() && self.tx.is_finite() && self.ty.is_finite()
+    }
+
+    /// From `[a, b, tx, ty]` given by a caller (a tracked frame's head, stored and handed back):
+    /// refused unless it has 4 finite numbers and scales by 0.1 to 10, so that its inverse is sound.
+    pub fn from_slice(h: &[f32]) -> Result<Similarity, CoreError> {
+        let [a, b, tx, ty] = <[f32; 4]>::try_from(h).map_err(|_| {
+            CoreError::Parameter(format!("the head transform needs 4 numbers [a, b, tx, ty], got {}", h.len()))
+        })?;
+        let sim = Similarity { a, b, tx, ty };
+        if !sim.is_finite() || !(0.1..=10.0).contains(&sim.scale()) {
+            return Err(CoreError::Parameter(
+                "the head transform is not finite or scales by less than 0.1 or more than 10".into(),
+            ));
+        }
+        Ok(sim)
+    }
+
+    /// `[a, b, tx, ty]`, as [`Similarity::from_slice`] reads it.
+    pub fn to_array(&self) -> [f32; 4] {
+        [self.a, self.b, self.tx, self.ty]
     }
 
     /// All points mapped.
@@ -691,6 +712,16 @@ fn in_range(s: f32) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_head_from_a_slice_is_checked() {
+        let s = Similarity::about(Pt::new(10.0, 20.0), 1.1, 0.1, 3.0, -2.0);
+        assert_eq!(Similarity::from_slice(&s.to_array()), Ok(s));
+        assert!(Similarity::from_slice(&[1.0, 0.0, 0.0]).is_err());
+        assert!(Similarity::from_slice(&[f32::NAN, 0.0, 0.0, 0.0]).is_err());
+        assert!(Similarity::from_slice(&[0.0, 0.0, 0.0, 0.0]).is_err(), "degenerate: no inverse");
+        assert!(Similarity::from_slice(&[20.0, 0.0, 0.0, 0.0]).is_err());
+    }
 
     #[test]
     fn similarity_algebra() {

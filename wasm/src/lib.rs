@@ -35,7 +35,7 @@ pub mod warp;
 
 #[cfg(target_arch = "wasm32")]
 mod wasm_api;
-#[cfg(target_arch = "wasm32")]
+#[cfg(all(target_arch = "wasm32", feature = "bench"))]
 mod wasm_bench;
 
 pub use error::CoreError;

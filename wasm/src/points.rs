@@ -132,6 +132,11 @@ pub const PARTNERS: [(P, P); 10] = [
 /// Points on the mid-line: symmetry puts their x on the axis.
 pub const MIDLINE: [P; 6] = [P::P8_1, P::P8_2, P::P2_2, P::P2_3, P::P2_1, P::P9_15];
 
+/// The points whose x difference is the mouth width MW0 (from, to: MW0 = to.x − from.x, Alg. 3.1 step 1.2).
+pub const MW0_POINTS: (P, P) = (P::P8_4, P::P8_3);
+/// The points whose y difference is the mouth height MH0 (from, to: MH0 = to.y − from.y, Alg. 3.1 step 1.2).
+pub const MH0_POINTS: (P, P) = (P::P8_9, P::P8_2);
+
 /// A point's group, for drawing and for filling missing points.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Group {
@@ -218,12 +223,12 @@ impl MouthPoints {
 
     /// Mouth width MW0 = 8.3.x − 8.4.x (Alg. 3.1 step 1.2).
     pub fn mw0(&self) -> f32 {
-        self[P::P8_3].x - self[P::P8_4].x
+        self[MW0_POINTS.1].x - self[MW0_POINTS.0].x
     }
 
     /// Mouth height MH0 = 8.2.y − 8.9.y (Alg. 3.1 step 1.2).
     pub fn mh0(&self) -> f32 {
-        self[P::P8_2].y - self[P::P8_9].y
+        self[MH0_POINTS.1].y - self[MH0_POINTS.0].y
     }
 
     /// Upper lip height 2.2.y − 8.1.y, the thesis's `addX` (§3.3.1).
@@ -271,6 +276,21 @@ impl MouthPoints {
             sum += self[m].x;
         }
         sum / (PARTNERS.len() + MIDLINE.len()) as f32
+    }
+
+    /// [`MouthPoints::midline_x`] as one weight per point: the axis is Σ wᵢ·xᵢ (equal up to
+    /// rounding), for callers that compute it themselves (the page's editor).
+    pub fn midline_weights() -> [f32; N_POINTS] {
+        let n = (PARTNERS.len() + MIDLINE.len()) as f32;
+        let mut w = [0.0; N_POINTS];
+        for &(l, r) in PARTNERS.iter() {
+            w[l.index()] = 0.5 / n;
+            w[r.index()] = 0.5 / n;
+        }
+        for &m in MIDLINE.iter() {
+            w[m.index()] = 1.0 / n;
+        }
+        w
     }
 
     /// Warnings about points dragged into nonsense (empty when all is well).
@@ -609,6 +629,8 @@ mod tests {
         for i in 0..N_POINTS {
             assert_eq!(s.0[i].y, m.0[i].y, "y of {} must be kept", NAMES[i]);
         }
+        let weighted: f32 = MouthPoints::midline_weights().iter().zip(m.0.iter()).map(|(w, p)| w * p.x).sum();
+        assert!((weighted - m.midline_x()).abs() < 1e-3, "the weights give the same axis");
         // Symmetric input is a fixed point.
         let t = s.symmetrized();
         for i in 0..N_POINTS {

@@ -150,6 +150,13 @@ pub enum TrackMode {
     /// The robust options apply to the inner Robust tracker. Cost: about
     /// 3–6× Robust per frame (the head's patch searches dominate).
     Stabilized,
+    /// Robust tracking pulled each frame towards a face detector's points
+    /// ([`crate::guide`], [`Tracker::track_guided`]): the tracker starts with
+    /// a guide of [`GuideParams::default`] and no detection on the first
+    /// frame; [`Tracker::set_guide`] gives that detection and the gain, and
+    /// [`Tracker::set_guide_head`] the head's motion from the detector's rigid
+    /// landmarks. Computes exactly what Robust with `set_guide` computes.
+    Guided,
 }
 
 /// The departures of [`TrackMode::Robust`] (also used by
@@ -689,6 +696,9 @@ pub struct Tracker {
 impl Tracker {
     /// Starts tracking from the first frame and its 26 points.
     pub fn new(first: RgbaView, points: &MouthPoints, params: TrackerParams) -> Result<Tracker, CoreError> {
+        // Guided tracks as Robust does, with a guide from the start.
+        let guided = params.mode == TrackMode::Guided;
+        let params = if guided { TrackerParams { mode: TrackMode::Robust, ..params } } else { params };
         if !points.0.iter().all(|p| p.is_finite()) {
             return Err(CoreError::Points("a starting point is not a finite number".into()));
         }
@@ -795,7 +805,7 @@ impl Tracker {
             ref_radius: ((robust::REF_RADIUS * mw_ref).round() as i32).max(2),
             stab,
             frame_map: None,
-            guide: None,
+            guide: guided.then(|| Guide::new(GuideParams::default(), points, None)),
             guide_head: None,
         })
     }
@@ -972,8 +982,8 @@ impl Tracker {
                 self.integ.build(&self.cur, points_rect(&prev_pts, self.local_reach, self.width, self.height));
                 self.track_chapter3(&frame, false, &prev_pts.0)
             }
-            // Stabilized mode returned above (its inner tracker is Robust).
-            TrackMode::Robust | TrackMode::Stabilized => {
+            // Stabilized mode returned above (its inner tracker is Robust); Guided runs as Robust (`new`).
+            TrackMode::Robust | TrackMode::Stabilized | TrackMode::Guided => {
                 let hr = downsample(&self.cur, area, &mut self.cur_pyr.half);
                 let qr = downsample(&self.cur_pyr.half, hr, &mut self.cur_pyr.quarter);
                 self.integ_h.build(&self.cur_pyr.half, hr);

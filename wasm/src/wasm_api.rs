@@ -1,18 +1,78 @@
 //! The thin wasm-bindgen layer: converts JS values to the engine's types and
 //! errors to JS exceptions. No algorithm lives here.
+//!
+//! Numbers and point lists cross as typed arrays; anything with named parts
+//! (the point model, a tracked frame) crosses as a plain JS object built by
+//! serde-wasm-bindgen, whose TypeScript type is declared in [`TYPES`] below;
+//! the engine's enums cross as their names (string-literal unions in TypeScript),
+//! checked against the core's variants at compile time (`serde(remote)`).
 
+use serde::{Deserialize, Serialize};
 use wasm_bindgen::prelude::*;
 
 use crate::compose::{Canvas, ComposeParams, Compositor};
-use crate::error::CoreError;
 use crate::frame::RgbaView;
 use crate::guide::{GuideParams, GuideUse};
 use crate::head_motion::Similarity;
 use crate::mouth_state::MouthState;
-use crate::points::{self, MouthPoints, Pt, P};
+use crate::points::{self, Group, MouthPoints, Pt, P};
 use crate::tracker::{TrackMode, TrackedFrame, Tracker, TrackerParams};
 
-fn js_err(e: CoreError) -> JsError {
+#[wasm_bindgen(typescript_custom_section)]
+const TYPES: &'static str = r#"
+/** The tracking modes (the engine's `TrackMode`, wasm/src/tracker.rs). */
+export type TrackMode = "robust" | "stabilized" | "guided" | "thesis" | "fixed";
+/** The mouth states of Alg. 3.1. */
+export type MouthState = "opening" | "closing";
+/** What guided tracking did with a frame's detection: none, too far from the tracked points (ignored), used. */
+export type GuideUse = "missing" | "rejected" | "used";
+export type PointGroup = "OuterUpper" | "OuterLower" | "InnerUpper" | "InnerLower" | "Face";
+/** A difference of two points' coordinates: `to` − `from` (point names). */
+export interface PointSpan { from: string; to: string }
+/** The 26-point model (wasm/src/points.rs). */
+export interface PointModel {
+  /** The names in index order: point i is x, y = xy[2i], xy[2i + 1]. */
+  names: string[];
+  /** Left/right partners, mirrored by the symmetry adjustment. */
+  partners: [string, string][];
+  /** The points symmetry puts on the mid-line. */
+  midline: string[];
+  /** The mid-line's x is Σ midlineWeights[i] · x of point i (what `symmetrize` mirrors about). */
+  midlineWeights: number[];
+  /** Each point's group, in index order. */
+  groups: PointGroup[];
+  /** The template (unit mouth width, centred), in index order. */
+  template: [number, number][];
+  /** MW0 = x of `mw0.to` − x of `mw0.from`; MH0 = y of `mh0.to` − y of `mh0.from` (Alg. 3.1 step 1.2). */
+  mw0: PointSpan;
+  mh0: PointSpan;
+}
+/** One tracked frame. */
+export interface TrackStep {
+  /** x, y of the 26 points, in `PointModel.names` order. */
+  points: Float32Array;
+  /** The points with the head's motion removed (equal to `points` without a head estimate). */
+  shapePoints: Float32Array;
+  /** The head's similarity [a, b, tx, ty], reference frame → this frame: x' = a·x − b·y + tx, y' = b·x + a·y + ty. */
+  head: Float32Array;
+  /** Head patches that agree with `head` ("stabilized"; 0 otherwise). */
+  headInliers: number;
+  /** False when this frame's head estimate was rejected and the previous one kept. */
+  headOk: boolean;
+  state: MouthState;
+  /** Whether the mouth size changed from the previous frame (a changed frame, §3.2). */
+  changed: boolean;
+  /** The closed-mouth shapes [S1, S2, S3] of Alg. 3.2. */
+  closed: [boolean, boolean, boolean];
+  /** MW0 and MH0 of the shape points. */
+  mw0: number;
+  mh0: number;
+  guide: GuideUse;
+}
+"#;
+
+/// Every error the engine reports, as a JS exception with its message.
+pub(crate) fn into_error(e: impl std::fmt::Display) -> JsError {
     JsError::new(&e.to_string())
 }
 
@@ -25,31 +85,64 @@ pub fn start() {
     }));
 }
 
-/// The point model as JSON: names (index order), left/right partners,
-/// mid-line points, groups and the template, for the UI.
-#[wasm_bindgen(js_name = pointModel)]
-pub fn point_model() -> String {
-    let q = |s: &str| format!("\"{s}\"");
-    let names: Vec<String> = points::NAMES.iter().map(|n| q(n)).collect();
-    let partners: Vec<String> =
-        points::PARTNERS.iter().map(|(l, r)| format!("[{},{}]", q(l.name()), q(r.name()))).collect();
-    let midline: Vec<String> = points::MIDLINE.iter().map(|p| q(p.name())).collect();
-    let groups: Vec<String> = points::ALL.iter().map(|p| q(&format!("{:?}", p.group()))).collect();
-    let template: Vec<String> = points::TEMPLATE.iter().map(|(x, y)| format!("[{x},{y}]")).collect();
-    format!(
-        "{{\"names\":[{}],\"partners\":[{}],\"midline\":[{}],\"groups\":[{}],\"template\":[{}]}}",
-        names.join(","),
-        partners.join(","),
-        midline.join(","),
-        groups.join(","),
-        template.join(",")
-    )
+#[derive(Serialize)]
+#[serde(remote = "Group")]
+enum GroupName {
+    OuterUpper,
+    OuterLower,
+    InnerUpper,
+    InnerLower,
+    Face,
+}
+
+#[derive(Serialize)]
+struct GroupOf(#[serde(with = "GroupName")] Group);
+
+#[derive(Serialize)]
+struct PointSpan {
+    from: &'static str,
+    to: &'static str,
+}
+
+impl PointSpan {
+    fn of((from, to): (P, P)) -> PointSpan {
+        PointSpan { from: from.name(), to: to.name() }
+    }
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct PointModel {
+    names: [&'static str; points::N_POINTS],
+    partners: Vec<[&'static str; 2]>,
+    midline: Vec<&'static str>,
+    midline_weights: [f32; points::N_POINTS],
+    groups: Vec<GroupOf>,
+    template: Vec<[f32; 2]>,
+    mw0: PointSpan,
+    mh0: PointSpan,
+}
+
+/// The point model for the UI (see `PointModel` in TypeScript).
+#[wasm_bindgen(js_name = pointModel, unchecked_return_type = "PointModel")]
+pub fn point_model() -> Result<JsValue, JsError> {
+    let model = PointModel {
+        names: points::NAMES,
+        partners: points::PARTNERS.iter().map(|(l, r)| [l.name(), r.name()]).collect(),
+        midline: points::MIDLINE.iter().map(|p| p.name()).collect(),
+        midline_weights: MouthPoints::midline_weights(),
+        groups: points::ALL.iter().map(|p| GroupOf(p.group())).collect(),
+        template: points::TEMPLATE.iter().map(|&(x, y)| [x, y]).collect(),
+        mw0: PointSpan::of(points::MW0_POINTS),
+        mh0: PointSpan::of(points::MH0_POINTS),
+    };
+    serde_wasm_bindgen::to_value(&model).map_err(into_error)
 }
 
 /// The template fitted to a box drawn around the lips; 52 numbers (x, y per point).
 #[wasm_bindgen(js_name = fitTemplateToBox)]
 pub fn fit_template_to_box(x0: f32, y0: f32, x1: f32, y1: f32) -> Result<Vec<f32>, JsError> {
-    points::fit_to_box(x0, y0, x1, y1).map(|m| m.to_flat()).map_err(js_err)
+    points::fit_to_box(x0, y0, x1, y1).map(|m| m.to_flat()).map_err(into_error)
 }
 
 /// Completes a partial point set. `names` and `xy` are parallel: name i has
@@ -64,146 +157,99 @@ pub fn fill_points(names: Vec<String>, xy: &[f32]) -> Result<Vec<f32>, JsError> 
         let p = P::from_name(n).ok_or_else(|| JsError::new(&format!("unknown point name \"{n}\"")))?;
         given.push((p, Pt::new(xy[2 * i], xy[2 * i + 1])));
     }
-    points::fill_from_partial(&given).map(|m| m.to_flat()).map_err(js_err)
+    points::fill_from_partial(&given).map(|m| m.to_flat()).map_err(into_error)
 }
 
 /// The symmetry adjustment (§4.2.2): x mirrored about the mid-line, y kept.
 #[wasm_bindgen]
 pub fn symmetrize(xy: &[f32]) -> Result<Vec<f32>, JsError> {
-    MouthPoints::from_flat(xy).map(|m| m.symmetrized().to_flat()).map_err(js_err)
+    MouthPoints::from_flat(xy).map(|m| m.symmetrized().to_flat()).map_err(into_error)
 }
 
 /// Warnings about points dragged into nonsense, one per line (empty string when fine).
 #[wasm_bindgen(js_name = pointProblems)]
 pub fn point_problems(xy: &[f32], width: u32, height: u32) -> Result<String, JsError> {
-    let m = MouthPoints::from_flat(xy).map_err(js_err)?;
+    let m = MouthPoints::from_flat(xy).map_err(into_error)?;
     Ok(m.problems(width as usize, height as usize).join("\n"))
 }
 
-/// Parses the tracking mode names used by the UI.
-fn track_mode(mode: &str) -> Result<TrackMode, JsError> {
-    match mode {
-        "robust" | "" => Ok(TrackMode::Robust),
-        "thesis" => Ok(TrackMode::Thesis),
-        "fixed" => Ok(TrackMode::FixedWindow),
-        "stabilized" => Ok(TrackMode::Stabilized),
-        other => Err(JsError::new(&format!("unknown tracking mode \"{other}\" (robust, stabilized, thesis or fixed)"))),
-    }
+#[derive(Deserialize)]
+#[serde(remote = "TrackMode", rename_all = "lowercase")]
+enum TrackModeName {
+    #[serde(rename = "fixed")]
+    FixedWindow,
+    Thesis,
+    Robust,
+    Stabilized,
+    Guided,
 }
 
-fn view<'a>(what: &'static str, rgba: &'a [u8], width: u32, height: u32) -> Result<RgbaView<'a>, JsError> {
-    RgbaView::new(what, rgba, width as usize, height as usize).map_err(js_err)
+#[derive(Deserialize)]
+struct ModeOf(#[serde(with = "TrackModeName")] TrackMode);
+
+#[derive(Serialize)]
+#[serde(remote = "MouthState", rename_all = "lowercase")]
+enum MouthStateName {
+    Opening,
+    Closing,
 }
 
-/// One tracked frame: points (52 numbers), the same points with the head's
-/// motion removed, the head's similarity, mouth state, closed-mouth flags, MW0, MH0.
-#[wasm_bindgen]
-pub struct TrackResult {
-    points: Vec<f32>,
-    shape_points: Vec<f32>,
-    head: [f32; 4],
+#[derive(Serialize)]
+#[serde(remote = "GuideUse", rename_all = "lowercase")]
+enum GuideUseName {
+    Missing,
+    Rejected,
+    Used,
+}
+
+/// One tracked frame as JS sees it (`TrackStep` in TypeScript).
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct TrackStep {
+    #[serde(with = "serde_wasm_bindgen::preserve")]
+    points: js_sys::Float32Array,
+    #[serde(with = "serde_wasm_bindgen::preserve")]
+    shape_points: js_sys::Float32Array,
+    #[serde(with = "serde_wasm_bindgen::preserve")]
+    head: js_sys::Float32Array,
     head_inliers: u32,
     head_ok: bool,
-    state: u8,
+    #[serde(with = "MouthStateName")]
+    state: MouthState,
     changed: bool,
-    closed: u8,
+    closed: [bool; 3],
     mw0: f32,
     mh0: f32,
-    guide: u8,
+    #[serde(with = "GuideUseName")]
+    guide: GuideUse,
 }
 
-impl From<&TrackedFrame> for TrackResult {
-    fn from(t: &TrackedFrame) -> Self {
-        TrackResult {
-            points: t.points.to_flat(),
-            shape_points: t.shape_points.to_flat(),
-            head: [t.head.a, t.head.b, t.head.tx, t.head.ty],
-            head_inliers: t.head_inliers,
-            head_ok: t.head_ok,
-            state: match t.state {
-                MouthState::Opening => 0,
-                MouthState::Closing => 1,
-            },
-            changed: t.changed,
-            closed: t.closed.iter().enumerate().map(|(i, &c)| (c as u8) << i).sum(),
-            mw0: t.mw0,
-            mh0: t.mh0,
-            guide: match t.guide {
-                GuideUse::Missing => 0,
-                GuideUse::Rejected => 1,
-                GuideUse::Used => 2,
-            },
+fn track_step(t: &TrackedFrame) -> Result<JsValue, JsError> {
+    let step = TrackStep {
+        points: t.points.to_flat()[..].into(),
+        shape_points: t.shape_points.to_flat()[..].into(),
+        head: t.head.to_array()[..].into(),
+        head_inliers: t.head_inliers,
+        head_ok: t.head_ok,
+        state: t.state,
+        changed: t.changed,
+        closed: t.closed,
+        mw0: t.mw0,
+        mh0: t.mh0,
+        guide: t.guide,
+    };
+    serde_wasm_bindgen::to_value(&step).map_err(into_error)
+}
+
+/// A detector's 26 points for one frame: 52 finite numbers, or none (absent,
+/// empty or with any non-finite number: the detector found no face).
+fn detection(xy: Option<&[f32]>) -> Result<Option<MouthPoints>, JsError> {
+    match xy {
+        Some(xy) if !xy.is_empty() && xy.iter().all(|v| v.is_finite()) => {
+            MouthPoints::from_flat(xy).map(Some).map_err(into_error)
         }
+        _ => Ok(None),
     }
-}
-
-#[wasm_bindgen]
-impl TrackResult {
-    /// x, y of the 26 points in `pointModel().names` order.
-    #[wasm_bindgen(getter)]
-    pub fn points(&self) -> Vec<f32> {
-        self.points.clone()
-    }
-    /// The points with the head's motion removed, in the reference frame's
-    /// head coordinates (52 numbers; equal to `points` except in "stabilized" mode).
-    #[wasm_bindgen(getter, js_name = shapePoints)]
-    pub fn shape_points(&self) -> Vec<f32> {
-        self.shape_points.clone()
-    }
-    /// The head's similarity [a, b, tx, ty], reference frame → this frame:
-    /// x' = a·x − b·y + tx, y' = b·x + a·y + ty ([1, 0, 0, 0] except in "stabilized" mode).
-    #[wasm_bindgen(getter)]
-    pub fn head(&self) -> Vec<f32> {
-        self.head.to_vec()
-    }
-    /// Head patches that agree with `head` ("stabilized" mode; 0 otherwise).
-    #[wasm_bindgen(getter, js_name = headInliers)]
-    pub fn head_inliers(&self) -> u32 {
-        self.head_inliers
-    }
-    /// False when this frame's head estimate was rejected and the previous one kept.
-    #[wasm_bindgen(getter, js_name = headOk)]
-    pub fn head_ok(&self) -> bool {
-        self.head_ok
-    }
-    /// 0 = opening, 1 = closing (Alg. 3.1).
-    #[wasm_bindgen(getter)]
-    pub fn state(&self) -> u8 {
-        self.state
-    }
-    /// Whether the mouth size changed from the previous frame (a "changed frame", §3.2).
-    #[wasm_bindgen(getter)]
-    pub fn changed(&self) -> bool {
-        self.changed
-    }
-    /// Closed-mouth shapes S1..S3 of Alg. 3.2 as bits 0..2.
-    #[wasm_bindgen(getter)]
-    pub fn closed(&self) -> u8 {
-        self.closed
-    }
-    #[wasm_bindgen(getter)]
-    pub fn mw0(&self) -> f32 {
-        self.mw0
-    }
-    #[wasm_bindgen(getter)]
-    pub fn mh0(&self) -> f32 {
-        self.mh0
-    }
-    /// The detector's points for this frame (`trackInputGuided`): 0 = none,
-    /// 1 = too far from the tracked points (ignored), 2 = used.
-    #[wasm_bindgen(getter)]
-    pub fn guide(&self) -> u8 {
-        self.guide
-    }
-}
-
-/// A detector's 26 points for one frame: 52 finite numbers, or none (an
-/// empty array or any non-finite number means the detector found no face).
-fn detection(xy: &[f32]) -> Result<Option<MouthPoints>, JsError> {
-    if xy.is_empty() || !xy.iter().all(|v| v.is_finite()) {
-        return Ok(None);
-    }
-    MouthPoints::from_flat(xy).map(Some).map_err(js_err)
 }
 
 /// Frame-to-frame tracker of the 26 points through a video model (thesis ch. 3).
@@ -226,25 +272,20 @@ impl JsTracker {
         width: u32,
         height: u32,
         points: &[f32],
-        mode: &str,
+        #[wasm_bindgen(unchecked_param_type = "TrackMode")] mode: JsValue,
         edge_threshold: f32,
     ) -> Result<JsTracker, JsError> {
-        let first = view("reference frame", rgba, width, height)?;
-        let pts = MouthPoints::from_flat(points).map_err(js_err)?;
-        let params = TrackerParams { edge_threshold, mode: track_mode(mode)?, ..TrackerParams::default() };
-        let inner = Tracker::new(first, &pts, params).map_err(js_err)?;
+        let first = RgbaView::new("reference frame", rgba, width as usize, height as usize).map_err(into_error)?;
+        let pts = MouthPoints::from_flat(points).map_err(into_error)?;
+        let ModeOf(mode) = serde_wasm_bindgen::from_value(mode).map_err(into_error)?;
+        let params = TrackerParams { edge_threshold, mode, ..TrackerParams::default() };
+        let inner = Tracker::new(first, &pts, params).map_err(into_error)?;
         Ok(JsTracker { inner, width, height, input: vec![0; rgba.len()], landmarks: Vec::new() })
     }
 
-    /// Tracks the next frame (RGBA of the reference frame's size).
-    pub fn track(&mut self, rgba: &[u8]) -> Result<TrackResult, JsError> {
-        let frame = view("video frame", rgba, self.width, self.height)?;
-        self.inner.track(frame).map(|t| TrackResult::from(&t)).map_err(js_err)
-    }
-
     /// A view of the tracker's own input buffer in wasm memory: copy a frame
-    /// into it and call `trackInput()` to avoid a second copy. Invalid after
-    /// wasm memory grows; fetch it again for each frame.
+    /// into it and call `trackInput()`. Invalid after wasm memory grows;
+    /// fetch it again for each frame.
     #[wasm_bindgen(js_name = inputView)]
     pub fn input_view(&mut self) -> js_sys::Uint8Array {
         // SAFETY: the view aliases `self.input`, which lives as long as the
@@ -252,57 +293,45 @@ impl JsTracker {
         unsafe { js_sys::Uint8Array::view_mut_raw(self.input.as_mut_ptr(), self.input.len()) }
     }
 
-    /// Tracks the frame previously written into `inputView()`.
-    #[wasm_bindgen(js_name = trackInput)]
-    pub fn track_input(&mut self) -> Result<TrackResult, JsError> {
-        let frame = view("video frame", &self.input, self.width, self.height)?;
-        self.inner.track(frame).map(|t| TrackResult::from(&t)).map_err(js_err)
+    /// Tracks the frame previously written into `inputView()`. In "guided"
+    /// mode (or after `setGuide`) `detected` is the detector's 26 points on
+    /// this frame (absent, empty or non-finite: no face), and after a
+    /// successful `setGuideHead` `landmarks` its rigid landmarks (as there;
+    /// absent or empty: no face, the last head is kept); otherwise both are ignored.
+    #[wasm_bindgen(js_name = trackInput, unchecked_return_type = "TrackStep")]
+    pub fn track_input(
+        &mut self,
+        detected: Option<Box<[f32]>>,
+        landmarks: Option<Box<[f32]>>,
+    ) -> Result<JsValue, JsError> {
+        let d = detection(detected.as_deref())?;
+        pairs_into(landmarks.as_deref().unwrap_or_default(), &mut self.landmarks);
+        let frame =
+            RgbaView::new("video frame", &self.input, self.width as usize, self.height as usize).map_err(into_error)?;
+        let t = self.inner.track_guided_head(frame, d.as_ref(), Some(&self.landmarks)).map_err(into_error)?;
+        track_step(&t)
     }
 
-    /// Detector-guided tracking from now on: `detected` is a face
-    /// detector's 26 points on the reference frame (empty when it found no
-    /// face there), `gain` in [0, 1] how strongly each frame's detection
-    /// pulls (see the engine's `guide` module; NaN: its default). Not in
-    /// "stabilized" mode.
+    /// The guide for "guided" mode: `detected` is a face detector's 26 points
+    /// on the reference frame (empty when it found no face there), `gain` in
+    /// [0, 1] how strongly each frame's detection pulls (see the engine's
+    /// `guide` module; NaN: its default). Not in "stabilized" mode.
     #[wasm_bindgen(js_name = setGuide)]
     pub fn set_guide(&mut self, detected: &[f32], gain: f32) -> Result<(), JsError> {
-        let d = detection(detected)?;
+        let d = detection(Some(detected))?;
         let params = GuideParams { gain, ..GuideParams::default() };
-        self.inner.set_guide(params, d.as_ref()).map_err(js_err)
-    }
-
-    /// `trackInput` with the detector's 26 points on this frame (empty or
-    /// non-finite when it found no face).
-    #[wasm_bindgen(js_name = trackInputGuided)]
-    pub fn track_input_guided(&mut self, detected: &[f32]) -> Result<TrackResult, JsError> {
-        let d = detection(detected)?;
-        let frame = view("video frame", &self.input, self.width, self.height)?;
-        self.inner.track_guided(frame, d.as_ref()).map(|t| TrackResult::from(&t)).map_err(js_err)
+        self.inner.set_guide(params, d.as_ref()).map_err(into_error)
     }
 
     /// Head-motion compensation for guided tracking: `landmarks` are the
     /// detector's rigid landmarks (x, y pairs, any fixed set; NaN where
-    /// missing) on the reference frame. From now on `trackInputGuidedHead`
-    /// gives each frame's head similarity in `TrackResult.head`. False when
-    /// they are unusable (then the head is not compensated).
+    /// missing) on the reference frame. From now on `trackInput` gives each
+    /// frame's head similarity from its `landmarks` in `TrackStep.head`.
+    /// False when they are unusable (then the head is not compensated).
     #[wasm_bindgen(js_name = setGuideHead)]
     pub fn set_guide_head(&mut self, landmarks: &[f32]) -> Result<bool, JsError> {
         pairs_into(landmarks, &mut self.landmarks);
-        self.inner.set_guide_head(&self.landmarks).map_err(js_err)
-    }
-
-    /// `trackInputGuided` with this frame's rigid landmarks (as for
-    /// `setGuideHead`; empty when the detector found no face).
-    #[wasm_bindgen(js_name = trackInputGuidedHead)]
-    pub fn track_input_guided_head(&mut self, detected: &[f32], landmarks: &[f32]) -> Result<TrackResult, JsError> {
-        let d = detection(detected)?;
-        // An empty or short list is no face: the engine keeps the last head.
-        pairs_into(landmarks, &mut self.landmarks);
-        let frame = view("video frame", &self.input, self.width, self.height)?;
-        self.inner
-            .track_guided_head(frame, d.as_ref(), Some(&self.landmarks))
-            .map(|t| TrackResult::from(&t))
-            .map_err(js_err)
+        self.inner.set_guide_head(&self.landmarks).map_err(into_error)
     }
 }
 
@@ -334,32 +363,17 @@ impl JsCompositor {
         edge_threshold: f32,
         h_edge: u32,
     ) -> Result<JsCompositor, JsError> {
-        let img = view("photo", photo, width, height)?;
-        let pp = MouthPoints::from_flat(photo_points).map_err(js_err)?;
-        let fp = MouthPoints::from_flat(first_frame_points).map_err(js_err)?;
+        let img = RgbaView::new("photo", photo, width as usize, height as usize).map_err(into_error)?;
+        let pp = MouthPoints::from_flat(photo_points).map_err(into_error)?;
+        let fp = MouthPoints::from_flat(first_frame_points).map_err(into_error)?;
         let params = ComposeParams { edge_threshold, h_edge: h_edge as usize, ..ComposeParams::default() };
-        let inner = Compositor::new(img, &pp, &fp, params).map_err(js_err)?;
+        let inner = Compositor::new(img, &pp, &fp, params).map_err(into_error)?;
         let canvas = inner.canvas();
         Ok(JsCompositor { inner, canvas, input: Vec::new() })
     }
 
-    /// Composes one talking frame from a video frame and its points; returns the photo-sized RGBA.
-    /// `head` (optional, `TrackResult.head`: [a, b, tx, ty], reference frame → this frame): the
-    /// mouth's shape then comes from the points with the head's motion undone (the tracker's
-    /// shape points), while `frame_points` still say where the inner mouth is sampled.
-    pub fn compose(
-        &mut self,
-        frame: &[u8],
-        width: u32,
-        height: u32,
-        frame_points: &[f32],
-        head: Option<Box<[f32]>>,
-    ) -> Result<Vec<u8>, JsError> {
-        self.compose_into_out(Some(frame), width, height, frame_points, head.as_deref())?;
-        Ok(self.canvas.data().to_vec())
-    }
-
-    /// A view of an input buffer for `width` × `height` RGBA in wasm memory (see `Tracker.inputView`).
+    /// A view of an input buffer for `width` × `height` RGBA in wasm memory
+    /// (valid until the next call that resizes it or grows memory).
     #[wasm_bindgen(js_name = inputView)]
     pub fn input_view(&mut self, width: u32, height: u32) -> js_sys::Uint8Array {
         self.input.resize(width as usize * height as usize * 4, 0);
@@ -367,19 +381,20 @@ impl JsCompositor {
         unsafe { js_sys::Uint8Array::view_mut_raw(self.input.as_mut_ptr(), self.input.len()) }
     }
 
-    /// The rows of a `height`-row video frame that composing with `frame_points` reads, as
-    /// `y0 * 65536 + y1` (rows `[y0, y1)`; 0 for points compose would refuse): a caller that
-    /// fills `inputView()` need only copy those rows, e.g.
+    /// The rows `[y0, y1]` (y1 excluded) of a `height`-row video frame that composing with
+    /// `frame_points` reads (empty for points compose would refuse): a caller that fills
+    /// `inputView()` need only copy those rows, e.g.
     /// `view.set(frame.subarray(y0 * w * 4, y1 * w * 4), y0 * w * 4)`. Call it before `inputView()`.
     #[wasm_bindgen(js_name = inputRows)]
-    pub fn input_rows(&self, height: u32, frame_points: &[f32]) -> u32 {
-        let Ok(pts) = MouthPoints::from_flat(frame_points) else { return 0 };
+    pub fn input_rows(&self, height: u32, frame_points: &[f32]) -> Vec<u32> {
+        let Ok(pts) = MouthPoints::from_flat(frame_points) else { return vec![0, 0] };
         let (y0, y1) = self.inner.frame_rows(&pts, (height as usize).min(crate::frame::MAX_SIDE));
-        (y0 as u32) << 16 | y1 as u32
+        vec![y0 as u32, y1 as u32]
     }
 
     /// Composes from the frame written into `inputView()`; the result is in `outputView()`.
-    /// `head` as in `compose`.
+    /// `head` (a `TrackStep.head`): the mouth's shape comes from the points with the head's
+    /// motion undone, the inner mouth is sampled at the frame's points.
     #[wasm_bindgen(js_name = composeInput)]
     pub fn compose_input(
         &mut self,
@@ -388,7 +403,13 @@ impl JsCompositor {
         frame_points: &[f32],
         head: Option<Box<[f32]>>,
     ) -> Result<(), JsError> {
-        self.compose_into_out(None, width, height, frame_points, head.as_deref())
+        let pts = MouthPoints::from_flat(frame_points).map_err(into_error)?;
+        let shape = match head.as_deref() {
+            Some(h) => Similarity::from_slice(h).map_err(into_error)?.inverse().apply_points(&pts),
+            None => pts,
+        };
+        let img = RgbaView::new("video frame", &self.input, width as usize, height as usize).map_err(into_error)?;
+        self.inner.compose_to(img, &pts, &shape, &mut self.canvas).map(|_| ()).map_err(into_error)
     }
 
     /// A view of the last composed frame in wasm memory (valid until the next call).
@@ -396,110 +417,5 @@ impl JsCompositor {
     pub fn output_view(&self) -> js_sys::Uint8Array {
         // SAFETY: aliases the canvas, never resized after construction.
         unsafe { js_sys::Uint8Array::view(self.canvas.data()) }
-    }
-}
-
-impl JsCompositor {
-    fn compose_into_out(
-        &mut self,
-        frame: Option<&[u8]>,
-        width: u32,
-        height: u32,
-        frame_points: &[f32],
-        head: Option<&[f32]>,
-    ) -> Result<(), JsError> {
-        let pts = MouthPoints::from_flat(frame_points).map_err(js_err)?;
-        let shape = match head {
-            Some(h) => head_similarity(h)?.inverse().apply_points(&pts),
-            None => pts,
-        };
-        let data = frame.unwrap_or(&self.input);
-        let img = RgbaView::new("video frame", data, width as usize, height as usize).map_err(js_err)?;
-        self.inner.compose_to(img, &pts, &shape, &mut self.canvas).map(|_| ()).map_err(js_err)
-    }
-}
-
-/// A head transform from JS ([a, b, tx, ty]); refused unless finite with a plausible scale.
-fn head_similarity(h: &[f32]) -> Result<Similarity, JsError> {
-    let [a, b, tx, ty] = <[f32; 4]>::try_from(h)
-        .map_err(|_| JsError::new(&format!("the head transform needs 4 numbers [a, b, tx, ty], got {}", h.len())))?;
-    let sim = Similarity { a, b, tx, ty };
-    if !sim.is_finite() || !(0.1..=10.0).contains(&sim.scale()) {
-        return Err(JsError::new("the head transform is not finite or scales by less than 0.1 or more than 10"));
-    }
-    Ok(sim)
-}
-
-/// Tracking and composition in one: the photo and its points, the reference
-/// frame and its points; then one call per frame returns the tracked points
-/// and leaves the talking frame in `output`.
-#[wasm_bindgen]
-pub struct Session {
-    tracker: JsTracker,
-    compositor: JsCompositor,
-}
-
-#[wasm_bindgen]
-impl Session {
-    #[wasm_bindgen(constructor)]
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        photo: &[u8],
-        photo_width: u32,
-        photo_height: u32,
-        photo_points: &[f32],
-        frame: &[u8],
-        frame_width: u32,
-        frame_height: u32,
-        frame_points: &[f32],
-        mode: &str,
-        edge_threshold: f32,
-        h_edge: u32,
-    ) -> Result<Session, JsError> {
-        let compositor =
-            JsCompositor::new(photo, photo_width, photo_height, photo_points, frame_points, edge_threshold, h_edge)?;
-        let tracker = JsTracker::new(frame, frame_width, frame_height, frame_points, mode, edge_threshold)?;
-        Ok(Session { tracker, compositor })
-    }
-
-    /// Tracks a frame and composes its talking frame (read it with `output`/`outputView`).
-    /// The mouth's shape comes from the shape points (in "stabilized" mode the
-    /// points with the head's motion removed, so only the mouth's own movement
-    /// reaches the photo); the inner mouth is sampled at the frame's points.
-    pub fn process(&mut self, rgba: &[u8]) -> Result<TrackResult, JsError> {
-        let (w, h) = (self.tracker.width, self.tracker.height);
-        let result = self.tracker.track(rgba)?;
-        self.compositor.compose_into_out(Some(rgba), w, h, &result.points, Some(&result.head[..]))?;
-        Ok(result)
-    }
-
-    /// The input buffer view (see `Tracker.inputView`); then call `processInput()`.
-    #[wasm_bindgen(js_name = inputView)]
-    pub fn input_view(&mut self) -> js_sys::Uint8Array {
-        self.tracker.input_view()
-    }
-
-    /// Tracks and composes the frame written into `inputView()`.
-    #[wasm_bindgen(js_name = processInput)]
-    pub fn process_input(&mut self) -> Result<TrackResult, JsError> {
-        let (w, h) = (self.tracker.width, self.tracker.height);
-        let result = self.tracker.track_input()?;
-        let pts = MouthPoints::from_flat(&result.points).map_err(js_err)?;
-        let shape = MouthPoints::from_flat(&result.shape_points).map_err(js_err)?;
-        let img = view("video frame", &self.tracker.input, w, h)?;
-        self.compositor.inner.compose_to(img, &pts, &shape, &mut self.compositor.canvas).map_err(js_err)?;
-        Ok(result)
-    }
-
-    /// A copy of the last talking frame (photo-sized RGBA).
-    #[wasm_bindgen(getter)]
-    pub fn output(&self) -> Vec<u8> {
-        self.compositor.canvas.data().to_vec()
-    }
-
-    /// A view of the last talking frame in wasm memory (valid until the next call).
-    #[wasm_bindgen(js_name = outputView)]
-    pub fn output_view(&self) -> js_sys::Uint8Array {
-        self.compositor.output_view()
     }
 }

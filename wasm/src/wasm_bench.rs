@@ -1,4 +1,5 @@
-//! Thin wasm exports for the browser bench (`bench/`, `npm run bench`): NCC
+//! Thin wasm exports for the browser bench (`bench/`, `npm run bench`), only in
+//! the build with the `bench` feature (`scripts/build-wasm.sh --bench`): NCC
 //! matching of many points timed on its own, and the windows the engine
 //! uses, so that the bench can give OpenCV.js exactly the same work. No
 //! algorithm lives here: everything calls the public functions of
@@ -8,15 +9,11 @@ use wasm_bindgen::prelude::*;
 
 use crate::compose::{ComposeParams, Compositor};
 use crate::edges::Rect;
-use crate::error::CoreError;
 use crate::frame::{Plane, RgbaView};
 use crate::ncc::{Content, Integral, Matcher, Offsets, Template};
 use crate::points::MouthPoints;
+use crate::wasm_api::into_error;
 use crate::windows::{robust_windows, scaled_sizes};
-
-fn js_err(e: CoreError) -> JsError {
-    JsError::new(&e.to_string())
-}
 
 /// Numbers per window in the flat arrays: content (s_start, s_end, t_start,
 /// t_end), then offsets (dx_min, dx_max, dy_min, dy_max).
@@ -58,7 +55,7 @@ impl NccBench {
     /// Adds a frame (RGBA) and the integer pixels of its points (x, y pairs).
     #[wasm_bindgen(js_name = addFrame)]
     pub fn add_frame(&mut self, rgba: &[u8], anchors: &[i32]) -> Result<(), JsError> {
-        let view = RgbaView::new("bench frame", rgba, self.width, self.height).map_err(js_err)?;
+        let view = RgbaView::new("bench frame", rgba, self.width, self.height).map_err(into_error)?;
         let mut plane = Plane::new(self.width, self.height);
         view.channel_into(1, &mut plane);
         self.planes.push(plane);
@@ -135,7 +132,7 @@ impl NccBench {
 /// (`windows::robust_windows` at the clip's scale), `WIN` numbers per point.
 #[wasm_bindgen(js_name = robustWindows)]
 pub fn robust_windows_flat(points: &[f32]) -> Result<Vec<i32>, JsError> {
-    let m = MouthPoints::from_flat(points).map_err(js_err)?;
+    let m = MouthPoints::from_flat(points).map_err(into_error)?;
     let (half, margin) = scaled_sizes(&m);
     let mut out = Vec::with_capacity(26 * WIN);
     for w in robust_windows(&m, half, margin) {
@@ -155,10 +152,10 @@ pub fn compose_window(
     photo_points: &[f32],
     first_frame_points: &[f32],
 ) -> Result<Vec<u32>, JsError> {
-    let img = RgbaView::new("photo", photo, width as usize, height as usize).map_err(js_err)?;
-    let pp = MouthPoints::from_flat(photo_points).map_err(js_err)?;
-    let fp = MouthPoints::from_flat(first_frame_points).map_err(js_err)?;
-    let c = Compositor::new(img, &pp, &fp, ComposeParams::default()).map_err(js_err)?;
+    let img = RgbaView::new("photo", photo, width as usize, height as usize).map_err(into_error)?;
+    let pp = MouthPoints::from_flat(photo_points).map_err(into_error)?;
+    let fp = MouthPoints::from_flat(first_frame_points).map_err(into_error)?;
+    let c = Compositor::new(img, &pp, &fp, ComposeParams::default()).map_err(into_error)?;
     let w = c.window();
     Ok([w.x0, w.y0, w.x1, w.y1].iter().map(|&v| v as u32).collect())
 }
