@@ -5,14 +5,10 @@
 
 import { openSync, readSync, closeSync, statSync, readFileSync } from 'node:fs';
 import { basename } from 'node:path';
+import { enginePointModel } from './engine-node.mjs';
 
-/** The 26 point names of wasm/src/points.rs `NAMES` (a test keeps the two equal). */
-export const POINT_NAMES = [
-  '8.4', '8.6', '8.9', '8.1', '8.10', '8.5', '8.3',
-  'P84_88', '8.8', 'P88_82', '8.2', 'P82_87', '8.7', 'P87_83',
-  '2.4', '2.7', '2.2', '2.6', '2.5', '2.9', '2.3', '2.8',
-  '2.1', '10.8', '10.7', '9.15',
-];
+/** The engine's 26 point names in its order, or null before the engine is built (then only the page checks the names). */
+export const POINT_NAMES = (await enginePointModel())?.names ?? null;
 
 /** A partial point file must hold at least these (points.rs `REQUIRED_FOR_FILL`). */
 export const REQUIRED_POINTS = ['8.4', '8.3', '8.1', '8.2'];
@@ -428,7 +424,7 @@ export function checkPoints(path, forWhat, media, mediaPath) {
     fail(`${what} ${path} has no valid "width" and "height" (positive integers)`);
   }
   if (!points || typeof points !== 'object' || Array.isArray(points)) fail(`${what} ${path} has no "points" object`);
-  const unknown = Object.keys(points).filter((k) => !POINT_NAMES.includes(k));
+  const unknown = POINT_NAMES ? Object.keys(points).filter((k) => !POINT_NAMES.includes(k)) : [];
   if (unknown.length) fail(`${what} ${path} has unknown point name${unknown.length > 1 ? 's' : ''} ${unknown.slice(0, 5).join(', ')}`);
   for (const [k, v] of Object.entries(points)) {
     if (!Array.isArray(v) || v.length !== 2 || !v.every((n) => typeof n === 'number' && Number.isFinite(n))) {

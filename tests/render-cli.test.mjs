@@ -104,12 +104,12 @@ const base = (i, over = {}) => {
 
 // ---------------------------------------------------------------------------------------------
 
-test('the CLI knows the same 26 point names as the engine', () => {
-  const src = readFileSync(join(ROOT, 'wasm/src/points.rs'), 'utf8');
-  const m = src.match(/pub const NAMES: \[&str; N_POINTS\] = \[([^\]]*)\]/);
-  assert.ok(m, 'NAMES in points.rs');
-  const names = [...m[1].matchAll(/"([^"]+)"/g)].map((x) => x[1]);
-  assert.deepEqual(POINT_NAMES, names);
+test('the CLI takes the 26 point names from the built engine', () => {
+  assert.ok(POINT_NAMES, 'the engine is built (bash scripts/build-wasm.sh)');
+  assert.equal(new Set(POINT_NAMES).size, 26);
+  const bad = tmp('bad-name.face.json');
+  writeFileSync(bad, JSON.stringify({ format: 'talkface.face/1', width: 10, height: 10, points: { 'no.such': [1, 2] } }));
+  assert.throws(() => checkPoints(bad, 'photo', null, 'x'), /unknown point name no\.such/);
 });
 
 test('the built-in example is complete and consistent', () => {

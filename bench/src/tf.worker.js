@@ -1,11 +1,13 @@
 // talkface engine in a worker (as the page runs it): one worker per build, plain or SIMD, so
 // both can be loaded side by side. Timed loops only call the engine; everything they need is
 // prepared beforehand. Messages: { id, cmd, args } → { id, result } | { id, error }.
-import init, * as tf from '../../web/src/wasm-pkg/talkface.js';
+// The bench's build of the engine: the page's, plus the bench exports (NccBench, robustWindows,
+// composeWindow) of the cargo feature `bench` (`bash scripts/build-wasm.sh --bench`).
+import init, * as tf from '../../.cache/wasm-pkg-bench/talkface.js';
 
 const WASM = {
-  plain: new URL('../../web/src/wasm-pkg/talkface_bg.wasm', import.meta.url),
-  simd: new URL('../../web/src/wasm-pkg/talkface_simd_bg.wasm', import.meta.url),
+  plain: new URL('../../.cache/wasm-pkg-bench/talkface_bg.wasm', import.meta.url),
+  simd: new URL('../../.cache/wasm-pkg-bench/talkface_simd_bg.wasm', import.meta.url),
 };
 const EDGE = 100; // the page's defaults (web/index.html: t = 100, H_edge = 2)
 const H_EDGE = 2;
@@ -39,9 +41,7 @@ const cmds = {
     out.set(refPoints, 0);
     for (let i = 1; i < frames.length; i++) {
       t.inputView().set(frames[i]);
-      const r = t.trackInput();
-      out.set(r.points, i * 52);
-      r.free();
+      out.set(t.trackInput().points, i * 52);
     }
     t.free();
     return out;
@@ -92,9 +92,7 @@ const cmds = {
     const t0 = performance.now();
     for (let i = 1; i < frames.length; i++) {
       t.inputView().set(frames[i]);
-      const r = t.trackInput();
-      r.points; // the page reads them
-      r.free();
+      t.trackInput().points; // the page reads them
     }
     const ms = (performance.now() - t0) / (frames.length - 1);
     t.free();
@@ -113,9 +111,8 @@ const cmds = {
     for (let i = 1; i < frames.length; i++) {
       const fp = points.subarray(i * 52, i * 52 + 52);
       // Only the frame rows the compositor reads (the inner mouth) are copied in.
-      const rows = c.inputRows(height, fp);
-      const a = (rows >>> 16) * width * 4, b = (rows & 0xffff) * width * 4;
-      c.inputView(width, height).set(frames[i].subarray(a, b), a);
+      const [y0, y1] = c.inputRows(height, fp);
+      c.inputView(width, height).set(frames[i].subarray(y0 * width * 4, y1 * width * 4), y0 * width * 4);
       c.composeInput(width, height, fp);
       sum += c.outputView()[0];
     }

@@ -277,7 +277,8 @@ impl JsTracker {
     ) -> Result<JsTracker, JsError> {
         let first = RgbaView::new("reference frame", rgba, width as usize, height as usize).map_err(into_error)?;
         let pts = MouthPoints::from_flat(points).map_err(into_error)?;
-        let ModeOf(mode) = serde_wasm_bindgen::from_value(mode).map_err(into_error)?;
+        let ModeOf(mode) =
+            serde_wasm_bindgen::from_value(mode).map_err(|e| into_error(format!("tracking mode: {e}")))?;
         let params = TrackerParams { edge_threshold, mode, ..TrackerParams::default() };
         let inner = Tracker::new(first, &pts, params).map_err(into_error)?;
         Ok(JsTracker { inner, width, height, input: vec![0; rgba.len()], landmarks: Vec::new() })

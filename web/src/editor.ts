@@ -10,6 +10,8 @@ export interface PointModelInfo {
   names: string[];
   partners: [string, string][];
   midline: string[];
+  /** The engine's mid-line as weights: its x is Σ midlineWeights[i] · x of point i. */
+  midlineWeights: number[];
   groups: string[];
 }
 
@@ -259,20 +261,8 @@ export class PointsEditor {
   }
 
   private midlineX(p: Float32Array): number {
-    // Same mid-line as the engine's symmetrize (§4.2.2): mean of pair centres and mid-line points.
-    let sum = 0;
-    let n = 0;
-    for (let i = 0; i < this.partnerOf.length; i++) {
-      const j = this.partnerOf[i];
-      if (j > i) {
-        sum += (p[2 * i] + p[2 * j]) / 2;
-        n++;
-      } else if (this.isMid[i]) {
-        sum += p[2 * i];
-        n++;
-      }
-    }
-    return n ? sum / n : 0;
+    // The engine's mid-line, the axis its symmetrize mirrors about (§4.2.2).
+    return this.model.midlineWeights.reduce((sum, w, i) => sum + w * p[2 * i], 0);
   }
 
   private down(e: PointerEvent): void {

@@ -1,14 +1,18 @@
 /**
  * The engine as the workers see it: a small interface over the wasm-bindgen
- * module (`./wasm-pkg/talkface.js`). Only workers import this file; the UI
- * thread never runs the engine.
+ * module (`./wasm-pkg/talkface.js`, built from wasm/src/wasm_api.rs, whose
+ * TypeScript types — `PointModel`, `TrackStep`, `TrackMode`… — it re-exports).
+ * Only workers import this file; the UI thread never runs the engine.
  *
  * `loadEngine` checks that the build has every class and function the page
  * uses; an engine built without one (an old `wasm-pkg/`) is a load error
  * that names what is missing, never a silent substitute.
  */
 import init, * as wasm from './wasm-pkg/talkface.js';
+import type { PointModel, TrackMode, TrackStep } from './wasm-pkg/talkface.js';
 import simdWasmUrl from './wasm-pkg/talkface_simd_bg.wasm?url';
+
+export type { GuideUse, MouthState, PointModel, PointSpan, TrackMode, TrackStep } from './wasm-pkg/talkface.js';
 
 /** A 29-byte module with one SIMD instruction (i32x4.splat): valid only where wasm SIMD runs. */
 const SIMD_PROBE = new Uint8Array([
@@ -18,16 +22,10 @@ const SIMD_PROBE = new Uint8Array([
 export const engineSimd = WebAssembly.validate(SIMD_PROBE);
 
 /**
- * `robust` (the engine's default) estimates the head's motion as a shift; `guided` (the page's
- * default) is robust pulled frame by frame towards the face detector's points (the engine's
- * `guide` module; the page runs the detector first, guide-pass.ts), with the head's similarity
- * from the detector's rigid landmarks (`landmark_head`) in `TrackStep.head`; `stabilized` removes the
- * head's similarity (turn, scale) before tracking; `thesis` and `fixed` are chapter 3 and its
- * fixed-window baseline.
+ * Detector guidance for `createTracker` in `guided` mode (the page's default: robust tracking
+ * pulled frame by frame towards the face detector's points, the engine's `guide` module; the page
+ * runs the detector first, guide-pass.ts).
  */
-export type TrackMode = 'guided' | 'stabilized' | 'robust' | 'thesis' | 'fixed';
-
-/** Detector guidance for `createTracker` in `guided` mode. */
 export interface TrackerGuide {
   /** The detector's 52 numbers on the reference frame (NaN or empty: no face there). */
   reference: Float32Array;
@@ -39,19 +37,6 @@ export interface TrackerGuide {
    * the compositor carries only the mouth's own motion to the photo. Absent or unusable: no head.
    */
   headReference?: Float32Array;
-}
-
-export interface TrackStep {
-  points: Float32Array; // 52 numbers, image coordinates
-  /** The head's similarity [a, b, tx, ty], reference frame → this frame (the identity except in `stabilized` and `guided`). */
-  head: Float32Array;
-  state: number; // 0 opening, 1 closing
-  changed: boolean;
-  closed: number; // bit0..2 = closed-mouth shapes S1..S3
-  mw0: number;
-  mh0: number;
-  /** `guided` mode: 0 no detection on this frame, 1 detection too far off (ignored), 2 used. */
-  guide: number;
 }
 
 export interface EngineTracker {
@@ -73,15 +58,7 @@ export interface EngineCompositor {
   free(): void;
 }
 
-export interface PointModel {
-  names: string[];
-  partners: [string, string][];
-  midline: string[];
-  groups: string[];
-  template: [number, number][];
-}
-
-/** What the page needs from the engine build (classes and functions of `wasm/src/api.rs`). */
+/** What the page needs from the engine build (the classes and functions of wasm/src/wasm_api.rs). */
 const REQUIRED = ['Tracker', 'Compositor', 'pointModel', 'fitTemplateToBox', 'fillPoints', 'symmetrize', 'pointProblems'] as const;
 
 /** Names in `REQUIRED` that the loaded module does not export (empty for a complete build). */
@@ -105,8 +82,12 @@ export function loadEngine(): Promise<void> {
   return ready;
 }
 
+let model: PointModel | null = null;
+
+/** The engine's point model (names, partners, mid-line, MW0/MH0 definitions…), fetched once. */
 export function pointModel(): PointModel {
-  return JSON.parse(wasm.pointModel()) as PointModel;
+  model ??= wasm.pointModel();
+  return model;
 }
 export const fitTemplateToBox = (x0: number, y0: number, x1: number, y1: number): Float32Array =>
   wasm.fitTemplateToBox(x0, y0, x1, y1);
@@ -114,38 +95,37 @@ export const fillPoints = (names: string[], xy: Float32Array): Float32Array => w
 export const symmetrize = (xy: Float32Array): Float32Array => wasm.symmetrize(xy);
 export const pointProblems = (xy: Float32Array, w: number, h: number): string => wasm.pointProblems(xy, w, h);
 
-/** MW0 and MH0 of a point set, the thesis's FAPUs (Alg. 3.1 step 1.2), for the reference frame's row. */
-export const fapu = {
-  mw0: (p: Float32Array): number => p[12] - p[0], // 8.3.x − 8.4.x
-  mh0: (p: Float32Array): number => p[21] - p[5], // 8.2.y − 8.9.y
-};
+/** Index in a 52-number point list of coordinate `axis` (0 x, 1 y) of the named point. */
+function coordinate(m: PointModel, name: string, axis: 0 | 1): number {
+  return 2 * m.names.indexOf(name) + axis;
+}
 
-const NO_DETECTION = new Float32Array(0);
+/** MW0 and MH0 of a point set, the thesis's FAPUs (Alg. 3.1 step 1.2), as `pointModel()` defines them. */
+export const fapu = {
+  mw0: (p: Float32Array): number => {
+    const m = pointModel();
+    return p[coordinate(m, m.mw0.to, 0)] - p[coordinate(m, m.mw0.from, 0)];
+  },
+  mh0: (p: Float32Array): number => {
+    const m = pointModel();
+    return p[coordinate(m, m.mh0.to, 1)] - p[coordinate(m, m.mh0.from, 1)];
+  },
+};
 
 export function createTracker(
   rgba: Uint8Array, width: number, height: number, points: Float32Array, mode: TrackMode, edgeThreshold: number,
   guide?: TrackerGuide,
 ): EngineTracker {
   if (mode === 'guided' && !guide) throw new Error('guided tracking needs the detector\'s points');
-  const t = new wasm.Tracker(rgba, width, height, points, mode === 'guided' ? 'robust' : mode, edgeThreshold);
-  const guided = mode === 'guided' && !!guide;
-  if (guided) t.setGuide(guide.reference, guide.gain ?? Number.NaN); // NaN: the engine's default
-  const withHead = guided && !!guide.headReference && t.setGuideHead(guide.headReference);
+  const t = new wasm.Tracker(rgba, width, height, points, mode, edgeThreshold);
+  const g = mode === 'guided' ? guide : undefined; // the other modes take no detections
+  if (g) t.setGuide(g.reference, g.gain ?? Number.NaN); // NaN: the engine's default
+  const withHead = !!g?.headReference && t.setGuideHead(g.headReference);
   return {
     headFollowed: withHead,
     track(frame, detected, rigid) {
       t.inputView().set(frame); // straight into engine memory, one copy less
-      const r = withHead
-        ? t.trackInputGuidedHead(detected ?? NO_DETECTION, rigid ?? NO_DETECTION)
-        : guided ? t.trackInputGuided(detected ?? NO_DETECTION) : t.trackInput();
-      try {
-        return {
-          points: r.points.slice(), head: r.head.slice(), state: r.state, changed: r.changed, closed: r.closed,
-          mw0: r.mw0, mh0: r.mh0, guide: r.guide,
-        };
-      } finally {
-        r.free();
-      }
+      return t.trackInput(g ? detected : undefined, withHead ? rigid : undefined);
     },
     free: () => t.free(),
   };
@@ -160,9 +140,8 @@ export function createCompositor(
   return {
     compose: (f, fw, fh, fp, head) => {
       // Only the rows the compositor reads (the frame's inner mouth) are copied in.
-      const rows = c.inputRows(fh, fp);
-      const a = (rows >>> 16) * fw * 4, b = (rows & 0xffff) * fw * 4;
-      c.inputView(fw, fh).set(f.subarray(a, b), a);
+      const [y0, y1] = c.inputRows(fh, fp);
+      c.inputView(fw, fh).set(f.subarray(y0 * fw * 4, y1 * fw * 4), y0 * fw * 4);
       c.composeInput(fw, fh, fp, head);
       return c.outputView();
     },

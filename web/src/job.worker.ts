@@ -8,7 +8,8 @@ import {
 } from 'mediabunny';
 import { serve, transferring, type JobContext } from './bridge';
 import {
-  createCompositor, createTracker, fapu, loadEngine, type EngineCompositor, type TrackerGuide, type TrackMode,
+  createCompositor, createTracker, fapu, loadEngine, type EngineCompositor, type GuideUse, type MouthState,
+  type TrackerGuide, type TrackMode,
 } from './engine';
 import { createExportFile, type ExportFile } from './export-store';
 import { PacketPool } from './packet-pool';
@@ -79,18 +80,18 @@ async function track(a: TrackArgs, ctx: JobContext) {
     const guide: TrackerGuide | undefined = a.mode === 'guided'
       ? { reference: detected(ref) ?? new Float32Array(0), gain: a.guideGain, headReference: rigid(ref) }
       : undefined;
-    const counted = (g: number) => {
-      if (g === 2) out.guidedFrames++;
-      else if (g === 1) out.guideRejected++;
+    const counted = (g: GuideUse) => {
+      if (g === 'used') out.guidedFrames++;
+      else if (g === 'rejected') out.guideRejected++;
     };
     const put = (
       i: number, p: Float32Array, head: ArrayLike<number>,
-      state: number, closed: number, changed: boolean, mw: number, mh: number,
+      state: MouthState, closed: readonly boolean[], changed: boolean, mw: number, mh: number,
     ) => {
       out.points.set(p, i * 52);
       out.head.set(head, i * 4);
-      out.states[i] = state;
-      out.closed[i] = closed;
+      out.states[i] = state === 'closing' ? 1 : 0;
+      out.closed[i] = closed.reduce((bits, c, k) => bits | (Number(c) << k), 0); // bit k: shape S(k+1)
       out.changed[i] = changed ? 1 : 0;
       out.mw0[i] = mw;
       out.mh0[i] = mh;
@@ -116,7 +117,7 @@ async function track(a: TrackArgs, ctx: JobContext) {
           refRgba = rgba.slice();
           tracker = createTracker(refRgba, w, h, a.refPoints, a.mode, a.edge, guide);
           out.headFollowed = tracker.headFollowed;
-          put(i, a.refPoints, IDENTITY_HEAD, 0, 0, false, fapu.mw0(a.refPoints), fapu.mh0(a.refPoints));
+          put(i, a.refPoints, IDENTITY_HEAD, 'opening', [], false, fapu.mw0(a.refPoints), fapu.mh0(a.refPoints));
         } else if (tracker) {
           const r = tracker.track(rgba, detected(i), rigid(i));
           counted(r.guide);
