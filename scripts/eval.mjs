@@ -23,6 +23,7 @@ import os from 'node:os';
 import { basename, dirname, extname, join, relative, resolve } from 'node:path';
 import { fileURLToPath, pathToFileURL } from 'node:url';
 import { InputError, checkPhoto, checkVideo } from './render-inputs.mjs';
+import { enginePointModel } from './engine-node.mjs';
 import { MODES, PageError, findChrome, oneLine, parseArgs as parseRenderArgs, render } from './render.mjs';
 import { buildHarness, cropInto, probeVideo, rgbaFrames, rgbaImage, startHarness } from '../eval/harness.mjs';
 import {
@@ -36,13 +37,8 @@ const FIXTURES = resolve(ROOT, process.env.TALKFACE_FIXTURES || '../shared/fixtu
 const FIXTURE_CLIPS = ['d18', 'd10', 'd3'];
 /** Default modes: the thesis's fixed windows, our tracker, guided by the face detector, with head-motion compensation. */
 export const DEFAULT_MODES = ['fixed', 'robust', 'guided', 'stabilized'];
-/** The 26 names in the engine's order (the detector's 52 numbers follow it). */
-const NAMES = [
-  '8.4', '8.6', '8.9', '8.1', '8.10', '8.5', '8.3',
-  'P84_88', '8.8', 'P88_82', '8.2', 'P82_87', '8.7', 'P87_83',
-  '2.4', '2.7', '2.2', '2.6', '2.5', '2.9', '2.3', '2.8',
-  '2.1', '10.8', '10.7', '9.15',
-];
+/** The 26 names in the engine's order (the detector's 52 numbers follow it); null before the engine is built. */
+const NAMES = (await enginePointModel())?.names ?? null;
 /** Default --step: the detector on every 2nd output frame (15 a second at 30 fps). */
 export const DEFAULT_STEP = 2;
 /** Longest side of an image given to the detector; larger ones are scaled down (as the page does, 640). */
@@ -226,6 +222,7 @@ const say = (s) => process.stderr.write(`[eval] ${s}\n`);
 /** Named points `{ name: [x, y] }` of one detector result (offset by a crop's origin), or null. */
 function named(r, dx = 0, dy = 0) {
   if (!r || !r.found) return null;
+  if (!NAMES) throw new Error('the engine is not built (bash scripts/build-wasm.sh)');
   const out = {};
   for (const n of REF_POINTS) {
     const i = NAMES.indexOf(n);
