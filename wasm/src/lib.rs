@@ -31,7 +31,7 @@ pub use tracking::{closed_mouth, edges, mouth_state, ncc, ncc_int, tracker, wind
 
 #[cfg(target_arch = "wasm32")]
 mod wasm_api;
-#[cfg(target_arch = "wasm32")]
+#[cfg(all(target_arch = "wasm32", feature = "bench"))]
 mod wasm_bench;
 
 pub use error::CoreError;

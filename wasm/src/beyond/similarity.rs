@@ -2,6 +2,7 @@
 //! the head's motion between frames ([`crate::head_motion`],
 //! [`crate::landmark_head`]), fitted by least squares.
 
+use crate::error::CoreError;
 use crate::points::{MouthPoints, Pt};
 
 /// A similarity transform x' = a·x − b·y + tx, y' = b·x + a·y + ty
@@ -80,6 +81,28 @@ impl Similarity {
         self.a.is_finite() && self.b.is_finite() && self.tx.is_finite() && self.ty.is_finite()
     }
 
+    /// From `[a, b, tx, ty]` given by a caller (a tracked frame's head, stored and handed back).
+    ///
+    /// # Errors
+    /// Unless it has 4 finite numbers and scales by 0.1 to 10 (so that its inverse is sound).
+    pub fn from_slice(h: &[f32]) -> Result<Similarity, CoreError> {
+        let [a, b, tx, ty] = <[f32; 4]>::try_from(h).map_err(|_| {
+            CoreError::Parameter(format!("the head transform needs 4 numbers [a, b, tx, ty], got {}", h.len()))
+        })?;
+        let sim = Similarity { a, b, tx, ty };
+        if !sim.is_finite() || !(0.1..=10.0).contains(&sim.scale()) {
+            return Err(CoreError::Parameter(
+                "the head transform is not finite or scales by less than 0.1 or more than 10".into(),
+            ));
+        }
+        Ok(sim)
+    }
+
+    /// `[a, b, tx, ty]`, as [`Similarity::from_slice`] reads it.
+    pub fn to_array(&self) -> [f32; 4] {
+        [self.a, self.b, self.tx, self.ty]
+    }
+
     /// All points mapped.
     pub fn apply_points(&self, m: &MouthPoints) -> MouthPoints {
         let mut out = *m;
@@ -129,5 +152,20 @@ impl Similarity {
             ty: (mdy - (b * msx + a * msy)) as f32,
         };
         s.is_finite().then_some(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_head_from_a_slice_is_checked() {
+        let s = Similarity::about(Pt::new(10.0, 20.0), 1.1, 0.1, 3.0, -2.0);
+        assert_eq!(Similarity::from_slice(&s.to_array()), Ok(s));
+        assert!(Similarity::from_slice(&[1.0, 0.0, 0.0]).is_err());
+        assert!(Similarity::from_slice(&[f32::NAN, 0.0, 0.0, 0.0]).is_err());
+        assert!(Similarity::from_slice(&[0.0, 0.0, 0.0, 0.0]).is_err(), "degenerate: no inverse");
+        assert!(Similarity::from_slice(&[20.0, 0.0, 0.0, 0.0]).is_err());
     }
 }

@@ -40,7 +40,7 @@ use crate::closed_mouth::{detect, ClosedMouth};
 use crate::edges::{Rect, DEFAULT_EDGE_THRESHOLD};
 use crate::error::CoreError;
 use crate::frame::{Plane, RgbaView};
-use crate::guide::{Guide, GuideUse};
+use crate::guide::{Guide, GuideParams, GuideUse};
 use crate::head_motion::Similarity;
 use crate::landmark_head::LandmarkHead;
 use crate::mouth_state::{MouthState, StateDetector, DEFAULT_DEAD_BAND};
@@ -118,6 +118,13 @@ pub enum TrackMode {
     /// the real clips: `docs/decisions/003-stabilized-mode.md`). The robust
     /// options apply to the inner Robust tracker.
     Stabilized,
+    /// Robust tracking pulled each frame towards a face detector's points
+    /// ([`crate::guide`], [`Tracker::track_guided`]): the tracker starts with
+    /// a guide of [`GuideParams::default`] and no detection on the first
+    /// frame; [`Tracker::set_guide`] gives that detection and the gain, and
+    /// [`Tracker::set_guide_head`] the head's motion from the detector's rigid
+    /// landmarks. Computes exactly what Robust with `set_guide` computes.
+    Guided,
 }
 
 /// The departures of [`TrackMode::Robust`] (also used by
@@ -286,6 +293,9 @@ impl Tracker {
     /// [`CoreError::Points`] when a starting point is not finite, [`CoreError::Parameter`] for a
     /// bad edge threshold; in Stabilized mode also the errors of the stabilised canvas.
     pub fn new(first: RgbaView, points: &MouthPoints, params: TrackerParams) -> Result<Tracker, CoreError> {
+        // Guided tracks as Robust does, with a guide from the start.
+        let guided = params.mode == TrackMode::Guided;
+        let params = if guided { TrackerParams { mode: TrackMode::Robust, ..params } } else { params };
         if !points.0.iter().all(|p| p.is_finite()) {
             return Err(CoreError::Points("a starting point is not a finite number".into()));
         }
@@ -392,7 +402,7 @@ impl Tracker {
             ref_radius: ((robust::REF_RADIUS * mw_ref).round() as i32).max(2),
             stab,
             frame_map: None,
-            guide: None,
+            guide: guided.then(|| Guide::new(GuideParams::default(), points, None)),
             guide_head: None,
         })
     }
@@ -461,8 +471,8 @@ impl Tracker {
                 self.integ.build(&self.cur, points_rect(&prev_pts, self.local_reach, self.width, self.height));
                 self.track_chapter3(&frame, false, &prev_pts.0)
             }
-            // Stabilized mode returned above (its inner tracker is Robust).
-            TrackMode::Robust | TrackMode::Stabilized => {
+            // Stabilized mode returned above (its inner tracker is Robust); Guided runs as Robust (`new`).
+            TrackMode::Robust | TrackMode::Stabilized | TrackMode::Guided => {
                 let hr = downsample(&self.cur, area, &mut self.cur_pyr.half);
                 let qr = downsample(&self.cur_pyr.half, hr, &mut self.cur_pyr.quarter);
                 self.integ_h.build(&self.cur_pyr.half, hr);
