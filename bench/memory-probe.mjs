@@ -10,20 +10,17 @@
 // includeObjectsCollectedByMajorGC; PROBE_SAMPLING_ALL=1: every allocation, scavenged too; the
 // page's source maps are not applied: sites are in dist/, build it with --minify false).
 //   node bench/memory-probe.mjs SECONDS [--gc] [--snap AT]   (AT: fraction of frames, e.g. 0.5)
-import { spawn } from 'node:child_process';
 import { mkdtempSync, rmSync, writeFileSync } from 'node:fs';
-import { createServer } from 'node:net';
 import os from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { createRequire } from 'node:module';
+
+import { launchPersistent, startPreview } from '../scripts/lib/browser.mjs';
 
 const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 const SECONDS = Number(process.argv[2]);
 const GC = process.argv.includes('--gc');
 const snapAt = process.argv.includes('--snap') ? Number(process.argv[process.argv.indexOf('--snap') + 1]) : null;
-const require = createRequire(join(ROOT, 'package.json'));
-const { chromium } = require('playwright-core');
 const CACHE = join(ROOT, '.cache/bench');
 const model = join(CACHE, `models/synthetic-1280x720-${SECONDS}s-30fps.mp4`);
 const photo = join(ROOT, '../shared/fixtures/photos/woman-frontal.jpg');
@@ -31,23 +28,8 @@ const photoPts = join(CACHE, 'woman-frontal.face.json');
 const MB = 1 << 20;
 const say = (s) => console.error(`[probe ${SECONDS}s] ${s}`);
 
-function freePort() {
-  return new Promise((res) => {
-    const s = createServer();
-    s.listen(0, '127.0.0.1', () => {
-      const { port } = s.address();
-      s.close(() => res(port));
-    });
-  });
-}
-const port = await freePort();
-const child = spawn(process.execPath, [join(ROOT, 'node_modules/vite/bin/vite.js'), 'preview', ...(process.env.PROBE_DIST ? ['--outDir', process.env.PROBE_DIST] : []), '--host', '127.0.0.1', '--port', String(port), '--strictPort', '--bypass-lock'], { cwd: ROOT, stdio: 'ignore' });
-process.on('exit', () => child.kill('SIGKILL'));
-const url = `http://127.0.0.1:${port}/`;
-for (;;) {
-  try { if ((await fetch(url)).ok) break; } catch { /* */ }
-  await new Promise((r) => setTimeout(r, 100));
-}
+const server = await startPreview(process.env.PROBE_DIST ? { outDir: process.env.PROBE_DIST } : {});
+const { url } = server;
 
 const HOOK = `(() => { const c = (self.__probe = {}); const add = (k, n) => { const e = (c[k] ||= { n: 0, bytes: 0 }); e.n++; e.bytes += n; };
 const wrap = (proto, name, key, size) => { if (!proto || !proto[name]) return; const f = proto[name]; proto[name] = function (...a) { const r = f.apply(this, a);
@@ -68,9 +50,9 @@ ctor('VideoFrame', (i) => i && i.byteLength);
 })();
 `;
 const profile = mkdtempSync(join(os.tmpdir(), 'probe-profile-'));
-const context = await chromium.launchPersistentContext(profile, {
-  executablePath: '/usr/bin/chromium', acceptDownloads: true, viewport: { width: 1280, height: 900 },
-  args: [...(process.env.PROBE_JSFLAGS ? [`--js-flags=${process.env.PROBE_JSFLAGS}`] : []), '--headless', '--no-sandbox', '--disable-gpu', '--no-first-run', '--autoplay-policy=no-user-gesture-required'],
+const context = await launchPersistent(profile, {
+  acceptDownloads: true, viewport: { width: 1280, height: 900 },
+  args: process.env.PROBE_JSFLAGS ? [`--js-flags=${process.env.PROBE_JSFLAGS}`] : [],
 });
 await context.route('**/*', async (route) => {
   const u = route.request().url();
@@ -247,5 +229,5 @@ say(`sum of per-target peaks ${(Object.values(peaks).reduce((s, p) => s + p.js, 
 await d.delete().catch(() => {});
 await context.close();
 rmSync(profile, { recursive: true, force: true });
-child.kill('SIGKILL');
+await server.stop();
 process.exit(0);

@@ -11,24 +11,18 @@
 // with the median peak.
 // --smoke: a tiny synthetic clip, 1 round, tiny memory models, no native benches; results go to
 // .cache/bench/smoke.{json,md} (the full run writes bench/results/latest.{json,md}).
-import { spawn, spawnSync } from 'node:child_process';
+import { spawnSync } from 'node:child_process';
 import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, statSync, writeFileSync } from 'node:fs';
-import { createServer } from 'node:net';
 import os from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { gzipSync } from 'node:zlib';
-import { chromium } from 'playwright-core';
+import { launch, launchPersistent, startPreview } from '../scripts/lib/browser.mjs';
 import { mainCase, syntheticModel } from './media.mjs';
 import { MemorySampler } from './memory.mjs';
 
 const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 const CACHE = join(ROOT, '.cache', 'bench');
-const CHROME_FLAGS = [
-  '--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-  '--disable-background-networking', '--disable-component-update', '--disable-sync',
-  '--autoplay-policy=no-user-gesture-required',
-];
 
 // ------------------------------------------------------------------------------------------
 // Arguments
@@ -76,47 +70,6 @@ const median = (xs) => {
   const m = v.length >> 1;
   return v.length % 2 ? v[m] : (v[m - 1] + v[m]) / 2;
 };
-
-// ------------------------------------------------------------------------------------------
-// Servers: the built page (dist/) and the built bench page (.cache/bench-dist), vite preview
-
-function freePort() {
-  return new Promise((res, rej) => {
-    const s = createServer();
-    s.unref();
-    s.on('error', rej);
-    s.listen(0, '127.0.0.1', () => {
-      const { port } = s.address();
-      s.close(() => res(port));
-    });
-  });
-}
-
-async function preview(extra, env = {}) {
-  const port = await freePort();
-  const child = spawn(process.execPath, [join(ROOT, 'node_modules/vite/bin/vite.js'), 'preview', ...extra, '--host', '127.0.0.1', '--port', String(port), '--strictPort', '--bypass-lock'], {
-    cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'], env: { ...process.env, ...env },
-  });
-  let log = '';
-  child.stdout.on('data', (d) => (log += d));
-  child.stderr.on('data', (d) => (log += d));
-  const kill = () => child.exitCode === null && child.kill('SIGKILL');
-  process.once('exit', kill);
-  const url = `http://127.0.0.1:${port}/`;
-  for (const t0 = Date.now(); ;) {
-    if (child.exitCode !== null) throw new Error(`vite preview exited: ${log}`);
-    try {
-      if ((await fetch(url)).ok) break;
-    } catch {
-      // not yet
-    }
-    if (Date.now() - t0 > 30000) throw new Error(`vite preview did not start: ${log}`);
-    await new Promise((r) => setTimeout(r, 100));
-  }
-  return { url, origin: new URL(url).origin, stop: () => { kill(); process.off('exit', kill); } };
-}
-
-const launch = () => chromium.launch({ executablePath: process.env.CHROME || '/usr/bin/chromium', args: CHROME_FLAGS });
 
 // ------------------------------------------------------------------------------------------
 // The bench page: NCC, tracking, compositing (talkface plain / SIMD vs OpenCV.js)
@@ -327,9 +280,7 @@ async function exportBench(browser, servers, c, o, benchPage, simd, size) {
  */
 async function launchWithProfile() {
   const profile = mkdtempSync(join(os.tmpdir(), 'talkface-bench-profile-'));
-  const context = await chromium.launchPersistentContext(profile, {
-    executablePath: process.env.CHROME || '/usr/bin/chromium', args: CHROME_FLAGS, acceptDownloads: true, viewport: { width: 1280, height: 900 },
-  });
+  const context = await launchPersistent(profile, { acceptDownloads: true, viewport: { width: 1280, height: 900 } });
   return {
     context, browser: context.browser(), profile,
     close: async () => {
@@ -521,9 +472,9 @@ async function main() {
     const buf = readFileSync(join(pkg, f));
     R.wasm[k] = { raw: buf.length, gz: gzipSync(buf, { level: 9 }).length };
   }
-  const web = await preview([]);
-  const bench = await preview(['--config', 'bench/vite.config.mjs'], { BENCH_MEDIA_DIR: join(CACHE, 'media') });
-  const alt = o.altDist ? await preview(['--outDir', o.altDist]) : null;
+  const web = await startPreview();
+  const bench = await startPreview({ config: 'bench/vite.config.mjs', env: { BENCH_MEDIA_DIR: join(CACHE, 'media') } });
+  const alt = o.altDist ? await startPreview({ outDir: o.altDist }) : null;
   const servers = { web, bench, alt };
   let browser;
   try {
@@ -551,9 +502,7 @@ async function main() {
     }
   } finally {
     if (browser) await browser.close().catch(() => {});
-    web.stop();
-    bench.stop();
-    alt?.stop();
+    await Promise.all([web.stop(), bench.stop(), alt?.stop()]);
   }
   if (o.native) R.native = nativeBench();
   const meta = {

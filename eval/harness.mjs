@@ -2,15 +2,9 @@
 // served on 127.0.0.1 with the frame being measured at `/frame`, driven in headless Chromium, and
 // ffmpeg decoding media to raw RGBA one frame at a time (streamed, never a whole clip in memory).
 import { spawn, execFileSync } from 'node:child_process';
-import { existsSync, readFileSync, statSync } from 'node:fs';
-import http from 'node:http';
-import { extname, join, normalize, resolve } from 'node:path';
+import { join } from 'node:path';
 
-const CHROME_ARGS = [
-  '--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-  '--disable-background-networking', '--disable-component-update', '--disable-sync',
-];
-const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm', '.data': 'application/octet-stream' };
+import { launch, serveStatic } from '../scripts/lib/browser.mjs';
 
 /** Builds the harness page into `outDir` with the project's Vite. */
 export function buildHarness(root, outDir) {
@@ -26,45 +20,34 @@ export function buildHarness(root, outDir) {
  */
 export async function startHarness(dist, chrome) {
   let source = null;
-  const server = http.createServer((req, res) => {
-    const u = new URL(req.url, 'http://x');
-    if (u.pathname === '/next') {
-      if (!source) {
-        res.writeHead(404);
+  /** `/next`: the next frame of the sequence being measured (204 at its end). */
+  const next = (req, res, u) => {
+    if (u.pathname !== '/next') return false;
+    if (!source) {
+      res.writeHead(404);
+      res.end();
+      return true;
+    }
+    source.next().then(({ value, done }) => {
+      if (done) {
+        res.writeHead(204);
         res.end();
         return;
       }
-      source.next().then(({ value, done }) => {
-        if (done) {
-          res.writeHead(204);
-          res.end();
-          return;
-        }
-        res.writeHead(200, { 'content-type': 'application/octet-stream', 'content-length': value.length, 'cache-control': 'no-store' });
-        res.end(value);
-      }, (e) => {
-        source.error = e;
-        res.writeHead(500);
-        res.end();
-      });
-      return;
-    }
-    const rel = normalize(decodeURIComponent(u.pathname)).replace(/^[/\\]+/, '') || 'index.html';
-    const file = resolve(dist, rel);
-    if (!file.startsWith(resolve(dist)) || !existsSync(file) || !statSync(file).isFile()) {
-      res.writeHead(404);
+      res.writeHead(200, { 'content-type': 'application/octet-stream', 'content-length': value.length, 'cache-control': 'no-store' });
+      res.end(value);
+    }, (e) => {
+      source.error = e;
+      res.writeHead(500);
       res.end();
-      return;
-    }
-    res.writeHead(200, { 'content-type': TYPES[extname(file)] ?? 'application/octet-stream' });
-    res.end(readFileSync(file));
-  });
-  await new Promise((r) => server.listen(0, '127.0.0.1', r));
-  const origin = `http://127.0.0.1:${server.address().port}`;
+    });
+    return true;
+  };
+  const server = await serveStatic([['/', dist]], next);
+  const { origin } = server;
   let browser;
   try {
-    const { chromium } = await import('playwright-core');
-    browser = await chromium.launch({ executablePath: chrome, args: CHROME_ARGS });
+    browser = await launch({ chrome });
     const context = await browser.newContext();
     await context.route('**/*', (route) => (route.request().url().startsWith(`${origin}/`) ? route.continue() : route.abort()));
     const page = await context.newPage();

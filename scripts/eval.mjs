@@ -22,8 +22,9 @@ import { existsSync, mkdirSync, mkdtempSync, readFileSync, readdirSync, rmSync, 
 import os from 'node:os';
 import { basename, dirname, extname, join, relative, resolve } from 'node:path';
 import { fileURLToPath, pathToFileURL } from 'node:url';
-import { InputError, checkPhoto, checkVideo } from './render-inputs.mjs';
-import { MODES, PageError, findChrome, oneLine, parseArgs as parseRenderArgs, render } from './render.mjs';
+import { findChrome } from './lib/browser.mjs';
+import { InputError, checkFile } from './render-inputs.mjs';
+import { MODES, PageError, oneLine, parseArgs as parseRenderArgs, render } from './render.mjs';
 import { buildHarness, cropInto, probeVideo, rgbaFrames, rgbaImage, startHarness } from '../eval/harness.mjs';
 import {
   REF_POINTS, headFree, headScale, headSummary, meanAbsDiff, mouthBox, openingCurve, pearson, psnrOutside, round, summary, trackingError,
@@ -201,14 +202,25 @@ function gatherInputs(o) {
   unique(clips);
   unique(photos);
   for (const c of clips) {
-    c.info = checkVideo(c.path);
+    c.info = mediaSize(c.path, 'video');
     c.reference = c.ref ? loadClipRef(c.ref, c.info) : null;
   }
   for (const p of photos) {
-    p.info = checkPhoto(p.path);
+    p.info = mediaSize(p.path, 'photo');
     p.reference = p.ref ? loadPhotoRef(p.ref, p.info) : null;
   }
   return { clips, photos, haveFixtures };
+}
+
+/** `{ width, height }` of a photo or a video as ffprobe reads it (the page judges the file when it renders). */
+function mediaSize(path, what) {
+  checkFile(path, what);
+  try {
+    const { width, height } = probeVideo(path);
+    return { width, height };
+  } catch (e) {
+    throw new InputError(`${what} ${path} cannot be read: ${oneLine(e)}`);
+  }
 }
 
 /** The tracking modes this build of the page offers (its `#mode-select`). */

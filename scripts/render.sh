@@ -5,12 +5,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# Only checking the inputs, or asking for help, needs no build.
+# Asking for help needs no build.
 for a in "$@"; do
-  case "$a" in --help|-h|--check) exec node scripts/render.mjs "$@" ;; esac
+  case "$a" in --help|-h) exec node scripts/render.mjs "$@" ;; esac
 done
 
-# Refuse bad inputs at once, before installing or building anything.
+# Refuse missing or unreadable files at once, before installing or building anything.
 node scripts/render.mjs --precheck "$@"
 
 bash scripts/setup.sh >&2

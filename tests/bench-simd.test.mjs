@@ -6,8 +6,7 @@ import { existsSync } from 'node:fs';
 import { join } from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
-import { chromePath, launch } from './helpers/browser.mjs';
-import { ROOT, startPreview } from './helpers/server.mjs';
+import { chromePath, launch, ROOT, startPreview } from './helpers/browser.mjs';
 
 const missing = !chromePath() ? 'no Chromium (apt-get install chromium)' : null;
 const haveExample = existsSync(join(ROOT, 'public', 'example', 'model.webm'));

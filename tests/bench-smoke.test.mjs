@@ -7,9 +7,8 @@ import { existsSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { test } from 'node:test';
 
-import { chromePath } from './helpers/browser.mjs';
+import { chromePath, ROOT } from './helpers/browser.mjs';
 import { haveFfmpeg } from './helpers/media.mjs';
-import { ROOT } from './helpers/server.mjs';
 
 const missing = !chromePath() ? 'no Chromium (apt-get install chromium)' : !haveFfmpeg() ? 'no ffmpeg (apt-get install ffmpeg)' : null;
 

@@ -15,15 +15,15 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
-import http from 'node:http';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 
+import { chromePath, launch, serveStatic } from '../scripts/lib/browser.mjs';
+
 const root = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
 const fixtures = path.resolve(root, '..', 'shared', 'fixtures');
 const haveFixtures = fs.existsSync(path.join(fixtures, 'reference'));
-const chromiumPath = '/usr/bin/chromium';
 const CLIPS = ['d18', 'd10', 'd3'];
 const PHOTOS = ['woman-frontal', 'mona-lisa'];
 const FRAMES_PER_CLIP = 10;
@@ -53,37 +53,10 @@ let browser;
 let page;
 const requests = [];
 const offOrigin = [];
-const skipAll = !fs.existsSync(chromiumPath) ? 'no Chromium at /usr/bin/chromium' : false;
+const skipAll = !chromePath() ? 'no Chromium (apt-get install chromium)' : false;
 
 function log(...a) {
   console.log('[detect]', ...a);
-}
-
-function serve(routes) {
-  const types = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm',
-    '.png': 'image/png', '.jpg': 'image/jpeg', '.data': 'application/octet-stream' };
-  return new Promise((resolve) => {
-    const s = http.createServer((req, res) => {
-      const u = decodeURIComponent(new URL(req.url, 'http://x').pathname);
-      let file = null;
-      for (const [prefix, dir] of routes) {
-        if (u.startsWith(prefix)) {
-          const rel = u.slice(prefix.length) || 'index.html';
-          file = path.join(dir, rel);
-          if (!file.startsWith(dir)) file = null;
-          break;
-        }
-      }
-      if (!file || !fs.existsSync(file) || !fs.statSync(file).isFile()) {
-        res.writeHead(404);
-        res.end();
-        return;
-      }
-      res.writeHead(200, { 'content-type': types[path.extname(file)] ?? 'application/octet-stream' });
-      fs.createReadStream(file).pipe(res);
-    });
-    s.listen(0, '127.0.0.1', () => resolve(s));
-  });
 }
 
 /** Frame indices 0, …, n−1 spread evenly over a clip of `total` frames. */
@@ -137,14 +110,9 @@ before(async () => {
   if (photo) fs.copyFileSync(photo, path.join(frames, 'shippable.png'));
   const routes = [['/frames/', frames], ['/', dist]];
   if (haveFixtures) routes.unshift(['/fixtures/', fixtures]);
-  server = await serve(routes);
-  origin = `http://127.0.0.1:${server.address().port}`;
-  const { chromium } = await import('playwright-core');
-  browser = await chromium.launch({
-    executablePath: chromiumPath,
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-      '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-  });
+  server = await serveStatic(routes);
+  origin = server.origin;
+  browser = await launch();
   const context = await browser.newContext();
   await context.route('**/*', (route) => {
     const url = route.request().url();

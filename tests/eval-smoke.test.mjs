@@ -10,7 +10,7 @@ import { existsSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { findChrome } from '../scripts/render.mjs';
+import { findChrome } from '../scripts/lib/browser.mjs';
 import { headFree, headScale, mouthBox, openingCurve, pearson, psnrOutside, quantile, summary, trackingError } from '../eval/metrics.mjs';
 
 const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');

@@ -8,10 +8,9 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
-import { chromePath, launch } from './helpers/browser.mjs';
+import { chromePath, launch, startPreview } from './helpers/browser.mjs';
 import { decodeErrors, haveFfmpeg, probe } from './helpers/media.mjs';
 import { drawBox, message, state, waitMessage, waitState } from './helpers/page.mjs';
-import { startPreview } from './helpers/server.mjs';
 import { writeClip, writePhoto } from './helpers/synthetic.mjs';
 
 const missing = !chromePath() ? 'no Chromium (apt-get install chromium)' : !haveFfmpeg() ? 'no ffmpeg/ffprobe (apt-get install ffmpeg)' : null;

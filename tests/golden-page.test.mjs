@@ -16,10 +16,9 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { after, before, test } from 'node:test';
 
-import { chromePath, launch } from './helpers/browser.mjs';
+import { chromePath, launch, ROOT, startPreview } from './helpers/browser.mjs';
 import { haveFfmpeg, probe } from './helpers/media.mjs';
 import { waitState } from './helpers/page.mjs';
-import { ROOT, startPreview } from './helpers/server.mjs';
 
 /** The example's export: 133 frames of 512×512 VP9 (yuv420p), Opus audio. */
 const GOLDEN = {

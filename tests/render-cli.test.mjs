@@ -1,17 +1,17 @@
 // `npm run render` (scripts/render.sh → scripts/render.mjs): the headless batch mode.
-// Input checks run without a browser; full renders drive the built page in headless Chromium and
-// are checked with ffprobe. Needs ffmpeg/ffprobe (Debian's ffmpeg) and a Chromium; the parts
-// that need one skip cleanly without it.
+// Missing files are refused without a browser; everything else is the page's to judge, so the
+// CLI's answer on an input is the page's (checked here against the page driven directly). Full
+// renders drive the built page in headless Chromium and are checked with ffprobe. Needs
+// ffmpeg/ffprobe (Debian's ffmpeg) and a Chromium; the parts that need one skip cleanly without it.
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawnSync } from 'node:child_process';
 import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync, copyFileSync, statSync } from 'node:fs';
 import { tmpdir } from 'node:os';
-import { dirname, join, resolve } from 'node:path';
+import { basename, dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { POINT_NAMES, checkPhoto, checkVideo, checkPoints } from '../scripts/render-inputs.mjs';
-import { findChrome } from '../scripts/render.mjs';
+import { findChrome, launch, startPreview } from '../scripts/lib/browser.mjs';
 
 const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 const EXAMPLE = join(ROOT, 'public/example');
@@ -28,6 +28,12 @@ try {
   CHROME = null;
 }
 const tmp = (name) => join(TMP, name);
+
+/** The engine's 26 point names (wasm/src/points.rs `NAMES`), in its order. */
+const POINT_NAMES = (() => {
+  const m = readFileSync(join(ROOT, 'wasm/src/points.rs'), 'utf8').match(/pub const NAMES: \[&str; N_POINTS\] = \[([^\]]*)\]/);
+  return m ? [...m[1].matchAll(/"([^"]+)"/g)].map((x) => x[1]) : [];
+})();
 
 function ffmpeg(...args) {
   const r = spawnSync('ffmpeg', ['-v', 'error', '-y', ...args], { encoding: 'utf8' });
@@ -104,23 +110,17 @@ const base = (i, over = {}) => {
 
 // ---------------------------------------------------------------------------------------------
 
-test('the CLI knows the same 26 point names as the engine', () => {
-  const src = readFileSync(join(ROOT, 'wasm/src/points.rs'), 'utf8');
-  const m = src.match(/pub const NAMES: \[&str; N_POINTS\] = \[([^\]]*)\]/);
-  assert.ok(m, 'NAMES in points.rs');
-  const names = [...m[1].matchAll(/"([^"]+)"/g)].map((x) => x[1]);
-  assert.deepEqual(POINT_NAMES, names);
-});
-
-test('the built-in example is complete and consistent', () => {
-  const photo = checkPhoto(join(EXAMPLE, 'photo.png'));
-  assert.deepEqual([photo.format, photo.width, photo.height], ['PNG', 512, 512]);
-  const video = checkVideo(join(EXAMPLE, 'model.webm'));
-  assert.equal(video.videoCodec, 'VP9');
-  assert.equal(video.hasAudio, true);
+test('the built-in example is complete and consistent', { skip: !HAVE_FFMPEG && 'ffmpeg is not installed' }, () => {
+  assert.equal(POINT_NAMES.length, 26, 'NAMES in points.rs');
+  const photo = probe(join(EXAMPLE, 'photo.png')).video;
+  assert.deepEqual([photo.codec_name, photo.width, photo.height], ['png', 512, 512]);
+  const model = probe(join(EXAMPLE, 'model.webm'));
+  assert.equal(model.video.codec_name, 'vp9');
+  assert.ok(model.audio, 'the model has audio');
   assert.ok(statSync(join(EXAMPLE, 'model.webm')).size < 1024 * 1024, 'model.webm under 1 MB');
-  for (const [file, media] of [['photo.face.json', photo], ['model.face.json', video]]) {
-    const p = checkPoints(join(EXAMPLE, file), 'photo', media, file);
+  for (const [file, media] of [['photo.face.json', photo], ['model.face.json', model.video]]) {
+    const p = JSON.parse(readFileSync(join(EXAMPLE, file), 'utf8'));
+    assert.deepEqual([p.format, p.width, p.height], ['talkface.face/1', media.width, media.height], `${file} fits its image`);
     assert.deepEqual(Object.keys(p.points).sort(), [...POINT_NAMES].sort(), `${file} has all 26 points`);
     const q = p.points;
     // The order the model's doc comment describes: corners outside, lips stacked, chin below, nose above.
@@ -131,7 +131,7 @@ test('the built-in example is complete and consistent', () => {
   }
   const tracks = JSON.parse(readFileSync(join(EXAMPLE, 'model.tracks.json'), 'utf8'));
   assert.deepEqual(tracks.points, POINT_NAMES);
-  if (HAVE_FFMPEG) assert.equal(tracks.frames.length, probe(join(EXAMPLE, 'model.webm')).frames);
+  assert.equal(tracks.frames.length, model.frames);
   const m0 = JSON.parse(readFileSync(join(EXAMPLE, 'model.face.json'), 'utf8')).points;
   assert.deepEqual(tracks.frames[0], POINT_NAMES.map((n) => m0[n]), 'frame 0 of the ground truth is model.face.json');
 });
@@ -149,19 +149,17 @@ test('bad arguments: one clear line, exit 2', () => {
   assert.match(help.stdout, /--mode MODE/);
 });
 
-test('bad inputs are refused before any browser starts, with one clear line each', { skip: !HAVE_FFMPEG && 'ffmpeg is not installed' }, () => {
-  const i = make();
+test('missing files are refused before any browser starts, with one clear line each', () => {
+  const i = { photo: join(EXAMPLE, 'photo.png'), clip: join(EXAMPLE, 'model.webm'), photoPoints: join(EXAMPLE, 'photo.face.json'), videoPoints: join(EXAMPLE, 'model.face.json') };
+  const empty = tmp('empty.png');
+  writeFileSync(empty, '');
   const cases = [
-    ['a text file renamed .jpg', { '--photo': i.textJpg }, /photo .*notes\.jpg is not a JPEG, PNG or WebP image \(it is a text file\)/],
-    ['a truncated mp4', { '--video': i.truncated }, /video .*truncated\.mp4 is truncated/],
     ['a missing photo', { '--photo': tmp('nope.jpg') }, /photo .*nope\.jpg does not exist/],
     ['a missing video', { '--video': tmp('nope.mp4') }, /video .*nope\.mp4 does not exist/],
-    ['a photo as the video', { '--video': i.photo }, /is not an MP4 or WebM video \(it is a PNG image\)/],
-    ['points from another image', { '--photo-points': i.otherPoints }, /was made for a 640×480 image, but photo photo\.png is 512×512/],
-    ['video points for another size', { '--video-points': i.photoPoints }, /was made for a 512×512 image, but video clip\.mp4 is 480×480/],
-    ['a 6000×6000 photo', { '--photo': i.huge }, /is 6000×6000: at most 4096×4096 pixels/],
-    ['points that are not JSON', { '--photo-points': i.textJpg }, /photo points file .* is not valid JSON/],
+    ['an empty photo', { '--photo': empty }, /photo .*empty\.png is empty/],
+    ['a folder as points', { '--photo-points': TMP }, /photo points file .* is a folder/],
     ['an output folder that does not exist', { '--out': tmp('no/such/dir/out.webm') }, /the folder .* does not exist/],
+    ['an output that is not .webm', { '--out': tmp('out.mp4') }, /must end in \.webm/],
   ];
   for (const [what, over, re] of cases) {
     // --chrome points nowhere: had the checks let the input through, this would fail differently.
@@ -170,29 +168,6 @@ test('bad inputs are refused before any browser starts, with one clear line each
     assert.equal(r.code, 2, what);
     assert.doesNotMatch(r.stdout, /\[render\] page /, `${what}: no page was started`);
   }
-  // --check: inputs only.
-  const ok = render([...base(i), '--check']);
-  assert.equal(ok.code, 0, ok.stderr);
-  assert.match(ok.stdout, /inputs look fine: photo 512×512 PNG, video 480×480 MP4 H\.264 with audio/);
-  // Point files are optional (automatic placement).
-  const auto = render([...base(i, { '--photo-points': null, '--video-points': null }), '--check']);
-  assert.equal(auto.code, 0, auto.stderr);
-  assert.match(auto.stdout, /inputs look fine/);
-});
-
-test('a JPEG turned by its EXIF orientation is measured as the browser shows it', { skip: !HAVE_FFMPEG && 'ffmpeg is not installed' }, () => {
-  const plain = tmp('wide.jpg');
-  ffmpeg('-f', 'lavfi', '-i', 'color=c=0x8899aa:s=320x200', '-frames:v', '1', plain);
-  // An APP1 Exif block with IFD0 holding only Orientation = 6 (turn 90° clockwise), big-endian.
-  const tiff = Buffer.from('4d4d002a00000008000101120003000000010006000000000000', 'hex');
-  const app1 = Buffer.concat([Buffer.from('Exif\0\0', 'latin1'), tiff]);
-  const len = Buffer.alloc(2);
-  len.writeUInt16BE(app1.length + 2);
-  const jpg = readFileSync(plain);
-  const turned = tmp('turned.jpg');
-  writeFileSync(turned, Buffer.concat([jpg.subarray(0, 2), Buffer.from([0xff, 0xe1]), len, app1, jpg.subarray(2)]));
-  assert.deepEqual([checkPhoto(plain).width, checkPhoto(plain).height], [320, 200]);
-  assert.deepEqual([checkPhoto(turned).width, checkPhoto(turned).height], [200, 320]);
 });
 
 /** Mean distance (px) allowed between the automatically placed points of the example model's first
@@ -297,19 +272,96 @@ test('without point files the points are placed automatically; no face gives one
   assert.equal(noFrame.code, 2);
 });
 
-test('bad inputs that only the page sees still give one clear line (checks skipped)', { skip: browserSkip }, () => {
+test('bad inputs: the page refuses them, and the CLI says so in one line, exit 2', { skip: browserSkip }, () => {
   const i = make();
   const cases = [
     ['a text file renamed .jpg', { '--photo': i.textJpg }, /notes\.jpg.*not an image/i],
     ['a truncated mp4', { '--video': i.truncated }, /truncated\.mp4/],
+    ['a photo as the video', { '--video': i.photo }, /photo\.png/],
     ['points from another image', { '--photo-points': i.otherPoints }, /640×480/],
+    ['points that are not JSON', { '--photo-points': i.textJpg }, /notes\.jpg/],
   ];
   for (const [what, over, re] of cases) {
-    const r = render([...base(i, over), '--skip-checks', '--timeout', '120']);
+    const r = render([...base(i, over), '--check', '--timeout', '120']);
     assertOneClearError(r, re);
     assert.equal(r.code, 2, `${what}: ${r.stderr}`);
     assert.match(r.stdout, /\[render\] page /, `${what}: the page was used`);
   }
+  // --check: the page reads the inputs and nothing more.
+  const ok = render([...base(i), '--check']);
+  assert.equal(ok.code, 0, ok.stderr);
+  assert.match(ok.stdout, /inputs look fine: photo 512×512, video 480×480 · 50 frames · 25 fps/);
+  assert.ok(!existsSync(tmp('out.webm')), 'no output written');
+});
+
+test('a crossed points file is refused by the page, naming the crossed pair, exit 2', { skip: browserSkip }, () => {
+  const i = make();
+  const doc = JSON.parse(readFileSync(i.photoPoints, 'utf8'));
+  const p = { ...doc.points };
+  [p['8.4'], p['8.3'], p['8.1'], p['8.2']] = [p['8.3'], p['8.4'], p['8.2'], p['8.1']];
+  const crossed = tmp('crossed.face.json');
+  writeFileSync(crossed, JSON.stringify({ ...doc, points: p }));
+  const r = render(base(i, { '--photo-points': crossed, '--out': tmp('crossed.webm') }));
+  assertOneClearError(r, /crossed\.face\.json: The points in this file are crossed: 8\.4 \(left mouth corner\) is right of 8\.3 \(right mouth corner\)/);
+  assert.equal(r.code, 2);
+  assert.doesNotMatch(r.stdout, /\[render\] track/, 'refused before tracking');
+  assert.ok(!existsSync(tmp('crossed.webm')), 'no output written');
+});
+
+/** The page's own message after it read `photo` and `video` through its file inputs. */
+async function pageMessages(photo, video) {
+  const server = await startPreview();
+  const browser = await launch();
+  try {
+    const page = await browser.newPage();
+    await page.route(/\/example\//, (route) => route.abort());
+    await page.goto(server.url);
+    await page.waitForFunction(() => /Drop a photo/.test(document.querySelector('#message').textContent), null, { timeout: 60000 });
+    const said = async (input, file, name) => {
+      await page.setInputFiles(input, file);
+      await page.waitForFunction((n) => document.querySelector('#message').textContent.includes(n)
+        && !/Finding the face/.test(document.querySelector('#message').textContent), name, { timeout: 60000 });
+      return page.evaluate(() => ({ level: document.querySelector('#message').dataset.level, text: document.querySelector('#message').textContent.trim() }));
+    };
+    return { photo: await said('#photo-input', photo, basename(photo)), video: await said('#video-input', video, basename(video)) };
+  } finally {
+    await browser.close();
+    await server.stop();
+  }
+}
+
+test('a 6000² photo is scaled down and a truncated WebM read as far as it goes: warnings from the page, exit 0', { skip: browserSkip }, async () => {
+  const i = make();
+  const whole = readFileSync(join(EXAMPLE, 'model.webm'));
+  const cut = tmp('cut.webm');
+  writeFileSync(cut, whole.subarray(0, Math.floor(whole.length * 0.6)));
+  const photoWarning = /Photo “huge\.png” loaded: it is 6000×6000, so it was scaled down to 2048×2048/;
+  const videoWarning = /“cut\.webm” looks truncated: its header announces [\d.]+ s but only [\d.]+ s \(\d+ frames\) can be read/;
+
+  const check = render([...base(i, { '--photo': i.huge, '--photo-points': null }), '--check']);
+  assert.equal(check.code, 0, `--check failed:\n${check.stdout}\n${check.stderr}`);
+  assert.match(check.stdout, new RegExp(`\\[render\\] warning: ${photoWarning.source}`));
+  assert.match(check.stdout, /inputs look fine: photo 2048×2048/);
+
+  const out = tmp('cut-talking.webm');
+  const r = render(base(i, { '--video': cut, '--out': out }));
+  assert.equal(r.code, 0, `render failed:\n${r.stdout}\n${r.stderr}`);
+  const warned = r.stdout.split('\n').find((l) => videoWarning.test(l));
+  assert.ok(warned, `no truncation warning in:\n${r.stdout}`);
+  const readable = Number(/\((\d+) frames\) can be read/.exec(warned)[1]);
+  assert.ok(readable > 0 && readable < probe(join(EXAMPLE, 'model.webm')).frames, `${readable} readable frames`);
+  assert.ok(Math.abs(probe(out).frames - readable) <= 1, `exported ${probe(out).frames} frames, ${readable} readable`);
+
+  // The page, driven directly, says the same.
+  const page = await pageMessages(i.huge, cut);
+  const photoSays = /Photo “huge\.png” loaded: [^)]*\)\./.exec(page.photo.text)?.[0];
+  assert.equal(page.photo.level, 'warning');
+  assert.match(photoSays ?? '', photoWarning, page.photo.text);
+  assert.ok(check.stdout.includes(`[render] warning: ${photoSays}`), `the CLI did not print the page's "${photoSays}"`);
+  const videoSays = /“cut\.webm” looks truncated: .*? talkface uses what is there\./.exec(page.video.text)?.[0];
+  assert.equal(page.video.level, 'warning');
+  assert.match(videoSays ?? '', videoWarning, page.video.text);
+  assert.ok(warned.includes(`[render] warning: ${videoSays}`), `the CLI did not print the page's "${videoSays}"`);
 });
 
 test('renders the d18 fixture onto woman-frontal.jpg (points from the reference)', {

@@ -11,10 +11,9 @@ import { tmpdir } from 'node:os';
 import { basename, join } from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
-import { chromePath, launch } from './helpers/browser.mjs';
+import { chromePath, launch, ROOT, startPreview } from './helpers/browser.mjs';
 import { haveFfmpeg, probe, psnr, rgbaFrames, rgbaFramesAt, run } from './helpers/media.mjs';
 import { drawBox, download, downloadJson, faceFile, imageToPage, message, state, waitMessage, waitState } from './helpers/page.mjs';
-import { ROOT, startPreview } from './helpers/server.mjs';
 import { drawFace, writeClip, writePhoto } from './helpers/synthetic.mjs';
 
 const FIXTURES = join(ROOT, '..', 'shared', 'fixtures');
