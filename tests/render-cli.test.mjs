@@ -304,7 +304,7 @@ test('a crossed points file is refused by the page, naming the crossed pair, exi
   const r = render(base(i, { '--photo-points': crossed, '--out': tmp('crossed.webm') }));
   assertOneClearError(r, /crossed\.face\.json: The points in this file are crossed: 8\.4 \(left mouth corner\) is right of 8\.3 \(right mouth corner\)/);
   assert.equal(r.code, 2);
-  assert.doesNotMatch(r.stdout, /\[render\] track/, 'refused before tracking');
+  assert.doesNotMatch(r.stdout, /\[render\] (tracking +\d|tracked in)/, 'refused before tracking');
   assert.ok(!existsSync(tmp('crossed.webm')), 'no output written');
 });
 

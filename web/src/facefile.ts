@@ -66,7 +66,35 @@ export function parseFaceFile(
   if (unknown.length) throw new Error(`The points file names unknown points: ${unknown.slice(0, 6).join(', ')}.`);
   const missing = REQUIRED.filter((n) => !names.includes(n));
   if (missing.length) throw new Error(`The points file must give at least 8.4, 8.3, 8.1 and 8.2; missing ${missing.join(', ')}.`);
+  const crossed = crossedPair(names, xy);
+  if (crossed) throw new Error(`The points in this file are crossed: ${crossed}. Swap them (or place the points again).`);
   return { names, xy: new Float32Array(xy), complete: allNames.every((n) => names.includes(n)) };
+}
+
+/**
+ * Pairs whose order in the image every face has (§5.1, the mouth points of Figure 5.1): the
+ * left mouth corner left of the right one, the upper lip above the lower one. A file that breaks
+ * one was made upside down or with points swapped; the compositing would draw such a mouth flipped.
+ * (The inner lips are not checked: on a closed mouth they touch, and may cross by a fraction of a pixel.)
+ */
+const ORDERED: [string, string, 'x' | 'y', string, string][] = [
+  ['8.4', '8.3', 'x', 'left mouth corner', 'right mouth corner'],
+  ['8.1', '8.2', 'y', 'top of the upper lip', 'bottom of the lower lip'],
+];
+
+/** The first pair of `ORDERED` the points break, in words, or null. */
+function crossedPair(names: string[], xy: number[]): string | null {
+  const at = (n: string) => names.indexOf(n);
+  for (const [a, b, axis, aName, bName] of ORDERED) {
+    const i = at(a);
+    const j = at(b);
+    if (i < 0 || j < 0) continue;
+    const k = axis === 'x' ? 0 : 1;
+    if (xy[2 * i + k] > xy[2 * j + k]) {
+      return axis === 'x' ? `${a} (${aName}) is right of ${b} (${bName})` : `${a} (${aName}) is below ${b} (${bName})`;
+    }
+  }
+  return null;
 }
 
 /** Orders a complete set by the model's names. */
