@@ -17,7 +17,7 @@
 // Progress goes to stderr as `[eval] …`; the table to stdout. Bad input: one line `eval: error: …`,
 // exit 2. A render or measurement that fails is recorded in the results and the run exits 1.
 
-import { execFileSync } from 'node:child_process';
+import { execFileSync, spawnSync } from 'node:child_process';
 import { existsSync, mkdirSync, mkdtempSync, readFileSync, readdirSync, rmSync, writeFileSync } from 'node:fs';
 import os from 'node:os';
 import { basename, dirname, extname, join, relative, resolve } from 'node:path';
@@ -215,12 +215,11 @@ function gatherInputs(o) {
 /** `{ width, height }` of a photo or a video as ffprobe reads it (the page judges the file when it renders). */
 function mediaSize(path, what) {
   checkFile(path, what);
-  try {
-    const { width, height } = probeVideo(path);
-    return { width, height };
-  } catch (e) {
-    throw new InputError(`${what} ${path} cannot be read: ${oneLine(e)}`);
-  }
+  const r = spawnSync('ffprobe', ['-v', 'error', '-select_streams', 'v:0', '-show_entries', 'stream=codec_name,width,height', '-of', 'json', path], { encoding: 'utf8' });
+  const s = r.status === 0 ? JSON.parse(r.stdout).streams?.[0] : null;
+  if (what === 'photo' && !['mjpeg', 'png', 'webp'].includes(s?.codec_name)) throw new InputError(`photo ${path} is not a JPEG, PNG or WebP image`);
+  if (!s || !(s.width > 0 && s.height > 0)) throw new InputError(`${what} ${path} is not a video ffprobe can read`);
+  return { width: s.width, height: s.height };
 }
 
 /** The tracking modes this build of the page offers (its `#mode-select`). */

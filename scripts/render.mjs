@@ -21,12 +21,10 @@
 // on stderr and exits non-zero: 2 when an input or argument is refused (by our own checks or by
 // the page), 1 for anything else (no browser, the page stalled, …).
 
-import { basename, dirname, resolve } from 'node:path';
-import { fileURLToPath, pathToFileURL } from 'node:url';
+import { basename, resolve } from 'node:path';
+import { pathToFileURL } from 'node:url';
 import { findChrome, launch, startPreview } from './lib/browser.mjs';
 import { InputError, checkFiles } from './render-inputs.mjs';
-
-export const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 
 export const USAGE = `usage: npm run render -- --photo PHOTO --video VIDEO [--photo-points A.face.json]
          [--video-points B.face.json] --out OUT.webm [--tracks TRACKS.json] [--mode MODE]

@@ -171,7 +171,8 @@ export async function serveStatic(routes, handle = () => false) {
     let file = null;
     for (const [prefix, dir] of routes) {
       if (!path.startsWith(prefix)) continue;
-      const rel = normalize(path.slice(prefix.length)).replace(/^[/\\]+/, '') || 'index.html';
+      const rest = path.slice(prefix.length);
+      const rel = rest ? normalize(rest).replace(/^[/\\]+/, '') : 'index.html';
       file = resolve(dir, rel);
       if (!file.startsWith(resolve(dir))) file = null;
       break;
