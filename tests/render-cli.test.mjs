@@ -292,6 +292,20 @@ test('bad inputs: the page refuses them, and the CLI says so in one line, exit 2
   assert.equal(ok.code, 0, ok.stderr);
   assert.match(ok.stdout, /inputs look fine: photo 512×512, video 480×480 · 50 frames · 25 fps/);
   assert.ok(!existsSync(tmp('out.webm')), 'no output written');
+  // A JPEG turned by its EXIF orientation: the page measures it as it shows it.
+  const plain = tmp('wide.jpg');
+  ffmpeg('-f', 'lavfi', '-i', 'color=c=0x8899aa:s=320x200', '-frames:v', '1', plain);
+  // An APP1 Exif block with IFD0 holding only Orientation = 6 (turn 90° clockwise), big-endian.
+  const tiff = Buffer.from('4d4d002a00000008000101120003000000010006000000000000', 'hex');
+  const app1 = Buffer.concat([Buffer.from('Exif\0\0', 'latin1'), tiff]);
+  const len = Buffer.alloc(2);
+  len.writeUInt16BE(app1.length + 2);
+  const jpg = readFileSync(plain);
+  const turned = tmp('turned.jpg');
+  writeFileSync(turned, Buffer.concat([jpg.subarray(0, 2), Buffer.from([0xff, 0xe1]), len, app1, jpg.subarray(2)]));
+  const t = render([...base(i, { '--photo': turned, '--photo-points': null }), '--check']);
+  assert.equal(t.code, 0, t.stderr);
+  assert.match(t.stdout, /inputs look fine: photo 200×320,/);
 });
 
 test('a crossed points file is refused by the page, naming the crossed pair, exit 2', { skip: browserSkip }, () => {
