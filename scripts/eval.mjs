@@ -17,14 +17,15 @@
 // Progress goes to stderr as `[eval] …`; the table to stdout. Bad input: one line `eval: error: …`,
 // exit 2. A render or measurement that fails is recorded in the results and the run exits 1.
 
-import { execFileSync } from 'node:child_process';
+import { execFileSync, spawnSync } from 'node:child_process';
 import { existsSync, mkdirSync, mkdtempSync, readFileSync, readdirSync, rmSync, writeFileSync } from 'node:fs';
 import os from 'node:os';
 import { basename, dirname, extname, join, relative, resolve } from 'node:path';
 import { fileURLToPath, pathToFileURL } from 'node:url';
-import { InputError, checkPhoto, checkVideo } from './render-inputs.mjs';
+import { findChrome } from './lib/browser.mjs';
 import { enginePointModel } from './engine-node.mjs';
-import { MODES, PageError, findChrome, oneLine, parseArgs as parseRenderArgs, render } from './render.mjs';
+import { InputError, checkFile } from './render-inputs.mjs';
+import { MODES, PageError, oneLine, parseArgs as parseRenderArgs, render } from './render.mjs';
 import { buildHarness, cropInto, probeVideo, rgbaFrames, rgbaImage, startHarness } from '../eval/harness.mjs';
 import {
   REF_POINTS, headFree, headScale, headSummary, meanAbsDiff, mouthBox, openingCurve, pearson, psnrOutside, round, summary, trackingError,
@@ -37,7 +38,7 @@ const FIXTURES = resolve(ROOT, process.env.TALKFACE_FIXTURES || '../shared/fixtu
 const FIXTURE_CLIPS = ['d18', 'd10', 'd3'];
 /** Default modes: the thesis's fixed windows, our tracker, guided by the face detector, with head-motion compensation. */
 export const DEFAULT_MODES = ['fixed', 'robust', 'guided', 'stabilized'];
-/** The 26 names in the engine's order (the detector's 52 numbers follow it); null before the engine is built. */
+/** The 26 names in the engine's order (the detector's 52 numbers follow it). */
 const NAMES = (await enginePointModel())?.names ?? null;
 /** Default --step: the detector on every 2nd output frame (15 a second at 30 fps). */
 export const DEFAULT_STEP = 2;
@@ -197,14 +198,24 @@ function gatherInputs(o) {
   unique(clips);
   unique(photos);
   for (const c of clips) {
-    c.info = checkVideo(c.path);
+    c.info = mediaSize(c.path, 'video');
     c.reference = c.ref ? loadClipRef(c.ref, c.info) : null;
   }
   for (const p of photos) {
-    p.info = checkPhoto(p.path);
+    p.info = mediaSize(p.path, 'photo');
     p.reference = p.ref ? loadPhotoRef(p.ref, p.info) : null;
   }
   return { clips, photos, haveFixtures };
+}
+
+/** `{ width, height }` of a photo or a video as ffprobe reads it (the page judges the file when it renders). */
+function mediaSize(path, what) {
+  checkFile(path, what);
+  const r = spawnSync('ffprobe', ['-v', 'error', '-select_streams', 'v:0', '-show_entries', 'stream=codec_name,width,height', '-of', 'json', path], { encoding: 'utf8' });
+  const s = r.status === 0 ? JSON.parse(r.stdout).streams?.[0] : null;
+  if (what === 'photo' && !['mjpeg', 'png', 'webp'].includes(s?.codec_name)) throw new InputError(`photo ${path} is not a JPEG, PNG or WebP image`);
+  if (!s || !(s.width > 0 && s.height > 0)) throw new InputError(`${what} ${path} is not a video ffprobe can read`);
+  return { width: s.width, height: s.height };
 }
 
 /** The tracking modes this build of the page offers (its `#mode-select`). */
