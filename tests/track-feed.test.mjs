@@ -17,7 +17,7 @@ before(async () => {
   dir = mkdtempSync(join(tmpdir(), 'talkface-feed-'));
   await build({
     configFile: false, logLevel: 'warn', publicDir: false,
-    build: { lib: { entry: join(root, 'web/src/track-feed.ts'), formats: ['es'], fileName: 'track-feed' }, outDir: dir, emptyOutDir: true, minify: false },
+    build: { lib: { entry: join(root, 'web/src/export/track-feed.ts'), formats: ['es'], fileName: 'track-feed' }, outDir: dir, emptyOutDir: true, minify: false },
   });
   feedModule = await import(pathToFileURL(join(dir, 'track-feed.js')).href);
 });

@@ -6,7 +6,7 @@ import {
   BlobSource, EncodedPacketSink, Input, MP4, VideoSampleSink, WEBM,
   type EncodedPacket, type InputAudioTrack, type InputVideoTrack, type VideoSample,
 } from 'mediabunny';
-import { pooledBlobSource } from './blob-source';
+import { pooledBlobSource } from '../export/blob-source';
 
 export interface VideoInfo {
   width: number;

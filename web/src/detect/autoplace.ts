@@ -5,7 +5,7 @@
  * page reports. The detector's own files (about 10 MB) come from the app's
  * origin; nothing here runs in a worker.
  */
-import type { DetectSource } from './detect/index';
+import type { DetectSource } from './index';
 
 export type { DetectSource };
 
@@ -22,13 +22,13 @@ export type Placement =
   /** `wanted()` said no once the detector was up: nothing was run. */
   | { kind: 'stale' };
 
-type DetectModule = typeof import('./detect/index');
+type DetectModule = typeof import('./index');
 
 let mod: Promise<DetectModule> | null = null;
 
 function detector(): Promise<DetectModule> {
   if (!mod) {
-    mod = import('./detect/index');
+    mod = import('./index');
     mod.catch(() => (mod = null));
   }
   return mod;

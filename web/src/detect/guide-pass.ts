@@ -12,9 +12,9 @@
  * Chromium with software WebGL, 0.13–0.2 s a frame with decoding); the page
  * gets a turn between frames.
  */
-import { CancelledError } from './bridge';
-import { RIGID_NUMBERS } from './detect/mapping';
-import { FrameSource, probeVideo } from './video-io';
+import { CancelledError } from '../workers/bridge';
+import { RIGID_NUMBERS } from './mapping';
+import { FrameSource, probeVideo } from '../media/video-io';
 
 /**
  * Frames larger than this are drawn scaled down, at one size for the whole
@@ -45,9 +45,9 @@ export class GuideUnavailableError extends Error {
 export function detectEveryFrame(file: Blob, onProgress: (done: number, total: number) => void): GuidePass {
   let stopped = false;
   const result = (async () => {
-    let detect: typeof import('./detect/index');
+    let detect: typeof import('./index');
     try {
-      detect = await import('./detect/index');
+      detect = await import('./index');
       await detect.initDetector();
     } catch (e) {
       throw new GuideUnavailableError(e instanceof Error ? e.message : String(e));

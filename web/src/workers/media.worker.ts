@@ -4,12 +4,13 @@
  * frames during playback. One per loaded video; the page replaces it when the
  * video changes.
  */
-import { serve, transferring, type JobContext } from './bridge';
-import { createCompositor, loadEngine, type EngineCompositor } from './engine';
 import { AudioSampleSink } from 'mediabunny';
 import type { InputAudioTrack, VideoSample } from 'mediabunny';
-import { TrackFeed, type TrackChannel } from './track-feed';
-import { FrameCopier, FrameReader, FrameSource, probeVideo, sequentialAudio, type OpenVideo } from './video-io';
+import { createCompositor, loadEngine, type EngineCompositor } from '../engine';
+import { TrackFeed } from '../export/track-feed';
+import { FrameCopier, FrameReader, FrameSource, probeVideo, sequentialAudio, type OpenVideo } from '../media/video-io';
+import type { ComposerArgs, DecodedAudio, FrameReply, MediaApi, MediaEvents, PhotoPixels } from './media-protocol';
+import { serve, transferring } from './serve';
 
 let open: OpenVideo | null = null;
 /** The file `open` was read from. */
@@ -17,9 +18,9 @@ let openFile: Blob | null = null;
 let sink: FrameSource | null = null;
 let reader: FrameReader | null = null;
 let stillReader: FrameReader | null = null;
-let photo: { rgba: Uint8Array; width: number; height: number } | null = null;
+let photo: PhotoPixels | null = null;
 let compositor: EngineCompositor | null = null;
-let composerKey: { photoPoints: Float32Array; refPoints: Float32Array; edge: number; hEdge: number } | null = null;
+let composerKey: ComposerArgs | null = null;
 /**
  * The page's tracks, read chunk by chunk (track-feed.ts): the page keeps the only copy, so this
  * worker's memory does not grow with the model's length (issue 5).
@@ -121,7 +122,7 @@ async function composeNow(sample: VideoSample, i: number): Promise<ImageBitmap |
 
 let refIndex = 0;
 
-async function renderFrame(i: number): Promise<{ index: number; frame: ImageBitmap; result: ImageBitmap | null; composeError: string | null }> {
+async function renderFrame(i: number): Promise<FrameReply> {
   if (!open || !sink || !reader) throw new Error('no video loaded');
   const ts = open.info.timestamps;
   const idx = Math.max(0, Math.min(ts.length - 1, i | 0));
@@ -179,11 +180,12 @@ async function decodeAudio(track: InputAudioTrack, duration: number) {
   }
   if (!total) return null;
   const used = out.map((ch) => ch.subarray(0, total));
-  return transferring({ sampleRate, channels: used, start: Number.isFinite(start) ? start : 0 }, out.map((c) => c.buffer));
+  const audio: DecodedAudio = { sampleRate, channels: used, start: Number.isFinite(start) ? start : 0 };
+  return transferring(audio, out.map((c) => c.buffer));
 }
 
-serve({
-  async open(args: { file: Blob }) {
+serve<MediaApi, MediaEvents>({
+  async open(args) {
     await loadEngine();
     open?.input.dispose();
     open = null;
@@ -198,7 +200,7 @@ serve({
     return { info: open.info };
   },
 
-  async frame(args: { index: number }) {
+  async frame(args) {
     const r = await renderFrame(args.index);
     return transferring(r, r.result ? [r.frame, r.result] : [r.frame]);
   },
@@ -208,7 +210,7 @@ serve({
    * own (the display's canvas may be in use by a `frame` or `play` call): the
    * page's face detector runs on it.
    */
-  async still(args: { index: number }) {
+  async still(args) {
     if (!open || !sink) throw new Error('no video loaded');
     const idx = Math.max(0, Math.min(open.info.frameCount - 1, args.index | 0));
     const sample = await sink.frame(idx);
@@ -226,7 +228,7 @@ serve({
   },
 
   /** Raw RGBA of one frame (for the reference frame handed to jobs). */
-  async rgba(args: { index: number }) {
+  async rgba(args) {
     if (!open || !sink || !reader) throw new Error('no video loaded');
     const sample = await sink.frame(args.index);
     if (!sample) throw new Error(`frame ${args.index + 1} could not be decoded`);
@@ -255,24 +257,24 @@ serve({
     }
   },
 
-  setPhoto(args: { rgba: Uint8Array; width: number; height: number } | null) {
+  setPhoto(args) {
     photo = args;
     resetCompositor();
   },
 
-  setComposer(args: { photoPoints: Float32Array; refPoints: Float32Array; refIndex: number; edge: number; hEdge: number } | null) {
+  setComposer(args) {
     composerKey = args;
     refIndex = args?.refIndex ?? 0;
     resetCompositor();
   },
 
   /** The page's tracks as a channel to read them from (track-feed.ts), or null: none. */
-  setTracks(args: { tracks: TrackChannel } | null) {
+  setTracks(args) {
     feed?.close();
     feed = args ? new TrackFeed(args.tracks) : null;
   },
 
-  clock(args: { index: number }) {
+  clock(args) {
     clockIndex = args.index;
     clockWaiter?.();
   },
@@ -283,7 +285,7 @@ serve({
   },
 
   /** Streams frames from `from` on; drops frames the page's clock has passed; stays ≤ 3 frames ahead. */
-  async play(args: { from: number; gen: number }, ctx: JobContext) {
+  async play(args, ctx) {
     if (!open || !sink || !reader) throw new Error('no video loaded');
     const gen = ++playGen;
     clockIndex = args.from;

@@ -6,12 +6,9 @@
  * mirrors x of a left/right pair about the mid-line while y stays (§4.2.2).
  */
 
-export interface PointModelInfo {
-  names: string[];
-  partners: [string, string][];
-  midline: string[];
-  groups: string[];
-}
+import type { PointModelInfo } from '../workers/points-protocol';
+
+export type { PointModelInfo };
 
 type Mode = 'edit' | 'box' | 'view';
 

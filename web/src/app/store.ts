@@ -1,0 +1,102 @@
+/**
+ * The page's state, in one typed store: what is loaded (photo, video model,
+ * point model), the reference frame and its points, the tracks, the frame
+ * shown, the running job; and the workers the page talks to. `state` is
+ * read-only: every change goes through `setState`, so a reader finds each
+ * writer by searching for it.
+ */
+import type { GuidePass } from '../detect/guide-pass';
+import type { VideoInfo } from '../media/video-io';
+import type { WorkerBridge } from '../workers/bridge';
+import type { JobApi, TrackOutput } from '../workers/job-protocol';
+import type { MediaApi, MediaEvents } from '../workers/media-protocol';
+import type { PointModelInfo } from '../workers/points-protocol';
+
+export interface Photo {
+  bitmap: ImageBitmap;
+  rgba: Uint8Array;
+  width: number;
+  height: number;
+  name: string;
+  original: { width: number; height: number };
+}
+
+export interface Video {
+  file: Blob;
+  name: string;
+  info: VideoInfo;
+}
+
+export type Busy = null | 'track' | 'export';
+
+export interface AppState {
+  model: PointModelInfo | null;
+  photo: Photo | null;
+  video: Video | null;
+  /** The frame tracking starts from, whose points the user places. */
+  refIndex: number;
+  refPoints: Float32Array | null;
+  tracks: TrackOutput | null;
+  /** The frame shown. */
+  current: number;
+  busy: Busy;
+  /** The built-in example is what is loaded. */
+  example: boolean;
+  /** The video model's audio for playback, and the time of its first sample. */
+  audio: AudioBuffer | null;
+  audioStart: number;
+}
+
+const current: AppState = {
+  model: null,
+  photo: null,
+  video: null,
+  refIndex: 0,
+  refPoints: null,
+  tracks: null,
+  current: 0,
+  busy: null,
+  example: false,
+  audio: null,
+  audioStart: 0,
+};
+
+export const state: Readonly<AppState> = current;
+
+export function setState(patch: Partial<AppState>): void {
+  Object.assign(current, patch);
+}
+
+export type MediaBridge = WorkerBridge<MediaApi, MediaEvents>;
+export type JobBridge = WorkerBridge<JobApi>;
+
+/** The workers of the loaded video model and of the running job (the points worker lives as long as the page). */
+export interface Jobs {
+  /** The loaded video model's media worker. */
+  media: MediaBridge | null;
+  /** The running tracking or export job. */
+  job: JobBridge | null;
+  /** A video model being read (it becomes `media` once read). */
+  probing: MediaBridge | null;
+  /** Guided tracking's detector pass on this thread (before the tracking job starts). */
+  guiding: GuidePass | null;
+}
+
+export const jobs: Jobs = { media: null, job: null, probing: null, guiding: null };
+
+/** Stops the running job (and guided tracking's detector pass). */
+export function stopJob(): void {
+  jobs.guiding?.terminate();
+  jobs.job?.terminate();
+}
+
+/** Cancels what the Cancel button shows for: the detector pass, the job, or the reading of a video. */
+export function cancelRunning(): void {
+  (jobs.guiding ?? jobs.job ?? jobs.probing)?.terminate();
+}
+
+/** Terminates the running job and lets its clean-up run. */
+export async function cancelJob(): Promise<void> {
+  stopJob();
+  await new Promise((r) => setTimeout(r, 0));
+}

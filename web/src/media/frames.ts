@@ -1,0 +1,152 @@
+import { edgeValue, hEdgeValue } from '../app/dom';
+import { editors, resultCanvas } from '../app/editors';
+import { say } from '../app/messages';
+import { player, timeline } from '../app/playback';
+import { jobs, setState, state } from '../app/store';
+import { update } from '../app/view';
+import { serveTracks } from '../export/track-feed';
+import { FrameReply } from '../workers/media-protocol';
+import { CancelledError } from '../workers/rpc';
+import { errText } from '../app/dom';
+import { $ } from '../app/dom';
+
+let frameInFlight = false;
+let framePending: number | null = null;
+
+/** Shows frame i (coalesces requests while one is being decoded). */
+export async function seek(i: number, force = false): Promise<void> {
+  if (!state.video || !jobs.media) return;
+  const n = state.video.info.frameCount;
+  i = Math.max(0, Math.min(n - 1, Math.round(i)));
+  if (i === state.current && !force && editors.frame.imageWidth) {
+    // still refresh the result (points may have changed)
+  }
+  setState({ current: i });
+  updateFrameUi();
+  if (frameInFlight) {
+    framePending = i;
+    return;
+  }
+  frameInFlight = true;
+  try {
+    const bridge = jobs.media;
+    const r = await bridge.call('frame', { index: i });
+    if (bridge === jobs.media) showFrame(r);
+  } catch (e) {
+    if (!(e instanceof CancelledError)) say('error', `Frame ${i + 1}: ${errText(e)}`);
+  } finally {
+    frameInFlight = false;
+  }
+  if (framePending !== null) {
+    const p = framePending;
+    framePending = null;
+    await seek(p, true);
+  }
+}
+
+let frameBitmap: ImageBitmap | null = null;
+export function showFrame(r: FrameReply): void {
+  if (!state.video) return;
+  frameBitmap?.close();
+  frameBitmap = r.frame;
+  editors.frame.setImage(r.frame, state.video.info.width, state.video.info.height, true);
+  applyFramePoints(r.index);
+  drawResult(r.result);
+  if (r.composeError !== undefined) {
+    const list = $('result-problems');
+    list.textContent = '';
+    if (r.composeError) {
+      const li = document.createElement('li');
+      li.textContent = `The talking photo cannot be made with these points: ${r.composeError}`;
+      list.append(li);
+    }
+  }
+}
+
+export function applyFramePoints(i: number): void {
+  const isRef = i === state.refIndex;
+  editors.frame.setEditable(isRef && state.busy !== 'track');
+  if (isRef) editors.frame.setPoints(state.refPoints, false);
+  else if (state.tracks) editors.frame.setPoints(state.tracks.points.subarray(i * 52, i * 52 + 52), false);
+  else editors.frame.setPoints(null, false);
+}
+
+let resultBitmap: ImageBitmap | null = null;
+export function drawResult(bmp: ImageBitmap | null): void {
+  const stage = $('result-stage');
+  resultBitmap?.close();
+  resultBitmap = bmp;
+  const src: CanvasImageSource | null = bmp ?? state.photo?.bitmap ?? null;
+  const c = resultCanvas.getContext('2d')!;
+  const r = resultCanvas.getBoundingClientRect();
+  const dpr = window.devicePixelRatio || 1;
+  resultCanvas.width = Math.max(1, Math.round(r.width * dpr));
+  resultCanvas.height = Math.max(1, Math.round(r.height * dpr));
+  c.clearRect(0, 0, resultCanvas.width, resultCanvas.height);
+  if (!src || !state.photo) {
+    stage.classList.remove('has-image');
+    return;
+  }
+  stage.classList.add('has-image');
+  stage.style.setProperty('--aspect', `${state.photo.width} / ${state.photo.height}`);
+  const k = Math.min(resultCanvas.width / state.photo.width, resultCanvas.height / state.photo.height);
+  const w = state.photo.width * k;
+  const h = state.photo.height * k;
+  c.drawImage(src, (resultCanvas.width - w) / 2, (resultCanvas.height - h) / 2, w, h);
+}
+
+export function updateFrameUi(): void {
+  const n = state.video?.info.frameCount ?? 0;
+  $<HTMLInputElement>('frame-slider').value = String(state.current);
+  $('frame-label').textContent = n ? `${state.current + 1} / ${n}` : '– / –';
+  $('ref-label').textContent = `Reference frame: ${state.refIndex + 1}${state.current === state.refIndex ? ' (shown, editable)' : ''}`;
+  $<HTMLButtonElement>('set-ref-button').disabled = !state.video || state.current === state.refIndex || !!state.busy;
+  timeline.current = state.current;
+  timeline.reference = state.refIndex;
+  timeline.render();
+}
+
+let composerTimer = 0;
+/** Tells the media worker which points the display compositor uses (debounced). */
+export function pushComposer(): void {
+  clearTimeout(composerTimer);
+  composerTimer = window.setTimeout(() => {
+    if (!jobs.media) return;
+    const ok = state.photo && editors.photo.points && state.refPoints;
+    jobs.media.send('setComposer', ok ? {
+      photoPoints: editors.photo.points!.slice(), refPoints: state.refPoints!.slice(), refIndex: state.refIndex,
+      edge: edgeValue(), hEdge: hEdgeValue(),
+    } : null);
+    if (!player.playing) void seek(state.current, true);
+  }, 60);
+}
+
+/** Closes the channel the media worker reads the tracks from (see `showTracksInPreview`). */
+let stopPreviewTracks: (() => void) | null = null;
+
+/**
+ * Lets the media worker read `S.tracks` chunk by chunk (track-feed.ts), or tells it there are
+ * none: the page keeps the only copy (issue 5: 5 minutes of tracks are ≈ 2 MB).
+ */
+export function showTracksInPreview(): void {
+  stopPreviewTracks?.();
+  stopPreviewTracks = null;
+  if (!jobs.media) return;
+  if (!state.tracks) {
+    jobs.media.send('setTracks', null);
+    return;
+  }
+  const served = serveTracks(state.tracks.points, state.tracks.head);
+  stopPreviewTracks = served.stop;
+  jobs.media.send('setTracks', { tracks: served.tracks }, [served.tracks.port]);
+}
+
+export function invalidateTracks(): void {
+  if (state.tracks) {
+    setState({ tracks: null });
+    showTracksInPreview();
+  }
+  timeline.series = null;
+  timeline.render();
+  update();
+}

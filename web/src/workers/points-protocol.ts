@@ -1,0 +1,27 @@
+/** The points worker's protocol: the engine's point-model functions for the editors (small, quick calls). */
+
+/** The 26 points' names and structure, as the engine defines them (wasm/src/points.rs). */
+export interface PointModelInfo {
+  names: string[];
+  partners: [string, string][];
+  midline: string[];
+  groups: string[];
+}
+
+export interface Box {
+  x0: number;
+  y0: number;
+  x1: number;
+  y1: number;
+}
+
+export type PointsApi = {
+  model(a: void): { model: PointModelInfo };
+  /** The template fitted to a box drawn around the lips (52 numbers). */
+  fit(a: Box): Float32Array;
+  /** The 26 points from some of them (the rest from the template). */
+  fill(a: { names: string[]; xy: Float32Array }): Float32Array;
+  symmetrize(a: { xy: Float32Array }): Float32Array;
+  /** The points' problems, one a line (empty: none). */
+  problems(a: { xy: Float32Array; width: number; height: number }): string;
+};

@@ -1,0 +1,27 @@
+/** Points worker: the engine's point-model functions for the editors (points-protocol.ts). */
+import { fillPoints, fitTemplateToBox, loadEngine, pointModel, pointProblems, symmetrize } from '../engine';
+import type { PointsApi } from './points-protocol';
+import { serve } from './serve';
+
+serve<PointsApi>({
+  async model() {
+    await loadEngine();
+    return { model: pointModel() };
+  },
+  async fit(a) {
+    await loadEngine();
+    return fitTemplateToBox(a.x0, a.y0, a.x1, a.y1);
+  },
+  async fill(a) {
+    await loadEngine();
+    return fillPoints(a.names, a.xy);
+  },
+  async symmetrize(a) {
+    await loadEngine();
+    return symmetrize(a.xy);
+  },
+  async problems(a) {
+    await loadEngine();
+    return pointProblems(a.xy, a.width, a.height);
+  },
+});
