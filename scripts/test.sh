@@ -12,6 +12,8 @@ RUSTFLAGS="-C target-feature=+simd128" cargo build -q --release -p talkface --fe
   --target wasm32-unknown-unknown --target-dir target/simd
 node wasm/examples/span_simd_check.mjs target/simd/wasm32-unknown-unknown/release/examples/span_simd_check.wasm
 node_modules/.bin/tsc --noEmit -p web
+node_modules/.bin/tsc --noEmit -p web/tsconfig.worker.json
+node_modules/.bin/prettier --check web/src
 node_modules/.bin/vite build --logLevel warn
 echo "== browser (node --test)"
 node --test --test-concurrency=1 tests/

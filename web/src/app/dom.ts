@@ -22,7 +22,12 @@ export function fmt(v: number): string {
   return String(Number(v.toFixed(2)));
 }
 export function baseName(name: string): string {
-  return name.replace(/\.[^.]*$/, '').replace(/\.face$/, '').replace(/[^\w.-]+/g, '-') || 'talkface';
+  return (
+    name
+      .replace(/\.[^.]*$/, '')
+      .replace(/\.face$/, '')
+      .replace(/[^\w.-]+/g, '-') || 'talkface'
+  );
 }
 export function errText(e: unknown): string {
   return e instanceof Error ? e.message : String(e);

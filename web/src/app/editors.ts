@@ -49,7 +49,10 @@ export function makeEditors(model: PointModelInfo): void {
     },
     focus: () => (editors.active = editors.frame),
   });
-  const boxButtons: [PointsEditor, string][] = [[editors.photo, 'photo-box-button'], [editors.frame, 'frame-box-button']];
+  const boxButtons: [PointsEditor, string][] = [
+    [editors.photo, 'photo-box-button'],
+    [editors.frame, 'frame-box-button'],
+  ];
   for (const [ed, id] of boxButtons) {
     const b = $<HTMLButtonElement>(id);
     b.setAttribute('aria-pressed', 'false');
@@ -59,7 +62,10 @@ export function makeEditors(model: PointModelInfo): void {
       ed.startBox();
     });
   }
-  for (const [ed, pre] of [[editors.photo, 'photo'], [editors.frame, 'frame']] as const) {
+  for (const [ed, pre] of [
+    [editors.photo, 'photo'],
+    [editors.frame, 'frame'],
+  ] as const) {
     $(`${pre}-undo`).addEventListener('click', () => ed.undo());
     $(`${pre}-redo`).addEventListener('click', () => ed.redo());
     $(`${pre}-zoom-in`).addEventListener('click', () => ed.zoomBy(1.5));
@@ -68,7 +74,8 @@ export function makeEditors(model: PointModelInfo): void {
     const snap = $<HTMLInputElement>(`${pre}-snap`);
     snap.addEventListener('change', () => (ed.snap = snap.checked));
     $(`${pre}-sym-button`).addEventListener('click', async () => {
-      if (!ed.points) return say('warning', 'Place the points first (draw a box around the lips or load a points file).');
+      if (!ed.points)
+        return say('warning', 'Place the points first (draw a box around the lips or load a points file).');
       if (ed === editors.frame && state.current !== state.refIndex) return;
       ed.setPoints(await pointsBridge.call('symmetrize', { xy: ed.points }));
     });

@@ -62,15 +62,20 @@ async function loadExample(): Promise<void> {
   const token = exampleToken;
   const stale = () => token !== exampleToken;
   const [photo, video] = await Promise.all([
-    fetchExample('example/photo.png', 'image'), fetchExample('example/model.webm', 'video'),
+    fetchExample('example/photo.png', 'image'),
+    fetchExample('example/model.webm', 'video'),
   ]);
   if (stale()) return;
   if (!photo || !video) {
-    say('info', 'Drop a photo of a neutral face and a video model of someone talking (or record one with your webcam).');
+    say(
+      'info',
+      'Drop a photo of a neutral face and a video model of someone talking (or record one with your webcam).',
+    );
     return;
   }
   const [pp, vp] = await Promise.all([
-    fetchExample('example/photo.face.json', 'json'), fetchExample('example/model.face.json', 'json'),
+    fetchExample('example/photo.face.json', 'json'),
+    fetchExample('example/model.face.json', 'json'),
   ]);
   // If the user loads something while the example is still loading, take the example's part back out.
   const undoStale = () => {
@@ -92,7 +97,8 @@ async function loadExample(): Promise<void> {
     return undoStale();
   }
   update();
-  const intro = 'This is the built-in example: a photo and a synthetic talking video model. Press Play, scrub the timeline, download the WebM — or start with your own files.';
+  const intro =
+    'This is the built-in example: a photo and a synthetic talking video model. Press Play, scrub the timeline, download the WebM — or start with your own files.';
   say('info', intro);
   if (pp && vp && !state.busy) {
     // Robust: the synthetic model tracks in a second that way; guided would first run the face

@@ -24,13 +24,23 @@ export function routeFile(file: File, hint?: 'photo' | 'video' | 'photo-points' 
   userInput();
   const isJson = /\.json$/i.test(file.name) || file.type === 'application/json';
   if (isJson) {
-    void loadPointsFile(hint === 'frame-points' || hint === 'video' ? 'frame' : hint === 'photo' || hint === 'photo-points' ? 'photo' : state.photo && !editors.photo.points ? 'photo' : 'frame', file);
+    void loadPointsFile(
+      hint === 'frame-points' || hint === 'video'
+        ? 'frame'
+        : hint === 'photo' || hint === 'photo-points'
+          ? 'photo'
+          : state.photo && !editors.photo.points
+            ? 'photo'
+            : 'frame',
+      file,
+    );
     return;
   }
   const looksVideo = file.type.startsWith('video/') || /\.(mp4|m4v|webm|mkv|mov)$/i.test(file.name);
   const looksImage = file.type.startsWith('image/') || /\.(jpe?g|png|webp|gif|bmp|avif)$/i.test(file.name);
   if (hint === 'photo' || (!hint && looksImage)) void loadPhotoFile(file, file.name).then((ok) => ok && leaveExample());
-  else if (hint === 'video' || (!hint && looksVideo)) void loadVideoFile(file, file.name).then((ok) => ok && leaveExample());
+  else if (hint === 'video' || (!hint && looksVideo))
+    void loadVideoFile(file, file.name).then((ok) => ok && leaveExample());
   else say('error', `“${file.name}” is neither a photo (JPEG, PNG, WebP) nor a video model (MP4, WebM).`);
 }
 
@@ -52,7 +62,10 @@ export function wireInputs(): void {
   fileInput('video-points-input', 'frame-points');
 
   const zones: [HTMLElement, 'photo' | 'video'][] = [
-    [$('photo-drop'), 'photo'], [$('photo-panel'), 'photo'], [$('video-drop'), 'video'], [$('frame-panel'), 'video'],
+    [$('photo-drop'), 'photo'],
+    [$('photo-panel'), 'photo'],
+    [$('video-drop'), 'video'],
+    [$('frame-panel'), 'video'],
   ];
   for (const [el, kind] of zones) {
     el.addEventListener('dragover', (e) => {
@@ -79,7 +92,8 @@ export function wireInputs(): void {
     const f = item?.getAsFile();
     if (f) {
       e.preventDefault();
-      const named = f.name && f.name !== 'image.png' ? f.name : `pasted.${(f.type.split('/')[1] || 'png').replace('jpeg', 'jpg')}`;
+      const named =
+        f.name && f.name !== 'image.png' ? f.name : `pasted.${(f.type.split('/')[1] || 'png').replace('jpeg', 'jpg')}`;
       routeFile(new File([f], named, { type: f.type }), f.type.startsWith('image/') ? 'photo' : undefined);
     }
   });
@@ -124,12 +138,23 @@ export function wireInputs(): void {
   $('record-button').addEventListener('click', async () => {
     await new Promise<void>((r) => afterExample(r));
     player.pause();
-    openRecorder((blob, name) => void loadVideoFile(blob, name).then((ok) => ok && leaveExample()), (m) => say('error', m));
+    openRecorder(
+      (blob, name) => void loadVideoFile(blob, name).then((ok) => ok && leaveExample()),
+      (m) => say('error', m),
+    );
   });
 
   window.addEventListener('keydown', (e) => {
     const t = e.target as HTMLElement;
-    if (t && (t.tagName === 'INPUT' && (t as HTMLInputElement).type !== 'range' && (t as HTMLInputElement).type !== 'checkbox' || t.tagName === 'SELECT' || t.tagName === 'TEXTAREA')) return;
+    if (
+      t &&
+      ((t.tagName === 'INPUT' &&
+        (t as HTMLInputElement).type !== 'range' &&
+        (t as HTMLInputElement).type !== 'checkbox') ||
+        t.tagName === 'SELECT' ||
+        t.tagName === 'TEXTAREA')
+    )
+      return;
     if (!state.model) return;
     if ((e.ctrlKey || e.metaKey) && (e.key === 'z' || e.key === 'Z' || e.key === 'y')) {
       const ed = editors.active ?? editors.photo;

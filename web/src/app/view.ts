@@ -7,8 +7,16 @@ import { $ } from './dom';
 
 export function update(): void {
   const has = !!(state.photo && state.video);
-  document.body.dataset.state = state.busy === 'track' ? 'tracking' : state.busy === 'export' ? 'exporting'
-    : state.video && state.tracks ? 'tracked' : has ? 'ready' : 'empty';
+  document.body.dataset.state =
+    state.busy === 'track'
+      ? 'tracking'
+      : state.busy === 'export'
+        ? 'exporting'
+        : state.video && state.tracks
+          ? 'tracked'
+          : has
+            ? 'ready'
+            : 'empty';
   document.body.classList.toggle('example', state.example);
   $('example-banner').hidden = !state.example;
   const busy = !!state.busy;
@@ -19,8 +27,10 @@ export function update(): void {
   $<HTMLButtonElement>('prev-button').disabled = !state.video;
   $<HTMLButtonElement>('next-button').disabled = !state.video;
   $<HTMLButtonElement>('record-button').disabled = busy;
-  for (const id of ['photo-box-button', 'photo-sym-button', 'photo-save', 'photo-undo', 'photo-redo']) $<HTMLButtonElement>(id).disabled = !state.photo;
-  $<HTMLButtonElement>('photo-detect-button').disabled = !state.photo || !!photoDetect.running || state.busy === 'export';
+  for (const id of ['photo-box-button', 'photo-sym-button', 'photo-save', 'photo-undo', 'photo-redo'])
+    $<HTMLButtonElement>(id).disabled = !state.photo;
+  $<HTMLButtonElement>('photo-detect-button').disabled =
+    !state.photo || !!photoDetect.running || state.busy === 'export';
   $<HTMLButtonElement>('frame-detect-button').disabled = !state.video || !!frameDetect.running || !!state.busy;
   for (const id of ['frame-box-button', 'frame-sym-button', 'frame-save', 'frame-undo', 'frame-redo']) {
     $<HTMLButtonElement>(id).disabled = !state.video || state.busy === 'track';

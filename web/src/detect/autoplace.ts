@@ -11,12 +11,14 @@ export type { DetectSource };
 
 export type Placement =
   | {
-    kind: 'found'; points: Float32Array; ms: number;
-    /** detect/mapping.ts `plausibility`, in [0, 1]. */
-    score: number;
-    /** Smaller over larger nose-to-eye-corner distance: 1 for a frontal face, lower when it is turned. */
-    frontality: number;
-  }
+      kind: 'found';
+      points: Float32Array;
+      ms: number;
+      /** detect/mapping.ts `plausibility`, in [0, 1]. */
+      score: number;
+      /** Smaller over larger nose-to-eye-corner distance: 1 for a frontal face, lower when it is turned. */
+      frontality: number;
+    }
   | { kind: 'none'; ms: number }
   | { kind: 'unavailable'; reason: string }
   /** `wanted()` said no once the detector was up: nothing was run. */
@@ -36,7 +38,9 @@ function detector(): Promise<DetectModule> {
 
 /** Starts loading the detector (e.g. while the user picks a file); errors surface at the next `placePoints`. */
 export function warmDetector(): void {
-  detector().then((m) => m.initDetector()).catch(() => undefined);
+  detector()
+    .then((m) => m.initDetector())
+    .catch(() => undefined);
 }
 
 /**

@@ -98,5 +98,10 @@ export function detectEveryFrame(file: Blob, onProgress: (done: number, total: n
       v.input.dispose();
     }
   })();
-  return { result, terminate: () => { stopped = true; } };
+  return {
+    result,
+    terminate: () => {
+      stopped = true;
+    },
+  };
 }

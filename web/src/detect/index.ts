@@ -46,8 +46,18 @@ import type { FaceMesh as FaceMeshType, Results } from '@mediapipe/face_mesh';
 import { LANDMARK_STRIDE, MIN_LANDMARKS, mapLandmarks, plausibility } from './mapping';
 
 export {
-  POINT_NAMES, N_POINTS, LANDMARK_STRIDE, ANCHORS, DIRECT, RIGID, rigidPoints,
-  OUTER_UPPER, OUTER_LOWER, INNER_UPPER, INNER_LOWER, mapLandmarks,
+  POINT_NAMES,
+  N_POINTS,
+  LANDMARK_STRIDE,
+  ANCHORS,
+  DIRECT,
+  RIGID,
+  rigidPoints,
+  OUTER_UPPER,
+  OUTER_LOWER,
+  INNER_UPPER,
+  INNER_LOWER,
+  mapLandmarks,
 } from './mapping';
 
 /** What `detectMouthPoints` finds. */
@@ -202,7 +212,9 @@ async function create(options: Required<DetectorOptions>): Promise<State> {
     await mesh.initialize();
   } catch (e) {
     mesh.close().catch(() => undefined);
-    throw new DetectorUnavailableError(`the face detector did not start: ${e instanceof Error ? e.message : String(e)}`);
+    throw new DetectorUnavailableError(
+      `the face detector did not start: ${e instanceof Error ? e.message : String(e)}`,
+    );
   }
   return st;
 }
@@ -255,8 +267,14 @@ export function disposeDetector(): Promise<void> {
 
 /** A canvas drawing of `src` (or of its region `sx, sy, sw, sh`) at `dw × dh`, smoothed. */
 function draw(
-  canvas: HTMLCanvasElement, src: DetectSource,
-  sx: number, sy: number, sw: number, sh: number, dw: number, dh: number,
+  canvas: HTMLCanvasElement,
+  src: DetectSource,
+  sx: number,
+  sy: number,
+  sw: number,
+  sh: number,
+  dw: number,
+  dh: number,
 ): HTMLCanvasElement {
   canvas.width = dw;
   canvas.height = dh;
@@ -296,11 +314,18 @@ function yieldToPage(): Promise<void> {
  * x_src = ox + nx · sw (y alike), or null when it finds no face.
  */
 async function runOnce(
-  st: State, input: TexImageSource, ox: number, oy: number, sw: number, sh: number,
+  st: State,
+  input: TexImageSource,
+  ox: number,
+  oy: number,
+  sw: number,
+  sh: number,
 ): Promise<Float32Array | null> {
   await yieldToPage();
   let results: Results | null = null;
-  st.pending = (r) => { results = r; };
+  st.pending = (r) => {
+    results = r;
+  };
   try {
     // Face Mesh's types list DOM elements only; it uploads any TexImageSource with width/height.
     await st.mesh.send({ image: input as unknown as HTMLCanvasElement });
@@ -342,7 +367,10 @@ async function forget(st: State): Promise<void> {
 
 /** Bounding box [x0, y0, x1, y1] of the landmarks. */
 function bbox(l: Float32Array): [number, number, number, number] {
-  let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
+  let x0 = Infinity,
+    y0 = Infinity,
+    x1 = -Infinity,
+    y1 = -Infinity;
   for (let i = 0; i < l.length; i += LANDMARK_STRIDE) {
     x0 = Math.min(x0, l[i]);
     x1 = Math.max(x1, l[i]);
@@ -369,7 +397,13 @@ function maxMove(a: Float32Array, b: Float32Array): number {
  * search the whole input anew. Null when no face is found.
  */
 async function settle(
-  st: State, input: TexImageSource, ox: number, oy: number, sw: number, sh: number, fresh: boolean,
+  st: State,
+  input: TexImageSource,
+  ox: number,
+  oy: number,
+  sw: number,
+  sh: number,
+  fresh: boolean,
 ): Promise<Float32Array | null> {
   if (fresh) await forget(st);
   let cur = await runOnce(st, input, ox, oy, sw, sh);
@@ -385,7 +419,11 @@ async function settle(
 
 /** Face Mesh landmarks of the face in `src` (source pixels), or null. */
 async function findLandmarks(
-  st: State, src: DetectSource, w: number, h: number, track: boolean,
+  st: State,
+  src: DetectSource,
+  w: number,
+  h: number,
+  track: boolean,
 ): Promise<Float32Array | null> {
   const k = Math.min(1, SEARCH_SIDE / Math.max(w, h));
   let input: TexImageSource = src as TexImageSource;
@@ -395,9 +433,8 @@ async function findLandmarks(
   }
   const size = `${w}x${h}`;
   // A tracked video frame runs once, as Face Mesh on a video does.
-  const first = track && st.tracked === size
-    ? await runOnce(st, input, 0, 0, w, h)
-    : await settle(st, input, 0, 0, w, h, true);
+  const first =
+    track && st.tracked === size ? await runOnce(st, input, 0, 0, w, h) : await settle(st, input, 0, 0, w, h, true);
   st.tracked = first ? size : null;
   if (!first) return null;
   const [x0, y0, x1, y1] = bbox(first);
@@ -428,7 +465,9 @@ export function detectMouthPoints(source: DetectSource, options: DetectOptions =
   const run = async (): Promise<MouthDetection | null> => {
     if (!state) {
       state = create({ refineLandmarks: false, maxRuns: MAX_RUNS });
-      state.catch(() => { state = null; });
+      state.catch(() => {
+        state = null;
+      });
     }
     const st = await state;
     const w = source.width;

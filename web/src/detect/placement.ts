@@ -76,7 +76,10 @@ export function resetDetect(which: Which): void {
 }
 
 /** A load's message that waits for its placement: replaced by load + result while it is still shown. */
-export const pendingNote: Record<Which, { text: string; level: Level; prefix: string } | null> = { photo: null, frame: null };
+export const pendingNote: Record<Which, { text: string; level: Level; prefix: string } | null> = {
+  photo: null,
+  frame: null,
+};
 export const LEVELS: Level[] = ['info', 'warning', 'error'];
 export const maxLevel = (a: Level, b: Level): Level => (LEVELS.indexOf(a) >= LEVELS.indexOf(b) ? a : b);
 
@@ -164,7 +167,10 @@ export function autoPlace(which: Which, explicit: boolean): Promise<void> {
 }
 
 export async function placeOn(
-  which: Which, explicit: boolean, show: (st: DetectState, chip?: string) => void, superseded: () => boolean,
+  which: Which,
+  explicit: boolean,
+  show: (st: DetectState, chip?: string) => void,
+  superseded: () => boolean,
 ): Promise<void> {
   const isPhoto = which === 'photo';
   const ed = isPhoto ? editors.photo : editors.frame;
@@ -177,20 +183,25 @@ export async function placeOn(
   }
   const version = () => (isPhoto ? photoVersion : refVersion);
   const v0 = version();
-  const stale = () => superseded() || version() !== v0
-    || (isPhoto ? state.photo !== photo : state.video !== video || state.refIndex !== ref || jobs.media !== bridge || state.busy === 'track');
+  const stale = () =>
+    superseded() ||
+    version() !== v0 ||
+    (isPhoto
+      ? state.photo !== photo
+      : state.video !== video || state.refIndex !== ref || jobs.media !== bridge || state.busy === 'track');
   let source: ImageBitmap | null = null;
   let out: Placement;
   try {
     await nextPaint();
     if (stale()) return show('kept');
-    source = isPhoto
-      ? await createImageBitmap(photo!.bitmap)
-      : (await bridge!.call('still', { index: ref })).bitmap;
+    source = isPhoto ? await createImageBitmap(photo!.bitmap) : (await bridge!.call('still', { index: ref })).bitmap;
     out = await placePoints(source, () => !stale());
   } catch (e) {
     if (stale() || e instanceof CancelledError) return show('kept');
-    out = { kind: 'unavailable', reason: `the ${isPhoto ? 'photo' : 'reference frame'} could not be read (${errText(e)})` };
+    out = {
+      kind: 'unavailable',
+      reason: `the ${isPhoto ? 'photo' : 'reference frame'} could not be read (${errText(e)})`,
+    };
   } finally {
     source?.close();
   }
@@ -217,9 +228,17 @@ export async function placeOn(
     const next = isPhoto ? '' : ', then track';
     const asFound = symmetry && turned ? ' (the face is turned, so they were left as found, not symmetrized)' : '';
     if (out.score < DOUBTFUL_SCORE) {
-      sayPlaced(which, 'warning', `26 points placed ${where} automatically${asFound}, but the face looks turned or partly cut off: check them carefully (drag to adjust, or ▭ Box)${next}.`);
+      sayPlaced(
+        which,
+        'warning',
+        `26 points placed ${where} automatically${asFound}, but the face looks turned or partly cut off: check them carefully (drag to adjust, or ▭ Box)${next}.`,
+      );
     } else {
-      sayPlaced(which, 'info', `26 points placed ${where} automatically${asFound}: check them and drag any that are off (Ctrl+Z undoes)${next}.`);
+      sayPlaced(
+        which,
+        'info',
+        `26 points placed ${where} automatically${asFound}: check them and drag any that are off (Ctrl+Z undoes)${next}.`,
+      );
     }
     return;
   }
@@ -232,6 +251,10 @@ export async function placeOn(
   } else {
     show('unavailable', 'Automatic placement unavailable: use ▭ Box');
     const reason = out.reason.replace(/:\s*place the points by hand\.?$/i, '');
-    sayPlaced(which, 'warning', `Automatic placement is not available (${reason}): draw a box around the lips (${box}), then adjust the points.`);
+    sayPlaced(
+      which,
+      'warning',
+      `Automatic placement is not available (${reason}): draw a box around the lips (${box}), then adjust the points.`,
+    );
   }
 }

@@ -104,8 +104,12 @@ export class AudioBatcher {
     }
     // The AudioData copies the samples: the buffer is free again at once.
     const audio = new AudioData({
-      format: 'f32-planar', sampleRate: this.rate, numberOfFrames: n, numberOfChannels: this.channels,
-      timestamp: Math.trunc(this.t0 * 1e6), data,
+      format: 'f32-planar',
+      sampleRate: this.rate,
+      numberOfFrames: n,
+      numberOfChannels: this.channels,
+      timestamp: Math.trunc(this.t0 * 1e6),
+      data,
     });
     const out = new AudioSample(audio);
     out.setTimestamp(this.t0);

@@ -71,7 +71,10 @@ class BlobRing {
   /** Reads run one at a time (they share the ring). */
   private queue: Promise<unknown> = Promise.resolve();
 
-  constructor(private blob: Blob, pool: number) {
+  constructor(
+    private blob: Blob,
+    pool: number,
+  ) {
     const n = Math.max(4, Math.ceil(pool / BLOCK));
     this.ring = Array.from({ length: n }, () => {
       const buf = new ArrayBuffer(BLOCK);
@@ -82,8 +85,11 @@ class BlobRing {
   /** [start, end) of the file: at once when a block holds it, else once it has been read. */
   read(start: number, end: number): ReadResult | Promise<ReadResult> {
     // A range too long for the ring (a header box of a huge file): read on its own.
-    if (end - start > this.ring.length * BLOCK / 4) {
-      return this.blob.slice(start, end).arrayBuffer().then((b) => ({ bytes: new Uint8Array(b), view: new DataView(b), offset: start }));
+    if (end - start > (this.ring.length * BLOCK) / 4) {
+      return this.blob
+        .slice(start, end)
+        .arrayBuffer()
+        .then((b) => ({ bytes: new Uint8Array(b), view: new DataView(b), offset: start }));
     }
     const ready = this.held(start, end);
     if (ready) return ready;
@@ -159,7 +165,13 @@ class BlobRing {
       const old = this.cursors.reduce((a, b) => (a.used <= b.used ? a : b));
       this.drop(old);
     }
-    const c: Cursor = { reader: this.blob.slice(pos).stream().getReader({ mode: 'byob' }), blocks: [], pos, eof: false, used: 0 };
+    const c: Cursor = {
+      reader: this.blob.slice(pos).stream().getReader({ mode: 'byob' }),
+      blocks: [],
+      pos,
+      eof: false,
+      used: 0,
+    };
     this.cursors.push(c);
     return c;
   }
@@ -228,7 +240,10 @@ function byobReadable(): boolean {
  * the block itself: no copy at all unless a range crosses two blocks.
  */
 class RingSource extends Source {
-  constructor(private blob: Blob, private ring: BlobRing) {
+  constructor(
+    private blob: Blob,
+    private ring: BlobRing,
+  ) {
     super();
   }
 

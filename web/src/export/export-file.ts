@@ -81,7 +81,10 @@ class StagedFile {
  * package.json) and copies each write into the staging buffer at once.
  */
 class OpfsTarget extends Target {
-  constructor(private file: StagedFile, private written?: (data: Uint8Array) => void) {
+  constructor(
+    private file: StagedFile,
+    private written?: (data: Uint8Array) => void,
+  ) {
     super();
   }
 

@@ -69,11 +69,23 @@ export class PacketPool {
    */
   install(): () => void {
     const original = EncodedPacket.fromEncodedChunk;
-    EncodedPacket.fromEncodedChunk = (chunk: EncodedVideoChunk | EncodedAudioChunk, sideData?: EncodedPacketSideData) => {
-      if (!(chunk instanceof EncodedVideoChunk || chunk instanceof EncodedAudioChunk)) return original.call(EncodedPacket, chunk, sideData);
+    EncodedPacket.fromEncodedChunk = (
+      chunk: EncodedVideoChunk | EncodedAudioChunk,
+      sideData?: EncodedPacketSideData,
+    ) => {
+      if (!(chunk instanceof EncodedVideoChunk || chunk instanceof EncodedAudioChunk))
+        return original.call(EncodedPacket, chunk, sideData);
       const data = this.take(chunk.byteLength);
       chunk.copyTo(data);
-      return new EncodedPacket(data, chunk.type, chunk.timestamp / 1e6, (chunk.duration ?? 0) / 1e6, undefined, undefined, sideData);
+      return new EncodedPacket(
+        data,
+        chunk.type,
+        chunk.timestamp / 1e6,
+        (chunk.duration ?? 0) / 1e6,
+        undefined,
+        undefined,
+        sideData,
+      );
     };
     return () => {
       EncodedPacket.fromEncodedChunk = original;

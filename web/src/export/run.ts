@@ -48,19 +48,39 @@ export async function exportVideo(): Promise<void> {
     const served = serveTracks(state.tracks.points, state.tracks.head);
     stopTracks = served.stop;
     const { tracks } = served;
-    const r = await jobs.job.call('export', {
-      file: state.video.file, photo, photoPoints: editors.photo.points.slice(), refPoints: state.refPoints.slice(),
-      tracks, edge: edgeValue(), hEdge: hEdgeValue(), outName, info: state.video.info,
-    } satisfies ExportArgs, { transfer: [photo.rgba.buffer, tracks.port], onProgress: (p) => showProgress('export', p, 'exporting') });
+    const r = await jobs.job.call(
+      'export',
+      {
+        file: state.video.file,
+        photo,
+        photoPoints: editors.photo.points.slice(),
+        refPoints: state.refPoints.slice(),
+        tracks,
+        edge: edgeValue(),
+        hEdge: hEdgeValue(),
+        outName,
+        info: state.video.info,
+      } satisfies ExportArgs,
+      { transfer: [photo.rgba.buffer, tracks.port], onProgress: (p) => showProgress('export', p, 'exporting') },
+    );
     // A disk-backed File (OPFS) when the worker could stream to disk, else the bytes themselves.
     download(r.file ?? new Blob([r.buffer as ArrayBuffer], { type: 'video/webm' }), name);
     done = true;
-    if (r.file) setTimeout(() => {
-      if (liveExports.delete(outName)) void removeExportFile(outName);
-    }, EXPORT_KEEP_MS);
+    if (r.file)
+      setTimeout(() => {
+        if (liveExports.delete(outName)) void removeExportFile(outName);
+      }, EXPORT_KEEP_MS);
     const dbg = (window as unknown as { talkfaceDebug?: Record<string, unknown> }).talkfaceDebug;
     if (dbg) {
-      dbg.lastExport = { fps: r.fps, frames: r.frames, bytes: r.bytes, sink: r.sink, outName: r.file ? outName : null, stages: r.stages, copyFallback: r.copyFallback };
+      dbg.lastExport = {
+        fps: r.fps,
+        frames: r.frames,
+        bytes: r.bytes,
+        sink: r.sink,
+        outName: r.file ? outName : null,
+        stages: r.stages,
+        copyFallback: r.copyFallback,
+      };
     }
     const notes = [...r.notes];
     const msg = `Downloaded ${name}: ${r.frames} frames, ${r.codec.toUpperCase()}${r.audio ? ' + Opus' : ', no audio'}, encoded at ${fmt(r.fps)} frames/s (compositing ${fmt(r.composeMsPerFrame)} ms a frame).`;

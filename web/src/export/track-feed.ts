@@ -22,8 +22,15 @@ export interface TrackChannel {
   withHead: boolean;
 }
 
-interface Request { start: number; buffer: ArrayBuffer }
-interface Reply { start: number; frames: number; buffer: ArrayBuffer }
+interface Request {
+  start: number;
+  buffer: ArrayBuffer;
+}
+interface Reply {
+  start: number;
+  frames: number;
+  buffer: ArrayBuffer;
+}
 
 /**
  * Page side: a channel for one worker (its port goes to the worker, transferred) that answers
@@ -31,7 +38,10 @@ interface Reply { start: number; frames: number; buffer: ArrayBuffer }
  * absent), until `stop` closes it. The arrays must not change while it is open (the page
  * replaces its tracks, it never edits them).
  */
-export function serveTracks(points: Float32Array, head: Float32Array | undefined): { tracks: TrackChannel; stop: () => void } {
+export function serveTracks(
+  points: Float32Array,
+  head: Float32Array | undefined,
+): { tracks: TrackChannel; stop: () => void } {
   const total = Math.floor(points.length / POINTS);
   const { port1: port, port2 } = new MessageChannel();
   port.onmessage = (e: MessageEvent<Request>) => {
@@ -93,8 +103,13 @@ export class TrackFeed {
     this.withHead = channel.withHead;
     this.cap = Math.max(1, Math.min(chunkFrames, frameCount));
     const slot = (): Slot => ({
-      start: -1, frames: 0, buffer: new ArrayBuffer(this.cap * (POINTS + HEAD) * 4),
-      points: new Float32Array(0), head: new Float32Array(0), arrived: null, done: null,
+      start: -1,
+      frames: 0,
+      buffer: new ArrayBuffer(this.cap * (POINTS + HEAD) * 4),
+      points: new Float32Array(0),
+      head: new Float32Array(0),
+      arrived: null,
+      done: null,
     });
     this.slots = [slot(), slot()];
     port.onmessage = (e: MessageEvent<Reply>) => this.receive(e.data);

@@ -6,8 +6,16 @@
  * packets in pooled buffers, packet-pool.ts) or in memory.
  */
 import {
-  AudioSample, AudioSampleSink, AudioSampleSource, BufferTarget, canEncodeAudio, canEncodeVideo, Output, VideoSample,
-  VideoSampleSource, WebMOutputFormat,
+  AudioSample,
+  AudioSampleSink,
+  AudioSampleSource,
+  BufferTarget,
+  canEncodeAudio,
+  canEncodeVideo,
+  Output,
+  VideoSample,
+  VideoSampleSource,
+  WebMOutputFormat,
 } from 'mediabunny';
 import { createCompositor, loadEngine, type EngineCompositor } from '../engine';
 import { decodeAhead, FrameCopier, FrameSource, openSequential, probeVideo, reopenSequential } from '../media/video-io';
@@ -17,10 +25,6 @@ import { AUDIO_LEAD, AudioBatcher, VideoClock } from './audio-encode';
 import { createExportFile, type ExportFile } from './export-file';
 import { PacketPool } from './packet-pool';
 import { TrackFeed } from './track-feed';
-
-
-
-
 
 /**
  * Bytes of buffers the encoded packets may take at most (packet-pool.ts): the muxer holds about a
@@ -33,10 +37,13 @@ const IN_FLIGHT = 2;
 /** Decoded frames waiting for the compositor at most (see `decodeAhead`). */
 const DECODE_AHEAD = 6;
 
-
 /** The one call of the compositor per exported frame (its input is already in `inputView`). */
 function composeFrame(
-  c: EngineCompositor, fw: number, fh: number, framePoints: Float32Array, head: Float32Array | undefined,
+  c: EngineCompositor,
+  fw: number,
+  fh: number,
+  framePoints: Float32Array,
+  head: Float32Array | undefined,
 ): Uint8Array {
   return c.composeInput(fw, fh, framePoints, head);
 }
@@ -53,8 +60,11 @@ export async function exportWebm(a: ExportArgs, ctx: Pick<JobContext, 'progress'
     const info = v.info;
     const { width: pw, height: ph } = a.photo;
     const n = info.frameCount;
-    const videoCodec = (await canEncodeVideo('vp9', { width: pw, height: ph })) ? 'vp9'
-      : (await canEncodeVideo('vp8', { width: pw, height: ph })) ? 'vp8' : null;
+    const videoCodec = (await canEncodeVideo('vp9', { width: pw, height: ph }))
+      ? 'vp9'
+      : (await canEncodeVideo('vp8', { width: pw, height: ph }))
+        ? 'vp8'
+        : null;
     if (!videoCodec) throw new Error('This browser cannot encode VP9 or VP8 video at the photo size.');
     const opus = await canEncodeAudio('opus');
     const notes: string[] = [];
@@ -81,7 +91,9 @@ export async function exportWebm(a: ExportArgs, ctx: Pick<JobContext, 'progress'
     const target = store ? store.target : (memory as BufferTarget);
     const output = new Output({ format: new WebMOutputFormat(), target });
     const videoSource = new VideoSampleSource({
-      codec: videoCodec, bitrate: videoBitrate(pw, ph, info.fps), sizeChangeBehavior: 'deny',
+      codec: videoCodec,
+      bitrate: videoBitrate(pw, ph, info.fps),
+      sizeChangeBehavior: 'deny',
     });
     // Made-up timestamps sit on the frame grid; real ones are kept as they are (they may vary).
     output.addVideoTrack(videoSource, info.timestampsValid ? {} : { frameRate: info.fps });
@@ -92,7 +104,8 @@ export async function exportWebm(a: ExportArgs, ctx: Pick<JobContext, 'progress'
       const channels = v.audio.numberOfChannels;
       const ready = v.audio.sampleRate === 48_000 && channels >= 1 && channels <= 2;
       audioSource = new AudioSampleSource({
-        codec: 'opus', bitrate: 96_000,
+        codec: 'opus',
+        bitrate: 96_000,
         ...(ready ? {} : { transform: { sampleRate: 48_000, numberOfChannels: Math.min(2, Math.max(1, channels)) } }),
       });
       output.addAudioTrack(audioSource);
@@ -141,25 +154,35 @@ export async function exportWebm(a: ExportArgs, ctx: Pick<JobContext, 'progress'
         }
         const c0 = performance.now();
         st.copyIn += c0 - q0;
-        const px = composeFrame(
-          comp, info.width, info.height, tracks.points(index), tracks.head(index),
-        );
-        if (!outView || outView.buffer !== px.buffer || outView.byteOffset !== px.byteOffset || outView.byteLength !== px.byteLength) outView = px;
+        const px = composeFrame(comp, info.width, info.height, tracks.points(index), tracks.head(index));
+        if (
+          !outView ||
+          outView.buffer !== px.buffer ||
+          outView.byteOffset !== px.byteOffset ||
+          outView.byteLength !== px.byteLength
+        )
+          outView = px;
         const c1 = performance.now();
         st.compose += c1 - c0;
         const t = ts[index] + shift;
         // The one copy out of engine memory: the VideoFrame constructor copies the pixels.
         const frame = new VideoFrame(outView as Uint8Array<ArrayBuffer>, {
-          format: 'RGBX', codedWidth: pw, codedHeight: ph, timestamp: Math.round(t * 1e6), duration: frameUs,
+          format: 'RGBX',
+          codedWidth: pw,
+          codedHeight: ph,
+          timestamp: Math.round(t * 1e6),
+          duration: frameUs,
         });
         out = new VideoSample(frame, { timestamp: t, duration: 1 / info.fps });
         const c2 = performance.now();
         st.copyOut += c2 - c1;
         const added = videoSource.add(out).finally(() => out.close());
         clock.advance(t);
-        inFlight.push(added.catch((e) => {
-          failed ??= e;
-        }));
+        inFlight.push(
+          added.catch((e) => {
+            failed ??= e;
+          }),
+        );
         if (inFlight.length >= IN_FLIGHT) await inFlight.shift();
         if (failed) throw failed;
         tq = performance.now();
@@ -212,8 +235,16 @@ export async function exportWebm(a: ExportArgs, ctx: Pick<JobContext, 'progress'
     const per = Math.max(1, i);
     const stages = Object.fromEntries(Object.entries(st).map(([k, x]) => [k, x / per])) as unknown as ExportStages;
     const common = {
-      mime: 'video/webm', codec: videoCodec, audio: keepAudio, notes, frames: i, seconds,
-      fps: i / seconds, composeMsPerFrame: st.compose / per, stages, copyFallback: copier.fallback,
+      mime: 'video/webm',
+      codec: videoCodec,
+      audio: keepAudio,
+      notes,
+      frames: i,
+      seconds,
+      fps: i / seconds,
+      composeMsPerFrame: st.compose / per,
+      stages,
+      copyFallback: copier.fallback,
     };
     let result: ExportOutput;
     if (store) {

@@ -99,7 +99,8 @@ export function updateFrameUi(): void {
   const n = state.video?.info.frameCount ?? 0;
   $<HTMLInputElement>('frame-slider').value = String(state.current);
   $('frame-label').textContent = n ? `${state.current + 1} / ${n}` : '– / –';
-  $('ref-label').textContent = `Reference frame: ${state.refIndex + 1}${state.current === state.refIndex ? ' (shown, editable)' : ''}`;
+  $('ref-label').textContent =
+    `Reference frame: ${state.refIndex + 1}${state.current === state.refIndex ? ' (shown, editable)' : ''}`;
   $<HTMLButtonElement>('set-ref-button').disabled = !state.video || state.current === state.refIndex || !!state.busy;
   timeline.current = state.current;
   timeline.reference = state.refIndex;
@@ -113,10 +114,18 @@ export function pushComposer(): void {
   composerTimer = window.setTimeout(() => {
     if (!jobs.media) return;
     const ok = state.photo && editors.photo.points && state.refPoints;
-    jobs.media.send('setComposer', ok ? {
-      photoPoints: editors.photo.points!.slice(), refPoints: state.refPoints!.slice(), refIndex: state.refIndex,
-      edge: edgeValue(), hEdge: hEdgeValue(),
-    } : null);
+    jobs.media.send(
+      'setComposer',
+      ok
+        ? {
+            photoPoints: editors.photo.points!.slice(),
+            refPoints: state.refPoints!.slice(),
+            refIndex: state.refIndex,
+            edge: edgeValue(),
+            hEdge: hEdgeValue(),
+          }
+        : null,
+    );
     if (!player.playing) void seek(state.current, true);
   }, 60);
 }

@@ -42,7 +42,14 @@ export async function loadPhotoFile(file: Blob, name: string, quiet = false): Pr
   ctx.drawImage(bmp, 0, 0);
   const d = ctx.getImageData(0, 0, bmp.width, bmp.height).data;
   const old = state.photo;
-  const photo: Photo = { bitmap: bmp, rgba: new Uint8Array(d.buffer), width: bmp.width, height: bmp.height, name, original };
+  const photo: Photo = {
+    bitmap: bmp,
+    rgba: new Uint8Array(d.buffer),
+    width: bmp.width,
+    height: bmp.height,
+    name,
+    original,
+  };
   setState({ photo });
   editors.photo.clearHistory();
   editors.photo.setImage(bmp, bmp.width, bmp.height);

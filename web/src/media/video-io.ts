@@ -3,8 +3,16 @@
  * small). Frames are decoded one at a time, never all at once.
  */
 import {
-  BlobSource, EncodedPacketSink, Input, MP4, VideoSampleSink, WEBM,
-  type EncodedPacket, type InputAudioTrack, type InputVideoTrack, type VideoSample,
+  BlobSource,
+  EncodedPacketSink,
+  Input,
+  MP4,
+  VideoSampleSink,
+  WEBM,
+  type EncodedPacket,
+  type InputAudioTrack,
+  type InputVideoTrack,
+  type VideoSample,
 } from 'mediabunny';
 import { pooledBlobSource } from '../export/blob-source';
 
@@ -52,7 +60,10 @@ export interface OpenVideo {
  * whole track), read as `reopenSequential` reads; null where that source is not available. The
  * caller disposes `input`.
  */
-export async function sequentialAudio(blob: Blob, seconds: number): Promise<{ input: Input; audio: InputAudioTrack | null } | null> {
+export async function sequentialAudio(
+  blob: Blob,
+  seconds: number,
+): Promise<{ input: Input; audio: InputAudioTrack | null } | null> {
   const source = pooledBlobSource(blob, seconds);
   if (!source) return null;
   const input = new Input({ formats: [MP4, WEBM], source });
@@ -116,7 +127,8 @@ export async function probeVideo(blob: Blob): Promise<OpenVideo> {
     } catch {
       readable = false;
     }
-    if (!readable) throw new Error('This file is not a video talkface can read (use MP4 with H.264, or WebM with VP8/VP9).');
+    if (!readable)
+      throw new Error('This file is not a video talkface can read (use MP4 with H.264, or WebM with VP8/VP9).');
     const video = await input.getPrimaryVideoTrack();
     if (!video) throw new Error('This file has no video track.');
     const codec = (await video.getCodec()) ?? 'unknown';
@@ -153,20 +165,34 @@ export async function probeVideo(blob: Blob): Promise<OpenVideo> {
     let truncatedFrom: number | null = null;
     try {
       const announced = await video.getDurationFromMetadata();
-      if (timestampsValid && announced && announced - duration > Math.max(0.5, 0.05 * announced)) truncatedFrom = announced;
+      if (timestampsValid && announced && announced - duration > Math.max(0.5, 0.05 * announced))
+        truncatedFrom = announced;
     } catch {
       truncatedFrom = null;
     }
     ok = true;
     return {
-      input, video, audio,
+      input,
+      video,
+      audio,
       info: {
-        width, height, frameCount, fps, duration, hasAudio: !!audio, audioDecodable, truncatedFrom,
-        codec, audioCodec: audio ? await audio.getCodec() : null, timestamps, timestampsValid,
+        width,
+        height,
+        frameCount,
+        fps,
+        duration,
+        hasAudio: !!audio,
+        audioDecodable,
+        truncatedFrom,
+        codec,
+        audioCodec: audio ? await audio.getCodec() : null,
+        timestamps,
+        timestampsValid,
       },
     };
   } catch (e) {
-    if (e instanceof Error && /moov|incomplete|unexpected end|out of bounds/i.test(e.message)) throw new Error(TRUNCATED);
+    if (e instanceof Error && /moov|incomplete|unexpected end|out of bounds/i.test(e.message))
+      throw new Error(TRUNCATED);
     if (e instanceof Error && /truncat|no frames|cannot decode|not a video|no video/.test(e.message)) throw e;
     throw new Error(`Could not read this video: ${e instanceof Error ? e.message : String(e)}`);
   } finally {
@@ -211,7 +237,10 @@ export class FrameReader {
   readonly canvas: OffscreenCanvas;
   private ctx: OffscreenCanvasRenderingContext2D;
 
-  constructor(readonly width: number, readonly height: number) {
+  constructor(
+    readonly width: number,
+    readonly height: number,
+  ) {
     this.canvas = new OffscreenCanvas(width, height);
     const ctx = this.canvas.getContext('2d', { willReadFrequently: true });
     if (!ctx) throw new Error('no 2D canvas in this worker');
@@ -240,7 +269,10 @@ export class FrameCopier {
   /** Why frames go through the canvas (null while `copyTo` is used). */
   fallback: string | null = null;
 
-  constructor(readonly width: number, readonly height: number) {}
+  constructor(
+    readonly width: number,
+    readonly height: number,
+  ) {}
 
   /** `target` is asked for the destination only when the pixels are ready to be written. */
   async copy(sample: VideoSample, target: () => Uint8Array): Promise<void> {
@@ -260,8 +292,14 @@ export class FrameCopier {
   /** Can the sample's own pixels be used as they are (no scaling, rotation or flip)? */
   private direct(s: VideoSample): boolean {
     const r = s.visibleRect;
-    return s.rotation === 0 && !s.flip && r.width === this.width && r.height === this.height
-      && s.squarePixelWidth === r.width && s.squarePixelHeight === r.height;
+    return (
+      s.rotation === 0 &&
+      !s.flip &&
+      r.width === this.width &&
+      r.height === this.height &&
+      s.squarePixelWidth === r.width &&
+      s.squarePixelHeight === r.height
+    );
   }
 }
 
@@ -316,7 +354,9 @@ export class FrameSource {
     const end = Math.min(frameCount, to ?? frameCount);
     if (from >= end) return;
     let i = timestampsValid ? from : 0;
-    const it = timestampsValid ? this.sink.samples(ts[from], end < frameCount ? ts[end] : undefined) : this.sink.samples();
+    const it = timestampsValid
+      ? this.sink.samples(ts[from], end < frameCount ? ts[end] : undefined)
+      : this.sink.samples();
     try {
       for await (const sample of it) {
         if (i >= end) {
@@ -351,7 +391,8 @@ export class FrameSource {
  * queue holds 4 frames, decoder included). Frames left over when the consumer stops are closed.
  */
 export async function* decodeAhead(
-  source: AsyncGenerator<{ index: number; sample: VideoSample }>, depth: number,
+  source: AsyncGenerator<{ index: number; sample: VideoSample }>,
+  depth: number,
 ): AsyncGenerator<{ index: number; sample: VideoSample }> {
   const buf: { index: number; sample: VideoSample }[] = [];
   let ended = false;

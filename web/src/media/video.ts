@@ -49,9 +49,15 @@ export async function loadVideoFile(file: Blob, name: string, quiet = false): Pr
   invalidateTracks();
   editors.frame.clearHistory();
   editors.frame.setPoints(null, false);
-  if (state.photo) jobs.media.send('setPhoto', { rgba: state.photo.rgba.slice(), width: state.photo.width, height: state.photo.height });
+  if (state.photo)
+    jobs.media.send('setPhoto', {
+      rgba: state.photo.rgba.slice(),
+      width: state.photo.width,
+      height: state.photo.height,
+    });
   $('video-name').textContent = name;
-  $('frame-dims').textContent = `${info.width}×${info.height} · ${info.frameCount} frames · ${fmt(info.fps)} fps${info.hasAudio ? '' : ' · no audio'}`;
+  $('frame-dims').textContent =
+    `${info.width}×${info.height} · ${info.frameCount} frames · ${fmt(info.fps)} fps${info.hasAudio ? '' : ' · no audio'}`;
   const slider = $<HTMLInputElement>('frame-slider');
   slider.max = String(info.frameCount - 1);
   slider.value = '0';
@@ -65,14 +71,35 @@ export async function loadVideoFile(file: Blob, name: string, quiet = false): Pr
   void loadAudio(jobs.media);
   resetDetect('frame');
   if (!quiet) {
-    if (!info.timestampsValid) sayFinding('frame', 'warning', `The frames of “${name}” carry no usable timestamps (a broken file): talkface spaces its ${info.frameCount} frames at ${fmt(info.fps)} fps; seeking is slower. Re-encoding the file fixes this.`);
-    else if (info.truncatedFrom) sayFinding('frame', 'warning', `“${name}” looks truncated: its header announces ${fmt(info.truncatedFrom)} s but only ${fmt(info.duration)} s (${info.frameCount} frames) can be read. talkface uses what is there.`);
-    else if (!info.hasAudio) sayFinding('frame', 'warning', `Video model “${name}” has no audio: the talking photo will be silent.`);
-    else if (!info.audioDecodable) sayFinding('frame', 'warning', `The audio of “${name}” (${info.audioCodec}) cannot be decoded in this browser: playback and export will be silent.`);
-    else sayFinding('frame', 'info', `Video model “${name}” loaded: ${info.frameCount} frames at ${fmt(info.fps)} fps.`);
+    if (!info.timestampsValid)
+      sayFinding(
+        'frame',
+        'warning',
+        `The frames of “${name}” carry no usable timestamps (a broken file): talkface spaces its ${info.frameCount} frames at ${fmt(info.fps)} fps; seeking is slower. Re-encoding the file fixes this.`,
+      );
+    else if (info.truncatedFrom)
+      sayFinding(
+        'frame',
+        'warning',
+        `“${name}” looks truncated: its header announces ${fmt(info.truncatedFrom)} s but only ${fmt(info.duration)} s (${info.frameCount} frames) can be read. talkface uses what is there.`,
+      );
+    else if (!info.hasAudio)
+      sayFinding('frame', 'warning', `Video model “${name}” has no audio: the talking photo will be silent.`);
+    else if (!info.audioDecodable)
+      sayFinding(
+        'frame',
+        'warning',
+        `The audio of “${name}” (${info.audioCodec}) cannot be decoded in this browser: playback and export will be silent.`,
+      );
+    else
+      sayFinding('frame', 'info', `Video model “${name}” loaded: ${info.frameCount} frames at ${fmt(info.fps)} fps.`);
     void autoPlace('frame', false);
   }
-  (window as unknown as { talkfaceDebug: object }).talkfaceDebug = { frameCount: info.frameCount, fps: info.fps, hasAudio: info.hasAudio };
+  (window as unknown as { talkfaceDebug: object }).talkfaceDebug = {
+    frameCount: info.frameCount,
+    fps: info.fps,
+    hasAudio: info.hasAudio,
+  };
   update();
   return true;
 }
@@ -87,7 +114,11 @@ export async function loadAudio(bridge: MediaBridge): Promise<void> {
   try {
     const a = await bridge.call('audio');
     if (!a || bridge !== jobs.media || !a.channels.length || !a.channels[0].length) return;
-    const buf = new AudioBuffer({ length: a.channels[0].length, numberOfChannels: a.channels.length, sampleRate: a.sampleRate });
+    const buf = new AudioBuffer({
+      length: a.channels[0].length,
+      numberOfChannels: a.channels.length,
+      sampleRate: a.sampleRate,
+    });
     a.channels.forEach((ch, i) => buf.copyToChannel(ch as Float32Array<ArrayBuffer>, i));
     // The track now lives in the AudioBuffer: the decoded channels (4 bytes a sample, 55 MB for
     // 5 minutes at 48 kHz) are released now rather than whenever this thread next collects.

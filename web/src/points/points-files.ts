@@ -31,7 +31,10 @@ export function savePoints(which: 'photo' | 'frame'): void {
   const ed = which === 'photo' ? editors.photo : editors.frame;
   const pts = which === 'photo' ? ed.points : state.refPoints;
   if (!pts || !state.model) return say('warning', 'There are no points to save yet.');
-  const base = which === 'photo' ? baseName(state.photo?.name ?? 'photo') : `${baseName(state.video?.name ?? 'video')}-frame${state.refIndex}`;
+  const base =
+    which === 'photo'
+      ? baseName(state.photo?.name ?? 'photo')
+      : `${baseName(state.video?.name ?? 'video')}-frame${state.refIndex}`;
   const w = which === 'photo' ? state.photo!.width : state.video!.info.width;
   const h = which === 'photo' ? state.photo!.height : state.video!.info.height;
   download(new Blob([faceFileText(pts, state.model.names, w, h)], { type: 'application/json' }), `${base}.face.json`);
@@ -62,7 +65,9 @@ export async function loadPointsFile(which: 'photo' | 'frame', file: File): Prom
       if (state.current !== state.refIndex) await seek(state.refIndex);
       editors.frame.setPoints(pts);
     }
-    const filled = part.complete ? '' : ` (${part.names.length} given, the other ${state.model.names.length - part.names.length} filled from the template)`;
+    const filled = part.complete
+      ? ''
+      : ` (${part.names.length} given, the other ${state.model.names.length - part.names.length} filled from the template)`;
     say('info', `Loaded ${isPhoto ? 'photo' : 'reference-frame'} points from ${file.name}${filled}.`);
     return true;
   } catch (e) {

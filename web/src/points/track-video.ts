@@ -9,7 +9,6 @@ import { FrameReader, FrameSource, probeVideo } from '../media/video-io';
 import { transferring, type JobContext } from '../workers/serve';
 import type { TrackArgs, TrackOutput } from '../workers/job-protocol';
 
-
 /** The head's similarity of the reference frame itself. */
 const IDENTITY_HEAD = [1, 0, 0, 0];
 
@@ -23,9 +22,18 @@ export async function trackVideo(a: TrackArgs, ctx: Pick<JobContext, 'progress'>
     const n = ts.length;
     const ref = Math.max(0, Math.min(n - 1, a.refIndex | 0));
     const out: TrackOutput = {
-      points: new Float32Array(n * 52), head: new Float32Array(n * 4), states: new Uint8Array(n), closed: new Uint8Array(n),
-      changed: new Uint8Array(n), mw0: new Float32Array(n), mh0: new Float32Array(n), decoded: 0, mode: a.mode,
-      guidedFrames: 0, guideRejected: 0, headFollowed: false,
+      points: new Float32Array(n * 52),
+      head: new Float32Array(n * 4),
+      states: new Uint8Array(n),
+      closed: new Uint8Array(n),
+      changed: new Uint8Array(n),
+      mw0: new Float32Array(n),
+      mh0: new Float32Array(n),
+      decoded: 0,
+      mode: a.mode,
+      guidedFrames: 0,
+      guideRejected: 0,
+      headFollowed: false,
     };
     if (a.mode === 'guided' && !(a.guide && a.guide.length === n * 52)) {
       throw new Error(`guided tracking needs the detector's points for all ${n} frames`);
@@ -33,16 +41,23 @@ export async function trackVideo(a: TrackArgs, ctx: Pick<JobContext, 'progress'>
     const detected = (i: number): Float32Array | undefined => a.guide?.subarray(i * 52, i * 52 + 52);
     const rigids = a.guideRigid?.length === n * RIGID_NUMBERS ? a.guideRigid : undefined;
     const rigid = (i: number): Float32Array | undefined => rigids?.subarray(i * RIGID_NUMBERS, (i + 1) * RIGID_NUMBERS);
-    const guide: TrackerGuide | undefined = a.mode === 'guided'
-      ? { reference: detected(ref) ?? new Float32Array(0), gain: a.guideGain, headReference: rigid(ref) }
-      : undefined;
+    const guide: TrackerGuide | undefined =
+      a.mode === 'guided'
+        ? { reference: detected(ref) ?? new Float32Array(0), gain: a.guideGain, headReference: rigid(ref) }
+        : undefined;
     const counted = (g: number) => {
       if (g === 2) out.guidedFrames++;
       else if (g === 1) out.guideRejected++;
     };
     const put = (
-      i: number, p: Float32Array, head: ArrayLike<number>,
-      state: number, closed: number, changed: boolean, mw: number, mh: number,
+      i: number,
+      p: Float32Array,
+      head: ArrayLike<number>,
+      state: number,
+      closed: number,
+      changed: boolean,
+      mw: number,
+      mh: number,
     ) => {
       out.points.set(p, i * 52);
       out.head.set(head, i * 4);
@@ -130,7 +145,15 @@ export async function trackVideo(a: TrackArgs, ctx: Pick<JobContext, 'progress'>
       back.free();
     }
     out.decoded = decoded;
-    return transferring(out, [out.points.buffer, out.head.buffer, out.states.buffer, out.closed.buffer, out.changed.buffer, out.mw0.buffer, out.mh0.buffer]);
+    return transferring(out, [
+      out.points.buffer,
+      out.head.buffer,
+      out.states.buffer,
+      out.closed.buffer,
+      out.changed.buffer,
+      out.mw0.buffer,
+      out.mh0.buffer,
+    ]);
   } finally {
     v.input.dispose();
   }

@@ -25,7 +25,10 @@ export async function track(only?: TrackMode): Promise<void> {
     if (!state.video || state.busy) return;
   }
   if (!state.refPoints) {
-    say('warning', `Place the 26 points on the reference frame first: “Box around lips” on the video model, then adjust; or load its points file.`);
+    say(
+      'warning',
+      `Place the 26 points on the reference frame first: “Box around lips” on the video model, then adjust; or load its points file.`,
+    );
     return;
   }
   clearCancelled();
@@ -41,7 +44,9 @@ export async function track(only?: TrackMode): Promise<void> {
     if (mode === 'guided') {
       const video = state.video;
       showProgress('track', { done: 0, total: video.info.frameCount }, 'finding the face in every frame');
-      jobs.guiding = detectEveryFrame(video.file, (done, total) => showProgress('track', { done, total }, 'finding the face in every frame'));
+      jobs.guiding = detectEveryFrame(video.file, (done, total) =>
+        showProgress('track', { done, total }, 'finding the face in every frame'),
+      );
       try {
         const g = await jobs.guiding.result;
         if (g.found === 0) {
@@ -62,21 +67,45 @@ export async function track(only?: TrackMode): Promise<void> {
     }
     jobs.job = jobBridge();
     showProgress('track', { done: 0, total: state.video.info.frameCount }, 'tracking');
-    const out = await jobs.job.call('track', {
-      file: state.video.file, refIndex: state.refIndex, refPoints: state.refPoints, mode, edge: edgeValue(), guide, guideRigid,
-    }, { transfer: guide && guideRigid ? [guide.buffer, guideRigid.buffer] : [], onProgress: (p) => showProgress('track', p, 'tracking') });
+    const out = await jobs.job.call(
+      'track',
+      {
+        file: state.video.file,
+        refIndex: state.refIndex,
+        refPoints: state.refPoints,
+        mode,
+        edge: edgeValue(),
+        guide,
+        guideRigid,
+      },
+      {
+        transfer: guide && guideRigid ? [guide.buffer, guideRigid.buffer] : [],
+        onProgress: (p) => showProgress('track', p, 'tracking'),
+      },
+    );
     setState({ tracks: out });
     showTracksInPreview();
     timeline.series = out;
     const secs = (performance.now() - t0) / 1000;
     const lost = out.states.length - out.decoded;
-    const guided = out.mode === 'guided'
-      ? ` The face detector guided ${out.guidedFrames} of ${out.states.length - 1} frames${out.guideRejected ? ` (${out.guideRejected} detections too far from the tracked mouth were ignored)` : ''}`
-        + (out.headFollowed ? ', and the head\'s motion is taken out.' : '; the head\'s motion could not be measured on the reference frame, so it is not taken out.')
-      : '';
-    if (lost > 0) say('warning', `Tracked ${out.states.length} frames, but ${lost} could not be decoded and repeat their neighbour's points.${guided}`);
+    const guided =
+      out.mode === 'guided'
+        ? ` The face detector guided ${out.guidedFrames} of ${out.states.length - 1} frames${out.guideRejected ? ` (${out.guideRejected} detections too far from the tracked mouth were ignored)` : ''}` +
+          (out.headFollowed
+            ? ", and the head's motion is taken out."
+            : "; the head's motion could not be measured on the reference frame, so it is not taken out.")
+        : '';
+    if (lost > 0)
+      say(
+        'warning',
+        `Tracked ${out.states.length} frames, but ${lost} could not be decoded and repeat their neighbour's points.${guided}`,
+      );
     else if (fallback) say('warning', `Tracked ${out.states.length} frames in ${fmt(secs)} s. ${fallback}`);
-    else say('info', `Tracked ${out.states.length} frames in ${fmt(secs)} s.${guided} Scrub the timeline to check the points, then play or download.`);
+    else
+      say(
+        'info',
+        `Tracked ${out.states.length} frames in ${fmt(secs)} s.${guided} Scrub the timeline to check the points, then play or download.`,
+      );
   } catch (e) {
     if (e instanceof CancelledError) say('info', 'Tracking cancelled.');
     else say('error', `Tracking failed: ${errText(e)}`);

@@ -53,7 +53,11 @@ export class PointsEditor {
   label = '';
   onModeChange: (mode: Mode) => void = () => undefined;
 
-  constructor(canvas: HTMLCanvasElement, private model: PointModelInfo, private hooks: EditorHooks) {
+  constructor(
+    canvas: HTMLCanvasElement,
+    private model: PointModelInfo,
+    private hooks: EditorHooks,
+  ) {
     this.canvas = canvas;
     const ctx = canvas.getContext('2d');
     if (!ctx) throw new Error('no 2D canvas');
@@ -286,8 +290,11 @@ export class PointsEditor {
     if (i >= 0 && this.points) {
       const ip = this.toImage(l.x, l.y);
       this.drag = {
-        index: i, axis: this.midlineX(this.points),
-        dx: this.points[2 * i] - ip.x, dy: this.points[2 * i + 1] - ip.y, moved: false,
+        index: i,
+        axis: this.midlineX(this.points),
+        dx: this.points[2 * i] - ip.x,
+        dy: this.points[2 * i + 1] - ip.y,
+        moved: false,
       };
       this.hover = i;
       this.render();
@@ -341,7 +348,8 @@ export class PointsEditor {
       this.hover = h;
       this.canvas.title = h >= 0 ? `point ${this.model.names[h]}` : '';
     }
-    this.canvas.style.cursor = this.mode === 'box' ? 'crosshair' : h >= 0 && this.editable ? 'grab' : this.zoom > 1 ? 'move' : 'default';
+    this.canvas.style.cursor =
+      this.mode === 'box' ? 'crosshair' : h >= 0 && this.editable ? 'grab' : this.zoom > 1 ? 'move' : 'default';
     this.render();
   }
 
@@ -412,7 +420,11 @@ export class PointsEditor {
     }
   }
 
-  private drawPoints(c: CanvasRenderingContext2D, at: (x: number, y: number) => { x: number; y: number }, k: number): void {
+  private drawPoints(
+    c: CanvasRenderingContext2D,
+    at: (x: number, y: number) => { x: number; y: number },
+    k: number,
+  ): void {
     const p = this.points!;
     const path = (ids: number[], close: boolean, color: string) => {
       c.beginPath();

@@ -162,4 +162,3 @@ export function frameAt(ts: number[], t: number): number {
   }
   return lo;
 }
-

@@ -57,7 +57,9 @@ async function startLive(): Promise<boolean> {
       stream = await navigator.mediaDevices.getUserMedia({ video: true, audio: false });
       onError('No microphone could be opened: the recording will have no sound.');
     } catch {
-      onError(`The camera could not be opened (${e instanceof Error ? e.message : String(e)}). Allow camera access, or choose a video file instead.`);
+      onError(
+        `The camera could not be opened (${e instanceof Error ? e.message : String(e)}). Allow camera access, or choose a video file instead.`,
+      );
       return false;
     }
   }

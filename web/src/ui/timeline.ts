@@ -19,7 +19,10 @@ export class Timeline {
   series: Series | null = null;
   private dragging = false;
 
-  constructor(readonly canvas: HTMLCanvasElement, private onSeek: (frame: number) => void) {
+  constructor(
+    readonly canvas: HTMLCanvasElement,
+    private onSeek: (frame: number) => void,
+  ) {
     const ctx = canvas.getContext('2d');
     if (!ctx) throw new Error('no 2D canvas');
     this.ctx = ctx;

@@ -5,7 +5,16 @@
  * flight rejects with `CancelledError`, and the next call starts a fresh worker.
  * A call's `signal` cancels that way when it aborts.
  */
-import { CancelledError, type ArgsOf, type Events, type Progress, type Protocol, type Reply, type Req, type ResultOf } from './rpc';
+import {
+  CancelledError,
+  type ArgsOf,
+  type Events,
+  type Progress,
+  type Protocol,
+  type Reply,
+  type Req,
+  type ResultOf,
+} from './rpc';
 
 export { CancelledError, type Progress };
 

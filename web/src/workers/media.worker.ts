@@ -115,7 +115,8 @@ async function composeNow(sample: VideoSample, i: number): Promise<ImageBitmap |
   // Copied out of engine memory before anything else runs (createImageBitmap copies it again).
   const p = photo;
   if (!p) return null;
-  if (!outImage || outImage.width !== p.width || outImage.height !== p.height) outImage = new ImageData(p.width, p.height);
+  if (!outImage || outImage.width !== p.width || outImage.height !== p.height)
+    outImage = new ImageData(p.width, p.height);
   outImage.data.set(out);
   return createImageBitmap(outImage);
 }
@@ -171,7 +172,10 @@ async function decodeAudio(track: InputAudioTrack, duration: number) {
         });
       }
       for (let c = 0; c < channels; c++) {
-        s.copyTo(out[c].subarray(total, total + n), { planeIndex: Math.min(c, s.numberOfChannels - 1), format: 'f32-planar' });
+        s.copyTo(out[c].subarray(total, total + n), {
+          planeIndex: Math.min(c, s.numberOfChannels - 1),
+          format: 'f32-planar',
+        });
       }
       total += n;
     } finally {
@@ -181,7 +185,10 @@ async function decodeAudio(track: InputAudioTrack, duration: number) {
   if (!total) return null;
   const used = out.map((ch) => ch.subarray(0, total));
   const audio: DecodedAudio = { sampleRate, channels: used, start: Number.isFinite(start) ? start : 0 };
-  return transferring(audio, out.map((c) => c.buffer));
+  return transferring(
+    audio,
+    out.map((c) => c.buffer),
+  );
 }
 
 serve<MediaApi, MediaEvents>({

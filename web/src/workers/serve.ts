@@ -15,7 +15,10 @@ type Answer<R> = R | Transferring<R>;
 
 /** One handler per method of the protocol; it may hand its result's buffers over with `transferring`. */
 export type Handlers<Api extends Protocol, Ev extends Events = Events> = {
-  [K in keyof Api]: (args: ArgsOf<Api[K]>, ctx: JobContext<Ev>) => Answer<ResultOf<Api[K]>> | Promise<Answer<ResultOf<Api[K]>>>;
+  [K in keyof Api]: (
+    args: ArgsOf<Api[K]>,
+    ctx: JobContext<Ev>,
+  ) => Answer<ResultOf<Api[K]>> | Promise<Answer<ResultOf<Api[K]>>>;
 };
 
 /** Marks a return value whose buffers move to the page instead of being copied. */
