@@ -1,5 +1,5 @@
 /** Small helpers of the page: element lookup, the settings inputs, number and file-name formatting, downloads. */
-import { TrackMode } from '../engine';
+import type { TrackMode } from '../engine';
 
 export const $ = <T extends HTMLElement = HTMLElement>(id: string): T => {
   const el = document.getElementById(id);

@@ -2,15 +2,15 @@
  * The photo's and the reference frame's points editors (ui/editor.ts) and the
  * buttons of their toolbars.
  */
-import { say } from './messages';
-import { setState, state } from './store';
 import { autoPlace, hideDetectChip, sayFinding, userChanged } from '../detect/placement';
 import { invalidateTracks, pushComposer } from '../media/frames';
 import { checkProblems, savePoints } from '../points/points-files';
 import { PointsEditor } from '../ui/editor';
-import { PointModelInfo } from '../workers/points-protocol';
+import type { PointModelInfo } from '../workers/points-protocol';
 import { pointsBridge } from '../workers/spawn';
 import { $ } from './dom';
+import { say } from './messages';
+import { setState, state } from './store';
 
 export const photoCanvas = $<HTMLCanvasElement>('photo-canvas');
 export const frameCanvas = $<HTMLCanvasElement>('frame-canvas');

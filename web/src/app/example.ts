@@ -3,13 +3,22 @@
  * their points files), loaded and tracked on first open; anything the user
  * loads stops and replaces it.
  */
-import { messageEl, say } from './messages';
-import { setState, state, stopJob } from './store';
-import { update } from './view';
 import { clearPhoto, loadPhotoFile } from '../media/photo';
 import { clearVideo, loadVideoFile } from '../media/video';
 import { loadPointsFile } from '../points/points-files';
 import { track } from '../points/tracking';
+import { messageEl, say } from './messages';
+import { setState, state, stopJob } from './store';
+import { update } from './view';
+
+/** Bumped by anything the user loads: a still-running example load then stops. */
+let exampleToken = 0;
+let exampleRunning = false;
+let exampleLoading: Promise<void> = Promise.resolve();
+
+let resolveReady: () => void = () => undefined;
+/** Resolves once the point model is loaded and the editors exist. */
+const engineReady = new Promise<void>((r) => (resolveReady = r));
 
 /** Runs `fn` once the engine is up and any example load has stopped (user input wins over the example). */
 export function afterExample(fn: () => void): void {
@@ -35,8 +44,6 @@ export function startOwn(): void {
   update();
 }
 
-// ---------------------------------------------------------------- example
-
 async function fetchExample(path: string, kind: 'image' | 'video' | 'json'): Promise<Blob | null> {
   try {
     const r = await fetch(path);
@@ -52,11 +59,6 @@ async function fetchExample(path: string, kind: 'image' | 'video' | 'json'): Pro
     return null;
   }
 }
-
-/** Bumped by anything the user loads: a still-running example load then stops. */
-let exampleToken = 0;
-let exampleRunning = false;
-let exampleLoading: Promise<void> = Promise.resolve();
 
 async function loadExample(): Promise<void> {
   const token = exampleToken;
@@ -107,10 +109,6 @@ async function loadExample(): Promise<void> {
     if (state.example && !stale() && messageEl.dataset.level !== 'error') say('info', intro);
   }
 }
-
-let resolveReady: () => void = () => undefined;
-/** Resolves once the point model is loaded and the editors exist. */
-const engineReady = new Promise<void>((r) => (resolveReady = r));
 
 /** The point model is loaded and the editors exist: input waiting for them goes on. */
 export function markEngineReady(): void {

@@ -1,9 +1,4 @@
 /** The page's inputs: file inputs, drops and pastes routed to the photo, the video model or a points file; buttons; keyboard. */
-import { editors } from './editors';
-import { afterExample, exampleBusy, leaveExample, startOwn, userInput } from './example';
-import { say } from './messages';
-import { player, step } from './playback';
-import { cancelRunning, setState, state } from './store';
 import { warmDetector } from '../detect/autoplace';
 import { autoPlace, resetDetect, sayFinding } from '../detect/placement';
 import { exportVideo } from '../export/run';
@@ -15,6 +10,11 @@ import { track } from '../points/tracking';
 import { tracksJson } from '../points/tracks-json';
 import { openRecorder } from '../ui/recorder';
 import { $ } from './dom';
+import { editors } from './editors';
+import { afterExample, exampleBusy, leaveExample, startOwn, userInput } from './example';
+import { say } from './messages';
+import { player, step } from './playback';
+import { cancelRunning, setState, state } from './store';
 
 export function routeFile(file: File, hint?: 'photo' | 'video' | 'photo-points' | 'frame-points'): void {
   if (!state.model || exampleBusy()) {

@@ -1,5 +1,5 @@
 /** #message (`role="alert"`, `data-level`) and the progress bar with its Cancel button. */
-import { Progress } from '../workers/rpc';
+import type { Progress } from '../workers/rpc';
 import { $ } from './dom';
 
 export const messageEl = $('message');

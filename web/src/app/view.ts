@@ -1,9 +1,9 @@
 /** Brings the page in line with the store: `body[data-state]`, the example banner, which buttons are enabled. */
-import { editors } from './editors';
-import { state } from './store';
 import { frameDetect, photoDetect } from '../detect/placement';
 import { updateFrameUi } from '../media/frames';
 import { $ } from './dom';
+import { editors } from './editors';
+import { state } from './store';
 
 export function update(): void {
   const has = !!(state.photo && state.video);

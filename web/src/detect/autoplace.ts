@@ -1,5 +1,5 @@
 /**
- * The page's side of automatic first placement (issue 4 part 1): loads the
+ * The page's side of automatic first placement: loads the
  * detector (`./detect`, MediaPipe Face Mesh, main thread only) on first use,
  * as its own chunk, and turns its answers into one of three outcomes the
  * page reports. The detector's own files (about 10 MB) come from the app's

@@ -1,5 +1,5 @@
 /**
- * Detector-guided tracking, first pass (issue 4; the engine's `guide` module,
+ * Detector-guided tracking, first pass (the engine's `guide` module,
  * thesis §6.2 (1)): the face detector (`./detect`, MediaPipe Face Mesh, main
  * thread only) on every frame of the video model, in order, following the
  * face from one frame to the next (one Face Mesh run a frame). The job

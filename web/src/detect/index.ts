@@ -1,5 +1,5 @@
 /**
- * Automatic first placement of the 26 mouth points (issue 4 part 1; the
+ * Automatic first placement of the 26 mouth points (the
  * thesis's future work, §6.2): MediaPipe Face Mesh finds the face and its
  * 468 landmarks, `mapping.ts` turns them into the thesis's points.
  *

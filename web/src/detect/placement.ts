@@ -4,18 +4,16 @@
  * symmetry adjustment (§4.2.2); its state on the Detect button (`data-detect`)
  * and in a chip on the image; its result in #message.
  */
+import { $, errText } from '../app/dom';
 import { editors } from '../app/editors';
 import { clearMessage, messageEl, say } from '../app/messages';
 import { player } from '../app/playback';
 import { jobs, state } from '../app/store';
 import { update } from '../app/view';
-import { Placement, placePoints } from './autoplace';
 import { seek } from '../media/frames';
 import { CancelledError } from '../workers/rpc';
 import { pointsBridge } from '../workers/spawn';
-import { errText } from '../app/dom';
-import { Box } from '../workers/points-protocol';
-import { $ } from '../app/dom';
+import { type Placement, placePoints } from './autoplace';
 
 export type Which = 'photo' | 'frame';
 export type Level = 'error' | 'warning' | 'info';
@@ -134,7 +132,7 @@ export const DOUBTFUL_SCORE = 0.5;
 export const SYMMETRIC_FRONTALITY = 0.8;
 
 /**
- * Automatic first placement (issue 4 part 1) on the photo or on the video
+ * Automatic first placement on the photo or on the video
  * model's reference frame: Face Mesh on the main thread, then the engine's
  * symmetry adjustment (§4.2.2) when the panel's Symmetry toggle is on. One
  * undoable step. Nothing changes when the user places points meanwhile (a

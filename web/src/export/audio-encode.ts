@@ -47,7 +47,7 @@ export class VideoClock {
  * change of channels or rate hands over what was gathered first). mediabunny re-times decoded samples (to the
  * sample grid), so their AudioData's timestamp no longer matches and its encoder copied every
  * sample into a fresh buffer for a new AudioData; a buffer handed to the browser that way is
- * freed only by a full GC (issue 5). Here the AudioData is made from one buffer, with the
+ * freed only by a full GC. Here the AudioData is made from one buffer, with the
  * timestamp mediabunny derives from the sample's (`trunc(t · 10⁶)`), so that mediabunny hands it
  * to the encoder as it is. Batching makes the encoder's path (its mutex, promises, AudioData
  * clone: objects that outlive a scavenge) run once per batch rather than per decoded sample.

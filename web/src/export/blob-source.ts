@@ -1,5 +1,5 @@
 /**
- * Reading a model's file for the export without a new buffer per packet (issue 5).
+ * Reading a model's file for the export without a new buffer per packet.
  *
  * In Chromium an ArrayBuffer that the browser made (`Blob.stream()` chunks, `arrayBuffer()`:
  * what mediabunny's `BlobSource` reads into) or that was handed to a browser API is never freed
@@ -136,7 +136,7 @@ class BlobRing {
 
   /**
    * `n` bytes for a range that crosses two blocks (one packet in ≈ 16 of a 720p video). A fresh
-   * array each time was garbage that the decoder's chunk keeps until a full GC (issue 5), so the
+   * array each time was garbage that the decoder's chunk keeps until a full GC, so the
    * buffers are reused: one is handed out again only once the ring's size more has been read
    * since, the life a block's packets get too. It is transferred first, which detaches every old
    * view of it: a view still used that late reads as empty (mediabunny fails loudly), not as

@@ -1,5 +1,5 @@
 /**
- * The export's encoded packets in reused buffers (issue 5).
+ * The export's encoded packets in reused buffers.
  *
  * mediabunny copies every chunk its WebCodecs encoders output into a fresh array
  * (`EncodedPacket.fromEncodedChunk`: `chunk.copyTo(new Uint8Array(n))`), and the muxer holds the

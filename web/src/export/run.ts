@@ -3,19 +3,18 @@
  * points and a channel to the tracks (track-feed.ts), then downloads the file
  * it wrote (OPFS, export-store.ts) and deletes it later.
  */
-import { download, edgeValue, hEdgeValue } from '../app/dom';
+import { baseName, download, edgeValue, errText, fmt, hEdgeValue } from '../app/dom';
 import { editors } from '../app/editors';
 import { clearCancelled, hideProgress, say, showProgress } from '../app/messages';
 import { player } from '../app/playback';
 import { jobs, setState, state } from '../app/store';
 import { update } from '../app/view';
 import { photoDetect } from '../detect/placement';
-import { exportFileName, removeExportFile } from './export-store';
-import { serveTracks } from './track-feed';
-import { ExportArgs } from '../workers/job-protocol';
+import type { ExportArgs } from '../workers/job-protocol';
 import { CancelledError } from '../workers/rpc';
 import { jobBridge } from '../workers/spawn';
-import { baseName, errText, fmt } from '../app/dom';
+import { exportFileName, removeExportFile } from './export-store';
+import { serveTracks } from './track-feed';
 
 /** Export files kept for a download in progress: deleted this long after the download starts. */
 export const EXPORT_KEEP_MS = 120_000;

@@ -1,7 +1,7 @@
 /**
  * The tracks, streamed from the page chunk by chunk to the export worker and to the media
- * worker (the preview), so that no worker holds a second copy of every frame's points (issue 5:
- * memory must not grow with the model's length; 5 minutes of tracks are ≈ 2 MB).
+ * worker (the preview), so that no worker holds a second copy of every frame's points
+ * (memory must not grow with the model's length; 5 minutes of tracks are ≈ 2 MB).
  *
  * The page keeps its tracks and answers the worker over a MessagePort. The worker owns two
  * chunk buffers; each travels to the page and back transferred (not copied), so neither side

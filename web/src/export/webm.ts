@@ -128,7 +128,7 @@ export async function exportWebm(a: ExportArgs, ctx: Pick<JobContext, 'progress'
       let failed: unknown = null;
       // The engine's input and output views, kept while they stay valid (same buffer, not detached
       // by a memory growth): a view handed to the browser (the copy's destination, the VideoFrame's
-      // source) lives until a full GC, so one is made per frame no more (issue 5).
+      // source) lives until a full GC, so one is made per frame no more.
       let inView: Uint8Array | null = null;
       let outView: Uint8Array | null = null;
       const input = (): Uint8Array => {

@@ -1,14 +1,17 @@
-import { edgeValue, hEdgeValue } from '../app/dom';
+/**
+ * The frame shown: decoded by the media worker (one request at a time, the
+ * newest waiting), the points on it (the reference frame's, else the tracked
+ * ones), the talking photo beside it, and what the display compositor uses.
+ */
+import { $, edgeValue, errText, hEdgeValue } from '../app/dom';
 import { editors, resultCanvas } from '../app/editors';
 import { say } from '../app/messages';
 import { player, timeline } from '../app/playback';
 import { jobs, setState, state } from '../app/store';
 import { update } from '../app/view';
 import { serveTracks } from '../export/track-feed';
-import { FrameReply } from '../workers/media-protocol';
+import type { FrameReply } from '../workers/media-protocol';
 import { CancelledError } from '../workers/rpc';
-import { errText } from '../app/dom';
-import { $ } from '../app/dom';
 
 let frameInFlight = false;
 let framePending: number | null = null;
@@ -135,7 +138,7 @@ let stopPreviewTracks: (() => void) | null = null;
 
 /**
  * Lets the media worker read `S.tracks` chunk by chunk (track-feed.ts), or tells it there are
- * none: the page keeps the only copy (issue 5: 5 minutes of tracks are ≈ 2 MB).
+ * none: the page keeps the only copy (5 minutes of tracks are ≈ 2 MB).
  */
 export function showTracksInPreview(): void {
   stopPreviewTracks?.();

@@ -1,12 +1,11 @@
 /** The photo: read, scaled down when too large, handed to the editor, the preview and automatic placement. */
+import { $ } from '../app/dom';
 import { editors } from '../app/editors';
 import { say } from '../app/messages';
-import { cancelJob, jobs, setState, state } from '../app/store';
+import { cancelJob, jobs, type Photo, setState, state } from '../app/store';
 import { update } from '../app/view';
 import { autoPlace, resetDetect, sayFinding } from '../detect/placement';
 import { drawResult, pushComposer } from './frames';
-import { Photo } from '../app/store';
-import { $ } from '../app/dom';
 
 export const MAX_PHOTO_SIDE = 2048;
 export const PHOTO_TYPES = ['image/jpeg', 'image/png', 'image/webp'];

@@ -77,7 +77,7 @@ export async function sequentialAudio(
 
 /**
  * `blob` opened for one pass from start to end through `pooledBlobSource` (blob-source.ts), with
- * no new buffer per packet (issue 5); null where that source is not available.
+ * no new buffer per packet; null where that source is not available.
  */
 async function openOnePass(blob: Blob, info: VideoInfo, withAudio: boolean): Promise<OpenVideo | null> {
   const source = pooledBlobSource(blob, info.duration);
@@ -109,7 +109,7 @@ export async function reopenSequential(v: OpenVideo, blob: Blob): Promise<OpenVi
  * The video model opened for one pass from start to end (the export) when the page has already
  * probed it (`info`, from `probeVideo` in the media worker): the file's index is not parsed and its
  * frame table not read a second time (on a 5-minute model the job worker's peak share fell from
- * 24.7 to 23.1–23.4 MB; issue 5). Where the ring source is not available, the file is probed and
+ * 24.7 to 23.1–23.4 MB). Where the ring source is not available, the file is probed and
  * reopened as before.
  */
 export async function openSequential(blob: Blob, info: VideoInfo): Promise<OpenVideo> {

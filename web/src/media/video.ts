@@ -1,17 +1,15 @@
 /** The video model: read by a fresh media worker (replacing the last one), its first frame shown, its audio decoded for playback. */
+import { $, errText, fmt } from '../app/dom';
 import { editors } from '../app/editors';
 import { hideProgress, say, showProgress } from '../app/messages';
 import { player, timeline } from '../app/playback';
-import { MediaBridge, cancelJob, jobs, setState, state } from '../app/store';
+import { cancelJob, jobs, type MediaBridge, setState, state } from '../app/store';
 import { update } from '../app/view';
 import { autoPlace, resetDetect, sayFinding } from '../detect/placement';
-import { invalidateTracks, seek, showTracksInPreview } from './frames';
-import { VideoInfo } from './video-io';
 import { CancelledError } from '../workers/rpc';
 import { mediaBridge } from '../workers/spawn';
-import { errText, fmt } from '../app/dom';
-import { Video } from '../app/store';
-import { $ } from '../app/dom';
+import { invalidateTracks, seek, showTracksInPreview } from './frames';
+import type { VideoInfo } from './video-io';
 
 export async function loadVideoFile(file: Blob, name: string, quiet = false): Promise<boolean> {
   if (state.busy && state.example) await cancelJob();

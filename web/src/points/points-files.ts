@@ -1,11 +1,11 @@
-import { baseName, download, errText } from '../app/dom';
+/** The editors' points as files and checks: `.face.json` load and save (facefile.ts), the engine's list of problems under each image. */
+import { $, baseName, download, errText } from '../app/dom';
 import { editors } from '../app/editors';
 import { say } from '../app/messages';
 import { state } from '../app/store';
 import { seek } from '../media/frames';
-import { faceFileText, orderPoints, parseFaceFile } from './facefile';
 import { pointsBridge } from '../workers/spawn';
-import { $ } from '../app/dom';
+import { faceFileText, orderPoints, parseFaceFile } from './facefile';
 
 export async function checkProblems(which: 'photo' | 'frame'): Promise<void> {
   const ed = which === 'photo' ? editors.photo : editors.frame;

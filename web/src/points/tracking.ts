@@ -3,19 +3,17 @@
  * first, then the job worker (points/track-video.ts); the tracks go to the store,
  * the preview and the timeline.
  */
-import { edgeValue, modeValue } from '../app/dom';
+import { edgeValue, errText, fmt, modeValue } from '../app/dom';
 import { clearCancelled, hideProgress, say, showProgress } from '../app/messages';
 import { player, timeline } from '../app/playback';
 import { jobs, setState, state } from '../app/store';
 import { update } from '../app/view';
-import { GuideUnavailableError, detectEveryFrame } from '../detect/guide-pass';
+import { detectEveryFrame, GuideUnavailableError } from '../detect/guide-pass';
 import { frameDetect } from '../detect/placement';
-import { TrackMode } from '../engine';
+import type { TrackMode } from '../engine';
 import { seek, showTracksInPreview } from '../media/frames';
 import { CancelledError } from '../workers/rpc';
 import { jobBridge } from '../workers/spawn';
-import { download, errText, fmt } from '../app/dom';
-import { Box } from '../workers/points-protocol';
 
 /** `only`: this mode instead of the Tracking menu's (the built-in example tracks as `robust`). */
 export async function track(only?: TrackMode): Promise<void> {

@@ -1,6 +1,6 @@
-import { download } from '../app/dom';
+/** The tracks download (`<video>.tracks.json`, the format in web/README.md). */
+import { baseName, download } from '../app/dom';
 import { state } from '../app/store';
-import { baseName } from '../app/dom';
 
 export function tracksJson(): void {
   if (!state.tracks || !state.video || !state.model) return;

@@ -386,6 +386,8 @@ export class PointsEditor {
   }
 
   render(): void {
+    // The view's zoom, for scripts (`data-zoom` on the canvas: 1 = fitted).
+    this.canvas.dataset.zoom = String(Number(this.zoom.toFixed(3)));
     const c = this.ctx;
     const dpr = window.devicePixelRatio || 1;
     c.setTransform(1, 0, 0, 1, 0, 0);

@@ -23,7 +23,7 @@ let compositor: EngineCompositor | null = null;
 let composerKey: ComposerArgs | null = null;
 /**
  * The page's tracks, read chunk by chunk (track-feed.ts): the page keeps the only copy, so this
- * worker's memory does not grow with the model's length (issue 5).
+ * worker's memory does not grow with the model's length.
  */
 let feed: TrackFeed | null = null;
 let playGen = 0;
@@ -252,7 +252,7 @@ serve<MediaApi, MediaEvents>({
    * into one buffer per channel (sized from the video's duration, grown if the audio is longer),
    * so that no second copy of the track is made here. The file is read for it in one pass
    * through a fixed ring of buffers (blob-source.ts): read through the preview's own input, every
-   * chunk of the file would stay in this worker's memory until a full GC (issue 5).
+   * chunk of the file would stay in this worker's memory until a full GC.
    */
   async audio() {
     if (!open?.audio || !open.info.audioDecodable) return null;
