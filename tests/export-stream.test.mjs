@@ -20,7 +20,7 @@ let server;
 let browser;
 let dir;
 
-/** Names in the page's export folder (web/src/export-store.ts EXPORT_DIR), read in the page. */
+/** Names in the page's export folder (web/src/export/export-store.ts EXPORT_DIR), read in the page. */
 function exportFiles(page) {
   return page.evaluate(async () => {
     const root = await navigator.storage.getDirectory();

@@ -1,4 +1,4 @@
-// The export worker reads the page's tracks chunk by chunk (web/src/track-feed.ts): every frame's
+// The export worker reads the page's tracks chunk by chunk (web/src/export/track-feed.ts): every frame's
 // points and head come out as the page holds them, in order across chunk boundaries, after jumps,
 // and past the page's last frame (empty, no hang). Runs in Node (MessageChannel), no browser.
 import assert from 'node:assert/strict';

@@ -11,10 +11,13 @@ import { messageEl, say } from './messages';
 import { setState, state, stopJob } from './store';
 import { update } from './view';
 
-/** Bumped by anything the user loads: a still-running example load then stops. */
-let exampleToken = 0;
-let exampleRunning = false;
-let exampleLoading: Promise<void> = Promise.resolve();
+const example = {
+  /** Bumped by anything the user loads: a still-running example load then stops. */
+  token: 0,
+  /** The example is loading (and tracking). */
+  running: false,
+  loading: Promise.resolve() as Promise<void>,
+};
 
 let resolveReady: () => void = () => undefined;
 /** Resolves once the point model is loaded and the editors exist. */
@@ -22,9 +25,9 @@ const engineReady = new Promise<void>((r) => (resolveReady = r));
 
 /** Runs `fn` once the engine is up and any example load has stopped (user input wins over the example). */
 export function afterExample(fn: () => void): void {
-  exampleToken++;
+  example.token++;
   if (state.example && state.busy) stopJob();
-  void Promise.all([engineReady, exampleLoading]).then(fn);
+  void Promise.all([engineReady, example.loading]).then(fn);
 }
 
 export function leaveExample(): void {
@@ -35,7 +38,7 @@ export function leaveExample(): void {
 }
 
 export function startOwn(): void {
-  exampleToken++;
+  example.token++;
   if (state.busy) stopJob();
   clearPhoto();
   clearVideo();
@@ -61,8 +64,8 @@ async function fetchExample(path: string, kind: 'image' | 'video' | 'json'): Pro
 }
 
 async function loadExample(): Promise<void> {
-  const token = exampleToken;
-  const stale = () => token !== exampleToken;
+  const token = example.token;
+  const stale = () => token !== example.token;
   const [photo, video] = await Promise.all([
     fetchExample('example/photo.png', 'image'),
     fetchExample('example/model.webm', 'video'),
@@ -117,19 +120,19 @@ export function markEngineReady(): void {
 
 /** Whether the example is still loading (input then waits for it to stop: see `afterExample`). */
 export function exampleBusy(): boolean {
-  return exampleRunning;
+  return example.running;
 }
 
 /** Loads the built-in example (when the app has one) and tracks it. */
 export function startExample(): Promise<void> {
-  exampleRunning = true;
-  exampleLoading = loadExample().finally(() => {
-    exampleRunning = false;
+  example.running = true;
+  example.loading = loadExample().finally(() => {
+    example.running = false;
   });
-  return exampleLoading;
+  return example.loading;
 }
 
 /** Something the user loaded replaces the example, or one still loading stops. */
 export function userInput(): void {
-  exampleToken++;
+  example.token++;
 }

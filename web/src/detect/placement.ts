@@ -19,25 +19,22 @@ export type Which = 'photo' | 'frame';
 export type Level = 'error' | 'warning' | 'info';
 export type DetectState = 'running' | 'placed' | 'none' | 'unavailable' | 'kept';
 
-/** Bumped by every change of the photo's / reference frame's points made by the user (file, box, drag, undo…). */
-let photoVersion = 0;
-let refVersion = 0;
-
-/** The user changed the points (file, box, drag, undo…): a placement still running keeps its hands off. */
-export function userChanged(which: Which): void {
-  if (which === 'photo') photoVersion++;
-  else refVersion++;
-}
-
 export interface DetectRun {
   /** The last run asked for (runs queue: one image at a time). */
   running: Promise<void> | null;
   /** Bumped by every run asked for and by every new image: only the newest run shows its state. */
   gen: number;
+  /** Bumped by every change of the points made by the user (file, box, drag, undo…). */
+  version: number;
 }
-export const photoDetect: DetectRun = { running: null, gen: 0 };
-export const frameDetect: DetectRun = { running: null, gen: 0 };
+export const photoDetect: DetectRun = { running: null, gen: 0, version: 0 };
+export const frameDetect: DetectRun = { running: null, gen: 0, version: 0 };
 export const detectRun = (which: Which): DetectRun => (which === 'photo' ? photoDetect : frameDetect);
+
+/** The user changed the points (file, box, drag, undo…): a placement still running keeps its hands off. */
+export function userChanged(which: Which): void {
+  detectRun(which).version++;
+}
 
 /**
  * The automatic placement's state, for people (a chip on the image) and
@@ -179,7 +176,7 @@ export async function placeOn(
   if ((isPhoto ? !photo : !video || !bridge) || (!explicit && (isPhoto ? editors.photo.points : state.refPoints))) {
     return show('kept');
   }
-  const version = () => (isPhoto ? photoVersion : refVersion);
+  const version = () => detectRun(which).version;
   const v0 = version();
   const stale = () =>
     superseded() ||

@@ -13,8 +13,20 @@ import { serveTracks } from '../export/track-feed';
 import type { FrameReply } from '../workers/media-protocol';
 import { CancelledError } from '../workers/rpc';
 
-let frameInFlight = false;
-let framePending: number | null = null;
+/** What this module keeps between calls. */
+const view = {
+  /** A frame request is with the media worker. */
+  inFlight: false,
+  /** The newest frame asked for meanwhile. */
+  pending: null as number | null,
+  /** The bitmaps shown (closed when replaced). */
+  frame: null as ImageBitmap | null,
+  result: null as ImageBitmap | null,
+  /** `pushComposer`'s debounce. */
+  composerTimer: 0,
+  /** Closes the channel the media worker reads the tracks from (see `showTracksInPreview`). */
+  stopTracks: null as (() => void) | null,
+};
 
 /** Shows frame i (coalesces requests while one is being decoded). */
 export async function seek(i: number, force = false): Promise<void> {
@@ -26,11 +38,11 @@ export async function seek(i: number, force = false): Promise<void> {
   }
   setState({ current: i });
   updateFrameUi();
-  if (frameInFlight) {
-    framePending = i;
+  if (view.inFlight) {
+    view.pending = i;
     return;
   }
-  frameInFlight = true;
+  view.inFlight = true;
   try {
     const bridge = jobs.media;
     const r = await bridge.call('frame', { index: i });
@@ -38,20 +50,19 @@ export async function seek(i: number, force = false): Promise<void> {
   } catch (e) {
     if (!(e instanceof CancelledError)) say('error', `Frame ${i + 1}: ${errText(e)}`);
   } finally {
-    frameInFlight = false;
+    view.inFlight = false;
   }
-  if (framePending !== null) {
-    const p = framePending;
-    framePending = null;
+  if (view.pending !== null) {
+    const p = view.pending;
+    view.pending = null;
     await seek(p, true);
   }
 }
 
-let frameBitmap: ImageBitmap | null = null;
 export function showFrame(r: FrameReply): void {
   if (!state.video) return;
-  frameBitmap?.close();
-  frameBitmap = r.frame;
+  view.frame?.close();
+  view.frame = r.frame;
   editors.frame.setImage(r.frame, state.video.info.width, state.video.info.height, true);
   applyFramePoints(r.index);
   drawResult(r.result);
@@ -74,11 +85,10 @@ export function applyFramePoints(i: number): void {
   else editors.frame.setPoints(null, false);
 }
 
-let resultBitmap: ImageBitmap | null = null;
 export function drawResult(bmp: ImageBitmap | null): void {
   const stage = $('result-stage');
-  resultBitmap?.close();
-  resultBitmap = bmp;
+  view.result?.close();
+  view.result = bmp;
   const src: CanvasImageSource | null = bmp ?? state.photo?.bitmap ?? null;
   const c = resultCanvas.getContext('2d')!;
   const r = resultCanvas.getBoundingClientRect();
@@ -110,11 +120,10 @@ export function updateFrameUi(): void {
   timeline.render();
 }
 
-let composerTimer = 0;
 /** Tells the media worker which points the display compositor uses (debounced). */
 export function pushComposer(): void {
-  clearTimeout(composerTimer);
-  composerTimer = window.setTimeout(() => {
+  clearTimeout(view.composerTimer);
+  view.composerTimer = window.setTimeout(() => {
     if (!jobs.media) return;
     const ok = state.photo && editors.photo.points && state.refPoints;
     jobs.media.send(
@@ -133,23 +142,20 @@ export function pushComposer(): void {
   }, 60);
 }
 
-/** Closes the channel the media worker reads the tracks from (see `showTracksInPreview`). */
-let stopPreviewTracks: (() => void) | null = null;
-
 /**
  * Lets the media worker read `S.tracks` chunk by chunk (track-feed.ts), or tells it there are
  * none: the page keeps the only copy (5 minutes of tracks are ≈ 2 MB).
  */
 export function showTracksInPreview(): void {
-  stopPreviewTracks?.();
-  stopPreviewTracks = null;
+  view.stopTracks?.();
+  view.stopTracks = null;
   if (!jobs.media) return;
   if (!state.tracks) {
     jobs.media.send('setTracks', null);
     return;
   }
   const served = serveTracks(state.tracks.points, state.tracks.head);
-  stopPreviewTracks = served.stop;
+  view.stopTracks = served.stop;
   jobs.media.send('setTracks', { tracks: served.tracks }, [served.tracks.port]);
 }
 
