@@ -1,4 +1,4 @@
-// The export worker reads the page's tracks chunk by chunk (web/src/track-feed.ts): every frame's
+// The export worker reads the page's tracks chunk by chunk (web/src/export/track-feed.ts): every frame's
 // points and head come out as the page holds them, in order across chunk boundaries, after jumps,
 // and past the page's last frame (empty, no hang). Runs in Node (MessageChannel), no browser.
 import assert from 'node:assert/strict';
@@ -17,7 +17,7 @@ before(async () => {
   dir = mkdtempSync(join(tmpdir(), 'talkface-feed-'));
   await build({
     configFile: false, logLevel: 'warn', publicDir: false,
-    build: { lib: { entry: join(root, 'web/src/track-feed.ts'), formats: ['es'], fileName: 'track-feed' }, outDir: dir, emptyOutDir: true, minify: false },
+    build: { lib: { entry: join(root, 'web/src/export/track-feed.ts'), formats: ['es'], fileName: 'track-feed' }, outDir: dir, emptyOutDir: true, minify: false },
   });
   feedModule = await import(pathToFileURL(join(dir, 'track-feed.js')).href);
 });

@@ -1,25 +1,26 @@
-/** Points worker: the engine's point-model functions for the editors (small, quick calls). */
-import { serve } from './bridge';
+/** Points worker: the engine's point-model functions for the editors (points-protocol.ts). */
 import { fillPoints, fitTemplateToBox, loadEngine, pointModel, pointProblems, symmetrize } from './engine';
+import type { PointsApi } from './points-protocol';
+import { serve } from './serve';
 
-serve({
+serve<PointsApi>({
   async model() {
     await loadEngine();
     return { model: pointModel() };
   },
-  async fit(a: { x0: number; y0: number; x1: number; y1: number }) {
+  async fit(a) {
     await loadEngine();
     return fitTemplateToBox(a.x0, a.y0, a.x1, a.y1);
   },
-  async fill(a: { names: string[]; xy: Float32Array }) {
+  async fill(a) {
     await loadEngine();
     return fillPoints(a.names, a.xy);
   },
-  async symmetrize(a: { xy: Float32Array }) {
+  async symmetrize(a) {
     await loadEngine();
     return symmetrize(a.xy);
   },
-  async problems(a: { xy: Float32Array; width: number; height: number }) {
+  async problems(a) {
     await loadEngine();
     return pointProblems(a.xy, a.width, a.height);
   },

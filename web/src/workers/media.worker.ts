@@ -4,12 +4,13 @@
  * frames during playback. One per loaded video; the page replaces it when the
  * video changes.
  */
-import { serve, transferring, type JobContext } from './bridge';
-import { createCompositor, loadEngine, type EngineCompositor } from './engine';
 import { AudioSampleSink } from 'mediabunny';
 import type { InputAudioTrack, VideoSample } from 'mediabunny';
-import { TrackFeed, type TrackChannel } from './track-feed';
-import { FrameCopier, FrameReader, FrameSource, probeVideo, sequentialAudio, type OpenVideo } from './video-io';
+import { createCompositor, loadEngine, type EngineCompositor } from './engine';
+import { TrackFeed } from '../export/track-feed';
+import { FrameCopier, FrameReader, FrameSource, probeVideo, sequentialAudio, type OpenVideo } from '../media/video-io';
+import type { ComposerArgs, DecodedAudio, FrameReply, MediaApi, MediaEvents, PhotoPixels } from './media-protocol';
+import { serve, transferring } from './serve';
 
 let open: OpenVideo | null = null;
 /** The file `open` was read from. */
@@ -17,12 +18,12 @@ let openFile: Blob | null = null;
 let sink: FrameSource | null = null;
 let reader: FrameReader | null = null;
 let stillReader: FrameReader | null = null;
-let photo: { rgba: Uint8Array; width: number; height: number } | null = null;
+let photo: PhotoPixels | null = null;
 let compositor: EngineCompositor | null = null;
-let composerKey: { photoPoints: Float32Array; refPoints: Float32Array; edge: number; hEdge: number } | null = null;
+let composerKey: ComposerArgs | null = null;
 /**
  * The page's tracks, read chunk by chunk (track-feed.ts): the page keeps the only copy, so this
- * worker's memory does not grow with the model's length (issue 5).
+ * worker's memory does not grow with the model's length.
  */
 let feed: TrackFeed | null = null;
 let playGen = 0;
@@ -114,14 +115,15 @@ async function composeNow(sample: VideoSample, i: number): Promise<ImageBitmap |
   // Copied out of engine memory before anything else runs (createImageBitmap copies it again).
   const p = photo;
   if (!p) return null;
-  if (!outImage || outImage.width !== p.width || outImage.height !== p.height) outImage = new ImageData(p.width, p.height);
+  if (!outImage || outImage.width !== p.width || outImage.height !== p.height)
+    outImage = new ImageData(p.width, p.height);
   outImage.data.set(out);
   return createImageBitmap(outImage);
 }
 
 let refIndex = 0;
 
-async function renderFrame(i: number): Promise<{ index: number; frame: ImageBitmap; result: ImageBitmap | null; composeError: string | null }> {
+async function renderFrame(i: number): Promise<FrameReply> {
   if (!open || !sink || !reader) throw new Error('no video loaded');
   const ts = open.info.timestamps;
   const idx = Math.max(0, Math.min(ts.length - 1, i | 0));
@@ -170,7 +172,10 @@ async function decodeAudio(track: InputAudioTrack, duration: number) {
         });
       }
       for (let c = 0; c < channels; c++) {
-        s.copyTo(out[c].subarray(total, total + n), { planeIndex: Math.min(c, s.numberOfChannels - 1), format: 'f32-planar' });
+        s.copyTo(out[c].subarray(total, total + n), {
+          planeIndex: Math.min(c, s.numberOfChannels - 1),
+          format: 'f32-planar',
+        });
       }
       total += n;
     } finally {
@@ -179,11 +184,15 @@ async function decodeAudio(track: InputAudioTrack, duration: number) {
   }
   if (!total) return null;
   const used = out.map((ch) => ch.subarray(0, total));
-  return transferring({ sampleRate, channels: used, start: Number.isFinite(start) ? start : 0 }, out.map((c) => c.buffer));
+  const audio: DecodedAudio = { sampleRate, channels: used, start: Number.isFinite(start) ? start : 0 };
+  return transferring(
+    audio,
+    out.map((c) => c.buffer),
+  );
 }
 
-serve({
-  async open(args: { file: Blob }) {
+serve<MediaApi, MediaEvents>({
+  async open(args) {
     await loadEngine();
     open?.input.dispose();
     open = null;
@@ -198,7 +207,7 @@ serve({
     return { info: open.info };
   },
 
-  async frame(args: { index: number }) {
+  async frame(args) {
     const r = await renderFrame(args.index);
     return transferring(r, r.result ? [r.frame, r.result] : [r.frame]);
   },
@@ -208,7 +217,7 @@ serve({
    * own (the display's canvas may be in use by a `frame` or `play` call): the
    * page's face detector runs on it.
    */
-  async still(args: { index: number }) {
+  async still(args) {
     if (!open || !sink) throw new Error('no video loaded');
     const idx = Math.max(0, Math.min(open.info.frameCount - 1, args.index | 0));
     const sample = await sink.frame(idx);
@@ -226,7 +235,7 @@ serve({
   },
 
   /** Raw RGBA of one frame (for the reference frame handed to jobs). */
-  async rgba(args: { index: number }) {
+  async rgba(args) {
     if (!open || !sink || !reader) throw new Error('no video loaded');
     const sample = await sink.frame(args.index);
     if (!sample) throw new Error(`frame ${args.index + 1} could not be decoded`);
@@ -243,7 +252,7 @@ serve({
    * into one buffer per channel (sized from the video's duration, grown if the audio is longer),
    * so that no second copy of the track is made here. The file is read for it in one pass
    * through a fixed ring of buffers (blob-source.ts): read through the preview's own input, every
-   * chunk of the file would stay in this worker's memory until a full GC (issue 5).
+   * chunk of the file would stay in this worker's memory until a full GC.
    */
   async audio() {
     if (!open?.audio || !open.info.audioDecodable) return null;
@@ -255,24 +264,24 @@ serve({
     }
   },
 
-  setPhoto(args: { rgba: Uint8Array; width: number; height: number } | null) {
+  setPhoto(args) {
     photo = args;
     resetCompositor();
   },
 
-  setComposer(args: { photoPoints: Float32Array; refPoints: Float32Array; refIndex: number; edge: number; hEdge: number } | null) {
+  setComposer(args) {
     composerKey = args;
     refIndex = args?.refIndex ?? 0;
     resetCompositor();
   },
 
   /** The page's tracks as a channel to read them from (track-feed.ts), or null: none. */
-  setTracks(args: { tracks: TrackChannel } | null) {
+  setTracks(args) {
     feed?.close();
     feed = args ? new TrackFeed(args.tracks) : null;
   },
 
-  clock(args: { index: number }) {
+  clock(args) {
     clockIndex = args.index;
     clockWaiter?.();
   },
@@ -283,7 +292,7 @@ serve({
   },
 
   /** Streams frames from `from` on; drops frames the page's clock has passed; stays ≤ 3 frames ahead. */
-  async play(args: { from: number; gen: number }, ctx: JobContext) {
+  async play(args, ctx) {
     if (!open || !sink || !reader) throw new Error('no video loaded');
     const gen = ++playGen;
     clockIndex = args.from;

@@ -6,14 +6,9 @@
  * mirrors x of a left/right pair about the mid-line while y stays (§4.2.2).
  */
 
-export interface PointModelInfo {
-  names: string[];
-  partners: [string, string][];
-  midline: string[];
-  /** The engine's mid-line as weights: its x is Σ midlineWeights[i] · x of point i. */
-  midlineWeights: number[];
-  groups: string[];
-}
+import type { PointModelInfo } from '../workers/points-protocol';
+
+export type { PointModelInfo };
 
 type Mode = 'edit' | 'box' | 'view';
 
@@ -58,7 +53,11 @@ export class PointsEditor {
   label = '';
   onModeChange: (mode: Mode) => void = () => undefined;
 
-  constructor(canvas: HTMLCanvasElement, private model: PointModelInfo, private hooks: EditorHooks) {
+  constructor(
+    canvas: HTMLCanvasElement,
+    private model: PointModelInfo,
+    private hooks: EditorHooks,
+  ) {
     this.canvas = canvas;
     const ctx = canvas.getContext('2d');
     if (!ctx) throw new Error('no 2D canvas');
@@ -279,8 +278,11 @@ export class PointsEditor {
     if (i >= 0 && this.points) {
       const ip = this.toImage(l.x, l.y);
       this.drag = {
-        index: i, axis: this.midlineX(this.points),
-        dx: this.points[2 * i] - ip.x, dy: this.points[2 * i + 1] - ip.y, moved: false,
+        index: i,
+        axis: this.midlineX(this.points),
+        dx: this.points[2 * i] - ip.x,
+        dy: this.points[2 * i + 1] - ip.y,
+        moved: false,
       };
       this.hover = i;
       this.render();
@@ -334,7 +336,8 @@ export class PointsEditor {
       this.hover = h;
       this.canvas.title = h >= 0 ? `point ${this.model.names[h]}` : '';
     }
-    this.canvas.style.cursor = this.mode === 'box' ? 'crosshair' : h >= 0 && this.editable ? 'grab' : this.zoom > 1 ? 'move' : 'default';
+    this.canvas.style.cursor =
+      this.mode === 'box' ? 'crosshair' : h >= 0 && this.editable ? 'grab' : this.zoom > 1 ? 'move' : 'default';
     this.render();
   }
 
@@ -371,6 +374,8 @@ export class PointsEditor {
   }
 
   render(): void {
+    // The view's zoom, for scripts (`data-zoom` on the canvas: 1 = fitted).
+    this.canvas.dataset.zoom = String(Number(this.zoom.toFixed(3)));
     const c = this.ctx;
     const dpr = window.devicePixelRatio || 1;
     c.setTransform(1, 0, 0, 1, 0, 0);
@@ -405,7 +410,11 @@ export class PointsEditor {
     }
   }
 
-  private drawPoints(c: CanvasRenderingContext2D, at: (x: number, y: number) => { x: number; y: number }, k: number): void {
+  private drawPoints(
+    c: CanvasRenderingContext2D,
+    at: (x: number, y: number) => { x: number; y: number },
+    k: number,
+  ): void {
     const p = this.points!;
     const path = (ids: number[], close: boolean, color: string) => {
       c.beginPath();

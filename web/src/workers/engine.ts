@@ -1,6 +1,6 @@
 /**
  * The engine as the workers see it: a small interface over the wasm-bindgen
- * module (`./wasm-pkg/talkface.js`, built from wasm/src/wasm_api.rs, whose
+ * module (`web/src/wasm-pkg/talkface.js`, built from wasm/src/wasm_api.rs, whose
  * TypeScript types — `PointModel`, `TrackStep`, `TrackMode`… — it re-exports).
  * Only workers import this file; the UI thread never runs the engine.
  *
@@ -8,11 +8,11 @@
  * uses; an engine built without one (an old `wasm-pkg/`) is a load error
  * that names what is missing, never a silent substitute.
  */
-import init, * as wasm from './wasm-pkg/talkface.js';
-import type { PointModel, TrackMode, TrackStep } from './wasm-pkg/talkface.js';
-import simdWasmUrl from './wasm-pkg/talkface_simd_bg.wasm?url';
+import init, * as wasm from '../wasm-pkg/talkface.js';
+import type { PointModel, TrackMode, TrackStep } from '../wasm-pkg/talkface.js';
+import simdWasmUrl from '../wasm-pkg/talkface_simd_bg.wasm?url';
 
-export type { GuideUse, MouthState, PointModel, PointSpan, TrackMode, TrackStep } from './wasm-pkg/talkface.js';
+export type { GuideUse, MouthState, PointModel, PointSpan, TrackMode, TrackStep } from '../wasm-pkg/talkface.js';
 
 /** A 29-byte module with one SIMD instruction (i32x4.splat): valid only where wasm SIMD runs. */
 const SIMD_PROBE = new Uint8Array([
@@ -59,7 +59,15 @@ export interface EngineCompositor {
 }
 
 /** What the page needs from the engine build (the classes and functions of wasm/src/wasm_api.rs). */
-const REQUIRED = ['Tracker', 'Compositor', 'pointModel', 'fitTemplateToBox', 'fillPoints', 'symmetrize', 'pointProblems'] as const;
+const REQUIRED = [
+  'Tracker',
+  'Compositor',
+  'pointModel',
+  'fitTemplateToBox',
+  'fillPoints',
+  'symmetrize',
+  'pointProblems',
+] as const;
 
 /** Names in `REQUIRED` that the loaded module does not export (empty for a complete build). */
 export function missingExports(mod: Record<string, unknown> = wasm as unknown as Record<string, unknown>): string[] {
@@ -113,10 +121,15 @@ export const fapu = {
 };
 
 export function createTracker(
-  rgba: Uint8Array, width: number, height: number, points: Float32Array, mode: TrackMode, edgeThreshold: number,
+  rgba: Uint8Array,
+  width: number,
+  height: number,
+  points: Float32Array,
+  mode: TrackMode,
+  edgeThreshold: number,
   guide?: TrackerGuide,
 ): EngineTracker {
-  if (mode === 'guided' && !guide) throw new Error('guided tracking needs the detector\'s points');
+  if (mode === 'guided' && !guide) throw new Error("guided tracking needs the detector's points");
   const t = new wasm.Tracker(rgba, width, height, points, mode, edgeThreshold);
   const g = mode === 'guided' ? guide : undefined; // the other modes take no detections
   if (g) t.setGuide(g.reference, g.gain ?? Number.NaN); // NaN: the engine's default
@@ -132,8 +145,13 @@ export function createTracker(
 }
 
 export function createCompositor(
-  photo: Uint8Array, pw: number, ph: number, photoPoints: Float32Array, firstFramePoints: Float32Array,
-  edgeThreshold: number, hEdge: number,
+  photo: Uint8Array,
+  pw: number,
+  ph: number,
+  photoPoints: Float32Array,
+  firstFramePoints: Float32Array,
+  edgeThreshold: number,
+  hEdge: number,
 ): EngineCompositor {
   const c = new wasm.Compositor(photo, pw, ph, photoPoints, firstFramePoints, edgeThreshold, hEdge);
   // Fewer copies: the frame goes straight into wasm memory, the result is read from there.

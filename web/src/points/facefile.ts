@@ -20,7 +20,10 @@ export interface PartialPoints {
  * Throws an Error with a message for the person using the page.
  */
 export function parseFaceFile(
-  text: string, allNames: string[], width: number, height: number,
+  text: string,
+  allNames: string[],
+  width: number,
+  height: number,
   originalSize?: { width: number; height: number },
 ): PartialPoints {
   let doc: unknown;
@@ -32,7 +35,9 @@ export function parseFaceFile(
   if (!doc || typeof doc !== 'object') throw new Error('This is not a points file (expected a .face.json object).');
   const d = doc as Record<string, unknown>;
   if (d.format !== FACE_FORMAT) {
-    throw new Error(`This is not a talkface points file (its "format" is ${JSON.stringify(d.format ?? null)}, expected "${FACE_FORMAT}").`);
+    throw new Error(
+      `This is not a talkface points file (its "format" is ${JSON.stringify(d.format ?? null)}, expected "${FACE_FORMAT}").`,
+    );
   }
   const fw = Number(d.width);
   const fh = Number(d.height);
@@ -44,7 +49,9 @@ export function parseFaceFile(
       sx = width / fw;
       sy = height / fh;
     } else {
-      throw new Error(`This points file is for a ${fw}×${fh} image, but this image is ${width}×${height}: it belongs to another image.`);
+      throw new Error(
+        `This points file is for a ${fw}×${fh} image, but this image is ${width}×${height}: it belongs to another image.`,
+      );
     }
   }
   const pts = d.points;
@@ -65,9 +72,11 @@ export function parseFaceFile(
   }
   if (unknown.length) throw new Error(`The points file names unknown points: ${unknown.slice(0, 6).join(', ')}.`);
   const missing = REQUIRED.filter((n) => !names.includes(n));
-  if (missing.length) throw new Error(`The points file must give at least 8.4, 8.3, 8.1 and 8.2; missing ${missing.join(', ')}.`);
+  if (missing.length)
+    throw new Error(`The points file must give at least 8.4, 8.3, 8.1 and 8.2; missing ${missing.join(', ')}.`);
   const crossed = crossedPair(names, xy);
-  if (crossed) throw new Error(`The points in this file are crossed: ${crossed}. Swap them (or place the points again).`);
+  if (crossed)
+    throw new Error(`The points in this file are crossed: ${crossed}. Swap them (or place the points again).`);
   return { names, xy: new Float32Array(xy), complete: allNames.every((n) => names.includes(n)) };
 }
 

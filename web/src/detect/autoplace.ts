@@ -1,34 +1,36 @@
 /**
- * The page's side of automatic first placement (issue 4 part 1): loads the
+ * The page's side of automatic first placement: loads the
  * detector (`./detect`, MediaPipe Face Mesh, main thread only) on first use,
  * as its own chunk, and turns its answers into one of three outcomes the
  * page reports. The detector's own files (about 10 MB) come from the app's
  * origin; nothing here runs in a worker.
  */
-import type { DetectSource } from './detect/index';
+import type { DetectSource } from './index';
 
 export type { DetectSource };
 
 export type Placement =
   | {
-    kind: 'found'; points: Float32Array; ms: number;
-    /** detect/mapping.ts `plausibility`, in [0, 1]. */
-    score: number;
-    /** Smaller over larger nose-to-eye-corner distance: 1 for a frontal face, lower when it is turned. */
-    frontality: number;
-  }
+      kind: 'found';
+      points: Float32Array;
+      ms: number;
+      /** detect/mapping.ts `plausibility`, in [0, 1]. */
+      score: number;
+      /** Smaller over larger nose-to-eye-corner distance: 1 for a frontal face, lower when it is turned. */
+      frontality: number;
+    }
   | { kind: 'none'; ms: number }
   | { kind: 'unavailable'; reason: string }
   /** `wanted()` said no once the detector was up: nothing was run. */
   | { kind: 'stale' };
 
-type DetectModule = typeof import('./detect/index');
+type DetectModule = typeof import('./index');
 
 let mod: Promise<DetectModule> | null = null;
 
 function detector(): Promise<DetectModule> {
   if (!mod) {
-    mod = import('./detect/index');
+    mod = import('./index');
     mod.catch(() => (mod = null));
   }
   return mod;
@@ -36,7 +38,9 @@ function detector(): Promise<DetectModule> {
 
 /** Starts loading the detector (e.g. while the user picks a file); errors surface at the next `placePoints`. */
 export function warmDetector(): void {
-  detector().then((m) => m.initDetector()).catch(() => undefined);
+  detector()
+    .then((m) => m.initDetector())
+    .catch(() => undefined);
 }
 
 /**
