@@ -3,7 +3,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh browser
-echo "== engine (cargo test)"
+echo "== engine (fmt, clippy, cargo test)"
+cargo fmt --all --check
+cargo clippy -q --workspace --all-targets -- -D warnings
+cargo clippy -q -p talkface --target wasm32-unknown-unknown -- -D warnings
 if [ -d "${TALKFACE_FIXTURES:-../shared/fixtures}" ]; then cargo test -q --workspace --release -- --include-ignored; else cargo test -q --workspace --release; fi
 echo "== build"
 bash scripts/build-wasm.sh
