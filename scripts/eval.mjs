@@ -1,6 +1,5 @@
 #!/usr/bin/env node
-// `npm run eval` (scripts/eval.sh, which builds what is stale first): the fidelity report of
-// issue 4 part 3. For every video model × photo × tracking mode it renders the talking WebM with
+// `npm run eval` (scripts/eval.sh, which builds what is stale first): the fidelity report. For every video model × photo × tracking mode it renders the talking WebM with
 // the batch mode (scripts/render.mjs, `npm run render`), then measures
 //   (a) tracking error: the tracks' named points against the reference landmarks, per point
 //       mean, p95, worst (value, frame), and overall over the 9 named points (once per clip × mode:

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `npm run eval -- …`: the fidelity report (issue 4 part 3). Installs and builds what is missing
+# `npm run eval -- …`: the fidelity report. Installs and builds what is missing
 # (the engine and the page into dist/ when dist/ is absent or older than its sources), then runs
 # scripts/eval.mjs with the arguments. Build output goes to stderr; see --help for usage.
 set -euo pipefail

@@ -1,4 +1,4 @@
-// Automatic first placement (issue 4 part 1): web/src/detect in headless Chromium.
+// Automatic first placement: web/src/detect in headless Chromium.
 //
 // Builds tests/detect-page with Vite (the detector's files come out of the
 // npm package into the build), serves it on 127.0.0.1, and runs

@@ -5,7 +5,7 @@
  * what mediabunny's `BlobSource` reads into) or that was handed to a browser API is never freed
  * by a scavenge, only by a full GC, which in a worker comes after tens of MB of them. So the
  * export worker kept ≈ the whole file it had read, up to ≈ 40 MB for any export over ≈ 15 s
- * (measured: bench/results/issue5-memory5.md).
+ * (docs/decisions/006-export-memory.md).
  *
  * Here the file is read through BYOB readers into a fixed ring of blocks, and mediabunny is given
  * the blocks themselves (a packet is a view into one). A block is reused once the ring's size

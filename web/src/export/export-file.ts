@@ -76,7 +76,7 @@ class StagedFile {
  * `StreamTarget` copied every write (`slice`), joined each flush's writes into a fresh array and
  * handed that to a `WritableStream`: a buffer passed through the browser's stream is freed only by a
  * full GC, which in the export worker comes ≈ 10 s into an export, so ≈ 3 KB a frame piled up until
- * then (bench/results/issue5-memory6.md). This implements `Target`'s internal members
+ * then (docs/decisions/006-export-memory.md). This implements `Target`'s internal members
  * (mediabunny 1.66, target.ts: `_start`, `_write`, `_flush`, `_finalize`, `_release`; pinned in
  * package.json) and copies each write into the staging buffer at once.
  */

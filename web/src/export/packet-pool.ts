@@ -5,7 +5,7 @@
  * (`EncodedPacket.fromEncodedChunk`: `chunk.copyTo(new Uint8Array(n))`), and the muxer holds the
  * packets until it writes their cluster (≈ 2 s of media). A buffer handed to the browser that way
  * is freed only by a full GC, which in the export worker comes ≈ 10 s into an export: every
- * packet until then was in the worker's peak (≈ 3 KB a frame; bench/results/issue5-memory6.md).
+ * packet until then was in the worker's peak (≈ 3 KB a frame; docs/decisions/006-export-memory.md).
  *
  * Here, while a pool is installed, those copies go into buffers of the pool instead, and a buffer
  * goes back to the pool once the export's target (export-store.ts) has written the packet's own
