@@ -1331,7 +1331,12 @@ impl Raster<'_, '_> {
         let r = self.r1;
         let (x0, x1) = (cx.max(r.x0 as i32) as usize, ((cx + g) as usize).min(r.x1));
         let (y0, y1) = (cy.max(r.y0 as i32) as usize, ((cy + g) as usize).min(r.y1));
-        (y0..y1).any(|y| self.map.tag[y * self.ww + x0..y * self.ww + x1.max(x0)].iter().any(|&t| t != 0))
+        // A sub-cell of the grid's last column or row can lie wholly past R1
+        // (and past the window's last pixel).
+        if x0 >= x1 {
+            return false;
+        }
+        (y0..y1).any(|y| self.map.tag[y * self.ww + x0..y * self.ww + x1].iter().any(|&t| t != 0))
     }
 
     /// The cell of size `g` at window pixel (cx, cy) with corner nodes
@@ -1416,6 +1421,11 @@ impl Raster<'_, '_> {
         let r = self.r1;
         let (x0, x1) = (cx.max(r.x0 as i32), (cx + h).min(r.x1 as i32));
         let (y0, y1) = (cy.max(r.y0 as i32), (cy + h).min(r.y1 as i32));
+        // A quarter of the grid's last column or row can lie wholly past R1
+        // (and past the window's last pixel): nothing to fill.
+        if x0 >= x1 || y0 >= y1 {
+            return;
+        }
         let inv = 1.0 / h as f32;
         let reduced = self.map.reduced;
         if h == 2 && !teeth {

@@ -415,6 +415,9 @@ pub fn fit_to_box(x0: f32, y0: f32, x1: f32, y1: f32) -> Result<MouthPoints, Cor
         let y_scale = if ALL[i].group() == Group::Face { hw } else { sy };
         *p = Pt::new(cx + tx * hw, cy + ty * y_scale);
     }
+    if !pts.iter().all(|p| p.is_finite()) {
+        return Err(CoreError::Points("the mouth box is too large".into()));
+    }
     Ok(MouthPoints(pts))
 }
 
