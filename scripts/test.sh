@@ -11,6 +11,7 @@ bash scripts/build-wasm.sh
 RUSTFLAGS="-C target-feature=+simd128" cargo build -q --release -p talkface --features selfcheck --example span_simd_check \
   --target wasm32-unknown-unknown --target-dir target/simd
 node wasm/examples/span_simd_check.mjs target/simd/wasm32-unknown-unknown/release/examples/span_simd_check.wasm
+bash scripts/fuzz.sh --wasm 300 # hostile inputs in the wasm build (natively: cargo test's prop_engine)
 node_modules/.bin/tsc --noEmit -p web
 node_modules/.bin/vite build --logLevel warn
 echo "== browser (node --test)"

@@ -67,6 +67,6 @@ fn set_hook() {
 fn main() {
     let args: Vec<u32> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let (first, count) = (args.first().copied().unwrap_or(0), args.get(1).copied().unwrap_or(100));
-    let bad: u32 = (first..first + count).map(run_case).sum();
+    let bad: u32 = (first..first + count).map(|seed| run_case(seed)).sum();
     println!("{count} cases from {first}: {bad} with non-finite output");
 }

@@ -699,7 +699,7 @@ impl Tracker {
         // Points may lie off the frame, but not further than its size from it
         // (beyond that the head's and the guide's transforms overflow f32).
         let reach = w.max(h) as f32;
-        let far = |v: f32, side: usize| !(v >= -reach && v <= side as f32 + reach);
+        let far = |v: f32, side: usize| v < -reach || v > side as f32 + reach;
         if let Some(i) = points.0.iter().position(|p| far(p.x, w) || far(p.y, h)) {
             return Err(CoreError::Points(format!(
                 "point {} lies further outside the {w}×{h} frame than the frame is large",
@@ -708,7 +708,7 @@ impl Tracker {
         }
         // The buffers below are sized by the mouth width: a mouth wider than
         // the frame is no mouth in it (and could ask for gigabytes).
-        if !(points.mw0().abs() <= w.max(h) as f32) {
+        if points.mw0().abs() > w.max(h) as f32 {
             return Err(CoreError::Points(format!(
                 "the mouth corners (8.4, 8.3) are {:.0} px apart, wider than the {w}×{h} frame",
                 points.mw0().abs()

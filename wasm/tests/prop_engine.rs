@@ -1,9 +1,10 @@
 //! Property test of the engine's public API under hostile inputs (see
 //! `proptest_utils`): no call panics, every `Ok` output is finite and of the
-//! right size. `TALKFACE_FUZZ_CASES` sets the number of cases (2000 by
-//! default), `TALKFACE_FUZZ_SEED` the first seed, `TALKFACE_FUZZ_THREADS` the
-//! threads; a failure names the seed, which replays alone with
-//! `TALKFACE_FUZZ_SEED=<seed> TALKFACE_FUZZ_CASES=1`.
+//! right size. `TALKFACE_FUZZ_CASES` sets the number of cases (2000, or 100
+//! in a debug build), `TALKFACE_FUZZ_SEED` the first seed and
+//! `TALKFACE_FUZZ_THREADS` the threads. A failure names its seed; the
+//! ignored `show_case` prints that case's inputs
+//! (`TALKFACE_FUZZ_SEED=<seed> cargo test --release --test prop_engine show_case -- --ignored --nocapture`).
 
 mod proptest_utils;
 
@@ -36,7 +37,8 @@ fn keep(report: &Mutex<Vec<(String, u64, String)>>, key: String, example: String
 
 #[test]
 fn engine_survives_hostile_inputs() {
-    let cases = case_count(2000);
+    // A few seconds either way: an unoptimized build is about 20× slower.
+    let cases = case_count(if cfg!(debug_assertions) { 100 } else { 2000 });
     let start: u64 = std::env::var("TALKFACE_FUZZ_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
     let threads: u64 = std::env::var("TALKFACE_FUZZ_THREADS").ok().and_then(|s| s.parse().ok()).unwrap_or(1).max(1);
     // Quiet panics: the message and place are kept for the report.
@@ -85,4 +87,14 @@ fn engine_survives_hostile_inputs() {
     assert_eq!((p, n), (0, 0), "{p} panics and {n} cases with non-finite or malformed output of {cases}");
     // The generator must get past validation often, or the test proves little.
     assert!(ok >= cases, "only {ok} calls returned Ok in {cases} cases");
+}
+
+/// Prints what case `TALKFACE_FUZZ_SEED` does (its inputs), to turn a failing seed into a fixed test.
+#[test]
+#[ignore]
+fn show_case() {
+    let seed: u64 = std::env::var("TALKFACE_FUZZ_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
+    let mut log = String::new();
+    let f = run_case(seed, &mut log);
+    println!("seed {seed}: {f:?}\n{log}");
 }

@@ -449,6 +449,7 @@ fn compositor_case(rng: &mut Rng, f: &mut Findings, log: &mut String) {
         params.exact_map = rng.chance(0.2);
     }
     log.push_str(&format!("| photo {pw}x{ph} frame {fw}x{fh} {params:?}"));
+    log.push_str(&format!(" photo_pts {:?} first_pts {:?}", photo_pts.to_flat(), first_pts.to_flat()));
     let view = RgbaView::new("photo", &photo, pw, ph).expect("generated photo");
     let Ok(mut comp) = Compositor::new(view, &photo_pts, &first_pts, params) else { return };
     f.ok_calls += 1;
@@ -484,8 +485,10 @@ fn compositor_case(rng: &mut Rng, f: &mut Findings, log: &mut String) {
         f.check(y0 <= y1 && y1 <= fh, || format!("frame_rows: ({y0}, {y1}) for height {fh}"));
         let shape = if rng.chance(0.7) { binding_shape(&hd, &pts) } else { Some(pts) };
         let Some(shape) = shape else { continue };
+
         let img = RgbaView::new("video frame", &frame, fw, fh).expect("generated frame");
         if rng.chance(0.8) {
+            log.push_str(&format!(" compose_to pts {:?} shape {:?}", pts.to_flat(), shape.to_flat()));
             if let Ok(info) = comp.compose_to(img, &pts, &shape, &mut canvas) {
                 f.composed(&info, canvas.data().len(), expected, "compose_to");
             }
@@ -493,8 +496,10 @@ fn compositor_case(rng: &mut Rng, f: &mut Findings, log: &mut String) {
         } else {
             let mut out = vec![0u8; if rng.chance(0.9) { expected } else { expected + 4 }];
             let r = if rng.chance(0.5) {
+                log.push_str(&format!(" compose_shaped pts {:?} shape {:?}", pts.to_flat(), shape.to_flat()));
                 comp.compose_shaped(img, &pts, &shape, &mut out)
             } else {
+                log.push_str(&format!(" compose pts {:?}", pts.to_flat()));
                 comp.compose(img, &pts, &mut out)
             };
             if let Ok(info) = r {
