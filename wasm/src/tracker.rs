@@ -696,21 +696,22 @@ impl Tracker {
             return Err(CoreError::Parameter(format!("edge threshold {} must be a number ≥ 0", params.edge_threshold)));
         }
         let (w, h) = (first.width, first.height);
-        // Points may lie off the frame, but not further than its size from it
-        // (beyond that the head's and the guide's transforms overflow f32).
-        let reach = w.max(h) as f32;
+        // Points may lie off the frame, but not further than the largest
+        // frame (beyond that the head's and the guide's transforms overflow f32).
+        let reach = crate::frame::MAX_SIDE as f32;
         let far = |v: f32, side: usize| v < -reach || v > side as f32 + reach;
         if let Some(i) = points.0.iter().position(|p| far(p.x, w) || far(p.y, h)) {
             return Err(CoreError::Points(format!(
-                "point {} lies further outside the {w}×{h} frame than the frame is large",
+                "point {} lies more than {reach} px outside the {w}×{h} frame",
                 crate::points::NAMES[i]
             )));
         }
         // The buffers below are sized by the mouth width: a mouth wider than
-        // the frame is no mouth in it (and could ask for gigabytes).
-        if points.mw0().abs() > w.max(h) as f32 {
+        // the frame (and than 1024 px) is no mouth in it and could ask for gigabytes.
+        let max_mw = w.max(h).max(1024) as f32;
+        if points.mw0().abs() > max_mw {
             return Err(CoreError::Points(format!(
-                "the mouth corners (8.4, 8.3) are {:.0} px apart, wider than the {w}×{h} frame",
+                "the mouth corners (8.4, 8.3) are {:.0} px apart, more than {max_mw} px in a {w}×{h} frame",
                 points.mw0().abs()
             )));
         }

@@ -189,7 +189,7 @@ fn tracker(w: usize, h: usize, m: &MouthPoints) -> Result<Tracker, talkface::Cor
 /// A mouth far wider than the frame sized the tracker's buffers by it
 /// (an allocation of hundreds of terabytes, which aborts); a point at
 /// −3.4e38 gave non-finite shape points once a head was applied. Both are
-/// refused; points a little off the frame are still accepted.
+/// refused; points off the frame, even far off a tiny one, are still accepted.
 #[test]
 fn tracker_refuses_points_far_off_the_frame() {
     let m = fit_to_box(20.0, 40.0, 80.0, 60.0).unwrap();
@@ -204,5 +204,6 @@ fn tracker_refuses_points_far_off_the_frame() {
     let mut off = m;
     off[P::P10_8] = Pt::new(-30.0, 50.0);
     off[P::P2_1].y = 140.0;
-    assert!(tracker(100, 100, &off).is_ok(), "points within the frame's size of it are kept");
+    assert!(tracker(100, 100, &off).is_ok(), "points off the frame are kept");
+    assert!(tracker(4, 4, &m).is_ok(), "a mouth far off a tiny frame is kept");
 }
