@@ -54,7 +54,7 @@ fn engine_survives_hostile_inputs() {
                 if seed >= start + cases {
                     break;
                 }
-                if seed > start && (seed - start) % PROGRESS == 0 {
+                if seed > start && (seed - start).is_multiple_of(PROGRESS) {
                     let (p, n) = (panics.load(Ordering::Relaxed), nonfinite.load(Ordering::Relaxed));
                     println!("fuzz native: {} cases started, {p} panics, {n} non-finite so far", seed - start);
                 }
