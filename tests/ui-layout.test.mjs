@@ -10,9 +10,8 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
-import { chromePath, launch } from './helpers/browser.mjs';
+import { chromePath, launch, ROOT, startPreview } from './helpers/browser.mjs';
 import { message, waitMessage, waitState } from './helpers/page.mjs';
-import { ROOT, startPreview } from './helpers/server.mjs';
 
 const EXAMPLE = join(ROOT, 'dist', 'example', 'model.webm');
 const skip = !chromePath()
