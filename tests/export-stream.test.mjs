@@ -3,21 +3,17 @@
 // complete (ffprobe: codecs, frame count, duration, audio), it is the file the worker wrote, the
 // next export deletes the previous file, and cancelling an export deletes its partial file.
 import assert from 'node:assert/strict';
-import { mkdtempSync, rmSync, statSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { statSync } from 'node:fs';
 import { join } from 'node:path';
-import { after, before, describe, test } from 'node:test';
+import { describe, test } from 'node:test';
 
-import { chromePath, launch, startPreview } from './helpers/browser.mjs';
+import { chromePath, usePage } from './helpers/browser.mjs';
 import { decodeErrors, haveFfmpeg, probe } from './helpers/media.mjs';
 import { drawBox, message, state, waitMessage, waitState } from './helpers/page.mjs';
 import { writeClip, writePhoto } from './helpers/synthetic.mjs';
 
 const missing = !chromePath() ? 'no Chromium (apt-get install chromium)' : !haveFfmpeg() ? 'no ffmpeg/ffprobe (apt-get install ffmpeg)' : null;
 
-let server;
-let browser;
-let dir;
 
 /** Names in the page's export folder (web/src/export/export-store.ts EXPORT_DIR), read in the page. */
 function exportFiles(page) {
@@ -37,16 +33,16 @@ function exportFiles(page) {
 
 /** A fresh page without the built-in example, with a photo and a clip loaded, boxed and tracked. */
 async function ready({ frames, container }) {
-  const photoFile = join(dir, `p-${frames}.png`);
-  const clipFile = join(dir, `c-${frames}.${container}`);
+  const photoFile = join(env.dir, `p-${frames}.png`);
+  const clipFile = join(env.dir, `c-${frames}.${container}`);
   const photo = await writePhoto(photoFile, 320, 384);
   const clip = await writeClip(clipFile, { frames, container });
-  const context = await browser.newContext({ viewport: { width: 1280, height: 860 }, acceptDownloads: true });
+  const context = await env.browser.newContext({ viewport: { width: 1280, height: 860 }, acceptDownloads: true });
   await context.route('**/example/**', (r) => r.abort());
   const page = await context.newPage();
   const errors = [];
   page.on('pageerror', (e) => errors.push(e.message));
-  await page.goto(server.url);
+  await page.goto(env.server.url);
   await page.waitForFunction(() => /Drop a photo/.test(document.querySelector('#message').textContent), null, { timeout: 60000 });
   await page.setInputFiles('#photo-input', photoFile);
   await waitMessage(page, /Photo .* loaded/);
@@ -67,22 +63,12 @@ async function exportOnce(page, out) {
   return page.evaluate(() => window.talkfaceDebug.lastExport);
 }
 
+const env = usePage('talkface-stream-', { skip: Boolean(missing) });
+
 describe('streamed export (OPFS)', { skip: missing ?? false }, () => {
-  before(async () => {
-    dir = mkdtempSync(join(tmpdir(), 'talkface-stream-'));
-    server = await startPreview();
-    browser = await launch();
-  });
-
-  after(async () => {
-    await browser?.close();
-    await server?.stop();
-    if (dir) rmSync(dir, { recursive: true, force: true });
-  });
-
   test('the download is the complete file the worker streamed to disk; the next export deletes it', async () => {
     const { context, page, errors, clipFile } = await ready({ frames: 90, container: 'mp4' });
-    const out1 = join(dir, 'one.webm');
+    const out1 = join(env.dir, 'one.webm');
     const x1 = await exportOnce(page, out1);
     assert.equal(x1.sink, 'opfs', 'written to OPFS, not kept in memory');
     assert.equal(x1.copyFallback, null, 'frames copied with VideoFrame.copyTo, no canvas');
@@ -103,7 +89,7 @@ describe('streamed export (OPFS)', { skip: missing ?? false }, () => {
     assert.equal(decodeErrors(out1), '');
 
     // A second export replaces the first file (its download is long done).
-    const out2 = join(dir, 'two.webm');
+    const out2 = join(env.dir, 'two.webm');
     const x2 = await exportOnce(page, out2);
     assert.notEqual(x2.outName, x1.outName);
     await page.waitForFunction(async (keep) => {
@@ -132,10 +118,10 @@ describe('streamed export (OPFS)', { skip: missing ?? false }, () => {
       for await (const _ of d) return false;
       return true;
     }, null, { timeout: 10000 });
-    const x = await exportOnce(page, join(dir, 'after-cancel.webm'));
+    const x = await exportOnce(page, join(env.dir, 'after-cancel.webm'));
     assert.equal(x.sink, 'opfs');
-    assert.equal(probe(join(dir, 'after-cancel.webm')).video.frames, 450);
-    assert.equal(decodeErrors(join(dir, 'after-cancel.webm')), '');
+    assert.equal(probe(join(env.dir, 'after-cancel.webm')).video.frames, 450);
+    assert.equal(decodeErrors(join(env.dir, 'after-cancel.webm')), '');
     assert.deepEqual(errors, []);
     await context.close();
   });

@@ -11,12 +11,11 @@
 import assert from 'node:assert/strict';
 import { execFileSync } from 'node:child_process';
 import { createHash } from 'node:crypto';
-import { existsSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { existsSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
-import { after, before, test } from 'node:test';
+import { test } from 'node:test';
 
-import { chromePath, launch, ROOT, startPreview } from './helpers/browser.mjs';
+import { chromePath, ROOT, usePage } from './helpers/browser.mjs';
 import { haveFfmpeg, probe } from './helpers/media.mjs';
 import { waitState } from './helpers/page.mjs';
 
@@ -35,37 +34,22 @@ const missing = !chromePath() ? 'no Chromium (apt-get install chromium)'
 const hash = (b) => createHash('sha256').update(b).digest('hex').slice(0, 16);
 const decoded = (file, args) => execFileSync('ffmpeg', ['-v', 'error', '-i', file, ...args, '-'], { maxBuffer: 1 << 30 });
 
-let server;
-let browser;
-let dir;
-
-before(async () => {
-  if (missing) return;
-  dir = mkdtempSync(join(tmpdir(), 'talkface-golden-'));
-  server = await startPreview();
-  browser = await launch();
-});
-
-after(async () => {
-  await browser?.close();
-  await server?.stop();
-  if (dir) rmSync(dir, { recursive: true, force: true });
-});
+const env = usePage('talkface-golden-', { skip: Boolean(missing) });
 
 test('the built-in example exports the same frames, sound and tracks', { skip: missing ?? false, timeout: 600000 }, async () => {
-  const context = await browser.newContext({ viewport: { width: 1280, height: 860 }, acceptDownloads: true });
+  const context = await env.browser.newContext({ viewport: { width: 1280, height: 860 }, acceptDownloads: true });
   const page = await context.newPage();
   const errors = [];
   page.on('pageerror', (e) => errors.push(e.message));
-  await page.goto(server.url);
+  await page.goto(env.server.url);
   await page.waitForFunction(() => !document.querySelector('#example-banner').hidden, null, { timeout: 60000 });
   await waitState(page, 'tracked', 180000);
 
-  const tracksPath = join(dir, 'tracks.json');
+  const tracksPath = join(env.dir, 'tracks.json');
   const [t] = await Promise.all([page.waitForEvent('download', { timeout: 30000 }), page.click('#tracks-button')]);
   await t.saveAs(tracksPath);
 
-  const webm = join(dir, 'example.webm');
+  const webm = join(env.dir, 'example.webm');
   const [d] = await Promise.all([page.waitForEvent('download', { timeout: 300000 }), page.click('#export-button')]);
   await d.saveAs(webm);
   await waitState(page, 'tracked');

@@ -1,12 +1,11 @@
 // Points files on the page: a crossed file (mouth corners swapped, lips upside down) is refused
 // when it is loaded, naming the pair that is crossed; the same file uncrossed loads.
 import assert from 'node:assert/strict';
-import { mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
-import { after, before, test } from 'node:test';
+import { test } from 'node:test';
 
-import { chromePath, launch, ROOT, startPreview } from './helpers/browser.mjs';
+import { chromePath, ROOT, usePage } from './helpers/browser.mjs';
 import { message, waitMessage } from './helpers/page.mjs';
 
 const EXAMPLE = join(ROOT, 'public', 'example');
@@ -19,27 +18,12 @@ function crossed(points, ...pairs) {
   return p;
 }
 
-let server;
-let browser;
-let dir;
-
-before(async () => {
-  if (missing) return;
-  dir = mkdtempSync(join(tmpdir(), 'talkface-points-'));
-  server = await startPreview();
-  browser = await launch();
-});
-
-after(async () => {
-  await browser?.close();
-  await server?.stop();
-  if (dir) rmSync(dir, { recursive: true, force: true });
-});
+const env = usePage('talkface-points-', { skip: Boolean(missing) });
 
 test('a crossed points file is refused at load, naming the crossed pair', { skip: missing ?? false }, async () => {
   const doc = JSON.parse(readFileSync(join(EXAMPLE, 'photo.face.json'), 'utf8'));
   const file = (name, points) => {
-    const path = join(dir, name);
+    const path = join(env.dir, name);
     writeFileSync(path, JSON.stringify({ ...doc, points }));
     return path;
   };
@@ -48,9 +32,9 @@ test('a crossed points file is refused at load, naming the crossed pair', { skip
     ['lips.face.json', crossed(doc.points, ['8.1', '8.2']), /crossed: 8\.1 \(top of the upper lip\) is below 8\.2 \(bottom of the lower lip\)/],
     ['both.face.json', crossed(doc.points, ['8.4', '8.3'], ['8.1', '8.2']), /crossed: 8\.4 \(left mouth corner\) is right of 8\.3/],
   ];
-  const page = await browser.newPage();
+  const page = await env.browser.newPage();
   await page.route(/\/example\//, (route) => route.abort());
-  await page.goto(server.url);
+  await page.goto(env.server.url);
   await waitMessage(page, /Drop a photo/, 60000);
   await page.setInputFiles('#photo-input', join(EXAMPLE, 'photo.png'));
   await waitMessage(page, /Photo .* loaded/);
