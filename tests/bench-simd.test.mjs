@@ -4,28 +4,19 @@
 import assert from 'node:assert/strict';
 import { existsSync } from 'node:fs';
 import { join } from 'node:path';
-import { after, before, describe, test } from 'node:test';
+import { describe, test } from 'node:test';
 
-import { chromePath, launch, ROOT, startPreview } from './helpers/browser.mjs';
+import { chromePath, ROOT, usePage } from './helpers/browser.mjs';
 
 const missing = !chromePath() ? 'no Chromium (apt-get install chromium)' : null;
 const haveExample = existsSync(join(ROOT, 'public', 'example', 'model.webm'));
 
 describe('engine build chosen at run time', { skip: missing || false }, () => {
-  let server;
-  let browser;
-  before(async () => {
-    server = await startPreview();
-    browser = await launch();
-  });
-  after(async () => {
-    await browser?.close();
-    await server?.stop();
-  });
+  const env = usePage('talkface-simd-');
 
   /** Opens the page; `noSimd` makes WebAssembly.validate false in the page's workers. Returns the engine .wasm files asked for. */
   async function open(noSimd) {
-    const context = await browser.newContext();
+    const context = await env.browser.newContext();
     const wasm = [];
     context.on('request', (r) => {
       const m = /\/(talkface(?:_simd)?_bg)-[^/]*\.wasm$/.exec(r.url());
@@ -40,7 +31,7 @@ describe('engine build chosen at run time', { skip: missing || false }, () => {
     const page = await context.newPage();
     const errors = [];
     page.on('pageerror', (e) => errors.push(String(e.message || e)));
-    await page.goto(server.url);
+    await page.goto(env.server.url);
     if (haveExample) {
       await page.waitForFunction(() => document.body.dataset.state === 'tracked', null, { timeout: 120000 });
     } else {

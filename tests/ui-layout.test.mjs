@@ -8,9 +8,9 @@ import assert from 'node:assert/strict';
 import { existsSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { after, before, describe, test } from 'node:test';
+import { describe, test } from 'node:test';
 
-import { chromePath, launch, ROOT, startPreview } from './helpers/browser.mjs';
+import { chromePath, ROOT, usePage } from './helpers/browser.mjs';
 import { message, waitMessage, waitState } from './helpers/page.mjs';
 
 const EXAMPLE = join(ROOT, 'dist', 'example', 'model.webm');
@@ -20,14 +20,14 @@ const skip = !chromePath()
     ? 'no built-in example in dist/ (public/example/)'
     : false;
 
-let server;
-let browser;
+
+const env = usePage('talkface-layout-', { skip: Boolean(skip) });
 
 /** The page at `width` × `height` with the example loaded and tracked. */
 async function openTracked(width, height) {
-  const context = await browser.newContext({ viewport: { width, height } });
+  const context = await env.browser.newContext({ viewport: { width, height } });
   const page = await context.newPage();
-  await page.goto(server.url);
+  await page.goto(env.server.url);
   await waitState(page, 'tracked', 120000);
   return { context, page };
 }
@@ -45,14 +45,6 @@ async function overflow(page) {
 }
 
 describe('layout', { skip }, () => {
-  before(async () => {
-    server = await startPreview();
-    browser = await launch();
-  });
-  after(async () => {
-    await browser?.close();
-    await server?.stop();
-  });
 
   test('1440×900: no sideways scroll; Track and Download are in the window', async () => {
     const { context, page } = await openTracked(1440, 900);
