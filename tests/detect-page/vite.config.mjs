@@ -5,7 +5,7 @@ import { fileURLToPath } from 'node:url';
 export default defineConfig({
   root: fileURLToPath(new URL('.', import.meta.url)),
   base: './',
-  publicDir: false,
+  publicDir: fileURLToPath(new URL('../../public', import.meta.url)),
   logLevel: 'warn',
   build: { emptyOutDir: true, target: 'es2022' },
 });

@@ -5,7 +5,6 @@
  * read-only: every change goes through `setState`, so a reader finds each
  * writer by searching for it.
  */
-import type { GuidePass } from '../detect/guide-pass';
 import type { VideoInfo } from '../media/video-io';
 import type { WorkerBridge } from '../workers/bridge';
 import type { JobApi, TrackOutput } from '../workers/job-protocol';
@@ -78,21 +77,18 @@ export interface Jobs {
   job: JobBridge | null;
   /** A video model being read (it becomes `media` once read). */
   probing: MediaBridge | null;
-  /** Guided tracking's detector pass on this thread (before the tracking job starts). */
-  guiding: GuidePass | null;
 }
 
-export const jobs: Jobs = { media: null, job: null, probing: null, guiding: null };
+export const jobs: Jobs = { media: null, job: null, probing: null };
 
-/** Stops the running job (and guided tracking's detector pass). */
+/** Stops the running job. */
 export function stopJob(): void {
-  jobs.guiding?.terminate();
   jobs.job?.terminate();
 }
 
-/** Cancels what the Cancel button shows for: the detector pass, the job, or the reading of a video. */
+/** Cancels what the Cancel button shows for: the job, or the reading of a video. */
 export function cancelRunning(): void {
-  (jobs.guiding ?? jobs.job ?? jobs.probing)?.terminate();
+  (jobs.job ?? jobs.probing)?.terminate();
 }
 
 /** Terminates the running job and lets its clean-up run. */

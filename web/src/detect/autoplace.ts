@@ -1,87 +1,50 @@
 /**
- * The page's side of automatic first placement: loads the
- * detector (`./detect`, MediaPipe Face Mesh, main thread only) on first use,
- * as its own chunk, and turns its answers into one of three outcomes the
- * page reports. The detector's own files (about 10 MB) come from the app's
- * origin; nothing here runs in a worker.
+ * The page's side of automatic first placement: the face detector runs in the
+ * points worker (detect/index.ts there, no DOM); this hands it the image and
+ * turns its answer into one of the outcomes the page reports. The detector's
+ * files (about 3 MB) come from the app's origin; `warmDetector` loads them
+ * ahead of the first image.
  */
-import type { DetectSource } from './index';
-
-export type { DetectSource };
+import type { ImageDetection } from '../workers/points-protocol';
+import { CancelledError } from '../workers/rpc';
+import { pointsBridge } from '../workers/spawn';
 
 export type Placement =
-  | {
-      kind: 'found';
-      points: Float32Array;
-      ms: number;
-      /** detect/mapping.ts `plausibility`, in [0, 1]. */
-      score: number;
-      /** Smaller over larger nose-to-eye-corner distance: 1 for a frontal face, lower when it is turned. */
-      frontality: number;
-    }
-  | { kind: 'none'; ms: number }
-  | { kind: 'unavailable'; reason: string }
+  | Extract<ImageDetection, { kind: 'found' | 'none' | 'unavailable' }>
   /** `wanted()` said no once the detector was up: nothing was run. */
   | { kind: 'stale' };
 
-type DetectModule = typeof import('./index');
+let warm: Promise<unknown> | null = null;
 
-let mod: Promise<DetectModule> | null = null;
-
-function detector(): Promise<DetectModule> {
-  if (!mod) {
-    mod = import('./index');
-    mod.catch(() => (mod = null));
-  }
-  return mod;
+/** Loads the detector in the points worker (once; again after the worker was restarted by a failure). */
+export function warmDetector(): void {
+  warm ??= pointsBridge.call('warmDetector').catch(() => (warm = null));
 }
 
-/** Starts loading the detector (e.g. while the user picks a file); errors surface at the next `placePoints`. */
-export function warmDetector(): void {
-  detector()
-    .then((m) => m.initDetector())
-    .catch(() => undefined);
+/** Warms the detector when the page is idle, so that the first placement does not wait for it. */
+export function warmWhenIdle(): void {
+  const go = () => warmDetector();
+  if ('requestIdleCallback' in window) window.requestIdleCallback(go, { timeout: 2000 });
+  else setTimeout(go, 500);
 }
 
 /**
- * Finds the face in `source` and proposes the 26 points (52 numbers, in the
- * engine's `NAMES` order, source pixels; not symmetrized). `wanted` is asked
- * once the detector is loaded (loading takes seconds the first time): when
- * the answer is no longer wanted, nothing runs.
+ * Finds the face in `source` (handed over to the worker: do not use it
+ * afterwards) and proposes the 26 points (52 numbers, in the engine's
+ * `NAMES` order, source pixels; not symmetrized). `wanted` is asked once the
+ * detector is loaded: when the answer is no longer wanted, nothing runs.
  */
-export async function placePoints(source: DetectSource, wanted: () => boolean = () => true): Promise<Placement> {
-  let m: DetectModule;
-  try {
-    m = await detector();
-  } catch (e) {
-    return { kind: 'unavailable', reason: `the face detector could not be loaded (${text(e)})` };
+export async function placePoints(source: ImageBitmap, wanted: () => boolean = () => true): Promise<Placement> {
+  warmDetector();
+  await warm;
+  if (!wanted()) {
+    source.close();
+    return { kind: 'stale' };
   }
   try {
-    await m.initDetector();
-    if (!wanted()) return { kind: 'stale' };
-    const t0 = performance.now();
-    const r = await m.detectMouthPoints(source);
-    const ms = performance.now() - t0;
-    if (!r) return { kind: 'none', ms };
-    if (!r.points.every(Number.isFinite)) return { kind: 'none', ms };
-    return { kind: 'found', points: r.points, score: r.score, frontality: frontality(r.landmarks, m), ms };
+    return await pointsBridge.call('detect', { image: source }, { transfer: [source] });
   } catch (e) {
-    if (e instanceof m.DetectorUnavailableError) return { kind: 'unavailable', reason: e.message };
-    return { kind: 'unavailable', reason: `the face detector failed (${text(e)})` };
+    if (e instanceof CancelledError) throw e;
+    return { kind: 'unavailable', reason: `the face detector failed (${e instanceof Error ? e.message : String(e)})` };
   }
-}
-
-function frontality(l: Float32Array, m: DetectModule): number {
-  const at = (i: number) => [l[i * m.LANDMARK_STRIDE], l[i * m.LANDMARK_STRIDE + 1]];
-  const [nx, ny] = at(m.ANCHORS.nose);
-  const [lx, ly] = at(m.ANCHORS.eyeL);
-  const [rx, ry] = at(m.ANCHORS.eyeR);
-  const dl = Math.hypot(nx - lx, ny - ly);
-  const dr = Math.hypot(nx - rx, ny - ry);
-  const f = Math.max(dl, dr) > 0 ? Math.min(dl, dr) / Math.max(dl, dr) : 0;
-  return Number.isFinite(f) ? f : 0;
-}
-
-function text(e: unknown): string {
-  return e instanceof Error ? e.message : String(e);
 }

@@ -1,6 +1,6 @@
 /**
  * Automatic first placement on the photo or on the video model's reference
- * frame: Face Mesh (autoplace.ts) on the main thread, then the engine's
+ * frame: Face Mesh (autoplace.ts, in the points worker), then the engine's
  * symmetry adjustment (§4.2.2); its state on the Detect button (`data-detect`)
  * and in a chip on the image; its result in #message.
  */
@@ -106,7 +106,7 @@ export function sayPlaced(which: Which, level: Level, result: string): void {
   // After an error, the error stays; the chip on the image tells the result.
 }
 
-/** Lets the page paint (the new image, the chip) before the detector takes the main thread. */
+/** Lets the page paint (the new image, the chip) before the image is read for the detector. */
 export function nextPaint(): Promise<void> {
   return new Promise((r) => {
     const t = setTimeout(r, 100);
@@ -120,7 +120,7 @@ export function nextPaint(): Promise<void> {
 /** The score (see detect/mapping.ts `plausibility`) under which the points come with a warning. */
 export const DOUBTFUL_SCORE = 0.5;
 /**
- * Frontality (see autoplace.ts) under which found points are not symmetrized:
+ * Frontality (`ImageDetection.frontality`) under which found points are not symmetrized:
  * the mirror adjustment of §4.2.2 assumes a frontal face, and on a turned one
  * (the Mona Lisa, 0.75) it moves points off the lips by several pixels
  * (measured: 1.9 px mean error against the reference as found, 3.7 px
@@ -130,7 +130,7 @@ export const SYMMETRIC_FRONTALITY = 0.8;
 
 /**
  * Automatic first placement on the photo or on the video
- * model's reference frame: Face Mesh on the main thread, then the engine's
+ * model's reference frame: Face Mesh in the points worker, then the engine's
  * symmetry adjustment (§4.2.2) when the panel's Symmetry toggle is on. One
  * undoable step. Nothing changes when the user places points meanwhile (a
  * file, a box, a drag), or when the image or reference frame changes.

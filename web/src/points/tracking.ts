@@ -1,14 +1,13 @@
 /**
- * The page's side of tracking: guided mode's detector pass (detect/guide-pass.ts)
- * first, then the job worker (points/track-video.ts); the tracks go to the store,
- * the preview and the timeline.
+ * The page's side of tracking: the job worker (points/track-video.ts, the face
+ * detector and the NCC tracker frame by frame); the tracks go to the store, the
+ * preview and the timeline.
  */
 import { edgeValue, errText, fmt, modeValue } from '../app/dom';
 import { clearCancelled, hideProgress, say, showProgress } from '../app/messages';
 import { player, timeline } from '../app/playback';
 import { jobs, setState, state } from '../app/store';
 import { update } from '../app/view';
-import { detectEveryFrame, GuideUnavailableError } from '../detect/guide-pass';
 import { frameDetect } from '../detect/placement';
 import type { TrackMode } from '../workers/engine';
 import { seek, showTracksInPreview } from '../media/frames';
@@ -34,61 +33,42 @@ export async function track(only?: TrackMode): Promise<void> {
   const t0 = performance.now();
   setState({ busy: 'track' });
   update();
-  let mode = only ?? modeValue();
-  let guide: Float32Array | undefined;
-  let guideRigid: Float32Array | undefined;
-  let fallback = '';
+  const mode = only ?? modeValue();
   try {
-    if (mode === 'guided') {
-      const video = state.video;
-      showProgress('track', { done: 0, total: video.info.frameCount }, 'finding the face in every frame');
-      jobs.guiding = detectEveryFrame(video.file, (done, total) =>
-        showProgress('track', { done, total }, 'finding the face in every frame'),
-      );
-      try {
-        const g = await jobs.guiding.result;
-        if (g.found === 0) {
-          mode = 'robust';
-          fallback = 'The face detector found no face in the video model, so it was tracked without guidance (robust).';
-        } else {
-          guide = g.points;
-          guideRigid = g.rigid;
-        }
-      } catch (e) {
-        if (!(e instanceof GuideUnavailableError)) throw e;
-        mode = 'robust';
-        fallback = `The face detector cannot run here (${e.message}), so the video model was tracked without guidance (robust).`;
-      } finally {
-        jobs.guiding = null;
-      }
-      if (state.video !== video) throw new CancelledError();
-    }
     jobs.job = jobBridge();
-    showProgress('track', { done: 0, total: state.video.info.frameCount }, 'tracking');
+    const video = state.video;
+    showProgress('track', { done: 0, total: video.info.frameCount }, 'tracking');
     const out = await jobs.job.call(
       'track',
-      {
-        file: state.video.file,
-        refIndex: state.refIndex,
-        refPoints: state.refPoints,
-        mode,
-        edge: edgeValue(),
-        guide,
-        guideRigid,
-      },
-      {
-        transfer: guide && guideRigid ? [guide.buffer, guideRigid.buffer] : [],
-        onProgress: (p) => showProgress('track', p, 'tracking'),
-      },
+      { file: video.file, refIndex: state.refIndex, refPoints: state.refPoints, mode, edge: edgeValue() },
+      { onProgress: (p) => showProgress('track', p, 'tracking') },
     );
+    if (state.video !== video) throw new CancelledError();
+    const n = out.states.length;
+    const found = out.found.reduce((s, f) => s + f, 0);
+    if (out.mode === 'guided' && found === 0) {
+      setState({ tracks: null });
+      timeline.series = null;
+      say(
+        'error',
+        'No face was found in the video model, so it cannot make the photo talk: use a clip in which the face is visible and turned to the camera.',
+      );
+      return;
+    }
     setState({ tracks: out });
     showTracksInPreview();
     timeline.series = out;
     const secs = (performance.now() - t0) / 1000;
-    const lost = out.states.length - out.decoded;
+    const dbg = (window as unknown as { talkfaceDebug?: Record<string, unknown> }).talkfaceDebug;
+    if (dbg) dbg.lastTrack = { mode: out.mode, seconds: secs, frames: n, found, stages: out.stages };
+    const lost = out.range[1] - out.range[0] - out.decoded;
+    const missed = out.mode === 'guided' && found < n ? ` The face was not found on ${n - found} frames.` : '';
+    const fallback = out.detectorProblem
+      ? `The face detector cannot run here (${out.detectorProblem}), so the video model was tracked without guidance (robust).`
+      : '';
     const guided =
       out.mode === 'guided'
-        ? ` The face detector guided ${out.guidedFrames} of ${out.states.length - 1} frames${out.guideRejected ? ` (${out.guideRejected} detections too far from the tracked mouth were ignored)` : ''}` +
+        ? `${missed} The face detector guided ${out.guidedFrames} of ${n - 1} frames${out.guideRejected ? ` (${out.guideRejected} detections too far from the tracked mouth were ignored)` : ''}` +
           (out.headFollowed
             ? ", and the head's motion is taken out."
             : "; the head's motion could not be measured on the reference frame, so it is not taken out.")
@@ -96,13 +76,13 @@ export async function track(only?: TrackMode): Promise<void> {
     if (lost > 0)
       say(
         'warning',
-        `Tracked ${out.states.length} frames, but ${lost} could not be decoded and repeat their neighbour's points.${guided}`,
+        `Tracked ${n} frames, but ${lost} could not be decoded and repeat their neighbour's points.${guided}`,
       );
-    else if (fallback) say('warning', `Tracked ${out.states.length} frames in ${fmt(secs)} s. ${fallback}`);
+    else if (fallback) say('warning', `Tracked ${n} frames in ${fmt(secs)} s. ${fallback}`);
     else
       say(
         'info',
-        `Tracked ${out.states.length} frames in ${fmt(secs)} s.${guided} Scrub the timeline to check the points, then play or download.`,
+        `Tracked ${n} frames in ${fmt(secs)} s.${guided} Scrub the timeline to check the points, then play or download.`,
       );
   } catch (e) {
     if (e instanceof CancelledError) say('info', 'Tracking cancelled.');

@@ -23,8 +23,8 @@ export const engineSimd = WebAssembly.validate(SIMD_PROBE);
 
 /**
  * Detector guidance for `createTracker` in `guided` mode (the page's default: robust tracking
- * pulled frame by frame towards the face detector's points, the engine's `guide` module; the page
- * runs the detector first, guide-pass.ts).
+ * pulled frame by frame towards the face detector's points, the engine's `guide` module; the job
+ * worker runs the detector on each frame before tracking it, points/track-video.ts).
  */
 export interface TrackerGuide {
   /** The detector's 52 numbers on the reference frame (NaN or empty: no face there). */
@@ -32,7 +32,7 @@ export interface TrackerGuide {
   /** How strongly each frame's detection pulls, in [0, 1]; absent: the engine's default (wasm/src/guide.rs `GuideParams::default`). */
   gain?: number;
   /**
-   * The detector's rigid head landmarks on the reference frame (x, y pairs, guide-pass.ts `rigid`):
+   * The detector's rigid head landmarks on the reference frame (x, y pairs, frame-detector.ts `rigid`):
    * with them each `TrackStep.head` is the head's similarity from the landmarks of that frame, and
    * the compositor carries only the mouth's own motion to the photo. Absent or unusable: no head.
    */

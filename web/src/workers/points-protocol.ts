@@ -11,6 +11,21 @@ export interface Box {
   y1: number;
 }
 
+/** The face detector's answer on one image (`detect`). */
+export type ImageDetection =
+  | {
+      kind: 'found';
+      /** 52 numbers, the image's pixels, not symmetrized. */
+      points: Float32Array;
+      /** detect/mapping.ts `plausibility`, in [0, 1]. */
+      score: number;
+      /** Smaller over larger nose-to-eye-corner distance: 1 for a frontal face, lower when it is turned. */
+      frontality: number;
+      ms: number;
+    }
+  | { kind: 'none'; ms: number }
+  | { kind: 'unavailable'; reason: string };
+
 export type PointsApi = {
   model(a: void): { model: PointModelInfo };
   /** The template fitted to a box drawn around the lips (52 numbers). */
@@ -20,4 +35,8 @@ export type PointsApi = {
   symmetrize(a: { xy: Float32Array }): Float32Array;
   /** The points' problems, one a line (empty: none). */
   problems(a: { xy: Float32Array; width: number; height: number }): string;
+  /** Loads the face detector (detect/index.ts) ahead of the first `detect`; ms it took. */
+  warmDetector(a: void): number;
+  /** The face detector on a still image (a photo, a reference frame), handed over. */
+  detect(a: { image: ImageBitmap }): ImageDetection;
 };
