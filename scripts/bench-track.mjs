@@ -73,7 +73,10 @@ async function loadClip(page, clip, pointsFile) {
   await page.waitForFunction(() => window.talkfaceDebug, null, { timeout: 120000 });
   await page.waitForFunction(detectDone('frame'), null, { timeout: 120000 });
   await page.setInputFiles('#video-points-input', pointsFile);
-  await page.waitForFunction(() => /Loaded reference-frame points/.test(document.getElementById('message').textContent), null, { timeout: 60000 });
+  await page.waitForFunction(() => /Loaded reference-frame points|error/.test(`${document.getElementById('message').textContent} ${document.getElementById('message').dataset.level}`), null, { timeout: 60000 })
+    .catch(async (e) => {
+      throw new Error(`${clip}: the points file was not taken (${await page.$eval('#message', (m) => m.textContent)}): ${e.message}`);
+    });
 }
 
 /** Tracks in `mode`; the page's own timing, its stages, and the tracks JSON. */
@@ -100,25 +103,33 @@ async function trackOnce(page, mode) {
  */
 export async function trackBench(browser, server, { clips = ['d10'], modes = ['guided', 'robust'], frames = 300, photo } = {}) {
   const tmp = mkdtempSync(join(os.tmpdir(), 'talkface-track-'));
-  const { context, page, errors } = await openPage(browser, server);
+  const errors = [];
   try {
-    const first = await firstDetection(page, photo ?? join(FIXTURES, 'photos', 'woman-frontal.jpg'));
+    let first = null;
     const runs = [];
     for (const name of clips) {
-      const ref = clipReference(name);
-      await loadClip(page, join(FIXTURES, 'video-models', `${name}.mp4`), refFaceFile(ref, tmp, name));
-      for (const mode of modes) {
-        const r = await trackOnce(page, mode);
-        const e = trackingError(r.tracks, clipReference(name, frames));
-        runs.push({
-          clip: name, mode: r.mode, asked: mode, frames: r.frames, seconds: r.seconds, wall: r.wall, fps: r.frames / r.seconds,
-          stages: r.stages, found: r.found, mean: e.overall.mean, p95: e.overall.p95, worst: e.overall.worst, message: r.message,
-        });
+      // A fresh page per clip; the first one measures the first face detection.
+      const p = await openPage(browser, server);
+      try {
+        first ??= await firstDetection(p.page, photo ?? join(FIXTURES, 'photos', 'woman-frontal.jpg'));
+        const ref = clipReference(name);
+        await loadClip(p.page, join(FIXTURES, 'video-models', `${name}.mp4`), refFaceFile(ref, tmp, name));
+        for (const mode of modes) {
+          const r = await trackOnce(p.page, mode);
+          const e = trackingError(r.tracks, clipReference(name, frames));
+          if (process.env.BENCH_TRACKS_DIR) writeFileSync(join(process.env.BENCH_TRACKS_DIR, `${name}.${mode}.tracks.json`), JSON.stringify(r.tracks));
+          runs.push({
+            clip: name, mode: r.mode, asked: mode, frames: r.frames, seconds: r.seconds, wall: r.wall, fps: r.frames / r.seconds,
+            stages: r.stages, found: r.found, mean: e.overall.mean, p95: e.overall.p95, worst: e.overall.worst, message: r.message,
+          });
+        }
+      } finally {
+        errors.push(...p.errors);
+        await p.context.close();
       }
     }
     return { first, runs, errors };
   } finally {
-    await context.close();
     rmSync(tmp, { recursive: true, force: true });
   }
 }

@@ -1,5 +1,5 @@
 /** The page's inputs: file inputs, drops and pastes routed to the photo, the video model or a points file; buttons; keyboard. */
-import { warmDetector, warmWhenIdle } from '../detect/autoplace';
+import { warmDetector } from '../detect/autoplace';
 import { autoPlace, resetDetect, sayFinding } from '../detect/placement';
 import { exportVideo } from '../export/run';
 import { applyFramePoints, drawResult, invalidateTracks, pushComposer, seek } from '../media/frames';
@@ -53,8 +53,8 @@ export function wireInputs(): void {
       if (f) routeFile(f, kind);
     });
   };
-  // The detector (about 3 MB, once, in the points worker) loads when the page is idle, or as soon as the user picks or drags a file.
-  warmWhenIdle();
+  // The detector (about 3 MB, once, in the points worker) loads and warms up at once, off the main thread.
+  warmDetector();
   for (const id of ['photo-input', 'video-input']) $(id).addEventListener('click', warmDetector, { once: true });
   window.addEventListener('dragenter', warmDetector, { once: true });
   fileInput('photo-input', 'photo');

@@ -21,13 +21,6 @@ export function warmDetector(): void {
   warm ??= pointsBridge.call('warmDetector').catch(() => (warm = null));
 }
 
-/** Warms the detector when the page is idle, so that the first placement does not wait for it. */
-export function warmWhenIdle(): void {
-  const go = () => warmDetector();
-  if ('requestIdleCallback' in window) window.requestIdleCallback(go, { timeout: 2000 });
-  else setTimeout(go, 500);
-}
-
 /**
  * Finds the face in `source` (handed over to the worker: do not use it
  * afterwards) and proposes the 26 points (52 numbers, in the engine's

@@ -45,6 +45,8 @@ export interface FrameDetection {
   score: number;
   /** Bounding box of the landmarks: x0, y0, x1, y1. */
   box: [number, number, number, number];
+  /** With `settle`: the mouth points of the first run (the one-shot result, before settling). */
+  firstPoints?: Float32Array;
 }
 
 export interface DetectFrameOptions {
@@ -64,6 +66,8 @@ export interface DetectFrameOptions {
 }
 
 export interface FrameDetector {
+  /** Runs both models once on blank input, so that the first real image does not pay for their first run. */
+  warm(): Promise<void>;
   detect(
     rgba: Uint8Array | Uint8ClampedArray,
     w: number,
@@ -254,6 +258,25 @@ export async function createFrameDetector(): Promise<FrameDetector> {
   };
 
   return {
+    async warm() {
+      const blank = tf.zeros([128, 128, 3], 'float32') as tf.Tensor3D;
+      try {
+        await model.estimateFaces(blank, { staticImageMode: true });
+        // The landmark model is only reached through a face: run it on its own (same package internals as above).
+        const lm = (model as unknown as { landmarkModel?: { execute(x: tf.Tensor): tf.Tensor | tf.Tensor[] } })
+          .landmarkModel;
+        if (lm) {
+          const x = tf.zeros([1, 192, 192, 3]);
+          const outs = [lm.execute(x)].flat();
+          await Promise.all(outs.map((t) => t.data()));
+          tf.dispose([x, ...outs]);
+        }
+      } finally {
+        blank.dispose();
+        model.reset();
+        follow(null);
+      }
+    },
     async detect(rgba, w, h, o = {}) {
       if (!(w > 0 && h > 0) || rgba.length < w * h * 4) return null;
       const track = !!o.track && last !== null;
@@ -274,6 +297,7 @@ export async function createFrameDetector(): Promise<FrameDetector> {
         }
         let face = choose(found, last);
         let points = mapLandmarks(face.l);
+        const firstPoints = points;
         follow(face.at);
         for (let i = 0; i < (o.settle ?? 0); i++) {
           found = await run(input, k, false);
@@ -289,7 +313,8 @@ export async function createFrameDetector(): Promise<FrameDetector> {
         last = face.box;
         const rigid = new Float32Array(RIGID_NUMBERS);
         rigidPoints(face.l, rigid);
-        return { points, rigid, landmarks: face.l, score: plausibility(points, face.l, w, h), box: face.box };
+        const score = plausibility(points, face.l, w, h);
+        return { points, rigid, landmarks: face.l, score, box: face.box, firstPoints };
       } finally {
         input.dispose();
       }

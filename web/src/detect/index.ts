@@ -68,7 +68,10 @@ let queue: Promise<unknown> = Promise.resolve();
 
 function loaded(): Promise<FrameDetector> {
   if (!detector) {
-    detector = createFrameDetector();
+    detector = createFrameDetector().then(async (d) => {
+      await d.warm();
+      return d;
+    });
     detector.catch(() => (detector = null));
   }
   return detector;

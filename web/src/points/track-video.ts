@@ -9,75 +9,31 @@
  * forward from the last to the end, and through each gap between two keys
  * both ways, blended by the position in the gap. Backward passes decode in
  * blocks (decoding only runs forward). Each frame's detection is made once
- * and kept (82 numbers), so a gap's second pass reuses the first's.
+ * and kept (track-detections.ts), so a gap's second pass reuses the first's.
  */
+import type { VideoSample } from 'mediabunny';
 import { createTracker, loadEngine, type EngineTracker, type TrackStep } from '../workers/engine';
 import { createFrameDetector, DetectorUnavailableError, type FrameDetector } from '../detect/frame-detector';
-import { RIGID_NUMBERS } from '../detect/mapping';
-import { decodeAhead, FrameReader, FrameSource, probeVideo } from '../media/video-io';
+import { decodeAhead, FrameCopier, FrameSource, probeVideo, type OpenVideo } from '../media/video-io';
 import { transferring, type JobContext } from '../workers/serve';
 import type { TrackArgs, TrackKey, TrackOutput } from '../workers/job-protocol';
+import { Detections, keyReference, type Detection } from './track-detections';
 import { TrackWriter, compose, IDENTITY, type Head } from './track-output';
 
 const BLOCK = 24; // frames held at once while tracking backwards
 const DECODE_AHEAD = 4;
+/** Settling runs of the detector on a key frame (as detect/index.ts does on a still image). */
+const KEY_SETTLE = 5;
 
 /** What the engine may report beyond the fields of this build's `TrackStep`. */
 type Step = TrackStep & { confidence?: number; reacquired?: boolean };
 
-interface Detection {
-  points: Float32Array;
-  rigid: Float32Array;
-}
-
-/** The detector's answer for each frame, made once (NaN: no face). */
-class Detections {
-  private pts: Float32Array;
-  private rigid: Float32Array;
-  /** 0: not asked yet, 1: a face, 2: none. */
-  private seen: Uint8Array;
-  /** The detector follows no face: its next call searches the whole frame. */
-  private fresh = true;
-
-  constructor(
-    readonly detector: FrameDetector | null,
-    n: number,
-    private w: number,
-    private h: number,
-  ) {
-    this.pts = new Float32Array(n * 52);
-    this.rigid = new Float32Array(n * RIGID_NUMBERS);
-    this.seen = new Uint8Array(n);
-  }
-
-  /** A new pass starts (another key, or the other direction). */
-  restart(): void {
-    this.fresh = true;
-  }
-
-  found(i: number): boolean {
-    return this.seen[i] === 1;
-  }
-
-  async at(i: number, rgba: Uint8Array, settle = 0): Promise<Detection | null> {
-    if (!this.detector) return null;
-    if (!this.seen[i]) {
-      const r = await this.detector.detect(rgba, this.w, this.h, { track: !this.fresh, settle });
-      this.fresh = !r;
-      this.seen[i] = r ? 1 : 2;
-      if (r) {
-        this.pts.set(r.points, i * 52);
-        this.rigid.set(r.rigid, i * RIGID_NUMBERS);
-      }
-    } else {
-      this.fresh = true; // the detector did not see this frame: it no longer follows the face
-    }
-    if (this.seen[i] !== 1) return null;
-    return {
-      points: this.pts.subarray(i * 52, i * 52 + 52),
-      rigid: this.rigid.subarray(i * RIGID_NUMBERS, (i + 1) * RIGID_NUMBERS),
-    };
-  }
+/** One run of a tracker: from key `key` to frame `to` (inclusive) in direction `dir`; `blend`: the gap's second pass. */
+interface Pass {
+  key: number;
+  to: number;
+  dir: 1 | -1;
+  blend: boolean;
 }
 
 /** Time spent per stage (ms, summed) and frames tracked. */
@@ -103,174 +59,235 @@ class Stages {
 function keysOf(a: TrackArgs, n: number): TrackKey[] {
   const given = a.keys?.length ? a.keys : [{ index: a.refIndex, points: a.refPoints }];
   const keys: TrackKey[] = [];
-  for (const k of given) {
+  for (const k of [...given].sort((x, y) => x.index - y.index)) {
     const index = Math.max(0, Math.min(n - 1, Math.round(k.index)));
     if (k.points.length !== 52) throw new Error(`key frame ${index} has ${k.points.length} numbers, not 52`);
     if (!keys.length || keys[keys.length - 1].index < index) keys.push({ index, points: k.points });
   }
-  keys.sort((x, y) => x.index - y.index);
   return keys;
+}
+
+/** The passes that cover the frames of [lo, hi) from `keys`, in the order they must run. */
+function planPasses(keys: TrackKey[], lo: number, hi: number): Pass[] {
+  const passes: Pass[] = [];
+  if (lo < keys[0].index) passes.push({ key: 0, to: lo, dir: -1, blend: false });
+  for (let j = 0; j + 1 < keys.length; j++) {
+    const [ka, kb] = [keys[j].index, keys[j + 1].index];
+    if (kb - ka < 2 || hi <= ka + 1 || lo >= kb) continue;
+    passes.push({ key: j, to: Math.min(kb - 1, hi - 1), dir: 1, blend: false });
+    passes.push({ key: j + 1, to: Math.max(ka + 1, lo), dir: -1, blend: true });
+  }
+  const last = keys.length - 1;
+  if (hi > keys[last].index + 1) passes.push({ key: last, to: hi - 1, dir: 1, blend: false });
+  return passes;
+}
+
+/** The detector for `guided` mode, or why it cannot run (the job then tracks as `robust`). */
+async function detectorFor(a: TrackArgs): Promise<{ detector: FrameDetector | null; problem: string | null }> {
+  if (a.mode !== 'guided') return { detector: null, problem: null };
+  try {
+    return { detector: await createFrameDetector(), problem: null };
+  } catch (e) {
+    if (!(e instanceof DetectorUnavailableError)) throw e;
+    return { detector: null, problem: e.message };
+  }
 }
 
 export async function trackVideo(a: TrackArgs, ctx: Pick<JobContext, 'progress'>) {
   await loadEngine();
   const v = await probeVideo(a.file);
   try {
+    const { detector, problem } = await detectorFor(a);
+    const job = new TrackJob(a, v, detector, ctx);
+    try {
+      await job.run();
+    } finally {
+      detector?.dispose();
+    }
+    const o: TrackOutput = job.out.finish(job.mode, problem, job.time.perFrame());
+    const buffers = [o.points, o.head, o.states, o.closed, o.changed, o.mw0, o.mh0, o.confidence, o.found];
+    return transferring(
+      o,
+      buffers.map((b) => b.buffer),
+    );
+  } finally {
+    v.input.dispose();
+  }
+}
+
+class TrackJob {
+  readonly w: number;
+  readonly h: number;
+  readonly keys: TrackKey[];
+  readonly passes: Pass[];
+  readonly out: TrackWriter;
+  readonly time = new Stages();
+  private dets: Detections;
+  private frames: FrameSource;
+  private copier: FrameCopier;
+  /** The mode tracked in: `robust` when `guided` was asked for but the detector cannot run. */
+  readonly mode: TrackArgs['mode'];
+  /** Per key: the detection its tracker is guided from, and the head's similarity reference → key. */
+  private keyDetections: (Detection | null)[] = [];
+  private heads: Head[] = [];
+  private done = 0;
+  private total: number;
+
+  constructor(
+    private a: TrackArgs,
+    v: OpenVideo,
+    detector: FrameDetector | null,
+    private ctx: Pick<JobContext, 'progress'>,
+  ) {
     const { width: w, height: h, frameCount: n } = v.info;
-    const keys = keysOf(a, n);
+    this.w = w;
+    this.h = h;
+    this.mode = a.mode === 'guided' && !detector ? 'robust' : a.mode;
+    this.keys = keysOf(a, n);
     const lo = Math.max(0, Math.min(n, a.range?.[0] ?? 0));
     const hi = Math.max(lo, Math.min(n, a.range?.[1] ?? n));
-    let mode = a.mode;
-    let detectorProblem: string | null = null;
-    let detector: FrameDetector | null = null;
-    if (mode === 'guided') {
-      try {
-        detector = await createFrameDetector();
-      } catch (e) {
-        if (!(e instanceof DetectorUnavailableError)) throw e;
-        mode = 'robust';
-        detectorProblem = e.message;
-      }
-    }
-    const dets = new Detections(detector, n, w, h);
-    const out = new TrackWriter(n, w, h, [lo, hi]);
-    const reader = new FrameReader(w, h);
-    const frames = new FrameSource(v);
-    const decodeOne = async (i: number): Promise<Uint8Array> => {
-      const s = await frames.frame(i);
-      if (!s) throw new Error(`key frame ${i} could not be decoded`);
-      try {
-        return reader.rgba(s).slice();
-      } finally {
-        s.close();
-      }
-    };
+    this.passes = planPasses(this.keys, lo, hi);
+    this.total = this.passes.reduce((s, p) => s + Math.abs(p.to - this.keys[p.key].index), 0) + this.keys.length;
+    this.dets = new Detections(detector, n, w, h);
+    this.out = new TrackWriter(n, w, h, [lo, hi]);
+    this.frames = new FrameSource(v);
+    // Frames are copied as RGBA straight from the decoder where they can be (no canvas).
+    this.copier = new FrameCopier(w, h);
+  }
 
-    // The passes: [key, last frame tracked (inclusive), direction, blended?].
-    const passes: { key: number; to: number; dir: 1 | -1; blend: boolean }[] = [];
-    const first = keys[0].index;
-    const last = keys[keys.length - 1].index;
-    if (lo < first) passes.push({ key: 0, to: lo, dir: -1, blend: false });
-    for (let j = 0; j + 1 < keys.length; j++) {
-      const [ka, kb] = [keys[j].index, keys[j + 1].index];
-      if (kb - ka < 2 || hi <= ka + 1 || lo >= kb) continue;
-      passes.push({ key: j, to: Math.min(kb - 1, hi - 1), dir: 1, blend: false });
-      passes.push({ key: j + 1, to: Math.max(ka + 1, lo), dir: -1, blend: true });
+  async run(): Promise<void> {
+    await this.prepareKeys();
+    for (const p of this.passes) {
+      this.dets.restart();
+      if (p.dir === 1) await this.forward(p);
+      else await this.backward(p);
     }
-    if (hi > last + 1) passes.push({ key: keys.length - 1, to: hi - 1, dir: 1, blend: false });
-    const total = passes.reduce((s, p) => s + Math.abs(p.to - keys[p.key].index), 0) + keys.length;
-    let done = 0;
-    const tick = () => {
-      done++;
-      if (done % 4 === 0 || done === total) ctx.progress(done, total);
-    };
+  }
 
-    // Each key: its detection, and the head's similarity reference → key (`heads`).
-    const guideOf = (d: Detection | null) =>
-      mode === 'guided'
-        ? { reference: d?.points ?? new Float32Array(0), gain: a.guideGain, headReference: d?.rigid }
+  private tick(): void {
+    this.done++;
+    if (this.done % 4 === 0 || this.done === this.total) this.ctx.progress(this.done, this.total);
+  }
+
+  private async rgbaOf(sample: VideoSample, into?: Uint8Array): Promise<Uint8Array> {
+    const buf = into ?? new Uint8Array(this.w * this.h * 4);
+    await this.copier.copy(sample, () => buf);
+    return buf;
+  }
+
+  private async decodeOne(i: number): Promise<Uint8Array> {
+    const s = await this.frames.frame(i);
+    if (!s) throw new Error(`the key frame ${i} could not be decoded`);
+    try {
+      return await this.rgbaOf(s);
+    } finally {
+      s.close();
+    }
+  }
+
+  private tracker(key: number, rgba: Uint8Array): EngineTracker {
+    const d = this.keyDetections[key];
+    const guide =
+      this.mode === 'guided'
+        ? { reference: d?.points ?? new Float32Array(0), gain: this.a.guideGain, headReference: d?.rigid }
         : undefined;
-    const heads: Head[] = [];
+    const t = createTracker(rgba, this.w, this.h, this.keys[key].points, this.mode, this.a.edge, guide);
+    if (key === 0) this.out.headFollowed = t.headFollowed;
+    return t;
+  }
+
+  /** Each key: its own points, its detection, and its head as the first key's tracker measures it. */
+  private async prepareKeys(): Promise<void> {
     let probe: EngineTracker | null = null;
-    for (const [j, k] of keys.entries()) {
-      const rgba = await decodeOne(k.index);
-      dets.restart();
-      const d = await dets.at(k.index, rgba, 3);
-      if (j === 0) {
-        if (keys.length > 1) probe = createTracker(rgba, w, h, k.points, mode, a.edge, guideOf(d));
-        heads.push(IDENTITY);
-      } else {
-        // The head at this key as the first key's tracker measures it (landmarks, or NCC in `stabilized`).
-        heads.push(probe ? (probe.track(rgba, d?.points, d?.rigid).head as Head) : IDENTITY);
+    try {
+      for (const [j, k] of this.keys.entries()) {
+        const rgba = await this.decodeOne(k.index);
+        this.dets.restart();
+        const d = keyReference(k, await this.dets.at(k.index, rgba, KEY_SETTLE));
+        this.keyDetections.push(d);
+        if (j === 0) {
+          if (this.keys.length > 1) probe = this.tracker(0, rgba);
+          this.heads.push(IDENTITY);
+        } else {
+          // From the detector's landmarks (or, in `stabilized`, NCC's head estimate).
+          this.heads.push(probe ? (probe.track(rgba, d?.points, d?.rigid).head as Head) : IDENTITY);
+        }
+        this.out.key(k.index, k.points, this.heads[j], this.dets.detector ? this.dets.found(k.index) : null);
+        this.tick();
       }
-      out.key(k.index, k.points, heads[j], dets.detector ? dets.found(k.index) : null);
-      tick();
+    } finally {
+      probe?.free();
     }
-    probe?.free();
+  }
 
-    const time = new Stages();
-    const detectAt = async (i: number, rgba: Uint8Array) => {
-      time.mark('decode');
-      const d = await dets.at(i, rgba);
-      time.mark('detect');
-      return d;
-    };
-    const step = (i: number, t: EngineTracker, rgba: Uint8Array, d: Detection | null, head: Head, weight: number) => {
-      const r = t.track(rgba, d?.points, d?.rigid) as Step;
-      time.mark('track');
-      time.frames++;
-      const found = dets.detector ? dets.found(i) : null;
-      const confidence = r.confidence ?? (found === false ? 0.5 : 1);
-      out.put(i, r, compose(r.head, head), confidence, found, weight, r.reacquired === true);
-    };
+  /** Frame `i` of pass `p`: the detector, then the pass's tracker `t`. */
+  private async step(p: Pass, t: EngineTracker, i: number, rgba: Uint8Array): Promise<void> {
+    const { time, dets } = this;
+    time.mark('decode');
+    const d = await dets.at(i, rgba);
+    time.mark('detect');
+    const r = t.track(rgba, d?.points, d?.rigid) as Step;
+    time.mark('track');
+    time.frames++;
+    const found = dets.detector ? dets.found(i) : null;
+    const confidence = r.confidence ?? (found === false ? 0.5 : 1);
+    const key = this.keys[p.key].index;
+    const from = p.blend ? this.keys[p.key - 1].index : key;
+    const weight = p.blend ? (i - from) / (key - from) : 1;
+    this.out.put(i, r, compose(r.head, this.heads[p.key]), confidence, found, weight, r.reacquired === true);
+    this.tick();
+  }
 
-    for (const p of passes) {
-      const k = keys[p.key];
-      const gapFrom = p.dir === 1 ? k.index : keys[p.key - 1]?.index;
-      const weight = (i: number) => (p.blend ? (i - gapFrom) / (k.index - gapFrom) : 1);
-      const head = heads[p.key];
-      dets.restart();
-      if (p.dir === 1) {
-        let t: EngineTracker | null = null;
-        let i = k.index;
-        for await (const { index, sample } of decodeAhead(frames.frames(k.index, p.to + 1), DECODE_AHEAD)) {
+  private async forward(p: Pass): Promise<void> {
+    const k = this.keys[p.key];
+    let t: EngineTracker | null = null;
+    let i = k.index;
+    const buf = new Uint8Array(this.w * this.h * 4);
+    try {
+      for await (const { index, sample } of decodeAhead(this.frames.frames(k.index, p.to + 1), DECODE_AHEAD)) {
+        let rgba: Uint8Array;
+        try {
+          rgba = await this.rgbaOf(sample, buf);
+        } finally {
+          sample.close();
+        }
+        i = index;
+        if (t) await this.step(p, t, index, rgba);
+        else t = this.tracker(p.key, rgba);
+      }
+    } finally {
+      t?.free();
+    }
+    if (!t) throw new Error(`the key frame ${k.index} could not be decoded`);
+    for (i++; i <= p.to; i++, this.tick()) this.out.repeat(i, i - 1); // listed but not decodable
+  }
+
+  private async backward(p: Pass): Promise<void> {
+    const k = this.keys[p.key];
+    const t = this.tracker(p.key, await this.decodeOne(k.index));
+    try {
+      for (let end = k.index; end > p.to;) {
+        const start = Math.max(p.to, end - BLOCK);
+        const block: Uint8Array[] = [];
+        for await (const { index, sample } of this.frames.frames(start, end)) {
           try {
-            const rgba = reader.rgba(sample);
-            i = index;
-            const d = await detectAt(index, rgba);
-            if (!t) {
-              t = createTracker(rgba.slice(), w, h, k.points, mode, a.edge, guideOf(d));
-              if (p.key === 0) out.headFollowed = t.headFollowed;
-            } else {
-              step(index, t, rgba, d, head, weight(index));
-              tick();
-            }
+            block[index - start] = await this.rgbaOf(sample);
           } finally {
             sample.close();
           }
         }
-        t?.free();
-        if (!t) throw new Error(`the key frame ${k.index} could not be decoded`);
-        for (i++; i <= p.to; i++, tick()) out.repeat(i, i - 1); // listed but not decodable
-      } else {
-        const keyRgba = await decodeOne(k.index);
-        const t = createTracker(keyRgba, w, h, k.points, mode, a.edge, guideOf(await dets.at(k.index, keyRgba)));
-        if (p.key === 0) out.headFollowed = t.headFollowed;
-        time.mark('decode');
-        for (let end = k.index; end > p.to;) {
-          const start = Math.max(p.to, end - BLOCK);
-          const block: Uint8Array[] = [];
-          for await (const { index, sample } of frames.frames(start, end)) {
-            try {
-              block[index - start] = reader.rgba(sample).slice();
-            } finally {
-              sample.close();
-            }
+        for (let i = end - 1; i >= start; i--) {
+          const rgba = block[i - start];
+          if (rgba) await this.step(p, t, i, rgba);
+          else {
+            this.out.repeat(i, i + 1);
+            this.tick();
           }
-          for (let i = end - 1; i >= start; i--, tick()) {
-            const rgba = block[i - start];
-            if (rgba) step(i, t, rgba, await detectAt(i, rgba), head, weight(i));
-            else out.repeat(i, i + 1);
-          }
-          end = start;
         }
-        t.free();
+        end = start;
       }
+    } finally {
+      t.free();
     }
-    const o: TrackOutput = out.finish(mode, detectorProblem, time.perFrame());
-    detector?.dispose();
-    return transferring(o, [
-      o.points.buffer,
-      o.head.buffer,
-      o.states.buffer,
-      o.closed.buffer,
-      o.changed.buffer,
-      o.mw0.buffer,
-      o.mh0.buffer,
-      o.confidence.buffer,
-      o.found.buffer,
-    ]);
-  } finally {
-    v.input.dispose();
   }
 }
