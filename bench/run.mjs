@@ -3,7 +3,7 @@
 // OpenCV.js and a bare WebCodecs transcode, in one run of headless Chromium, plus the native
 // criterion benches. Prints ONE table and writes it as JSON and markdown.
 //
-//   node bench/run.mjs [--smoke] [--rounds N] [--frames N] [--export-rounds N] [--memory-rounds N] [--no-micro] [--no-export]
+//   node bench/run.mjs [--smoke] [--rounds N] [--frames N] [--export-rounds N] [--memory-rounds N] [--no-micro] [--no-export] [--no-track]
 //        [--alt-dist DIR]  (also time the export of another build of the page, e.g. another branch's dist/)
 //        [--long-seconds S] [--short-seconds S] [--no-native] [--no-memory] [--out DIR]
 //
@@ -20,6 +20,7 @@ import { gzipSync } from 'node:zlib';
 import { launch, launchPersistent, startPreview } from '../scripts/lib/browser.mjs';
 import { mainCase, syntheticModel } from './media.mjs';
 import { MemorySampler } from './memory.mjs';
+import { trackBench } from '../scripts/bench-track.mjs';
 
 const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 const CACHE = join(ROOT, '.cache', 'bench');
@@ -28,7 +29,7 @@ const CACHE = join(ROOT, '.cache', 'bench');
 // Arguments
 
 function parseArgs(argv) {
-  const o = { smoke: false, native: true, memory: true, exportRun: true, microRun: true };
+  const o = { smoke: false, native: true, memory: true, exportRun: true, microRun: true, trackRun: true };
   const num = (a, v) => {
     const n = Number(v);
     if (!(n > 0)) throw new Error(`${a} needs a positive number`);
@@ -41,6 +42,7 @@ function parseArgs(argv) {
     else if (a === '--no-memory') o.memory = false;
     else if (a === '--no-export') o.exportRun = false;
     else if (a === '--no-micro') o.microRun = false;
+    else if (a === '--no-track') o.trackRun = false;
     else if (a === '--alt-dist') o.altDist = resolve(argv[++i]);
     else if (a === '--rounds') o.rounds = num(a, argv[++i]);
     else if (a === '--frames') o.frames = num(a, argv[++i]);
@@ -350,9 +352,53 @@ function nativeBench() {
 const fmt = (v, d = 3) => (Number.isFinite(v) ? (Math.abs(v) >= 100 ? v.toFixed(0) : Math.abs(v) >= 10 ? v.toFixed(1) : v.toFixed(d)) : '—');
 const MB = 1 << 20;
 
+// ------------------------------------------------------------------------------------------
+// Tracking: the page's default mode (guided: Face Mesh, then NCC, frame by frame), robust, and
+// the detector's own share, on the main clip; the first face detection on a fresh page
+
+async function trackRows(browser, server, c) {
+  say(`tracking ${c.clip.label} in the page: guided (the default) and robust`);
+  const r = await trackBench(browser, server, {
+    clips: [{ label: c.clip.label, file: c.clip.file, pointsFile: c.clip.pointsFile, reference: c.clip.label === 'd10' ? 'd10' : undefined }],
+    photo: c.photo.file, modes: ['guided', 'robust'],
+  });
+  for (const x of r.runs) say(x.failed ? `${x.asked}: ${x.failed}` : `${x.asked}: ${x.frames} frames in ${x.seconds.toFixed(1)} s (${x.fps.toFixed(1)} frames/s)${Number.isFinite(x.mean) ? `, ${x.mean.toFixed(2)} px mean from the reference` : ''}`);
+  say(`first face detection on a fresh page: ${r.first.seconds.toFixed(2)} s (${r.first.outcome})`);
+  if (r.errors.length) say(`page errors: ${r.errors.join('; ')}`);
+  return r;
+}
+
+function trackTable(t, clip, row) {
+  const by = (m) => t.runs.find((x) => x.asked === m && !x.failed);
+  const g = by('guided');
+  const rb = by('robust');
+  const failed = t.runs.find((x) => x.asked === 'guided' && x.failed);
+  if (failed) {
+    // E.g. a synthetic clip (--smoke) whose face the detector does not take for one.
+    row({ id: 'track-guided', label: `Tracking ${clip}, the default mode (guided)`, unit: 'frames/s', note: `not tracked: ${failed.failed}` });
+    row({ id: 'detector', label: `Face Mesh alone (TensorFlow.js wasm in the job worker)`, unit: 'frames/s', note: 'no face in the clip' });
+  }
+  const err = (x) => (Number.isFinite(x.mean) ? `; ${fmt(x.mean, 2)} px mean, ${fmt(x.p95, 2)} px p95 from the reference (first 300 frames)` : '');
+  const st = (x) => `per frame: decode ${fmt(x.stages.decode, 2)}, detector ${fmt(x.stages.detect, 2)}, NCC ${fmt(x.stages.track, 2)} ms`;
+  if (g) {
+    row({ id: 'track-guided', label: `Tracking ${clip}, the default mode (guided: Face Mesh then NCC on each frame, decoding included; ${g.frames} frames in ${fmt(g.seconds, 1)} s)`,
+      unit: 'frames/s', talkface: g.fps, peer: g.clipFps, peerName: 'the clip\'s own rate (real time)', ratio: g.fps / g.clipFps, ratioName: '× real time',
+      target: '≥ 1× (d10 ≤ 15 s)', met: g.fps >= g.clipFps && (clip !== 'd10' || g.seconds <= 15), note: `${g.mode}${g.mode !== 'guided' ? ' (the detector could not run)' : ''}; ${st(g)}${err(g)}` });
+    row({ id: 'detector', label: `Face Mesh alone (TensorFlow.js wasm in the job worker, its time within the guided track of ${clip})`, unit: 'frames/s',
+      talkface: 1000 / g.stages.detect, note: `${fmt(g.stages.detect, 2)} ms a frame; ${g.found} of ${g.frames} frames with a face` });
+  }
+  if (rb) {
+    row({ id: 'track-robust', label: `Tracking ${clip}, robust (NCC alone; ${rb.frames} frames in ${fmt(rb.seconds, 1)} s)`, unit: 'frames/s', talkface: rb.fps,
+      peer: rb.clipFps, peerName: 'the clip\'s own rate (real time)', ratio: rb.fps / rb.clipFps, ratioName: '× real time', note: `${st(rb)}${err(rb)}` });
+  }
+  row({ id: 'first-detection', label: 'First face detection on a freshly loaded page, from the photo given to its points placed', unit: 's',
+    talkface: t.first.seconds, target: '≤ 3 s', met: t.first.seconds <= 3, note: `outcome: ${t.first.outcome}` });
+}
+
 function buildRows(R, o) {
   const rows = [];
   const row = (r) => rows.push(r);
+  if (R.track) trackTable(R.track, R.case.clip.label, row);
   const m = R.micro?.med;
   // The build the page runs: SIMD where the browser validates it (it does in Chromium), else plain.
   const used = (x) => (Number.isFinite(x.simd) ? x.simd : x.plain);
@@ -484,6 +530,7 @@ async function main() {
     if (o.microRun) R.micro = await micro(bp, c, o);
     const simd = R.micro ? R.micro.info.simd : await bp.evaluate(() => window.bench.simd);
     if (o.exportRun) R.export = await exportBench(browser, servers, c, o, bp, simd, R.micro ? R.micro.info.photo : imageSize(c.photo.file));
+    if (o.trackRun) R.track = await trackRows(browser, servers.web, c);
     await browser.close();
     browser = null;
     if (o.memory) {

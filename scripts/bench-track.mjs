@@ -79,7 +79,7 @@ async function loadClip(page, clip, pointsFile) {
     });
 }
 
-/** Tracks in `mode`; the page's own timing, its stages, and the tracks JSON. */
+/** Tracks in `mode`; the page's own timing, its stages, and the tracks JSON (or `failed`: the page's message). */
 async function trackOnce(page, mode) {
   await page.selectOption('#mode-select', mode);
   const t0 = Date.now();
@@ -87,8 +87,8 @@ async function trackOnce(page, mode) {
   await page.waitForFunction(() => document.body.dataset.state !== 'tracking' && document.getElementById('progress').hidden, null, { timeout: 1800000 });
   const wall = (Date.now() - t0) / 1000;
   const message = await page.$eval('#message', (m) => `${m.dataset.level}: ${m.textContent}`);
-  const last = await page.evaluate(() => window.talkfaceDebug?.lastTrack ?? null);
-  if (!last) throw new Error(`tracking in ${mode} did not finish: ${message}`);
+  const last = await page.evaluate(() => window.talkfaceDebug?.lastTrack && { ...window.talkfaceDebug.lastTrack, clipFps: window.talkfaceDebug.fps });
+  if (!last) return { failed: message };
   const dl = page.waitForEvent('download', { timeout: 60000 });
   await page.click('#tracks-button');
   const d = await dl;
@@ -97,41 +97,46 @@ async function trackOnce(page, mode) {
   return { wall, message, ...last, tracks };
 }
 
+/** A fixture clip as `trackBench` takes it: its file, its reference frame's points, its reference. */
+export function fixtureClip(name, dir) {
+  const ref = clipReference(name);
+  return { label: name, file: join(FIXTURES, 'video-models', `${name}.mp4`), pointsFile: refFaceFile(ref, dir, name), reference: name };
+}
+
 /**
- * For each clip and mode: seconds, frames/s, the worker's stages (ms a frame) and the error
- * against the reference (mean, p95 over the first `frames` frames); plus the first detection.
+ * For each clip (`{ label, file, pointsFile, reference? }`, `reference` a fixture name) and mode:
+ * seconds, frames/s, the worker's stages (ms a frame) and, with a reference, the error against it
+ * (mean, p95 over the first `frames` frames); plus the first detection (`photo` on a fresh page).
  */
-export async function trackBench(browser, server, { clips = ['d10'], modes = ['guided', 'robust'], frames = 300, photo } = {}) {
-  const tmp = mkdtempSync(join(os.tmpdir(), 'talkface-track-'));
+export async function trackBench(browser, server, { clips, modes = ['guided', 'robust'], frames = 300, photo }) {
   const errors = [];
-  try {
-    let first = null;
-    const runs = [];
-    for (const name of clips) {
-      // A fresh page per clip; the first one measures the first face detection.
-      const p = await openPage(browser, server);
-      try {
-        first ??= await firstDetection(p.page, photo ?? join(FIXTURES, 'photos', 'woman-frontal.jpg'));
-        const ref = clipReference(name);
-        await loadClip(p.page, join(FIXTURES, 'video-models', `${name}.mp4`), refFaceFile(ref, tmp, name));
-        for (const mode of modes) {
-          const r = await trackOnce(p.page, mode);
-          const e = trackingError(r.tracks, clipReference(name, frames));
-          if (process.env.BENCH_TRACKS_DIR) writeFileSync(join(process.env.BENCH_TRACKS_DIR, `${name}.${mode}.tracks.json`), JSON.stringify(r.tracks));
-          runs.push({
-            clip: name, mode: r.mode, asked: mode, frames: r.frames, seconds: r.seconds, wall: r.wall, fps: r.frames / r.seconds,
-            stages: r.stages, found: r.found, mean: e.overall.mean, p95: e.overall.p95, worst: e.overall.worst, message: r.message,
-          });
+  let first = null;
+  const runs = [];
+  for (const c of clips) {
+    // A fresh page per clip; the first one measures the first face detection.
+    const p = await openPage(browser, server);
+    try {
+      first ??= await firstDetection(p.page, photo);
+      await loadClip(p.page, c.file, c.pointsFile);
+      for (const mode of modes) {
+        const r = await trackOnce(p.page, mode);
+        if (r.failed) {
+          runs.push({ clip: c.label, asked: mode, failed: r.failed });
+          continue;
         }
-      } finally {
-        errors.push(...p.errors);
-        await p.context.close();
+        const e = c.reference ? trackingError(r.tracks, clipReference(c.reference, frames)).overall : {};
+        if (process.env.BENCH_TRACKS_DIR) writeFileSync(join(process.env.BENCH_TRACKS_DIR, `${c.label}.${mode}.tracks.json`), JSON.stringify(r.tracks));
+        runs.push({
+          clip: c.label, mode: r.mode, asked: mode, frames: r.frames, seconds: r.seconds, wall: r.wall, fps: r.frames / r.seconds, clipFps: r.clipFps,
+          stages: r.stages, found: r.found, mean: e.mean, p95: e.p95, worst: e.worst, message: r.message,
+        });
       }
+    } finally {
+      errors.push(...p.errors);
+      await p.context.close();
     }
-    return { first, runs, errors };
-  } finally {
-    rmSync(tmp, { recursive: true, force: true });
   }
+  return { first, runs, errors };
 }
 
 async function main() {
@@ -139,16 +144,20 @@ async function main() {
     const i = process.argv.indexOf(`--${k}`);
     return i > 0 ? process.argv[i + 1] : d;
   };
+  const tmp = mkdtempSync(join(os.tmpdir(), 'talkface-track-'));
   const server = await startPreview();
   const browser = await launch();
   try {
     const r = await trackBench(browser, server, {
-      clips: arg('clips', 'd10').split(','), modes: arg('modes', 'guided,robust').split(','), frames: Number(arg('frames', 300)),
+      clips: arg('clips', 'd10').split(',').map((n) => fixtureClip(n, tmp)),
+      modes: arg('modes', 'guided,robust').split(','), frames: Number(arg('frames', 300)),
+      photo: join(FIXTURES, 'photos', 'woman-frontal.jpg'),
     });
     console.log(JSON.stringify(r, (k, v) => (typeof v === 'number' ? Math.round(v * 100) / 100 : v), 1));
   } finally {
     await browser.close();
     await server.stop();
+    rmSync(tmp, { recursive: true, force: true });
   }
 }
 

@@ -23,6 +23,11 @@ const ROWS = {
   'memory-short': ['talkface', 'peer'],
   'memory-long': ['talkface', 'peer', 'ratio'],
   'wasm-size': ['talkface', 'simd'],
+  // Tracking in the page: guided has numbers only where the detector finds a face in the clip.
+  'track-guided': [],
+  detector: [],
+  'track-robust': ['talkface', 'peer', 'ratio'],
+  'first-detection': ['talkface'],
 };
 
 test('npm run bench -- --smoke gives the whole table', { skip: missing || false, timeout: 180000 }, () => {

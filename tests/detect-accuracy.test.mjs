@@ -1,7 +1,7 @@
 // Automatic first placement: web/src/detect in headless Chromium.
 //
-// Builds tests/detect-page with Vite (the detector's files come out of the
-// npm package into the build), serves it on 127.0.0.1, and runs
+// Builds tests/detect-page with Vite (the backend's wasm from the npm package,
+// the models from public/models/facemesh), serves it on 127.0.0.1, and runs
 // detectMouthPoints on
 //   - the fixture photos and 10 frames of each fixture clip, against the
 //     MediaPipe reference landmarks in ../shared/fixtures/reference
@@ -30,8 +30,8 @@ const FRAMES_PER_CLIP = 10;
 /** The issue's target: mean error over the 9 named points, where a frontal face is visible. */
 const TARGET_PX = 3;
 /**
- * Measured (see the report): every frontal image but d3 frame 0 (3.1 px) is
- * within 3 px. The references of the photos and of each clip's frame 0 are
+ * Measured (TensorFlow.js wasm detector): every frontal image within 3 px, the
+ * worst d18 frame 143 (2.5 px) and d10 frame 0 (2.3 px). The references of the photos and of each clip's frame 0 are
  * Face Mesh's one-shot result; those of later frames are its tracked,
  * settled result, which the detector reproduces (it lets the landmarks
  * settle), so one-shot references differ by 2–3 px. Allowed: at most
@@ -39,9 +39,9 @@ const TARGET_PX = 3;
  */
 const OVER_TARGET_MAX = 1;
 const HARD_PX = 4;
-/** Mean over all frontal images; measured about 1.4 px. */
+/** Mean over all frontal images; measured 0.87 px. */
 const MEAN_PX = 2;
-/** Tracked consecutive frames of d18 (measured: 0.87 px over all 216). */
+/** Tracked consecutive frames of d18 (measured: 0.38 px over frames 60–89). */
 const TRACK_PX = 1.5;
 /** Frontality (smaller / larger nose-to-eye-corner distance) below which a face counts as turned. */
 const FRONTAL = 0.8;
@@ -354,15 +354,16 @@ test('a picture without a face gives null', { skip: skipAll }, async () => {
   assert.equal(r, true);
 });
 
-test('without WebGL the detector says so (DetectorUnavailableError, no alert)', { skip: skipAll }, async () => {
+test('without WebAssembly the detector says so (DetectorUnavailableError, no alert)', { skip: skipAll }, async () => {
   const p2 = await page.context().newPage();
   let dialogs = 0;
   p2.on('dialog', (d) => { dialogs++; d.dismiss(); });
   await p2.addInitScript(() => {
-    const orig = HTMLCanvasElement.prototype.getContext;
-    HTMLCanvasElement.prototype.getContext = function (type, ...rest) {
-      return /webgl/.test(type) ? null : orig.call(this, type, ...rest);
-    };
+    const fail = () => Promise.reject(new Error('no WebAssembly here'));
+    WebAssembly.instantiate = fail;
+    WebAssembly.instantiateStreaming = fail;
+    WebAssembly.compile = fail;
+    WebAssembly.compileStreaming = fail;
   });
   await p2.goto(`${origin}/`);
   await p2.waitForFunction(() => window.detectTest !== undefined);
@@ -381,6 +382,6 @@ test('without WebGL the detector says so (DetectorUnavailableError, no alert)', 
 
 test('no request leaves the origin', { skip: skipAll }, async () => {
   assert.ok(requests.some((u) => /\.wasm$/.test(u)), 'the detector wasm was not requested at all');
-  assert.ok(requests.some((u) => /\.data$/.test(u)), 'the model .data was not requested at all');
+  assert.ok(requests.some((u) => /facemesh\.bin$/.test(u)), 'the landmark model was not requested at all');
   assert.deepEqual(offOrigin, []);
 });

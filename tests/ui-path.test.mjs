@@ -537,16 +537,16 @@ describe('talkface page, the whole user path', { skip: missing ?? false }, () =>
     await loadInputs(page, { photo: photoFile, video: clipFile });
     await drawBox(page, '#frame-box-button', '#frame-canvas', clip.w, clip.h, clip.lips);
     await drawBox(page, '#photo-box-button', '#photo-canvas', 320, 384, photo.lips);
-    // Guided tracking (the default) first runs the face detector on every frame: Esc stops it.
+    // Guided tracking (the default: the face detector, then NCC, frame by frame): Esc stops it.
     assert.equal(await page.locator('#mode-select').inputValue(), 'guided');
     await page.click('#track-button');
     await waitState(page, 'tracking', 10000);
-    await page.waitForFunction(() => /finding the face/.test(document.querySelector('#progress-label').textContent), null, { timeout: 60000 });
+    await page.waitForFunction(() => Number(document.querySelector('#progress').value) > 0, null, { timeout: 60000 });
     await page.keyboard.press('Escape');
     await waitMessage(page, /Tracking cancelled/);
     assert.equal(await state(page), 'ready');
     assert.equal(await page.locator('#progress').isHidden(), true);
-    // The rest with robust tracking (450 frames of Face Mesh would take a minute or two here).
+    // The rest with robust tracking (quicker).
     await page.selectOption('#mode-select', 'robust');
     await page.click('#track-button');
     await waitState(page, 'tracking', 10000);

@@ -31,9 +31,9 @@ const api = {
     detectMouthPoints, initDetector, mapLandmarks,
     contours: { OUTER_UPPER, OUTER_LOWER, INNER_UPPER, INNER_LOWER },
   },
-  async init(refineLandmarks = false, maxRuns?: number): Promise<number> {
+  async init(maxRuns?: number): Promise<number> {
     const t0 = performance.now();
-    await initDetector({ refineLandmarks, maxRuns });
+    await initDetector({ maxRuns });
     return performance.now() - t0;
   },
   async dispose(): Promise<void> {

@@ -51,7 +51,7 @@ export async function track(only?: TrackMode): Promise<void> {
       timeline.series = null;
       say(
         'error',
-        'No face was found in the video model, so it cannot make the photo talk: use a clip in which the face is visible and turned to the camera.',
+        'No face was found in the video model, so nothing was tracked: use a clip in which the face is visible and turned to the camera (or, to track the points you placed anyway, choose robust in the Tracking menu).',
       );
       return;
     }
