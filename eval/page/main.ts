@@ -57,7 +57,7 @@ const api = {
   names: POINT_NAMES,
   async init(): Promise<number> {
     const t0 = performance.now();
-    await initDetector({ refineLandmarks: false });
+    await initDetector();
     return performance.now() - t0;
   },
   /**

@@ -6,7 +6,8 @@ import { fileURLToPath } from 'node:url';
 export default defineConfig({
   root: fileURLToPath(new URL('.', import.meta.url)),
   base: './',
-  publicDir: false,
+  // The detector's models (public/models/facemesh) are served from the app's public folder.
+  publicDir: fileURLToPath(new URL('../../public', import.meta.url)),
   logLevel: 'warn',
   build: { emptyOutDir: true, target: 'es2022' },
 });
