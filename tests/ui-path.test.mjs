@@ -524,6 +524,21 @@ describe('talkface page, the whole user path', { skip: missing ?? false }, () =>
       name: 'good-talking.webm', model: silent, photo: good, photoSize: { width: 320, height: 384 },
       mouthBox: mouthBoxFrom(saved.points, 320, 384), expectAudio: false,
     });
+
+    // A video model without a face: no points on its frame, and guided tracking (the default)
+    // refuses it with an error; no tracks, nothing to export.
+    const faceless = join(dir, 'faceless.mp4');
+    run('ffmpeg', ['-v', 'error', '-y', '-f', 'lavfi', '-i', 'testsrc2=s=320x240:r=30:d=1', '-pix_fmt', 'yuv420p', '-c:v', 'libx264', faceless]);
+    await page.setInputFiles('#video-input', faceless);
+    await page.waitForFunction(() => document.querySelector('#frame-detect-button').dataset.detect === 'none', null, { timeout: 90000 });
+    await drawBox(page, '#frame-box-button', '#frame-canvas', 320, 240, { x0: 130, y0: 150, x1: 190, y1: 180 });
+    assert.equal(await page.locator('#mode-select').inputValue(), 'guided');
+    await page.click('#track-button');
+    const nf2 = await waitMessage(page, /No face was found in the video model/, 60000);
+    assert.equal(nf2.level, 'error');
+    assert.equal(await state(page), 'ready');
+    assert.equal(await page.locator('#export-button').isDisabled(), true, 'nothing to export');
+    assert.equal(await page.locator('#tracks-button').isDisabled(), true, 'no tracks');
     await closePage(p);
   }));
 
