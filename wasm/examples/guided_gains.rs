@@ -4,7 +4,11 @@
 //! `TRACK_GUIDES=dir cargo run --release -p talkface --example guided_gains`: `dir` holds
 //! `{clip}.json` files, `{"frames": [[52 numbers] | null, …]}`, a face detector's 26 points per
 //! frame (e.g. Face Mesh from the eval's harness page). `TRACK_GAINS=0,0.5,1` picks the gains;
-//! `TRACK_START_DETECTED=1` starts from the detector's frame-0 points instead of the reference's.
+//! `TRACK_CLIPS=d6,d13` picks other clips. `TRACK_START_DETECTED=1` starts from the detector's
+//! frame-0 points instead of the reference's.
+//! `TRACK_GUIDES=reference` uses the reference itself, with seeded noise of ±1 px, as a stand-in
+//! detector (it cannot show the detector's own errors, only what the guide does with its points).
+//! Each run also counts what the guide did (used, rejected, re-acquired) and the low-confidence frames.
 //! Needs ../../shared/fixtures and ffmpeg.
 
 #[path = "../tests/common/mod.rs"]
@@ -39,14 +43,54 @@ fn run(dir: &std::path::Path, clip: &str, guide: Option<(GuideParams, &Detection
     }
     let mut errs = Vec::new();
     let mut i = 1;
+    let mut uses = [0usize; 4];
+    let mut low = 0;
+    let (mut gammas, mut min_conf) = (Vec::new(), 1.0f32);
     while let Some(buf) = frames.next_frame() {
         let t = tracker.track_guided(RgbaView::new("frame", buf, w, h).unwrap(), detected(i).as_ref()).unwrap();
+        uses[t.guide as usize] += 1;
+        low += (t.confidence < talkface::confidence::LOW) as usize;
+        if t.guide == talkface::guide::GuideUse::Used {
+            min_conf = min_conf.min(t.confidence);
+        }
+        gammas.push(t.ncc);
         if let Some(Some(truth)) = reference.frames.get(i) {
             errs.extend(reference.names.iter().enumerate().map(|(k, &p)| t.points[p].dist(truth[k])));
         }
         i += 1;
     }
+    if guide.is_some() {
+        let [missing, rejected, used, reacquired] = uses;
+        let g = stats(&mut gammas);
+        eprintln!(
+            "  {clip}: used {used}, rejected {rejected}, reacquired {reacquired}, missing {missing}, low {low}; \
+             lowest confidence of a used frame {min_conf:.2}; NCC mean γ {:.2}, p95 {:.2}",
+            g.mean, g.p95
+        );
+    }
     stats(&mut errs)
+}
+
+/// The reference's points, filled to 26, with seeded noise of ±1 px: a stand-in detector.
+fn reference_detections(dir: &std::path::Path, clip: &str) -> Detections {
+    let reference = load_reference(&dir.join(format!("reference/{clip}.json")));
+    let mut z = 0x9e37_79b9_7f4a_7c15u64;
+    let mut noise = move || {
+        z ^= z << 13;
+        z ^= z >> 7;
+        z ^= z << 17;
+        ((z >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
+    };
+    (0..reference.frames.len())
+        .map(|i| {
+            reference.filled(i).map(|mut m| {
+                for p in m.0.iter_mut() {
+                    *p = talkface::Pt::new(p.x + noise(), p.y + noise());
+                }
+                m
+            })
+        })
+        .collect()
 }
 
 fn load_detections(path: &std::path::Path) -> Option<Detections> {
@@ -74,9 +118,13 @@ fn main() {
         .ok()
         .map(|v| v.split(',').filter_map(|g| g.parse().ok()).collect())
         .unwrap_or_else(|| vec![0.0, 0.3, 0.5, 0.7, 0.85, 1.0]);
-    for clip in CLIPS {
+    let clips: Vec<String> = std::env::var("TRACK_CLIPS")
+        .map(|v| v.split(',').map(String::from).collect())
+        .unwrap_or_else(|_| CLIPS.iter().map(|c| c.to_string()).collect());
+    for clip in clips.iter().map(String::as_str) {
         let path = std::path::Path::new(&gdir).join(format!("{clip}.json"));
-        let Some(det) = load_detections(&path) else {
+        let det = if gdir == "reference" { Some(reference_detections(&dir, clip)) } else { load_detections(&path) };
+        let Some(det) = det else {
             println!("{clip}: no detections in {}", path.display());
             continue;
         };

@@ -25,7 +25,7 @@ pub mod beyond;
 pub mod creation;
 pub mod tracking;
 
-pub use beyond::{guide, head_motion, landmark_head};
+pub use beyond::{confidence, guide, head_motion, hold, landmark_head};
 pub use creation::{bilinear, compose, mouth_region, quads, scaling, warp};
 pub use tracking::{closed_mouth, edges, mouth_state, ncc, ncc_int, tracker, windows};
 

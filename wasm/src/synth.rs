@@ -21,11 +21,14 @@
 //! bilinear interpolation.
 //!
 //! `render` does not allocate; the noise tables are made once in `new`.
+//! [`turn`] turns and bobs the head (the expressive clip).
 
 use crate::edges::Rect;
 use crate::frame::RgbaView;
 use crate::head_motion::{warp_rgba_into, Similarity};
 use crate::points::{MouthPoints, Pt, N_POINTS, P};
+
+pub mod turn;
 
 /// The per-frame parameters of the drawn mouth.
 #[derive(Clone, Copy, Debug, PartialEq)]

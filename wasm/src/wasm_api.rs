@@ -24,8 +24,12 @@ const TYPES: &'static str = r#"
 export type TrackMode = "robust" | "stabilized" | "guided" | "thesis" | "fixed";
 /** The mouth states of Alg. 3.1. */
 export type MouthState = "opening" | "closing";
-/** What guided tracking did with a frame's detection: none, too far from the tracked points (ignored), used. */
-export type GuideUse = "missing" | "rejected" | "used";
+/**
+ * What guided tracking did with a frame's detection: none; rejected (no plausible mouth, or a
+ * one-frame jump of the detector); used (fused with NCC); reacquired (NCC had drifted: the
+ * detection replaced the tracked points and tracking restarts from it).
+ */
+export type GuideUse = "missing" | "rejected" | "used" | "reacquired";
 export type PointGroup = "OuterUpper" | "OuterLower" | "InnerUpper" | "InnerLower" | "Face";
 /** A difference of two points' coordinates: `to` − `from` (point names). */
 export interface PointSpan { from: string; to: string }
@@ -68,6 +72,19 @@ export interface TrackStep {
   mw0: number;
   mh0: number;
   guide: GuideUse;
+  /** How much to trust the points, 0–1; below `lowConfidence()` (0.5) the frame is doubtful (wasm/src/beyond/confidence.rs). */
+  confidence: number;
+}
+/** What `safeTrack` composes on each frame. */
+export interface SafeTrack {
+  /** The points to compose, 52 numbers a frame. */
+  points: Float32Array;
+  /** Per frame: 0 its own points, 1 held or interpolated from confident frames, 2 eased towards the neutral shape. */
+  held: Uint8Array;
+  /** Per frame: the confident frame nearest to it (itself when unchanged), whose image to compose from. */
+  source: Uint32Array;
+  /** Runs of changed frames, [start, end) in frames. */
+  ranges: [number, number][];
 }
 "#;
 
@@ -200,6 +217,7 @@ enum GuideUseName {
     Missing,
     Rejected,
     Used,
+    Reacquired,
 }
 
 /// One tracked frame as JS sees it (`TrackStep` in TypeScript).
@@ -222,6 +240,7 @@ struct TrackStep {
     mh0: f32,
     #[serde(with = "GuideUseName")]
     guide: GuideUse,
+    confidence: f32,
 }
 
 fn track_step(t: &TrackedFrame) -> Result<JsValue, JsError> {
@@ -237,6 +256,7 @@ fn track_step(t: &TrackedFrame) -> Result<JsValue, JsError> {
         mw0: t.mw0,
         mh0: t.mh0,
         guide: t.guide,
+        confidence: t.confidence,
     };
     serde_wasm_bindgen::to_value(&step).map_err(into_error)
 }
@@ -334,6 +354,44 @@ impl JsTracker {
         pairs_into(landmarks, &mut self.landmarks);
         self.inner.set_guide_head(&self.landmarks).map_err(into_error)
     }
+}
+
+/// The confidence below which a frame is doubtful (`TrackStep.confidence`).
+#[wasm_bindgen(js_name = lowConfidence)]
+pub fn low_confidence() -> f32 {
+    crate::confidence::LOW
+}
+
+#[derive(Serialize)]
+struct SafeTrack {
+    #[serde(with = "serde_wasm_bindgen::preserve")]
+    points: js_sys::Float32Array,
+    #[serde(with = "serde_wasm_bindgen::preserve")]
+    held: js_sys::Uint8Array,
+    #[serde(with = "serde_wasm_bindgen::preserve")]
+    source: js_sys::Uint32Array,
+    ranges: Vec<[u32; 2]>,
+}
+
+/// Composing safely from a whole track (the engine's `hold` module): `points` 52 numbers a
+/// frame, `confidence` one a frame (`TrackStep.confidence`), `found` one a frame (non-zero: the
+/// detector found the face), `neutral` the reference frame's 52 numbers.
+#[wasm_bindgen(js_name = safeTrack, unchecked_return_type = "SafeTrack")]
+pub fn safe_track(
+    points: &[f32],
+    confidence: &[f32],
+    found: &[u8],
+    fps: f32,
+    neutral: &[f32],
+) -> Result<JsValue, JsError> {
+    let t = crate::hold::safe_track(points, confidence, found, fps, neutral).map_err(into_error)?;
+    let out = SafeTrack {
+        points: t.points[..].into(),
+        held: t.held[..].into(),
+        source: t.source[..].into(),
+        ranges: t.ranges.iter().map(|&(a, b)| [a as u32, b as u32]).collect(),
+    };
+    serde_wasm_bindgen::to_value(&out).map_err(into_error)
 }
 
 /// x, y pairs as points, into a reused buffer (an odd last number is dropped).

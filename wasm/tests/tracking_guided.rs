@@ -54,6 +54,7 @@ struct Result {
     used: usize,
     rejected: usize,
     missing: usize,
+    reacquired: usize,
 }
 
 fn run(gain: Option<f32>) -> Result {
@@ -71,7 +72,7 @@ fn run(gain: Option<f32>) -> Result {
         t.set_guide(GuideParams { gain: g, ..GuideParams::default() }, d0.as_ref()).unwrap();
     }
     let (mut errs, mut det_errs) = (Vec::new(), Vec::new());
-    let (mut used, mut rejected, mut missing) = (0, 0, 0);
+    let (mut used, mut rejected, mut missing, mut reacquired) = (0, 0, 0, 0);
     for (i, pose) in poses.iter().enumerate().skip(1) {
         let truth = face.render_similar(pose, &head(i, centre), &mut scratch, &mut buf);
         let det = detection(&truth, i, &mut noise);
@@ -80,6 +81,7 @@ fn run(gain: Option<f32>) -> Result {
             GuideUse::Used => used += 1,
             GuideUse::Rejected => rejected += 1,
             GuideUse::Missing => missing += 1,
+            GuideUse::Reacquired => reacquired += 1,
         }
         for p in ALL {
             errs.push(r.points[p].dist(truth[p]));
@@ -88,7 +90,7 @@ fn run(gain: Option<f32>) -> Result {
             }
         }
     }
-    Result { tracked: stats(&mut errs).mean, detector: stats(&mut det_errs).mean, used, rejected, missing }
+    Result { tracked: stats(&mut errs).mean, detector: stats(&mut det_errs).mean, used, rejected, missing, reacquired }
 }
 
 #[test]
@@ -102,6 +104,7 @@ fn guidance_removes_the_drift_and_ignores_wrong_detections() {
     );
     assert_eq!(robust.used, 0);
     assert_eq!(guided.rejected, WRONG.len(), "the two frames on another face are ignored");
+    assert_eq!(guided.reacquired, 0, "guided tracking never drifts here");
     assert_eq!(guided.missing, (1..N).filter(|i| i % 17 == 5).count());
     assert_eq!(guided.used + guided.rejected + guided.missing, N - 1);
     // The detector's bias is taken out by the first frame's offset; its noise is

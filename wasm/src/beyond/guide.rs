@@ -18,13 +18,35 @@
 //! the detector's lip line stays 2 px below it. The user's points are the
 //! definition of the mouth model (§2.1); the detector only says how they move.
 //!
-//! A detection far from the tracked points (mean distance over the 26
-//! points above `reject` × MW0: another face, a lost face) is ignored for
-//! that frame, as is a frame without one; the NCC result stands.
+//! The detector anchors the tracker. When the two disagree (mean distance
+//! over the 26 points above `reject` × MW0), one of them is wrong:
+//!
+//! * a detection that is no plausible mouth
+//!   ([`crate::confidence::shape_plausibility`] below [`MIN_SHAPE`]) is
+//!   rejected;
+//! * a detection that jumped by more than `reject` × MW0 from the last
+//!   plausible detection of the last [`RECENT`] frames while the tracker did
+//!   not follow is the detector's own outlier (one wild frame, another face
+//!   for a frame): rejected, the NCC result stands. The next detection near
+//!   it confirms it, and is taken as below;
+//! * otherwise NCC has drifted (onto the cheek, the background): the
+//!   detection plus the offset replaces the tracked points for that frame
+//!   and the tracker restarts its search from them
+//!   ([`GuideUse::Reacquired`]). A detection returning after a stretch
+//!   without one is taken at once.
+//!
+//! A frame without a detection keeps the NCC result.
 //!
 //! Not in the thesis: the gain is our choice (see [`GuideParams::default`]).
 
+use crate::confidence::shape_plausibility;
 use crate::points::{MouthPoints, Pt, N_POINTS};
+
+/// A detection less plausible than this ([`shape_plausibility`]) is rejected.
+pub const MIN_SHAPE: f32 = 0.2;
+/// A disagreeing detection is compared with the last plausible one of this
+/// many frames to tell the detector's outliers from the tracker's drift.
+pub const RECENT: u32 = 3;
 
 /// How strongly the detector's points pull.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -33,7 +55,8 @@ pub struct GuideParams {
     /// each frame, in [0, 1]: 0 is pure NCC tracking, 1 the detector alone.
     pub gain: f32,
     /// A detection whose mean distance from the tracked points exceeds this
-    /// many MW0 (the reference frame's mouth width) is ignored.
+    /// many MW0 (the reference frame's mouth width) is not fused: it
+    /// re-acquires the track or is rejected (see the module docs).
     pub reject: f32,
 }
 
@@ -53,6 +76,22 @@ pub struct Guide {
     /// a detection has been seen.
     offset: Option<[Pt; N_POINTS]>,
     mw_ref: f32,
+    /// The user's points on the reference frame.
+    reference: MouthPoints,
+    /// The last plausible detection (plus the offset) and how many frames ago.
+    last: Option<([Pt; N_POINTS], u32)>,
+}
+
+/// What [`Guide::fuse`] made of a frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fusion {
+    /// The frame's points.
+    pub points: MouthPoints,
+    /// What was done with the detection.
+    pub used: GuideUse,
+    /// Mean distance of the detection (plus the offset) from the tracked
+    /// points, in reference MW0; 0 without a usable detection.
+    pub gap: f32,
 }
 
 /// What [`Guide::fuse`] did with a frame's detection.
@@ -60,10 +99,14 @@ pub struct Guide {
 pub enum GuideUse {
     /// No detection for this frame.
     Missing,
-    /// The detection was too far from the tracked points.
+    /// The detection was no plausible mouth, or a one-frame jump of the
+    /// detector far from the tracked points; the NCC result stands.
     Rejected,
     /// The points were pulled towards it.
     Used,
+    /// The tracker had drifted: the detection (plus the offset) replaced the
+    /// tracked points, and tracking restarts from it.
+    Reacquired,
 }
 
 impl Guide {
@@ -75,7 +118,13 @@ impl Guide {
         let gain = if params.gain.is_finite() { params.gain.clamp(0.0, 1.0) } else { GuideParams::default().gain };
         let reject = if params.reject.is_finite() { params.reject.max(0.05) } else { GuideParams::default().reject };
         let offset = detected.filter(|d| usable(d)).map(|d| difference(reference, d));
-        Guide { params: GuideParams { gain, reject }, offset, mw_ref: reference.mw0().abs().max(4.0) }
+        Guide {
+            params: GuideParams { gain, reject },
+            offset,
+            mw_ref: reference.mw0().abs().max(4.0),
+            reference: *reference,
+            last: offset.map(|_| (reference.0, 0)),
+        }
     }
 
     /// The parameters in use (clamped as [`Guide::new`] says).
@@ -87,33 +136,54 @@ impl Guide {
     /// detector's `detected` (source pixels, same order as `tracked`).
     /// Without a reference detection the first usable one sets the offset
     /// (its frame keeps the tracked points).
-    pub fn fuse(&mut self, tracked: &MouthPoints, detected: Option<&MouthPoints>) -> (MouthPoints, GuideUse) {
+    pub fn fuse(&mut self, tracked: &MouthPoints, detected: Option<&MouthPoints>) -> Fusion {
+        let keep = |used| Fusion { points: *tracked, used, gap: 0.0 };
+        if let Some((_, age)) = self.last.as_mut() {
+            *age = age.saturating_add(1);
+        }
         let Some(d) = detected.filter(|d| usable(d)) else {
-            return (*tracked, GuideUse::Missing);
+            return keep(GuideUse::Missing);
         };
         let Some(offset) = self.offset else {
             self.offset = Some(difference(tracked, d));
-            return (*tracked, GuideUse::Used);
+            self.last = Some((tracked.0, 0));
+            return keep(GuideUse::Used);
         };
-        let mut target = [Pt::new(0.0, 0.0); N_POINTS];
-        let mut gap = 0.0;
-        for k in 0..N_POINTS {
-            target[k] = Pt::new(d.0[k].x + offset[k].x, d.0[k].y + offset[k].y);
-            gap += target[k].dist(tracked.0[k]);
+        let mut target = MouthPoints([Pt::new(0.0, 0.0); N_POINTS]);
+        for (t, (p, o)) in target.0.iter_mut().zip(d.0.iter().zip(offset.iter())) {
+            *t = Pt::new(p.x + o.x, p.y + o.y);
         }
-        if !(gap / N_POINTS as f32 <= self.params.reject * self.mw_ref) {
-            return (*tracked, GuideUse::Rejected);
+        let gap = self.mean_distance(&target.0, &tracked.0);
+        if !(shape_plausibility(&target, &self.reference) >= MIN_SHAPE) {
+            return Fusion { gap, ..keep(GuideUse::Rejected) };
+        }
+        let jumped = match self.last {
+            Some((last, age)) if age <= RECENT => !(self.mean_distance(&target.0, &last) <= self.params.reject),
+            _ => false,
+        };
+        self.last = Some((target.0, 0));
+        if !(gap <= self.params.reject) {
+            if jumped {
+                return Fusion { gap, ..keep(GuideUse::Rejected) };
+            }
+            return Fusion { points: target, used: GuideUse::Reacquired, gap };
         }
         let g = self.params.gain;
         let mut out = *tracked;
-        for (q, t) in out.0.iter_mut().zip(target.iter()) {
+        for (q, t) in out.0.iter_mut().zip(target.0.iter()) {
             if q.is_finite() {
                 *q = Pt::new(q.x + g * (t.x - q.x), q.y + g * (t.y - q.y));
             } else {
                 *q = *t;
             }
         }
-        (out, GuideUse::Used)
+        Fusion { points: out, used: GuideUse::Used, gap }
+    }
+
+    /// Mean distance of two point sets, in reference MW0 (NaN when not finite).
+    fn mean_distance(&self, a: &[Pt; N_POINTS], b: &[Pt; N_POINTS]) -> f32 {
+        let sum: f32 = a.iter().zip(b.iter()).map(|(p, q)| p.dist(*q)).sum();
+        sum / N_POINTS as f32 / self.mw_ref
     }
 }
 
@@ -150,36 +220,67 @@ mod tests {
         // The detector sees the reference 1 px to the right of the user's points.
         let mut g = Guide::new(GuideParams { gain: 0.5, reject: 1.0 }, &reference, Some(&pts(1.0, 0.0)));
         // Tracked 4 px low; detector says the mouth moved 2 px right.
-        let (f, u) = g.fuse(&pts(0.0, 4.0), Some(&pts(3.0, 0.0)));
-        assert_eq!(u, GuideUse::Used);
-        for (q, r) in f.0.iter().zip(reference.0.iter()) {
+        let f = g.fuse(&pts(0.0, 4.0), Some(&pts(3.0, 0.0)));
+        assert_eq!(f.used, GuideUse::Used);
+        // Mean distance from (2, 0) to (0, 4) over MW0 (100 px).
+        assert!((f.gap - 20f32.sqrt() / 100.0).abs() < 1e-5, "{}", f.gap);
+        for (q, r) in f.points.0.iter().zip(reference.0.iter()) {
             assert!((q.x - (r.x + 1.0)).abs() < 1e-4, "x {} vs {}", q.x, r.x + 1.0);
             assert!((q.y - (r.y + 2.0)).abs() < 1e-4);
         }
     }
 
     #[test]
-    fn far_or_missing_or_broken_detections_leave_the_tracked_points() {
+    fn missing_broken_or_jumping_detections_leave_the_tracked_points() {
         let reference = pts(0.0, 0.0);
         let mut g = Guide::new(GuideParams::default(), &reference, Some(&reference));
         let tracked = pts(1.0, 1.0);
-        assert_eq!(g.fuse(&tracked, None), (tracked, GuideUse::Missing));
-        // MW0 is about 100 px here: 60 px away is another face.
-        assert_eq!(g.fuse(&tracked, Some(&pts(60.0, 0.0))), (tracked, GuideUse::Rejected));
+        let f = g.fuse(&tracked, None);
+        assert_eq!((f.points, f.used), (tracked, GuideUse::Missing));
+        // MW0 is 100 px here: 60 px away, a frame after a detection near the
+        // tracked points, is the detector's jump (another face, an outlier).
+        let f = g.fuse(&tracked, Some(&pts(60.0, 0.0)));
+        assert_eq!((f.points, f.used), (tracked, GuideUse::Rejected));
         let mut broken = pts(0.0, 0.0);
         broken.0[3] = Pt::new(f32::NAN, 0.0);
-        assert_eq!(g.fuse(&tracked, Some(&broken)), (tracked, GuideUse::Missing));
+        assert_eq!(g.fuse(&tracked, Some(&broken)).used, GuideUse::Missing);
+        // Upside down: no mouth, rejected even near the tracked points.
+        let mut flipped = reference;
+        for p in flipped.0.iter_mut() {
+            p.y = 400.0 - p.y;
+        }
+        assert_eq!(g.fuse(&reference, Some(&flipped)).used, GuideUse::Rejected);
+    }
+
+    #[test]
+    fn a_confirmed_or_returning_detection_reacquires_a_drifted_track() {
+        let reference = pts(0.0, 0.0);
+        let mut g = Guide::new(GuideParams::default(), &reference, Some(&reference));
+        let drifted = pts(0.0, 60.0);
+        // The first far detection after a near one is a jump: rejected; the
+        // next one near it confirms it: the track is re-acquired there.
+        assert_eq!(g.fuse(&pts(1.0, 0.0), Some(&pts(0.0, 0.0))).used, GuideUse::Used);
+        assert_eq!(g.fuse(&drifted, Some(&pts(50.0, 0.0))).used, GuideUse::Rejected);
+        let f = g.fuse(&drifted, Some(&pts(51.0, 0.0)));
+        assert_eq!((f.points, f.used), (pts(51.0, 0.0), GuideUse::Reacquired));
+        assert!((f.gap - (51f32 * 51.0 + 3600.0).sqrt() / 100.0).abs() < 1e-4);
+        // After RECENT frames without a detection, a far one is taken at once.
+        for _ in 0..RECENT {
+            g.fuse(&drifted, None);
+        }
+        let f = g.fuse(&drifted, Some(&pts(-40.0, 0.0)));
+        assert_eq!((f.points, f.used), (pts(-40.0, 0.0), GuideUse::Reacquired));
     }
 
     #[test]
     fn without_a_reference_detection_the_first_one_sets_the_offset() {
         let reference = pts(0.0, 0.0);
         let mut g = Guide::new(GuideParams { gain: 1.0, reject: 1.0 }, &reference, None);
-        let (f, u) = g.fuse(&pts(2.0, 0.0), Some(&pts(5.0, 0.0)));
-        assert_eq!((f, u), (pts(2.0, 0.0), GuideUse::Used));
+        let f = g.fuse(&pts(2.0, 0.0), Some(&pts(5.0, 0.0)));
+        assert_eq!((f.points, f.used), (pts(2.0, 0.0), GuideUse::Used));
         // Gain 1: the detection plus the offset (−3 px) from then on.
-        let (f, _) = g.fuse(&pts(9.0, 0.0), Some(&pts(6.0, 1.0)));
-        assert!(f.0.iter().zip(pts(3.0, 1.0).0.iter()).all(|(a, b)| a.dist(*b) < 1e-4));
+        let f = g.fuse(&pts(9.0, 0.0), Some(&pts(6.0, 1.0)));
+        assert!(f.points.0.iter().zip(pts(3.0, 1.0).0.iter()).all(|(a, b)| a.dist(*b) < 1e-4));
     }
 
     #[test]

@@ -355,6 +355,8 @@ impl Findings {
         self.check(finite(&t.shape_points), || format!("{call}: non-finite shape points"));
         self.check(h.is_finite(), || format!("{call}: non-finite head {h:?}"));
         self.check(t.mw0.is_finite() && t.mh0.is_finite(), || format!("{call}: mw0 {} mh0 {}", t.mw0, t.mh0));
+        let c = t.confidence;
+        self.check((0.0..=1.0).contains(&c), || format!("{call}: confidence {c}"));
     }
 
     fn composed(&mut self, info: &ComposeInfo, len: usize, expected: usize, call: &str) {
@@ -377,6 +379,7 @@ pub fn run_case(seed: u64, log: &mut String) -> Findings {
     let mut rng = Rng::new(seed);
     let mut f = Findings::default();
     point_functions(&mut rng, &mut f, log);
+    safe_track_case(&mut rng, &mut f, log);
     if rng.chance(0.5) {
         compositor_case(&mut rng, &mut f, log);
     } else {
@@ -422,6 +425,46 @@ fn point_functions(rng: &mut Rng, f: &mut Findings, log: &mut String) {
         f.check(finite(&filled) || !given.iter().all(|(_, v)| v.x.abs() < 1e15 && v.y.abs() < 1e15), || {
             format!("fill_from_partial: non-finite from {given:?}")
         });
+    }
+}
+
+/// `safeTrack`: a track of 0–40 frames of hostile points, confidences and face flags (lengths
+/// sometimes wrong), any frame rate, a hostile neutral shape. Every `Ok` is of the right size,
+/// with flags 0–2, sources and ranges inside the clip, and finite points when the inputs are.
+fn safe_track_case(rng: &mut Rng, f: &mut Findings, log: &mut String) {
+    let n = rng.between(0, 40);
+    let (w, h) = (side(rng), side(rng));
+    let base = template_points(rng, w, h);
+    let mut pts = Vec::with_capacity(n * 52);
+    for _ in 0..n {
+        let m = if rng.chance(0.2) { hostile_points(rng, &base, w, h, log) } else { base };
+        pts.extend(m.to_flat());
+    }
+    let conf: Vec<f32> =
+        (0..n).map(|_| if rng.chance(0.05) { rng.pick(&POISON) } else { rng.range(-0.2, 1.2) }).collect();
+    let mut found: Vec<u8> = (0..n).map(|_| if rng.chance(0.3) { 0 } else { rng.below(256) as u8 }).collect();
+    if rng.chance(0.05) {
+        found.push(1);
+    }
+    if rng.chance(0.05) {
+        pts.pop();
+    }
+    let fps = if rng.chance(0.1) { rng.pick(&POISON) } else { rng.range(0.5, 120.0) };
+    let neutral = if rng.chance(0.1) { hostile_points(rng, &base, w, h, log) } else { base }.to_flat();
+    log.push_str(&format!("safe_track(n {n}, fps {fps}) "));
+    let Ok(t) = talkface::hold::safe_track(&pts, &conf, &found, fps, &neutral) else {
+        return;
+    };
+    f.ok_calls += 1;
+    f.check(t.points.len() == n * 52 && t.held.len() == n && t.source.len() == n, || {
+        format!("safe_track: sizes {} {} {} for {n} frames", t.points.len(), t.held.len(), t.source.len())
+    });
+    f.check(t.held.iter().all(|&v| v <= 2), || "safe_track: a flag above 2".into());
+    f.check(t.source.iter().all(|&s| (s as usize) < n.max(1)), || "safe_track: a source outside the clip".into());
+    f.check(t.ranges.iter().all(|&(a, b)| a < b && b <= n), || format!("safe_track: ranges {:?}", t.ranges));
+    let tame = |v: &f32| v.is_finite() && v.abs() < 1e30;
+    if pts.iter().all(tame) && neutral.iter().all(tame) {
+        f.check(t.points.iter().all(|v| v.is_finite()), || "safe_track: non-finite points".into());
     }
 }
 

@@ -9,10 +9,18 @@
  * that names what is missing, never a silent substitute.
  */
 import init, * as wasm from '../wasm-pkg/talkface.js';
-import type { PointModel, TrackMode, TrackStep } from '../wasm-pkg/talkface.js';
+import type { PointModel, SafeTrack, TrackMode, TrackStep } from '../wasm-pkg/talkface.js';
 import simdWasmUrl from '../wasm-pkg/talkface_simd_bg.wasm?url';
 
-export type { GuideUse, MouthState, PointModel, PointSpan, TrackMode, TrackStep } from '../wasm-pkg/talkface.js';
+export type {
+  GuideUse,
+  MouthState,
+  PointModel,
+  PointSpan,
+  SafeTrack,
+  TrackMode,
+  TrackStep,
+} from '../wasm-pkg/talkface.js';
 
 /** A 29-byte module with one SIMD instruction (i32x4.splat): valid only where wasm SIMD runs. */
 const SIMD_PROBE = new Uint8Array([
@@ -67,6 +75,8 @@ const REQUIRED = [
   'fillPoints',
   'symmetrize',
   'pointProblems',
+  'safeTrack',
+  'lowConfidence',
 ] as const;
 
 /** Names in `REQUIRED` that the loaded module does not export (empty for a complete build). */
@@ -102,6 +112,24 @@ export const fitTemplateToBox = (x0: number, y0: number, x1: number, y1: number)
 export const fillPoints = (names: string[], xy: Float32Array): Float32Array => wasm.fillPoints(names, xy);
 export const symmetrize = (xy: Float32Array): Float32Array => wasm.symmetrize(xy);
 export const pointProblems = (xy: Float32Array, w: number, h: number): string => wasm.pointProblems(xy, w, h);
+/** Below this `TrackStep.confidence` a frame is doubtful (the engine's `confidence::LOW`). */
+export const lowConfidence = (): number => wasm.lowConfidence();
+
+/**
+ * What to compose on each frame of a whole track (the engine's `hold` module): doubtful frames
+ * (confidence below `lowConfidence()`) hold or interpolate the confident frames' shapes, ramped;
+ * more than 0.5 s without a face eases to `neutral` over 0.2 s and back.
+ * `points`: 52 numbers a frame (the points the page composes); `confidence`: one a frame;
+ * `found`: one a frame, non-zero where the detector found the face; `neutral`: the reference
+ * frame's 52 numbers. Throws on lengths that disagree or a bad frame rate.
+ */
+export const safeTrack = (
+  points: Float32Array,
+  confidence: Float32Array,
+  found: Uint8Array,
+  fps: number,
+  neutral: Float32Array,
+): SafeTrack => wasm.safeTrack(points, confidence, found, fps, neutral);
 
 /** Index in a 52-number point list of coordinate `axis` (0 x, 1 y) of the named point. */
 function coordinate(m: PointModel, name: string, axis: 0 | 1): number {

@@ -59,6 +59,10 @@ impl Tracker {
                 false,
             ) {
                 pts[p] = m.pos;
+                if m.gamma.is_finite() {
+                    self.gamma.0 += m.gamma;
+                    self.gamma.1 += 1;
+                }
             }
         }
         let upd = self.detector.update(pts.mw0(), pts.mh0());

@@ -1,14 +1,17 @@
 //! Detector-guided tracking on top of [`Tracker::track`] (thesis §6.2 (1):
 //! automatic detection of the feature points): a face detector's points pull
-//! the tracked ones ([`crate::guide`]), and its rigid landmarks give the
-//! head's motion ([`crate::landmark_head`]).
+//! the tracked ones ([`crate::guide`]) or, when NCC has drifted, replace them
+//! and restart the search from them; its rigid landmarks give the head's
+//! motion ([`crate::landmark_head`]). Each frame gets its confidence
+//! ([`crate::confidence`]).
 
 use super::{TrackedFrame, Tracker};
+use crate::confidence::{confidence, shape_plausibility, Evidence};
 use crate::error::CoreError;
 use crate::frame::RgbaView;
 use crate::guide::{Guide, GuideParams, GuideUse};
 use crate::landmark_head::LandmarkHead;
-use crate::points::{MouthPoints, Pt};
+use crate::points::{MouthPoints, Pt, P};
 
 impl Tracker {
     /// Switches on detector-guided tracking ([`crate::guide`]): from now on
@@ -98,15 +101,37 @@ impl Tracker {
         let Some(g) = self.guide.as_mut() else {
             return Ok(out);
         };
-        let (fused, used) = g.fuse(&out.points, detected);
-        out.guide = used;
-        if used == GuideUse::Used {
-            out.points = fused;
-            out.shape_points = fused;
-            out.mw0 = fused.mw0();
-            out.mh0 = fused.mh0();
-            self.prev_pts = fused;
+        let f = g.fuse(&out.points, detected);
+        let reject = g.params().reject;
+        out.guide = f.used;
+        if matches!(f.used, GuideUse::Used | GuideUse::Reacquired) {
+            out.points = f.points;
+            out.shape_points = f.points;
+            out.mw0 = f.points.mw0();
+            out.mh0 = f.points.mh0();
+            self.prev_pts = f.points;
         }
+        if f.used == GuideUse::Reacquired {
+            self.restart_head();
+        }
+        let shape = shape_plausibility(&out.points, &self.ref_pts);
+        out.confidence = confidence(&Evidence { guide: Some(f.used), gamma: out.ncc, gap: f.gap, reject, shape });
         Ok(out)
+    }
+
+    /// After a re-acquisition: the head's displacement from the first frame
+    /// (Robust mode 1, which also centres the plausibility boxes of 6) from
+    /// the rigid points 9.15, 10.8 and 10.7 where they now are.
+    fn restart_head(&mut self) {
+        let rigid = [P::P9_15, P::P10_8, P::P10_7];
+        let (mut dx, mut dy) = (0.0, 0.0);
+        for p in rigid {
+            dx += self.prev_pts[p].x - self.ref_pts[p].x;
+            dy += self.prev_pts[p].y - self.ref_pts[p].y;
+        }
+        let n = rigid.len() as f32;
+        if (dx / n).is_finite() && (dy / n).is_finite() {
+            self.head_abs = (dx / n, dy / n);
+        }
     }
 }

@@ -37,6 +37,7 @@ pub use stabilizer::StabilizedFrame;
 use stabilizer::Stabilizer;
 
 use crate::closed_mouth::{detect, ClosedMouth};
+use crate::confidence::{confidence, shape_plausibility, Evidence};
 use crate::edges::{Rect, DEFAULT_EDGE_THRESHOLD};
 use crate::error::CoreError;
 use crate::frame::{Plane, RgbaView};
@@ -223,6 +224,14 @@ pub struct TrackedFrame {
     /// What [`Tracker::track_guided`] did with the frame's detection
     /// (`Missing` from [`Tracker::track`]).
     pub guide: GuideUse,
+    /// Mean γ (Eq. 3.1) of this frame's frame-to-frame point matches (1 for
+    /// a frame identical to the previous one around the mouth, 0 when no
+    /// point could be matched).
+    pub ncc: f32,
+    /// How much to trust the frame's points, in [0, 1]; below
+    /// [`crate::confidence::LOW`] the frame is doubtful. The formula:
+    /// [`crate::confidence`].
+    pub confidence: f32,
 }
 
 impl TrackedFrame {
@@ -239,6 +248,8 @@ impl TrackedFrame {
             head_inliers: 0,
             head_ok: true,
             guide: GuideUse::Missing,
+            ncc: 1.0,
+            confidence: 1.0,
         }
     }
 }
@@ -284,6 +295,8 @@ pub struct Tracker {
     guide: Option<Guide>,
     /// Guided mode: the head's motion from the detector's rigid landmarks.
     guide_head: Option<LandmarkHead>,
+    /// Sum and count of this frame's frame-to-frame match γ.
+    gamma: (f32, u32),
 }
 
 impl Tracker {
@@ -423,6 +436,7 @@ impl Tracker {
             frame_map: None,
             guide: guided.then(|| Guide::new(GuideParams::default(), points, None)),
             guide_head: None,
+            gamma: (0.0, 0),
         })
     }
 
@@ -462,6 +476,7 @@ impl Tracker {
         // integral images cover only where the points search.
         let area = self.read_area();
         fill_green(&frame, &mut self.cur, area);
+        self.gamma = (0.0, 0);
         let prev_pts = self.prev_pts;
         // A frame identical to the previous one around the mouth changes
         // nothing. (Balancing and the closed-mouth correction act on motion;
@@ -475,11 +490,13 @@ impl Tracker {
             } else {
                 detect(&prev_pts, self.closed.max_h)
             };
-            return Ok(TrackedFrame {
+            let mut out = TrackedFrame {
                 mw0: prev_pts.mw0(),
                 mh0: prev_pts.mh0(),
                 ..TrackedFrame::plain(prev_pts, upd.state, upd.changed, closed)
-            });
+            };
+            out.confidence = self.unguided_confidence(&out);
+            return Ok(out);
         }
         let mut out = match self.params.mode {
             TrackMode::FixedWindow => {
@@ -514,7 +531,16 @@ impl Tracker {
         out.mw0 = out.points.mw0();
         out.mh0 = out.points.mh0();
         out.shape_points = out.points;
+        let (sum, n) = self.gamma;
+        out.ncc = if n > 0 { (sum / n as f32).clamp(-1.0, 1.0) } else { 0.0 };
+        out.confidence = self.unguided_confidence(&out);
         Ok(out)
+    }
+
+    /// [`crate::confidence`] of a frame tracked without a detector.
+    fn unguided_confidence(&self, t: &TrackedFrame) -> f32 {
+        let shape = shape_plausibility(&t.points, &self.ref_pts);
+        confidence(&Evidence { guide: None, gamma: t.ncc, gap: 0.0, reject: 1.0, shape })
     }
 
     /// The area of the next frame that tracking reads (from the previous points).

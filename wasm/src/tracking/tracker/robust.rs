@@ -214,6 +214,10 @@ impl Tracker {
         }
         let sub = robust && opts.subpixel;
         let m = match_point(&mut self.sc, &self.integ, &self.prev, &self.cur, from, w.content, pred, w.offsets(), sub)?;
+        if m.gamma.is_finite() {
+            self.gamma.0 += m.gamma;
+            self.gamma.1 += 1;
+        }
         if !robust || !opts.first_frame {
             return Some(m.pos);
         }
