@@ -76,14 +76,16 @@ pub const UNANCHORED: f32 = 0.45;
 
 /// Plausibility in [0, 1] of `points` as the mouth whose reference frame
 /// points are `reference` (see the module docs). Never panics; non-finite
-/// or degenerate input gives 0.
+/// or degenerate points give 0; a reference that is itself no mouth
+/// (non-finite, MW0 ≤ 1 px, or out of order) cannot judge and gives 1.
 pub fn shape_plausibility(points: &MouthPoints, reference: &MouthPoints) -> f32 {
-    if !points.0.iter().chain(reference.0.iter()).all(|p| p.is_finite()) {
+    if !points.0.iter().all(|p| p.is_finite()) {
         return 0.0;
     }
     let mw = reference.mw0();
-    if !(mw > 1.0) {
-        return 0.0;
+    if !(reference.0.iter().all(|p| p.is_finite()) && mw > 1.0 && ordered(reference, mw)) {
+        // A reference that is itself no mouth judges nothing.
+        return 1.0;
     }
     let Some(sim) = Similarity::fit(&reference.0, &points.0, &[1.0; N_POINTS]) else {
         return 0.0;
@@ -93,22 +95,24 @@ pub fn shape_plausibility(points: &MouthPoints, reference: &MouthPoints) -> f32 
         return 0.0;
     }
     let m = sim.inverse().apply_points(points);
-    let slack = ORDER_SLACK * mw;
     let ratio = m.mw0() / mw;
-    let ordered = m[P::P8_4].x < m[P::P8_1].x
-        && m[P::P8_1].x < m[P::P8_3].x
-        && m[P::P8_1].y < m[P::P8_2].y
-        && m[P::P2_2].y <= m[P::P2_3].y + slack
-        && m[P::P8_1].y <= m[P::P2_2].y + slack
-        && m[P::P2_3].y <= m[P::P8_2].y + slack
-        && ratio >= WIDTH_RATIO.0
-        && ratio <= WIDTH_RATIO.1;
-    if !ordered {
+    if !(ordered(&m, mw) && ratio >= WIDTH_RATIO.0 && ratio <= WIDTH_RATIO.1) {
         return 0.0;
     }
     let sq: f32 = m.0.iter().zip(reference.0.iter()).map(|(a, b)| (a.x - b.x).powi(2) + (a.y - b.y).powi(2)).sum();
     let r = (sq / N_POINTS as f32).sqrt() / mw;
     unit((RESIDUAL_BAD - r) / (RESIDUAL_BAD - RESIDUAL_OK))
+}
+
+/// The lip-order rules of the module docs, with slack from mouth width `mw`.
+fn ordered(m: &MouthPoints, mw: f32) -> bool {
+    let slack = ORDER_SLACK * mw;
+    m[P::P8_4].x < m[P::P8_1].x
+        && m[P::P8_1].x < m[P::P8_3].x
+        && m[P::P8_1].y < m[P::P8_2].y
+        && m[P::P2_2].y <= m[P::P2_3].y + slack
+        && m[P::P8_1].y <= m[P::P2_2].y + slack
+        && m[P::P2_3].y <= m[P::P8_2].y + slack
 }
 
 /// NCC peak quality q in [0, 1] from the mean γ of a frame's point matches.
@@ -189,6 +193,9 @@ mod tests {
         let mut nan = r;
         nan.0[3].x = f32::NAN;
         assert_eq!(shape_plausibility(&nan, &r), 0.0);
+        // A reference that is no mouth judges nothing.
+        assert_eq!(shape_plausibility(&r, &m), 1.0);
+        assert_eq!(shape_plausibility(&r, &nan), 1.0);
         // Scattered points: a large residual.
         let mut s = r;
         for (i, p) in s.0.iter_mut().enumerate() {
