@@ -3,14 +3,14 @@
  * buttons of their toolbars.
  */
 import { autoPlace, hideDetectChip, sayFinding, userChanged } from '../detect/placement';
-import { invalidateTracks, pushComposer } from '../media/frames';
+import { pushComposer } from '../media/frames';
 import { checkProblems, savePoints } from '../points/points-files';
 import { PointsEditor } from '../ui/editor';
 import type { PointModelInfo } from '../workers/points-protocol';
 import { pointsBridge } from '../workers/spawn';
 import { $ } from './dom';
 import { say } from './messages';
-import { setState, state } from './store';
+import { frameEditable, frameHistory, framePointsChanged } from './keys';
 
 export const photoCanvas = $<HTMLCanvasElement>('photo-canvas');
 export const frameCanvas = $<HTMLCanvasElement>('frame-canvas');
@@ -38,16 +38,9 @@ export function makeEditors(model: PointModelInfo): void {
   });
   editors.frame = new PointsEditor(frameCanvas, model, {
     fitBox: (x0, y0, x1, y1) => pointsBridge.call('fit', { x0, y0, x1, y1 }),
-    changed: (p) => {
-      if (state.current !== state.refIndex) return;
-      userChanged('frame');
-      if (p) hideDetectChip('frame');
-      setState({ refPoints: p ? p.slice() : null });
-      invalidateTracks();
-      void checkProblems('frame');
-      pushComposer();
-    },
+    changed: framePointsChanged,
     focus: () => (editors.active = editors.frame),
+    history: frameHistory,
   });
   const boxButtons: [PointsEditor, string][] = [
     [editors.photo, 'photo-box-button'],
@@ -76,7 +69,7 @@ export function makeEditors(model: PointModelInfo): void {
     $(`${pre}-sym-button`).addEventListener('click', async () => {
       if (!ed.points)
         return say('warning', 'Place the points first (draw a box around the lips or load a points file).');
-      if (ed === editors.frame && state.current !== state.refIndex) return;
+      if (ed === editors.frame && !frameEditable()) return;
       ed.setPoints(await pointsBridge.call('symmetrize', { xy: ed.points }));
     });
   }

@@ -7,33 +7,46 @@ import { loadPhotoFile } from '../media/photo';
 import { loadVideoFile } from '../media/video';
 import { checkProblems, loadPointsFile } from '../points/points-files';
 import { track } from '../points/tracking';
-import { tracksJson } from '../points/tracks-json';
+import { keyAt, removeKey } from '../points/keyframes';
+import { loadTracksFile, looksLikeTracks, tracksJson } from '../points/tracks-json';
 import { openRecorder } from '../ui/recorder';
 import { $ } from './dom';
 import { editors } from './editors';
 import { afterExample, exampleBusy, leaveExample, startOwn, userInput } from './example';
 import { say } from './messages';
-import { player, step } from './playback';
+import { deleteShownKey, shownIsKey } from './keys';
+import { jumpDoubtful, player, step } from './playback';
 import { cancelRunning, setState, state } from './store';
 
-export function routeFile(file: File, hint?: 'photo' | 'video' | 'photo-points' | 'frame-points'): void {
+type Hint = 'photo' | 'video' | 'photo-points' | 'frame-points' | 'tracks';
+
+/** A JSON file: a tracks file (by its content, or its input) or a points file for the photo or the reference frame. */
+async function routeJson(file: File, hint?: Hint): Promise<void> {
+  if (hint === 'tracks' || (hint !== 'photo-points' && looksLikeTracks(await file.text(), file.name))) {
+    await loadTracksFile(file);
+    return;
+  }
+  await loadPointsFile(
+    hint === 'frame-points' || hint === 'video'
+      ? 'frame'
+      : hint === 'photo' || hint === 'photo-points'
+        ? 'photo'
+        : state.photo && !editors.photo.points
+          ? 'photo'
+          : 'frame',
+    file,
+  );
+}
+
+export function routeFile(file: File, hint?: Hint): void {
   if (!state.model || exampleBusy()) {
     afterExample(() => routeFile(file, hint));
     return;
   }
   userInput();
   const isJson = /\.json$/i.test(file.name) || file.type === 'application/json';
-  if (isJson) {
-    void loadPointsFile(
-      hint === 'frame-points' || hint === 'video'
-        ? 'frame'
-        : hint === 'photo' || hint === 'photo-points'
-          ? 'photo'
-          : state.photo && !editors.photo.points
-            ? 'photo'
-            : 'frame',
-      file,
-    );
+  if (isJson || hint === 'tracks') {
+    void routeJson(file, hint);
     return;
   }
   const looksVideo = file.type.startsWith('video/') || /\.(mp4|m4v|webm|mkv|mov)$/i.test(file.name);
@@ -45,7 +58,7 @@ export function routeFile(file: File, hint?: 'photo' | 'video' | 'photo-points' 
 }
 
 export function wireInputs(): void {
-  const fileInput = (id: string, kind: 'photo' | 'video' | 'photo-points' | 'frame-points') => {
+  const fileInput = (id: string, kind: Hint) => {
     const el = $<HTMLInputElement>(id);
     el.addEventListener('change', () => {
       const f = el.files?.[0];
@@ -60,6 +73,7 @@ export function wireInputs(): void {
   fileInput('video-input', 'video');
   fileInput('photo-points-input', 'photo-points');
   fileInput('video-points-input', 'frame-points');
+  fileInput('tracks-input', 'tracks');
 
   const zones: [HTMLElement, 'photo' | 'video'][] = [
     [$('photo-drop'), 'photo'],
@@ -101,6 +115,7 @@ export function wireInputs(): void {
   $('track-button').addEventListener('click', () => void track());
   $('export-button').addEventListener('click', () => void exportVideo());
   $('tracks-button').addEventListener('click', tracksJson);
+  $('delete-key-button').addEventListener('click', deleteShownKey);
   $('cancel-button').addEventListener('click', cancelRunning);
   $('play-button').addEventListener('click', () => player.toggle());
   $('prev-button').addEventListener('click', () => step(-1));
@@ -115,8 +130,11 @@ export function wireInputs(): void {
     // Tracked points are this frame's own; without tracks the points come from the old reference
     // frame, so the face is searched on this one (kept when none is found).
     const own = !!state.tracks;
-    if (state.tracks) setState({ refPoints: state.tracks.points.slice(i * 52, i * 52 + 52) });
-    setState({ refIndex: i });
+    // A key on that frame becomes the reference frame's points; the other keys stay.
+    const key = keyAt(state.keys, i);
+    if (key) setState({ refPoints: key.points });
+    else if (state.tracks) setState({ refPoints: state.tracks.points.slice(i * 52, i * 52 + 52) });
+    setState({ refIndex: i, keys: removeKey(state.keys, i) });
     editors.frame.clearHistory();
     resetDetect('frame');
     invalidateTracks();
@@ -174,6 +192,13 @@ export function wireInputs(): void {
     } else if (e.key === 'ArrowRight') {
       e.preventDefault();
       step(1);
+    } else if (e.key === 'n' || e.key === 'N') {
+      e.preventDefault();
+      jumpDoubtful(e.shiftKey ? -1 : 1);
+    } else if (e.key === 'Delete' || e.key === 'Backspace') {
+      if (!shownIsKey() && state.current !== state.refIndex) return;
+      e.preventDefault();
+      deleteShownKey();
     } else if (e.key === 'Escape') {
       // Escape cancels a running job as the Cancel button does, else it leaves the box mode.
       if (!$('cancel-button').hidden) {

@@ -2,7 +2,10 @@
 import { seek, showFrame, updateFrameUi } from '../media/frames';
 import { Player } from '../ui/player';
 import { Timeline } from '../ui/timeline';
+import { LOW_CONFIDENCE, nextDoubtful } from '../points/confidence';
 import { $ } from './dom';
+import { moveKeyTo } from './keys';
+import { say } from './messages';
 import { jobs, setState, state } from './store';
 
 function setPlayLabel(playing: boolean): void {
@@ -28,10 +31,25 @@ export const player = new Player({
   label: setPlayLabel,
 });
 
-export const timeline = new Timeline($<HTMLCanvasElement>('chart'), (f) => {
-  if (player.playing) player.pause();
-  void seek(f);
+export const timeline = new Timeline($<HTMLCanvasElement>('chart'), {
+  seek: (f) => {
+    if (player.playing) player.pause();
+    void seek(f);
+  },
+  moveKey: (from, to) => moveKeyTo(from, to),
 });
+timeline.low = LOW_CONFIDENCE;
+
+/** Jumps to the next doubtful frame (`dir` 1) or the previous one (−1); says so when there is none. */
+export function jumpDoubtful(dir: 1 | -1): void {
+  const conf = state.tracks?.confidence;
+  if (!state.video || !state.tracks) return;
+  if (!conf) return say('info', 'These tracks carry no confidence per frame, so no frame is marked doubtful.');
+  const i = nextDoubtful(conf, state.current, dir);
+  if (i < 0) return say('info', 'No frame is doubtful: every frame is tracked with confidence.');
+  if (player.playing) player.pause();
+  void seek(i);
+}
 
 /** One frame back or forward (pauses playback). */
 export function step(d: number): void {

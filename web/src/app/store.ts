@@ -8,7 +8,8 @@
 import type { GuidePass } from '../detect/guide-pass';
 import type { VideoInfo } from '../media/video-io';
 import type { WorkerBridge } from '../workers/bridge';
-import type { JobApi, TrackOutput } from '../workers/job-protocol';
+import type { Key, Tracks } from '../points/keyframes';
+import type { JobApi } from '../workers/job-protocol';
 import type { MediaApi, MediaEvents } from '../workers/media-protocol';
 import type { PointModelInfo } from '../workers/points-protocol';
 
@@ -36,7 +37,9 @@ export interface AppState {
   /** The frame tracking starts from, whose points the user places. */
   refIndex: number;
   refPoints: Float32Array | null;
-  tracks: TrackOutput | null;
+  /** The other key frames (points the user set on frames other than the reference), sorted; immutable, replaced on change. */
+  keys: readonly Key[];
+  tracks: Tracks | null;
   /** The frame shown. */
   current: number;
   busy: Busy;
@@ -53,6 +56,7 @@ const current: AppState = {
   video: null,
   refIndex: 0,
   refPoints: null,
+  keys: [],
   tracks: null,
   current: 0,
   busy: null,
@@ -65,6 +69,13 @@ export const state: Readonly<AppState> = current;
 
 export function setState(patch: Partial<AppState>): void {
   Object.assign(current, patch);
+}
+
+/** Every key frame, the reference frame first among them (its points: `refPoints`), sorted by frame. */
+export function allKeys(): Key[] {
+  const keys = state.keys.filter((k) => k.index !== state.refIndex);
+  if (state.refPoints) keys.push({ index: state.refIndex, points: state.refPoints });
+  return keys.sort((a, b) => a.index - b.index);
 }
 
 export type MediaBridge = WorkerBridge<MediaApi, MediaEvents>;

@@ -3,6 +3,7 @@ import { frameDetect, photoDetect } from '../detect/placement';
 import { updateFrameUi } from '../media/frames';
 import { $ } from './dom';
 import { editors } from './editors';
+import { frameEditable } from './keys';
 import { state } from './store';
 
 export function update(): void {
@@ -35,6 +36,6 @@ export function update(): void {
   for (const id of ['frame-box-button', 'frame-sym-button', 'frame-save', 'frame-undo', 'frame-redo']) {
     $<HTMLButtonElement>(id).disabled = !state.video || state.busy === 'track';
   }
-  if (editors.frame) editors.frame.setEditable(state.current === state.refIndex && state.busy !== 'track');
+  if (editors.frame) editors.frame.setEditable(frameEditable());
   updateFrameUi();
 }

@@ -7,9 +7,11 @@ import { $, edgeValue, errText, hEdgeValue } from '../app/dom';
 import { editors, resultCanvas } from '../app/editors';
 import { say } from '../app/messages';
 import { player, timeline } from '../app/playback';
-import { jobs, setState, state } from '../app/store';
+import { frameEditable } from '../app/keys';
+import { allKeys, jobs, setState, state } from '../app/store';
 import { update } from '../app/view';
 import { serveTracks } from '../export/track-feed';
+import { keyAt } from '../points/keyframes';
 import type { FrameReply } from '../workers/media-protocol';
 import { CancelledError } from '../workers/rpc';
 
@@ -78,9 +80,10 @@ export function showFrame(r: FrameReply): void {
 }
 
 export function applyFramePoints(i: number): void {
-  const isRef = i === state.refIndex;
-  editors.frame.setEditable(isRef && state.busy !== 'track');
-  if (isRef) editors.frame.setPoints(state.refPoints, false);
+  editors.frame.setEditable(frameEditable());
+  const key = i === state.refIndex ? null : keyAt(state.keys, i);
+  if (i === state.refIndex) editors.frame.setPoints(state.refPoints, false);
+  else if (key && state.tracks) editors.frame.setPoints(key.points, false);
   else if (state.tracks) editors.frame.setPoints(state.tracks.points.subarray(i * 52, i * 52 + 52), false);
   else editors.frame.setPoints(null, false);
 }
@@ -112,11 +115,14 @@ export function updateFrameUi(): void {
   const n = state.video?.info.frameCount ?? 0;
   $<HTMLInputElement>('frame-slider').value = String(state.current);
   $('frame-label').textContent = n ? `${state.current + 1} / ${n}` : '– / –';
+  const key = keyAt(state.keys, state.current);
   $('ref-label').textContent =
-    `Reference frame: ${state.refIndex + 1}${state.current === state.refIndex ? ' (shown, editable)' : ''}`;
+    `Reference frame: ${state.refIndex + 1}${state.current === state.refIndex ? ' (shown, editable)' : key ? ` · frame ${state.current + 1} is a key frame` : ''}`;
+  $<HTMLButtonElement>('delete-key-button').disabled = !!state.busy || !key;
   $<HTMLButtonElement>('set-ref-button').disabled = !state.video || state.current === state.refIndex || !!state.busy;
   timeline.current = state.current;
   timeline.reference = state.refIndex;
+  timeline.keys = allKeys().map((k) => k.index);
   timeline.render();
 }
 

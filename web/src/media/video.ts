@@ -41,7 +41,7 @@ export async function loadVideoFile(file: Blob, name: string, quiet = false): Pr
   jobs.media.on('ended', () => undefined);
   setState({ video: { file, name, info } });
   setState({ refIndex: 0 });
-  setState({ refPoints: null });
+  setState({ refPoints: null, keys: [] });
   setState({ current: 0 });
   setState({ audio: null });
   invalidateTracks();
@@ -134,7 +134,7 @@ export function clearVideo(): void {
   jobs.media?.terminate();
   jobs.media = null;
   setState({ video: null });
-  setState({ refPoints: null });
+  setState({ refPoints: null, keys: [] });
   setState({ tracks: null });
   showTracksInPreview();
   setState({ refIndex: 0 });

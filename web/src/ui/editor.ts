@@ -26,6 +26,16 @@ export interface EditorHooks {
   /** Points changed by the user (after a drag, box, undo…). */
   changed(points: Float32Array | null): void;
   focus(): void;
+  /** Where undo / redo go instead of the editor's own list of points (the frame editor's key frames span frames). */
+  history?: EditorHistory;
+}
+
+/** An undo history kept outside the editor: `record` is called before each change the user makes. */
+export interface EditorHistory {
+  record(): void;
+  undo(): boolean;
+  redo(): boolean;
+  clear(): void;
 }
 
 export class PointsEditor {
@@ -124,11 +134,13 @@ export class PointsEditor {
   }
 
   clearHistory(): void {
+    this.hooks.history?.clear();
     this.undoStack = [];
     this.redoStack = [];
   }
 
   undo(): boolean {
+    if (this.hooks.history) return this.hooks.history.undo();
     const prev = this.undoStack.pop();
     if (prev === undefined) return false;
     this.redoStack.push(this.points ? this.points.slice() : null);
@@ -139,6 +151,7 @@ export class PointsEditor {
   }
 
   redo(): boolean {
+    if (this.hooks.history) return this.hooks.history.redo();
     const next = this.redoStack.pop();
     if (next === undefined) return false;
     this.undoStack.push(this.points ? this.points.slice() : null);
@@ -209,6 +222,7 @@ export class PointsEditor {
   }
 
   private pushUndo(): void {
+    if (this.hooks.history) return this.hooks.history.record();
     this.undoStack.push(this.points ? this.points.slice() : null);
     if (this.undoStack.length > 200) this.undoStack.shift();
     this.redoStack = [];
