@@ -31,12 +31,12 @@ function busyNow(): boolean {
   return true;
 }
 
-function restore(s: Snapshot, onto: Snapshot[]): void {
+function restore(s: Snapshot, onto: Snapshot[], what: string): void {
   const before = snapshot();
   onto.push(before);
   setState({ refPoints: s.refPoints, keys: s.keys });
   applyFramePoints(state.current);
-  keysChanged(before, 'Undone');
+  keysChanged(before, what);
 }
 
 /** The frame editor's undo history: key frames and the reference frame's points. */
@@ -50,14 +50,14 @@ export const frameHistory: EditorHistory = {
     if (busyNow()) return false;
     const s = past.pop();
     if (!s) return false;
-    restore(s, future);
+    restore(s, future, 'Undone');
     return true;
   },
   redo() {
     if (busyNow()) return false;
     const s = future.pop();
     if (!s) return false;
-    restore(s, past);
+    restore(s, past, 'Redone');
     return true;
   },
   clear() {

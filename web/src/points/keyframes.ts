@@ -81,7 +81,8 @@ function frameFinite(points: Float32Array, i: number): boolean {
 /**
  * `old` with frames `[a, b)` taken from `fresh` (a tracker's output for the same
  * clip: frames outside the range may be NaN, and a frame inside it whose points
- * are not all finite keeps the old one), then every key's points written on its
+ * are not all finite keeps the old one; without a confidence from `fresh` those
+ * frames' confidence becomes unknown, NaN), then every key's points written on its
  * frame, where the key is also fully confident. Without `old` every frame comes
  * from `fresh`. Returns new arrays; neither input changes.
  */
@@ -114,7 +115,7 @@ export function mergeTracks(old: Tracks | null, fresh: Tracks, range: [number, n
       out.changed[i] = fresh.changed[i];
       out.mw0[i] = fresh.mw0[i];
       out.mh0[i] = fresh.mh0[i];
-      if (conf && fresh.confidence) conf[i] = fresh.confidence[i];
+      if (conf) conf[i] = fresh.confidence ? fresh.confidence[i] : NaN;
       if (out.found && fresh.found) out.found[i] = fresh.found[i];
     }
   }
