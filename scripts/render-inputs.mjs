@@ -55,12 +55,16 @@ export function checkFiles(o) {
   checkFile(o.video, 'video');
   if (o.photoPoints) checkFile(o.photoPoints, 'photo points file');
   if (o.videoPoints) checkFile(o.videoPoints, 'video points file');
+  if (o.tracksIn) checkFile(o.tracksIn, 'tracks file');
   if (o.out) {
     checkWritable(o.out, 'output');
-    for (const input of [o.photo, o.video, o.photoPoints, o.videoPoints]) {
+    for (const input of [o.photo, o.video, o.photoPoints, o.videoPoints, o.tracksIn]) {
       if (input && resolve(input) === resolve(o.out)) fail(`--out ${o.out} would overwrite an input`);
     }
     if (extname(o.out).toLowerCase() !== '.webm') fail(`--out ${o.out} must end in .webm (the export is a WebM)`);
   }
-  if (o.tracks) checkWritable(o.tracks, 'tracks file');
+  if (o.tracks) {
+    checkWritable(o.tracks, 'tracks file');
+    if (o.tracksIn && resolve(o.tracks) === resolve(o.tracksIn)) fail(`--tracks ${o.tracks} would overwrite --tracks-in`);
+  }
 }

@@ -5,8 +5,8 @@
 // builds what is missing first (scripts/render.sh).
 //
 //   node scripts/render.mjs --photo P --video V [--photo-points A.face.json]
-//        [--video-points B.face.json] --out OUT.webm [--tracks T.json] [--mode MODE]
-//        [--chrome PATH]
+//        [--video-points B.face.json] --out OUT.webm [--tracks T.json] [--tracks-in R.json]
+//        [--mode MODE] [--chrome PATH]
 //
 // The page judges the inputs: the CLI only checks that the files can be handed to it
 // (scripts/render-inputs.mjs) and reports what the page says. The page's warnings (a photo scaled
@@ -27,8 +27,8 @@ import { findChrome, launch, startPreview } from './lib/browser.mjs';
 import { InputError, checkFiles } from './render-inputs.mjs';
 
 export const USAGE = `usage: npm run render -- --photo PHOTO --video VIDEO [--photo-points A.face.json]
-         [--video-points B.face.json] --out OUT.webm [--tracks TRACKS.json] [--mode MODE]
-         [--chrome PATH] [--timeout SECONDS] [--check]
+         [--video-points B.face.json] --out OUT.webm [--tracks TRACKS.json]
+         [--tracks-in REVIEWED.json] [--mode MODE] [--chrome PATH] [--timeout SECONDS] [--check]
 
   --photo PATH         the still photo (JPEG, PNG or WebP; a large one is scaled down)
   --video PATH         the video model (MP4 H.264 or WebM VP8/VP9, with or without audio)
@@ -37,7 +37,9 @@ export const USAGE = `usage: npm run render -- --photo PHOTO --video VIDEO [--ph
   --video-points PATH  the points of the video model's reference (first) frame;
                        without it they are placed automatically on that frame
   --out PATH           where to write the talking WebM (VP9/VP8 + Opus)
-  --tracks PATH        also write the tracked points per frame (JSON)
+  --tracks PATH        also write the tracked points per frame (JSON, talkface.tracks/1)
+  --tracks-in PATH     use these tracks (a tracks JSON of this video model, e.g. reviewed on the
+                       page) instead of tracking; one for another clip is refused
   --mode MODE          the tracking mode of the page's "Tracking" menu: guided (default: robust
                        pulled towards the face detector's points on every frame), robust,
                        stabilized (robust with head-motion compensation, where the page has it),
@@ -58,6 +60,7 @@ const OPTIONS = {
   '--video-points': 'videoPoints',
   '--out': 'out',
   '--tracks': 'tracks',
+  '--tracks-in': 'tracksIn',
   '--mode': 'mode',
   '--chrome': 'chrome',
   '--timeout': 'timeout',
@@ -94,6 +97,7 @@ export function parseArgs(argv) {
   if (!o.photo) throw new UsageError('--photo is required (see --help)');
   if (!o.video) throw new UsageError('--video is required (see --help)');
   if (!o.out && !o.check) throw new UsageError('--out is required (see --help)');
+  if (o.mode !== undefined && o.tracksIn !== undefined) throw new UsageError('--mode and --tracks-in do not go together: the given tracks are used, nothing is tracked');
   if (o.mode !== undefined && !MODES.includes(o.mode)) {
     throw new UsageError(`--mode must be one of ${MODES.join(', ')}, not ${JSON.stringify(o.mode)}`);
   }
@@ -359,7 +363,14 @@ async function loadInputs(d, o, place) {
   const videoDims = await d.text('#frame-dims');
   d.say(`video model ${basename(o.video)} (${videoDims || '?'})`);
   if (o.videoPoints) await d.setFile('#video-points-input', o.videoPoints, 'video points');
-  else if (place) await d.placed('frame', o.video, '--video-points');
+  else if (place && !o.tracksIn) await d.placed('frame', o.video, '--video-points');
+  if (o.tracksIn) {
+    if (!(await d.page.$('#tracks-input'))) throw outdated('#tracks-input');
+    await d.setFile('#tracks-input', o.tracksIn, 'tracks file');
+    const s = await d.waitFor('reading the tracks file', (x) => x.state === 'tracked', { stallMs: 30000 });
+    d.say(`tracks from ${basename(o.tracksIn)}: no tracking`);
+    return { snap: s, photoDims, videoDims };
+  }
   const snap = await d.waitFor('reading the inputs', (s) => ['ready', 'tracking', 'tracked'].includes(s.state), { stallMs: 60000 });
   return { snap, photoDims, videoDims };
 }
@@ -406,14 +417,14 @@ async function exportWebm(d, out) {
 async function drivePage(page, o, say, deadline) {
   const d = new PageDriver(page, o, say, deadline);
   await pageUp(d);
-  await chooseMode(d, o.mode);
+  if (!o.tracksIn) await chooseMode(d, o.mode);
   const { snap, photoDims, videoDims } = await loadInputs(d, o, !o.check);
   if (snap.debug.frameCount) say(`${snap.debug.frameCount} frames at ${snap.debug.fps} fps`);
   if (o.check) {
     say(`inputs look fine: photo ${photoDims}, video ${videoDims}`);
     return snap.debug;
   }
-  await trackAll(d, o.mode);
+  if (!o.tracksIn) await trackAll(d, o.mode);
   if (o.tracks) await saveTracks(d, o.tracks);
   return exportWebm(d, o.out);
 }

@@ -195,6 +195,36 @@ test('renders a synthetic clip with audio into a VP8/VP9 + Opus WebM of the same
   assert.ok(t.frames.every((f) => f.length === 26 && f.every(([x, y]) => Number.isFinite(x) && Number.isFinite(y))));
 });
 
+test('--tracks-in: reviewed tracks are used instead of tracking; tracks for another clip are refused, exit 2', { skip: browserSkip }, () => {
+  const i = make();
+  const first = tmp('first.tracks.json');
+  const r0 = render(base(i, { '--out': tmp('first.webm'), '--tracks': first, '--mode': 'robust' }));
+  assert.equal(r0.code, 0, r0.stderr);
+  const t = JSON.parse(readFileSync(first, 'utf8'));
+  assert.equal(t.format, 'talkface.tracks/1');
+  // Reviewed: frame 30 made a key, its points 2 px lower.
+  const key = t.frames[30].map(([x, y]) => [x, y + 2]);
+  const reviewed = tmp('reviewed.tracks.json');
+  writeFileSync(reviewed, JSON.stringify({ ...t, frames: t.frames.map((f, k) => (k === 30 ? key : f)), keyframes: [...t.keyframes, { frame: 30, points: key }] }));
+  const again = tmp('again.tracks.json');
+  const r = render([...base(i, { '--out': tmp('reviewed.webm'), '--tracks': again }), '--tracks-in', reviewed]);
+  assert.equal(r.code, 0, r.stderr);
+  assert.match(r.stdout, /\[render\] tracks from reviewed\.tracks\.json: no tracking/);
+  assert.doesNotMatch(r.stdout, /\[render\] tracking/, 'nothing tracked');
+  const back = JSON.parse(readFileSync(again, 'utf8'));
+  assert.deepEqual(back.frames[30], key);
+  assert.deepEqual(back.keyframes.map((k) => k.frame), [0, 30]);
+  assert.ok(Math.abs(probe(tmp('reviewed.webm')).frames - 50) <= 1);
+  // Tracks of another clip (one frame fewer): the page's refusal, one line.
+  const short = tmp('short.tracks.json');
+  writeFileSync(short, JSON.stringify({ ...t, frames: t.frames.slice(1) }));
+  const bad = render([...base(i), '--tracks-in', short, '--check']);
+  assertOneClearError(bad, /short\.tracks\.json: These tracks are for another clip: 480×480 with 49 frames, but this video model is 480×480 with 50 frames/);
+  assert.equal(bad.code, 2);
+  assertOneClearError(render([...base(i), '--tracks-in', tmp('none.json')]), /tracks file .*none\.json does not exist/);
+  assertOneClearError(render([...base(i), '--tracks-in', reviewed, '--mode', 'robust']), /--mode and --tracks-in do not go together/);
+});
+
 test('a page that answers late (its main thread blocked 3 s) is waited for, not given up on', { skip: browserSkip }, async () => {
   const i = make();
   const out = tmp('late.webm');
