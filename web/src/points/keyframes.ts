@@ -13,8 +13,11 @@ export interface Key {
   readonly points: Float32Array;
 }
 
-/** Tracks as the page holds them: the tracker's output, with a confidence per frame when it gives one. */
-export type Tracks = TrackOutput & { confidence?: Float32Array; found?: Uint8Array };
+/**
+ * Tracks as the page holds them: the tracker's output, with a confidence (0–1) and
+ * whether the face was found, per frame, when the tracker (or the file) gives them.
+ */
+export type Tracks = Omit<TrackOutput, 'confidence' | 'found'> & { confidence?: Float32Array; found?: Uint8Array };
 
 /** `keys` with frame `index` set to `points` (added or replaced), sorted. */
 export function setKey(keys: readonly Key[], index: number, points: Float32Array): Key[] {

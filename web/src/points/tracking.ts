@@ -16,7 +16,7 @@ import type { TrackArgs } from '../workers/job-protocol';
 import { seek, showTracksInPreview } from '../media/frames';
 import { CancelledError } from '../workers/rpc';
 import { jobBridge } from '../workers/spawn';
-import { mergeTracks, withKeys, type Key, type Tracks } from './keyframes';
+import { mergeTracks, type Key, type Tracks } from './keyframes';
 
 /** A re-track after a key frame changed: the frames `[a, b)` and how the message names the change. */
 export interface Retrack {
@@ -163,7 +163,7 @@ export async function track(only?: TrackMode, part?: Retrack): Promise<void> {
     const cancelled = e instanceof CancelledError;
     if (part && state.tracks) {
       // The key stays; the frames around it keep their old points until the next tracking.
-      setTracks(withKeys(mergeTracks(state.tracks, state.tracks, [0, 0], []), keys));
+      setTracks(mergeTracks(state.tracks, state.tracks, [0, 0], keys));
       const [a, b] = part.range;
       const why = cancelled ? 'cancelled' : `failed (${errText(e)})`;
       say(
