@@ -140,7 +140,7 @@ test('a re-track merges only its range, keeps frames it left NaN, and writes the
 
 test('n / Shift+N: the next and previous doubtful frame, a run counted once, wrapping around', () => {
   const c = Float32Array.from([0.9, 0.2, 0.2, 0.9, 0.9, 0.1, 0.9, NaN], (v) => v);
-  assert.equal(conf.LOW_CONFIDENCE, 0.5);
+  conf.setLowConfidence(0.5);
   assert.equal(conf.nextDoubtful(c, 0, 1), 1);
   assert.equal(conf.nextDoubtful(c, 1, 1), 5, 'the rest of the run is skipped');
   assert.equal(conf.nextDoubtful(c, 5, 1), 1, 'wraps around');

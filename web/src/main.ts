@@ -15,6 +15,8 @@ import { setState } from './app/store';
 import { update } from './app/view';
 import { sweepExportFiles } from './export/export-store';
 import { liveExports } from './export/run';
+import { setLowConfidence } from './points/confidence';
+import { timeline } from './app/playback';
 import { pointsBridge } from './workers/spawn';
 
 async function main(): Promise<void> {
@@ -26,6 +28,9 @@ async function main(): Promise<void> {
   let model;
   try {
     ({ model } = await pointsBridge.call('model'));
+    const low = await pointsBridge.call('lowConfidence');
+    setLowConfidence(low);
+    timeline.low = low;
   } catch (e) {
     say('error', `The engine failed to load: ${errText(e)}`);
     return;

@@ -28,9 +28,10 @@
 //!
 //! Not in the thesis; the durations are our choice.
 
+use crate::beyond::similarity::Similarity;
 use crate::confidence::LOW;
 use crate::error::CoreError;
-use crate::points::N_POINTS;
+use crate::points::{Pt, N_POINTS};
 
 /// Longest gap (s) between two confident frames that is interpolated.
 pub const INTERPOLATE: f32 = 0.5;
@@ -144,6 +145,62 @@ pub fn safe_track(
     Ok(out)
 }
 
+/// [`safe_track`] on points in frame coordinates that move with the head:
+/// `heads` (4 numbers a frame, [`crate::similarity::Similarity::from_slice`])
+/// maps each frame's shape (the points with the head's motion undone, in the
+/// reference frame's coordinates, like `neutral`) to the frame. The rules
+/// apply to the shapes; each frame's result is put back with its own head,
+/// so a held mouth keeps following the head, and the compositor, which
+/// undoes the head again, composes exactly the safe shape.
+///
+/// # Errors
+/// As [`safe_track`], and [`CoreError::Parameter`] when `heads` does not hold
+/// 4 numbers a frame. A frame whose head is no sound similarity (see
+/// [`Similarity::from_slice`]) counts as not moved.
+pub fn safe_track_with_head(
+    points: &[f32],
+    heads: &[f32],
+    confidence: &[f32],
+    found: &[u8],
+    fps: f32,
+    neutral: &[f32],
+) -> Result<SafeTrack, CoreError> {
+    let n = confidence.len();
+    if heads.len() != 4 * n || points.len() != n * K {
+        return Err(CoreError::Parameter(format!(
+            "safe track: {} head numbers and {} numbers of points for {n} frames (need {} and {})",
+            heads.len(),
+            points.len(),
+            4 * n,
+            n * K
+        )));
+    }
+    let still = Similarity { a: 1.0, b: 0.0, tx: 0.0, ty: 0.0 };
+    let sims: Vec<Similarity> = heads.chunks_exact(4).map(|h| Similarity::from_slice(h).unwrap_or(still)).collect();
+    let mut shapes = points.to_vec();
+    for (f, sim) in shapes.chunks_exact_mut(K).zip(sims.iter()) {
+        map_frame(f, &sim.inverse());
+    }
+    let mut out = safe_track(&shapes, confidence, found, fps, neutral)?;
+    for (i, (f, sim)) in out.points.chunks_exact_mut(K).zip(sims.iter()).enumerate() {
+        if out.held[i] == Safety::Own as u8 {
+            f.copy_from_slice(&points[i * K..(i + 1) * K]);
+        } else {
+            map_frame(f, sim);
+        }
+    }
+    Ok(out)
+}
+
+/// Applies `sim` to one frame's 26 x, y pairs in place (non-finite ones stay so).
+fn map_frame(f: &mut [f32], sim: &Similarity) {
+    for c in f.chunks_exact_mut(2) {
+        let q = sim.apply(Pt::new(c[0], c[1]));
+        c[0] = q.x;
+        c[1] = q.y;
+    }
+}
+
 /// Maximal runs `[start, end)` of `flags[i] == value`.
 fn runs(flags: &[bool], value: bool) -> Vec<(usize, usize)> {
     let mut out = Vec::new();
@@ -189,6 +246,25 @@ fn lerp_into(dst: &mut [f32], a: &[f32], b: &[f32], t: f32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn with_head_holds_the_shape_and_follows_the_head() {
+        // Frame 1 is doubtful; its neighbours' shapes are 10 and 20, and the head moves +100 px in x at frame 1.
+        let shapes = track(&[10.0, 0.0, 20.0]);
+        let heads = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 100.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+        let mut points = shapes.clone();
+        for (i, f) in points.chunks_exact_mut(K).enumerate() {
+            for c in f.chunks_exact_mut(2) {
+                c[0] += heads[4 * i + 2];
+            }
+        }
+        let t = safe_track_with_head(&points, &heads, &[1.0, 0.1, 1.0], &[1, 1, 1], 30.0, &[0.0; K]).unwrap();
+        assert_eq!(t.held, vec![0, 1, 0]);
+        // Interpolated shape 15, put back with frame 1's head: x 115, y 15.
+        assert_eq!((t.points[K], t.points[K + 1]), (115.0, 15.0));
+        assert_eq!(&t.points[..K], &points[..K]);
+        assert!(safe_track_with_head(&points, &heads[..8], &[1.0; 3], &[1; 3], 30.0, &[0.0; K]).is_err());
+    }
 
     /// Frames whose 52 numbers all equal `xs[i]`.
     fn track(xs: &[f32]) -> Vec<f32> {

@@ -451,8 +451,25 @@ fn safe_track_case(rng: &mut Rng, f: &mut Findings, log: &mut String) {
     }
     let fps = if rng.chance(0.1) { rng.pick(&POISON) } else { rng.range(0.5, 120.0) };
     let neutral = if rng.chance(0.1) { hostile_points(rng, &base, w, h, log) } else { base }.to_flat();
-    log.push_str(&format!("safe_track(n {n}, fps {fps}) "));
-    let Ok(t) = talkface::hold::safe_track(&pts, &conf, &found, fps, &neutral) else {
+    let heads: Option<Vec<f32>> = rng.chance(0.5).then(|| {
+        (0..4 * n + usize::from(rng.chance(0.05)))
+            .map(|k| {
+                if rng.chance(0.05) {
+                    rng.pick(&POISON)
+                } else if k % 4 == 0 {
+                    rng.range(-3.0, 3.0)
+                } else {
+                    rng.range(-400.0, 400.0)
+                }
+            })
+            .collect()
+    });
+    log.push_str(&format!("safe_track(n {n}, fps {fps}, head {}) ", heads.is_some()));
+    let r = match &heads {
+        Some(h) => talkface::hold::safe_track_with_head(&pts, h, &conf, &found, fps, &neutral),
+        None => talkface::hold::safe_track(&pts, &conf, &found, fps, &neutral),
+    };
+    let Ok(t) = r else {
         return;
     };
     f.ok_calls += 1;
@@ -463,7 +480,7 @@ fn safe_track_case(rng: &mut Rng, f: &mut Findings, log: &mut String) {
     f.check(t.source.iter().all(|&s| (s as usize) < n.max(1)), || "safe_track: a source outside the clip".into());
     f.check(t.ranges.iter().all(|&(a, b)| a < b && b <= n), || format!("safe_track: ranges {:?}", t.ranges));
     let tame = |v: &f32| v.is_finite() && v.abs() < 1e30;
-    if pts.iter().all(tame) && neutral.iter().all(tame) {
+    if pts.iter().all(tame) && neutral.iter().all(tame) && heads.is_none() {
         f.check(t.points.iter().all(|v| v.is_finite()), || "safe_track: non-finite points".into());
     }
 }

@@ -2,7 +2,7 @@
 import { seek, showFrame, updateFrameUi } from '../media/frames';
 import { Player } from '../ui/player';
 import { Timeline } from '../ui/timeline';
-import { LOW_CONFIDENCE, nextDoubtful } from '../points/confidence';
+import { nextDoubtful } from '../points/confidence';
 import { $ } from './dom';
 import { moveKeyTo } from './keys';
 import { say } from './messages';
@@ -38,7 +38,6 @@ export const timeline = new Timeline($<HTMLCanvasElement>('chart'), {
   },
   moveKey: (from, to) => moveKeyTo(from, to),
 });
-timeline.low = LOW_CONFIDENCE;
 
 /** Jumps to the next doubtful frame (`dir` 1) or the previous one (−1); says so when there is none. */
 export function jumpDoubtful(dir: 1 | -1): void {

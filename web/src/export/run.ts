@@ -15,6 +15,7 @@ import { CancelledError } from '../workers/rpc';
 import { jobBridge } from '../workers/spawn';
 import { exportFileName, removeExportFile } from './export-store';
 import { serveTracks } from './track-feed';
+import { currentPlan } from '../points/compose-plan';
 
 /** Export files kept for a download in progress: deleted this long after the download starts. */
 export const EXPORT_KEEP_MS = 120_000;
@@ -43,8 +44,12 @@ export async function exportVideo(): Promise<void> {
   let stopTracks: (() => void) | null = null;
   try {
     const photo = { rgba: state.photo.rgba.slice(), width: state.photo.width, height: state.photo.height };
-    // The tracks stay here: the worker asks for them chunk by chunk (track-feed.ts).
-    const served = serveTracks(state.tracks.points, state.tracks.head);
+    // The tracks stay here: the worker asks for them chunk by chunk (track-feed.ts). It composes
+    // the safe plan (compose-plan.ts): doubtful frames held, frames without a face eased.
+    const tracks0 = state.tracks;
+    const plan = await currentPlan();
+    if (state.tracks !== tracks0) throw new CancelledError();
+    const served = serveTracks(plan?.points ?? tracks0.points, tracks0.head);
     stopTracks = served.stop;
     const { tracks } = served;
     const r = await jobs.job.call(

@@ -11,6 +11,7 @@ import { frameEditable } from '../app/keys';
 import { allKeys, jobs, setState, state } from '../app/store';
 import { update } from '../app/view';
 import { serveTracks } from '../export/track-feed';
+import { composePoints } from '../points/compose-plan';
 import { keyAt } from '../points/keyframes';
 import type { FrameReply } from '../workers/media-protocol';
 import { CancelledError } from '../workers/rpc';
@@ -149,7 +150,7 @@ export function pushComposer(): void {
 }
 
 /**
- * Lets the media worker read `S.tracks` chunk by chunk (track-feed.ts), or tells it there are
+ * Lets the media worker read the points to compose for `S.tracks` chunk by chunk (track-feed.ts), or tells it there are
  * none: the page keeps the only copy (5 minutes of tracks are ≈ 2 MB).
  */
 export function showTracksInPreview(): void {
@@ -160,7 +161,8 @@ export function showTracksInPreview(): void {
     jobs.media.send('setTracks', null);
     return;
   }
-  const served = serveTracks(state.tracks.points, state.tracks.head);
+  // What the preview composes: the safe plan once made (compose-plan.ts), the raw tracks until then.
+  const served = serveTracks(composePoints(state.tracks), state.tracks.head);
   view.stopTracks = served.stop;
   jobs.media.send('setTracks', { tracks: served.tracks }, [served.tracks.port]);
 }

@@ -1,16 +1,25 @@
 /**
  * How sure the tracker is of each frame: `confidence` (0–1 a frame) comes with
- * the tracks; a frame below `LOW_CONFIDENCE` is doubtful, and the timeline
- * marks it for review. The engine owns the formula; this module is the page's
- * one place for its threshold, so the engine's own value can replace it here.
+ * the tracks; a frame below `lowConfidence()` is doubtful, and the timeline
+ * marks it for review. The engine owns the formula and the threshold
+ * (`confidence::LOW`); the page learns it when the engine loads (`setLowConfidence`).
  */
 
-/** Below this a frame's confidence is low: the frame is doubtful. */
-export const LOW_CONFIDENCE = 0.5;
+let low = Number.NaN;
+
+/** Below this a frame's confidence is low: the frame is doubtful (NaN until the engine has loaded). */
+export function lowConfidence(): number {
+  return low;
+}
+
+/** Sets the threshold the engine reported. */
+export function setLowConfidence(v: number): void {
+  low = v;
+}
 
 /** Whether frame `i` is doubtful (no confidence, or NaN: not doubtful). */
 export function isDoubtful(confidence: ArrayLike<number> | undefined, i: number): boolean {
-  return !!confidence && confidence[i] < LOW_CONFIDENCE;
+  return !!confidence && confidence[i] < low;
 }
 
 /**

@@ -5,7 +5,7 @@
  * it re-track (`track(mode, part)`), and the result is merged into the tracks.
  */
 import { edgeValue, errText, fmt, modeValue } from '../app/dom';
-import { clearCancelled, hideProgress, say, showProgress } from '../app/messages';
+import { clearCancelled, hideProgress, messageEl, say, showProgress } from '../app/messages';
 import { player, timeline } from '../app/playback';
 import { allKeys, jobs, setState, state, type Video } from '../app/store';
 import { update } from '../app/view';
@@ -16,6 +16,7 @@ import type { TrackArgs } from '../workers/job-protocol';
 import { seek, showTracksInPreview } from '../media/frames';
 import { CancelledError } from '../workers/rpc';
 import { jobBridge } from '../workers/spawn';
+import { planCompose, planWarning } from './compose-plan';
 import { mergeTracks, type Key, type Tracks } from './keyframes';
 
 /** A re-track after a key frame changed: the frames `[a, b)` and how the message names the change. */
@@ -119,10 +120,16 @@ function report(out: Tracks, secs: number, fallback: string, part?: Retrack): vo
     );
 }
 
-/** Puts new tracks in the store, the preview and the timeline. */
+/** Puts new tracks in the store, the preview and the timeline; the safe compose plan follows. */
 export function setTracks(t: Tracks | null): void {
   setState({ tracks: t });
   showTracksInPreview();
+  planCompose(t, (p) => {
+    showTracksInPreview();
+    const warning = p && state.video ? planWarning(p, state.video.info.fps || 30) : '';
+    // After the tracking report (the plan comes later): both stay on screen.
+    if (warning) say('warning', `${messageEl.textContent ? `${messageEl.textContent} ` : ''}${warning}`);
+  });
   timeline.series = t;
   timeline.keys = allKeys().map((k) => k.index);
   timeline.render();

@@ -35,8 +35,8 @@ export class Timeline {
   series: Series | null = null;
   /** Frames of the key frames (the reference frame among them). */
   keys: number[] = [];
-  /** Confidence below this marks a frame doubtful. */
-  low = 0.5;
+  /** Confidence below this marks a frame doubtful (the engine's threshold, set once it loads). */
+  low = Number.NaN;
   private dragging = false;
   /** A key marker being dragged: where it was, where it is now. */
   private keyDrag: { from: number; to: number } | null = null;

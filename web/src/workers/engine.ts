@@ -121,7 +121,9 @@ export const lowConfidence = (): number => wasm.lowConfidence();
  * more than 0.5 s without a face eases to `neutral` over 0.2 s and back.
  * `points`: 52 numbers a frame (the points the page composes); `confidence`: one a frame;
  * `found`: one a frame, non-zero where the detector found the face; `neutral`: the reference
- * frame's 52 numbers. Throws on lengths that disagree or a bad frame rate.
+ * frame's 52 numbers. With `head` (4 numbers a frame, `TrackStep.head`) the rules apply to the
+ * shapes with the head's motion undone, and each result follows its frame's head. Throws on
+ * lengths that disagree or a bad frame rate.
  */
 export const safeTrack = (
   points: Float32Array,
@@ -129,7 +131,8 @@ export const safeTrack = (
   found: Uint8Array,
   fps: number,
   neutral: Float32Array,
-): SafeTrack => wasm.safeTrack(points, confidence, found, fps, neutral);
+  head?: Float32Array,
+): SafeTrack => wasm.safeTrack(points, confidence, found, fps, neutral, head);
 
 /** Index in a 52-number point list of coordinate `axis` (0 x, 1 y) of the named point. */
 function coordinate(m: PointModel, name: string, axis: 0 | 1): number {

@@ -20,4 +20,15 @@ export type PointsApi = {
   symmetrize(a: { xy: Float32Array }): Float32Array;
   /** The points' problems, one a line (empty: none). */
   problems(a: { xy: Float32Array; width: number; height: number }): string;
+  /** The engine's `safeTrack` (compose-plan.ts): what to compose on each frame of a whole track. */
+  safeTrack(a: {
+    points: Float32Array;
+    head: Float32Array;
+    confidence: Float32Array;
+    found: Uint8Array;
+    fps: number;
+    neutral: Float32Array;
+  }): { points: Float32Array; held: Uint8Array; ranges: [number, number][] };
+  /** Below this a frame's confidence is doubtful (the engine's `confidence::LOW`). */
+  lowConfidence(a: void): number;
 };

@@ -1,5 +1,14 @@
 /** Points worker: the engine's point-model functions for the editors (points-protocol.ts). */
-import { fillPoints, fitTemplateToBox, loadEngine, pointModel, pointProblems, symmetrize } from './engine';
+import {
+  fillPoints,
+  fitTemplateToBox,
+  loadEngine,
+  lowConfidence,
+  pointModel,
+  pointProblems,
+  safeTrack,
+  symmetrize,
+} from './engine';
 import type { PointsApi } from './points-protocol';
 import { serve } from './serve';
 
@@ -23,5 +32,14 @@ serve<PointsApi>({
   async problems(a) {
     await loadEngine();
     return pointProblems(a.xy, a.width, a.height);
+  },
+  async safeTrack(a) {
+    await loadEngine();
+    const t = safeTrack(a.points, a.confidence, a.found, a.fps, a.neutral, a.head);
+    return { points: t.points, held: t.held, ranges: t.ranges };
+  },
+  async lowConfidence() {
+    await loadEngine();
+    return lowConfidence();
   },
 });
