@@ -7,9 +7,12 @@ import { $, edgeValue, errText, hEdgeValue } from '../app/dom';
 import { editors, resultCanvas } from '../app/editors';
 import { say } from '../app/messages';
 import { player, timeline } from '../app/playback';
-import { jobs, setState, state } from '../app/store';
+import { frameEditable } from '../app/keys';
+import { allKeys, jobs, setState, state } from '../app/store';
 import { update } from '../app/view';
 import { serveTracks } from '../export/track-feed';
+import { composePoints } from '../points/compose-plan';
+import { keyAt } from '../points/keyframes';
 import type { FrameReply } from '../workers/media-protocol';
 import { CancelledError } from '../workers/rpc';
 
@@ -78,9 +81,10 @@ export function showFrame(r: FrameReply): void {
 }
 
 export function applyFramePoints(i: number): void {
-  const isRef = i === state.refIndex;
-  editors.frame.setEditable(isRef && state.busy !== 'track');
-  if (isRef) editors.frame.setPoints(state.refPoints, false);
+  editors.frame.setEditable(frameEditable());
+  const key = i === state.refIndex ? null : keyAt(state.keys, i);
+  if (i === state.refIndex) editors.frame.setPoints(state.refPoints, false);
+  else if (key && state.tracks) editors.frame.setPoints(key.points, false);
   else if (state.tracks) editors.frame.setPoints(state.tracks.points.subarray(i * 52, i * 52 + 52), false);
   else editors.frame.setPoints(null, false);
 }
@@ -112,11 +116,14 @@ export function updateFrameUi(): void {
   const n = state.video?.info.frameCount ?? 0;
   $<HTMLInputElement>('frame-slider').value = String(state.current);
   $('frame-label').textContent = n ? `${state.current + 1} / ${n}` : '– / –';
+  const key = keyAt(state.keys, state.current);
   $('ref-label').textContent =
-    `Reference frame: ${state.refIndex + 1}${state.current === state.refIndex ? ' (shown, editable)' : ''}`;
+    `Reference frame: ${state.refIndex + 1}${state.current === state.refIndex ? ' (shown, editable)' : key ? ` · frame ${state.current + 1} is a key frame` : ''}`;
+  $<HTMLButtonElement>('delete-key-button').disabled = !!state.busy || !key;
   $<HTMLButtonElement>('set-ref-button').disabled = !state.video || state.current === state.refIndex || !!state.busy;
   timeline.current = state.current;
   timeline.reference = state.refIndex;
+  timeline.keys = allKeys().map((k) => k.index);
   timeline.render();
 }
 
@@ -143,7 +150,7 @@ export function pushComposer(): void {
 }
 
 /**
- * Lets the media worker read `S.tracks` chunk by chunk (track-feed.ts), or tells it there are
+ * Lets the media worker read the points to compose for `S.tracks` chunk by chunk (track-feed.ts), or tells it there are
  * none: the page keeps the only copy (5 minutes of tracks are ≈ 2 MB).
  */
 export function showTracksInPreview(): void {
@@ -154,7 +161,8 @@ export function showTracksInPreview(): void {
     jobs.media.send('setTracks', null);
     return;
   }
-  const served = serveTracks(state.tracks.points, state.tracks.head);
+  // What the preview composes: the safe plan once made (compose-plan.ts), the raw tracks until then.
+  const served = serveTracks(composePoints(state.tracks), state.tracks.head);
   view.stopTracks = served.stop;
   jobs.media.send('setTracks', { tracks: served.tracks }, [served.tracks.port]);
 }

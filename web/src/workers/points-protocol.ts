@@ -39,4 +39,15 @@ export type PointsApi = {
   warmDetector(a: void): number;
   /** The face detector on a still image (a photo, a reference frame), handed over. */
   detect(a: { image: ImageBitmap }): ImageDetection;
+  /** The engine's `safeTrack` (compose-plan.ts): what to compose on each frame of a whole track. */
+  safeTrack(a: {
+    points: Float32Array;
+    head: Float32Array;
+    confidence: Float32Array;
+    found: Uint8Array;
+    fps: number;
+    neutral: Float32Array;
+  }): { points: Float32Array; held: Uint8Array; ranges: [number, number][] };
+  /** Below this a frame's confidence is doubtful (the engine's `confidence::LOW`). */
+  lowConfidence(a: void): number;
 };

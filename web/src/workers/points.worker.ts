@@ -1,6 +1,15 @@
 /** Points worker: the engine's point-model functions and the face detector for the editors (points-protocol.ts). */
 import { ANCHORS, detectMouthPoints, DetectorUnavailableError, initDetector, LANDMARK_STRIDE } from '../detect/index';
-import { fillPoints, fitTemplateToBox, loadEngine, pointModel, pointProblems, symmetrize } from './engine';
+import {
+  fillPoints,
+  fitTemplateToBox,
+  loadEngine,
+  lowConfidence,
+  pointModel,
+  pointProblems,
+  safeTrack,
+  symmetrize,
+} from './engine';
 import type { ImageDetection, PointsApi } from './points-protocol';
 import { serve } from './serve';
 
@@ -65,4 +74,13 @@ serve<PointsApi>({
     return performance.now() - t0;
   },
   detect: (a) => detect(a.image),
+  async safeTrack(a) {
+    await loadEngine();
+    const t = safeTrack(a.points, a.confidence, a.found, a.fps, a.neutral, a.head);
+    return { points: t.points, held: t.held, ranges: t.ranges };
+  },
+  async lowConfidence() {
+    await loadEngine();
+    return lowConfidence();
+  },
 });
