@@ -69,12 +69,11 @@ export class TrackWriter {
    */
   put(
     i: number,
-    r: TrackStep,
+    r: Omit<TrackStep, 'confidence'>,
     head: Head,
     confidence: number,
     found: boolean | null,
     weight: number,
-    reacquired: boolean,
   ): void {
     const o = this.o;
     const w = Math.max(0, Math.min(1, weight));
@@ -92,9 +91,9 @@ export class TrackWriter {
       o.changed[i] = r.changed ? 1 : 0;
     }
     o.found[i] = found ? 1 : 0;
-    if (r.guide === 'used') o.guidedFrames++;
+    if (r.guide === 'used' || r.guide === 'reacquired') o.guidedFrames++;
     else if (r.guide === 'rejected') o.guideRejected++;
-    if (reacquired) o.reacquired++;
+    if (r.guide === 'reacquired') o.reacquired++;
     this.got[i] = 1;
   }
 

@@ -25,8 +25,8 @@ const DECODE_AHEAD = 4;
 /** Settling runs of the detector on a key frame (as detect/index.ts does on a still image). */
 const KEY_SETTLE = 5;
 
-/** What the engine may report beyond the fields of this build's `TrackStep`. */
-type Step = TrackStep & { confidence?: number; reacquired?: boolean };
+/** A step of an engine build that may predate `TrackStep.confidence`. */
+type Step = Omit<TrackStep, 'confidence'> & { confidence?: number };
 
 /** One run of a tracker: from key `key` to frame `to` (inclusive) in direction `dir`; `blend`: the gap's second pass. */
 interface Pass {
@@ -234,7 +234,7 @@ class TrackJob {
     const key = this.keys[p.key].index;
     const from = p.blend ? this.keys[p.key - 1].index : key;
     const weight = p.blend ? (i - from) / (key - from) : 1;
-    this.out.put(i, r, compose(r.head, this.heads[p.key]), confidence, found, weight, r.reacquired === true);
+    this.out.put(i, r, compose(r.head, this.heads[p.key]), confidence, found, weight);
     this.tick();
   }
 

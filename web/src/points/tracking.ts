@@ -38,7 +38,7 @@ function guidedNote(out: Tracks): string {
   const missed = b - a - foundFrames(out);
   return (
     (missed > 0 ? ` The face was not found on ${missed} frames.` : '') +
-    ` The face detector guided ${out.guidedFrames} of ${out.states.length - 1} frames${out.guideRejected ? ` (${out.guideRejected} detections too far from the tracked mouth were ignored)` : ''}` +
+    ` The face detector guided ${out.guidedFrames} of ${out.states.length - 1} frames${out.reacquired ? ` (${out.reacquired} of them repairing a drift)` : ''}${out.guideRejected ? ` (${out.guideRejected} detections too far from the tracked mouth were ignored)` : ''}` +
     (out.headFollowed
       ? ", and the head's motion is taken out."
       : "; the head's motion could not be measured on the reference frame, so it is not taken out.")

@@ -42,11 +42,11 @@ export interface TrackOutput {
   changed: Uint8Array;
   mw0: Float32Array;
   mh0: Float32Array;
-  /** Per frame, in [0, 1]: the engine's `TrackStep.confidence` where it gives one; else 1 where the detector found the face (or did not run), 0.5 where it did not. */
+  /** Per frame, in [0, 1]: the engine's `TrackStep.confidence` (an engine without it: 1 where the detector found the face or did not run, 0.5 where it found none); key frames 1. */
   confidence: Float32Array;
   /** Per frame: 1 where the face detector found the face (`guided` mode; all 0 in the modes that run no detector). */
   found: Uint8Array;
-  /** Frames whose tracked points the engine repaired from the detector (`TrackStep.reacquired`; 0 until it reports it). */
+  /** Frames whose tracked points the engine repaired from the detector (`TrackStep.guide` = `reacquired`). */
   reacquired: number;
   /** Frames actually decoded and tracked in `range` (the others repeat their neighbour's points). */
   decoded: number;
