@@ -31,6 +31,7 @@ import {
   SupportedModels,
   type FaceLandmarksDetector,
 } from '@tensorflow-models/face-landmarks-detection';
+import { regionAround, rgbTensor, toRegion, type NormRect, type Region } from './frame-input';
 import { LANDMARK_STRIDE, MIN_LANDMARKS, RIGID_NUMBERS, mapLandmarks, plausibility, rigidPoints } from './mapping';
 
 /** One face found in a frame, in pixels of the RGBA given to `detect`. */
@@ -87,8 +88,14 @@ export class DetectorUnavailableError extends Error {
   }
 }
 
-/** Longer sides above this are scaled down before detection (the landmark model sees 192×192). */
+/**
+ * Longer sides above this are scaled down before detection (BlazeFace samples its 128×128 input
+ * without filtering: on a large image the aliasing can hide the face). One scale for every call:
+ * a key frame detected at one scale and its tracked frames at another disagree by a constant
+ * offset (the 720×1280 d13: 2.6 px from the reference instead of 2.1 px).
+ */
 export const MAX_SIDE = 640;
+
 const MAX_FACES = 2;
 const SETTLED_PX = 0.25;
 
@@ -116,58 +123,21 @@ function initBackend(): Promise<void> {
   return backend;
 }
 
-/** The RGB of `rgba` as an [h', w', 3] float tensor, box-filtered down by the integer-free factor `k` ≤ 1. */
-function rgbTensor(rgba: ArrayLike<number>, w: number, h: number, k: number): tf.Tensor3D {
-  const ow = Math.max(1, Math.round(w * k));
-  const oh = Math.max(1, Math.round(h * k));
-  const out = new Float32Array(ow * oh * 3);
-  if (ow === w && oh === h) {
-    for (let i = 0, j = 0; i < w * h * 4; i += 4, j += 3) {
-      out[j] = rgba[i];
-      out[j + 1] = rgba[i + 1];
-      out[j + 2] = rgba[i + 2];
-    }
-  } else {
-    // Each output pixel: the mean of the source pixels whose centres fall in it.
-    const sx = w / ow;
-    const sy = h / oh;
-    for (let y = 0; y < oh; y++) {
-      const y0 = Math.floor(y * sy);
-      const y1 = Math.max(y0 + 1, Math.min(h, Math.floor((y + 1) * sy)));
-      for (let x = 0; x < ow; x++) {
-        const x0 = Math.floor(x * sx);
-        const x1 = Math.max(x0 + 1, Math.min(w, Math.floor((x + 1) * sx)));
-        let r = 0,
-          g = 0,
-          b = 0;
-        for (let yy = y0; yy < y1; yy++) {
-          for (let xx = x0, i = (yy * w + x0) * 4; xx < x1; xx++, i += 4) {
-            r += rgba[i];
-            g += rgba[i + 1];
-            b += rgba[i + 2];
-          }
-        }
-        const c = 1 / ((y1 - y0) * (x1 - x0));
-        const j = (y * ow + x) * 3;
-        out[j] = r * c;
-        out[j + 1] = g * c;
-        out[j + 2] = b * c;
-      }
-    }
-  }
-  return tf.tensor3d(out, [oh, ow, 3], 'float32');
-}
-
 type Face = Awaited<ReturnType<FaceLandmarksDetector['estimateFaces']>>[number];
 
-/** Landmarks of `face` in source pixels (`1 / k` times the detector's), or null when it has too few. */
-function landmarksOf(face: Face, k: number): Float32Array | null {
+/**
+ * Landmarks of `face` in source pixels (`1 / k` times the detector's, which are in the pixels of
+ * the region `reg` of the scaled image), or null when it has too few.
+ */
+function landmarksOf(face: Face, k: number, reg: Region | null): Float32Array | null {
   const kp = face.keypoints;
   if (kp.length < MIN_LANDMARKS) return null;
+  const ox = reg?.x0 ?? 0;
+  const oy = reg?.y0 ?? 0;
   const out = new Float32Array(kp.length * LANDMARK_STRIDE);
   for (let i = 0; i < kp.length; i++) {
-    out[i * LANDMARK_STRIDE] = kp[i].x / k;
-    out[i * LANDMARK_STRIDE + 1] = kp[i].y / k;
+    out[i * LANDMARK_STRIDE] = (kp[i].x + ox) / k;
+    out[i * LANDMARK_STRIDE + 1] = (kp[i].y + oy) / k;
     out[i * LANDMARK_STRIDE + 2] = (kp[i].z ?? 0) / k;
   }
   return out;
@@ -232,7 +202,7 @@ export async function createFrameDetector(): Promise<FrameDetector> {
    * (no BlazeFace, no second face); a fresh search asks for `MAX_FACES` again. Left alone (the
    * package's own behaviour, slower) if a version lacks these fields.
    */
-  const internals = model as unknown as { maxFaces?: number; prevFaceRectsFromLandmarks?: unknown[] | null };
+  const internals = model as unknown as { maxFaces?: number; prevFaceRectsFromLandmarks?: NormRect[] | null };
   const steerable = typeof internals.maxFaces === 'number' && 'prevFaceRectsFromLandmarks' in internals;
   const follow = (chosen: number | null) => {
     if (!steerable) return;
@@ -245,13 +215,29 @@ export async function createFrameDetector(): Promise<FrameDetector> {
     internals.maxFaces = 1;
   };
 
+  /**
+   * On a tracked frame the region of the one face followed, to convert only its pixels; the
+   * detector's region is re-expressed in it (`regionDone` puts it back). Null: the whole frame.
+   */
+  const regionFor = (w: number, h: number): Region | null => {
+    const rects = internals.prevFaceRectsFromLandmarks;
+    if (!steerable || internals.maxFaces !== 1 || rects?.length !== 1) return null;
+    const reg = regionAround(rects[0], w, h);
+    if (reg) internals.prevFaceRectsFromLandmarks = [toRegion(rects[0], reg, w, h)];
+    return reg;
+  };
+  const regionDone = (reg: Region | null, w: number, h: number) => {
+    const rects = internals.prevFaceRectsFromLandmarks;
+    if (reg && rects) internals.prevFaceRectsFromLandmarks = rects.map((r) => toRegion(r, reg, w, h, true));
+  };
+
   /** One run: every face found, in source pixels, with its place in the detector's list. */
-  const run = async (input: tf.Tensor3D, k: number, fresh: boolean) => {
+  const run = async (input: tf.Tensor3D, k: number, fresh: boolean, reg: Region | null = null) => {
     if (fresh) follow(null);
     const faces = await model.estimateFaces(input, { staticImageMode: fresh, flipHorizontal: false });
     const found: { l: Float32Array; box: Box; at: number }[] = [];
     faces.forEach((f, at) => {
-      const l = landmarksOf(f, k);
+      const l = landmarksOf(f, k, reg);
       if (l) found.push({ l, box: bbox(l), at });
     });
     return found;
@@ -286,9 +272,12 @@ export async function createFrameDetector(): Promise<FrameDetector> {
         last = null;
       }
       const k = Math.min(1, MAX_SIDE / Math.max(w, h));
-      const input = rgbTensor(rgba, w, h, k);
+      const sw = Math.max(1, Math.round(w * k));
+      const sh = Math.max(1, Math.round(h * k));
+      const reg = track ? regionFor(sw, sh) : null;
+      const input = rgbTensor(rgba, w, h, k, reg ?? undefined);
       try {
-        let found = await run(input, k, !track);
+        let found = await run(input, k, !track, reg);
         if (!found.length) {
           last = null;
           model.reset();
@@ -299,7 +288,8 @@ export async function createFrameDetector(): Promise<FrameDetector> {
         let points = mapLandmarks(face.l);
         const firstPoints = points;
         follow(face.at);
-        for (let i = 0; i < (o.settle ?? 0); i++) {
+        regionDone(reg, sw, sh);
+        for (let i = 0; !reg && i < (o.settle ?? 0); i++) {
           found = await run(input, k, false);
           if (!found.length) break;
           const next = choose(found, face.box);
