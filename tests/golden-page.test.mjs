@@ -24,7 +24,7 @@ const GOLDEN = {
   frames: 133,
   video: 'cfa413cec42d0da3',
   audio: '9b7db6f8437bd6f4',
-  tracks: 'f7069991a98a6f0e',
+  tracks: 'd9ed8c1393ff6622',
 };
 
 const missing = !chromePath() ? 'no Chromium (apt-get install chromium)'

@@ -88,6 +88,8 @@ async function loadInputs(page, { photo, video, photoPoints, videoPoints }) {
   await waitMessage(page, /Photo .* loaded/);
   await page.setInputFiles('#video-input', video);
   await page.waitForFunction((n) => window.talkfaceDebug && document.querySelector('#video-name').textContent === n, basename(video), { timeout: 60000 });
+  // The automatic placements finish first: their messages would replace the points files' ones.
+  await page.waitForFunction(() => ['photo', 'frame'].every((w) => document.querySelector(`#${w}-detect-button`).dataset.detect !== 'running'), null, { timeout: 60000 });
   if (photoPoints) {
     await page.setInputFiles('#photo-points-input', photoPoints);
     await waitMessage(page, /Loaded photo points/);
