@@ -92,9 +92,11 @@ export class DetectorUnavailableError extends Error {
  * Longer sides above this are scaled down before detection (BlazeFace samples its 128×128 input
  * without filtering: on a large image the aliasing can hide the face). One scale for every call:
  * a key frame detected at one scale and its tracked frames at another disagree by a constant
- * offset (the 720×1280 d13: 2.6 px from the reference instead of 2.1 px).
+ * offset. A phone's portrait video (720×1280) keeps its full size: its face is small, and at half
+ * size Face Mesh's crop is upsampled (on the fixture d13: 1.91 px mean from the reference at
+ * 1280, 2.12 at 640, 2.29 at 960; 24 instead of 20 ms a frame).
  */
-export const MAX_SIDE = 640;
+export const MAX_SIDE = 1280;
 
 const MAX_FACES = 2;
 const SETTLED_PX = 0.25;
