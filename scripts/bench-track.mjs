@@ -106,9 +106,10 @@ export function fixtureClip(name, dir) {
 /**
  * For each clip (`{ label, file, pointsFile, reference? }`, `reference` a fixture name) and mode:
  * seconds, frames/s, the worker's stages (ms a frame) and, with a reference, the error against it
- * (mean, p95 over the first `frames` frames); plus the first detection (`photo` on a fresh page).
+ * (mean, p95 and the worst frame's mean over the first `frames` frames); plus the first detection
+ * (`photo` on a fresh page). `keepTracks`: each run also holds its tracks JSON (`tracks`).
  */
-export async function trackBench(browser, server, { clips, modes = ['guided', 'robust'], frames = 300, photo }) {
+export async function trackBench(browser, server, { clips, modes = ['guided', 'robust'], frames = 300, photo, keepTracks = false }) {
   const errors = [];
   let first = null;
   const runs = [];
@@ -124,11 +125,13 @@ export async function trackBench(browser, server, { clips, modes = ['guided', 'r
           runs.push({ clip: c.label, asked: mode, failed: r.failed });
           continue;
         }
-        const e = c.reference ? trackingError(r.tracks, clipReference(c.reference, frames)).overall : {};
+        const te = c.reference ? trackingError(r.tracks, clipReference(c.reference, frames)) : null;
+        const e = te?.overall ?? {};
         if (process.env.BENCH_TRACKS_DIR) writeFileSync(join(process.env.BENCH_TRACKS_DIR, `${c.label}.${mode}.tracks.json`), JSON.stringify(r.tracks));
         runs.push({
           clip: c.label, mode: r.mode, asked: mode, frames: r.frames, seconds: r.seconds, wall: r.wall, fps: r.frames / r.seconds, clipFps: r.clipFps,
-          stages: r.stages, found: r.found, mean: e.mean, p95: e.p95, worst: e.worst, message: r.message,
+          stages: r.stages, found: r.found, mean: e.mean, p95: e.p95, worst: e.worst, worstFrame: te?.worstFrame, message: r.message,
+          ...(keepTracks ? { tracks: r.tracks } : {}),
         });
       }
     } finally {
