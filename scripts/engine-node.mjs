@@ -36,8 +36,8 @@ export async function composedTracks(t) {
   t.frames.forEach((f, i) => f.forEach(([x, y], k) => pts.set([x, y], i * 52 + 2 * k)));
   const head = Float32Array.from(t.head.flat());
   const conf = Float32Array.from(t.confidence, (c) => c ?? 1);
-  // The tracks JSON has no face flags: frames without a face show as doubtful and are held.
-  const found = new Uint8Array(n).fill(1);
+  // As the page: face flags only from guided tracks (else no evidence that the face is absent).
+  const found = Array.isArray(t.faceFound) && t.mode === 'guided' ? Uint8Array.from(t.faceFound) : new Uint8Array(n).fill(1);
   const ref = t.referenceFrame;
   const r = e.safeTrack(pts, conf, found, t.fps, pts.slice(ref * 52, ref * 52 + 52), head);
   const frames = Array.from({ length: n }, (_, i) => Array.from({ length: 26 }, (_, k) => [r.points[i * 52 + 2 * k], r.points[i * 52 + 2 * k + 1]]));

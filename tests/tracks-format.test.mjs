@@ -65,6 +65,13 @@ test('a document reads back to the same tracks, reference frame and keys', () =>
   assert.deepEqual(Array.from(back.keys[1].points), Array.from(key.points));
   for (const f of ['points', 'head', 'states', 'closed', 'mw0', 'mh0']) assert.deepEqual(Array.from(back.tracks[f]), Array.from(t[f]), f);
   assert.deepEqual(Array.from(back.tracks.confidence), [1, 0.25, NaN, 0.75, 0.5]);
+  assert.equal(doc.faceFound, undefined, 'robust tracks carry no face flags');
+  // Guided tracks carry the detector's face flags, and read back with them.
+  const g = tracks(5, { mode: 'guided', found: Uint8Array.of(1, 1, 0, 0, 1) });
+  const gdoc = fmt.tracksDocument(g, NAMES, CLIP, 1, keys);
+  assert.deepEqual(gdoc.faceFound, [1, 1, 0, 0, 1]);
+  assert.deepEqual(Array.from(fmt.parseTracksFile(JSON.stringify(gdoc), NAMES, CLIP).tracks.found), [1, 1, 0, 0, 1]);
+  assert.throws(() => fmt.parseTracksFile(JSON.stringify({ ...gdoc, faceFound: [1, 1, 2, 0, 1] }), NAMES, CLIP), /0 or 1/);
   // The file's point order need not be the engine's.
   const shuffled = { ...doc, points: [...doc.points].reverse(), frames: doc.frames.map((f) => [...f].reverse()), keyframes: [] };
   const again = fmt.parseTracksFile(JSON.stringify(shuffled), NAMES, CLIP);

@@ -70,6 +70,7 @@ export function tracksDocument(
     mw0: Array.from(t.mw0, r2),
     mh0: Array.from(t.mh0, r2),
     ...(t.confidence ? { confidence: Array.from(t.confidence, (c) => (Number.isFinite(c) ? r3(c) : null)) } : {}),
+    ...(t.found && t.mode === 'guided' ? { faceFound: Array.from(t.found, (f) => (f ? 1 : 0)) } : {}),
     keyframes: keys.map((k) => ({ frame: k.index, points: pairs(k.points, 0) })),
   };
 }
@@ -174,6 +175,11 @@ export function parseTracksFile(text: string, names: readonly string[], clip: Cl
     const c = numbers(d.confidence, n, 'confidence', false);
     if (c.some((v) => v < 0 || v > 1)) fail('"confidence" values must lie between 0 and 1.');
     tracks.confidence = Float32Array.from(c);
+  }
+  if (d.faceFound !== undefined) {
+    const f = numbers(d.faceFound, n, 'faceFound');
+    if (f.some((v) => v !== 0 && v !== 1)) fail('"faceFound" values must be 0 or 1.');
+    tracks.found = Uint8Array.from(f);
   }
   return { tracks, refIndex, keys: readKeys(d.keyframes, order, clip, points, refIndex) };
 }
