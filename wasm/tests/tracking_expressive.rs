@@ -5,6 +5,7 @@
 //! re-acquire it when NCC has lost it.
 
 mod common;
+use common::Noise;
 
 use talkface::confidence::LOW;
 use talkface::frame::RgbaView;
@@ -20,17 +21,6 @@ const FPS: f32 = 30.0;
 /// The simulated detector: noise amplitude (px, uniform in ±NOISE per axis), constant bias.
 const NOISE: f32 = 0.8;
 const BIAS: (f32, f32) = (1.5, -1.0);
-
-/// A small xorshift: fixed-seed noise in [−1, 1].
-struct Noise(u64);
-impl Noise {
-    fn next(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        ((self.0 >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
-    }
-}
 
 /// What the detector does on a frame.
 #[derive(Clone, Copy, PartialEq)]

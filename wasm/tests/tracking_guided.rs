@@ -4,6 +4,7 @@
 //! frames and two frames on another face.
 
 mod common;
+use common::Noise;
 
 use common::stats;
 use talkface::frame::RgbaView;
@@ -23,17 +24,6 @@ const WRONG: [usize; 2] = [23, 51];
 
 fn head(i: usize, centre: Pt) -> Similarity {
     common::swaying_head(i, centre, 6.0, 0.08, (10.0, 7.0))
-}
-
-/// A small xorshift: fixed-seed noise in [−1, 1].
-struct Noise(u64);
-impl Noise {
-    fn next(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        ((self.0 >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
-    }
 }
 
 fn detection(truth: &MouthPoints, i: usize, noise: &mut Noise) -> Option<MouthPoints> {

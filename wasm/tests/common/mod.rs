@@ -172,3 +172,15 @@ pub fn load_anchors(path: &std::path::Path) -> Vec<Option<Vec<Pt>>> {
         })
         .collect()
 }
+
+/// A small xorshift: fixed-seed noise in [−1, 1].
+pub struct Noise(pub u64);
+impl Noise {
+    /// The next value, uniform in [−1, 1].
+    pub fn next(&mut self) -> f32 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        ((self.0 >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
+    }
+}
