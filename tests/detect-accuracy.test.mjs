@@ -297,6 +297,41 @@ test('a shippable photo (public/example/photo.png or the astronaut) gets plausib
   assert.ok(Math.abs(sym.x0 - 1000 - r.points[0]) < 0.5, 'symmetrize result not returned');
 });
 
+test('with two faces the larger is followed, on either side', { skip: skipAll }, async (t) => {
+  if (!fs.existsSync(path.join(tmp, 'frames', 'shippable.png'))) {
+    t.skip('no shippable photo (public/example/photo.png missing and the scikit-image wheel unavailable)');
+    return;
+  }
+  for (const largeLeft of [true, false]) {
+    // The photo at full size beside a copy at 0.45 of its size, on one canvas.
+    const r = await page.evaluate(async (left) => {
+      const bmp = await createImageBitmap(await (await fetch('/frames/shippable.png')).blob());
+      const k = 0.45;
+      const c = document.createElement('canvas');
+      c.width = Math.round(bmp.width * (1 + k));
+      c.height = bmp.height;
+      const ctx = c.getContext('2d');
+      ctx.fillStyle = '#808080';
+      ctx.fillRect(0, 0, c.width, c.height);
+      const small = { w: Math.round(bmp.width * k), h: Math.round(bmp.height * k) };
+      if (left) {
+        ctx.drawImage(bmp, 0, 0);
+        ctx.drawImage(bmp, bmp.width, (bmp.height - small.h) / 2, small.w, small.h);
+      } else {
+        ctx.drawImage(bmp, 0, (bmp.height - small.h) / 2, small.w, small.h);
+        ctx.drawImage(bmp, small.w, 0);
+      }
+      const d = await window.detectTest.module.detectMouthPoints(c);
+      return d && { points: Array.from(d.points), split: left ? bmp.width : small.w, width: c.width };
+    }, largeLeft);
+    assert.ok(r, 'no face found');
+    const xs = r.points.filter((_, i) => i % 2 === 0);
+    const onLarge = largeLeft ? xs.every((x) => x < r.split) : xs.every((x) => x > r.split);
+    log(`two faces, large on the ${largeLeft ? 'left' : 'right'}: mouth x ${Math.min(...xs).toFixed(0)}–${Math.max(...xs).toFixed(0)} of ${r.width} (split at ${r.split})`);
+    assert.ok(onLarge, `the points are not on the larger face (x ${Math.min(...xs).toFixed(0)}–${Math.max(...xs).toFixed(0)}, split ${r.split})`);
+  }
+});
+
 test('the mapping follows §3.3.4 on synthetic landmarks', { skip: skipAll }, async () => {
   const out = await page.evaluate(() => {
     const { mapLandmarks, contours } = window.detectTest.module;
