@@ -377,7 +377,7 @@ struct SafeTrack {
 /// frame, `confidence` one a frame (`TrackStep.confidence`), `found` one a frame (non-zero: the
 /// detector found the face), `neutral` the reference frame's 52 numbers. With `head` (4 numbers
 /// a frame, `TrackStep.head`) the rules apply to the shapes with the head's motion undone and the
-/// result follows each frame's head (`hold::safe_track_with_head`).
+/// result follows each frame's head (`hold::safe_track`).
 #[wasm_bindgen(js_name = safeTrack, unchecked_return_type = "SafeTrack")]
 pub fn safe_track(
     points: &[f32],
@@ -387,11 +387,7 @@ pub fn safe_track(
     neutral: &[f32],
     head: Option<Box<[f32]>>,
 ) -> Result<JsValue, JsError> {
-    let t = match head.as_deref() {
-        Some(h) => crate::hold::safe_track_with_head(points, h, confidence, found, fps, neutral),
-        None => crate::hold::safe_track(points, confidence, found, fps, neutral),
-    }
-    .map_err(into_error)?;
+    let t = crate::hold::safe_track(points, head.as_deref(), confidence, found, fps, neutral).map_err(into_error)?;
     let out = SafeTrack {
         points: t.points[..].into(),
         held: t.held[..].into(),

@@ -70,14 +70,8 @@ pub struct SafeTrack {
     pub ranges: Vec<(usize, usize)>,
 }
 
-/// Applies the rules of the module docs. `points`: 52 numbers a frame;
-/// `confidence` and `found` (non-zero: the detector found the face): one a
-/// frame; `neutral`: the 52 numbers of the neutral shape.
-///
-/// # Errors
-/// [`CoreError::Parameter`] when the lengths disagree, `fps` is not a
-/// positive number or `neutral` is not 52 finite numbers.
-pub fn safe_track(
+/// The rules of the module docs on shapes (points without the head's motion).
+fn safe_shapes(
     points: &[f32],
     confidence: &[f32],
     found: &[u8],
@@ -145,26 +139,32 @@ pub fn safe_track(
     Ok(out)
 }
 
-/// [`safe_track`] on points in frame coordinates that move with the head:
-/// `heads` (4 numbers a frame, [`crate::similarity::Similarity::from_slice`])
-/// maps each frame's shape (the points with the head's motion undone, in the
-/// reference frame's coordinates, like `neutral`) to the frame. The rules
-/// apply to the shapes; each frame's result is put back with its own head,
-/// so a held mouth keeps following the head, and the compositor, which
-/// undoes the head again, composes exactly the safe shape.
+/// Applies the rules of the module docs. `points`: 52 numbers a frame;
+/// `confidence` and `found` (non-zero: the detector found the face): one a
+/// frame; `neutral`: the 52 numbers of the neutral shape, in the reference
+/// frame's coordinates.
+///
+/// With `heads` (4 numbers a frame, [`Similarity::from_slice`], mapping each
+/// frame's shape to the frame) the rules apply to the shapes, the points with
+/// the head's motion undone, and each changed frame's result is put back with
+/// its own head: a held mouth keeps following the head, and the compositor,
+/// which undoes the head again, composes exactly the safe shape. A frame whose
+/// head is no sound similarity counts as not moved.
 ///
 /// # Errors
-/// As [`safe_track`], and [`CoreError::Parameter`] when `heads` does not hold
-/// 4 numbers a frame. A frame whose head is no sound similarity (see
-/// [`Similarity::from_slice`]) counts as not moved.
-pub fn safe_track_with_head(
+/// [`CoreError::Parameter`] when the lengths disagree (`heads` included),
+/// `fps` is not a positive number or `neutral` is not 52 finite numbers.
+pub fn safe_track(
     points: &[f32],
-    heads: &[f32],
+    heads: Option<&[f32]>,
     confidence: &[f32],
     found: &[u8],
     fps: f32,
     neutral: &[f32],
 ) -> Result<SafeTrack, CoreError> {
+    let Some(heads) = heads else {
+        return safe_shapes(points, confidence, found, fps, neutral);
+    };
     let n = confidence.len();
     if heads.len() != 4 * n || points.len() != n * K {
         return Err(CoreError::Parameter(format!(
@@ -181,7 +181,7 @@ pub fn safe_track_with_head(
     for (f, sim) in shapes.chunks_exact_mut(K).zip(sims.iter()) {
         map_frame(f, &sim.inverse());
     }
-    let mut out = safe_track(&shapes, confidence, found, fps, neutral)?;
+    let mut out = safe_shapes(&shapes, confidence, found, fps, neutral)?;
     for (i, (f, sim)) in out.points.chunks_exact_mut(K).zip(sims.iter()).enumerate() {
         if out.held[i] == Safety::Own as u8 {
             f.copy_from_slice(&points[i * K..(i + 1) * K]);
@@ -258,12 +258,12 @@ mod tests {
                 c[0] += heads[4 * i + 2];
             }
         }
-        let t = safe_track_with_head(&points, &heads, &[1.0, 0.1, 1.0], &[1, 1, 1], 30.0, &[0.0; K]).unwrap();
+        let t = safe_track(&points, Some(&heads), &[1.0, 0.1, 1.0], &[1, 1, 1], 30.0, &[0.0; K]).unwrap();
         assert_eq!(t.held, vec![0, 1, 0]);
         // Interpolated shape 15, put back with frame 1's head: x 115, y 15.
         assert_eq!((t.points[K], t.points[K + 1]), (115.0, 15.0));
         assert_eq!(&t.points[..K], &points[..K]);
-        assert!(safe_track_with_head(&points, &heads[..8], &[1.0; 3], &[1; 3], 30.0, &[0.0; K]).is_err());
+        assert!(safe_track(&points, Some(&heads[..8]), &[1.0; 3], &[1; 3], 30.0, &[0.0; K]).is_err());
     }
 
     /// Frames whose 52 numbers all equal `xs[i]`.
@@ -277,9 +277,15 @@ mod tests {
 
     #[test]
     fn a_short_doubtful_run_is_interpolated() {
-        let t =
-            safe_track(&track(&[0.0, 10.0, 99.0, 98.0, 40.0]), &[1.0, 0.9, 0.2, 0.49, 0.5], &[1; 5], 10.0, &[7.0; K])
-                .unwrap();
+        let t = safe_track(
+            &track(&[0.0, 10.0, 99.0, 98.0, 40.0]),
+            None,
+            &[1.0, 0.9, 0.2, 0.49, 0.5],
+            &[1; 5],
+            10.0,
+            &[7.0; K],
+        )
+        .unwrap();
         // Frames 2, 3 between 10 (frame 1) and 40 (frame 4): 20, 30.
         assert_eq!(firsts(&t), vec![0.0, 10.0, 20.0, 30.0, 40.0]);
         assert_eq!(t.held, vec![0, 0, 1, 1, 0]);
@@ -296,18 +302,18 @@ mod tests {
         let mut conf = vec![0.0; 10];
         conf[0] = 1.0;
         conf[9] = 1.0;
-        let t = safe_track(&track(&xs), &conf, &[1; 10], 10.0, &[7.0; K]).unwrap();
+        let t = safe_track(&track(&xs), None, &conf, &[1; 10], 10.0, &[7.0; K]).unwrap();
         // Held at 0, then RAMP = 3 frames of 1/4, 2/4, 3/4 of the way to 80.
         assert_eq!(firsts(&t), vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0, 40.0, 60.0, 80.0]);
         assert_eq!(t.ranges, vec![(1, 9)]);
         // At the clip's start and end: the one neighbour's shape.
-        let t =
-            safe_track(&track(&[1.0, 2.0, 3.0, 4.0]), &[0.0, 1.0, 1.0, f32::NAN], &[1; 4], 10.0, &[7.0; K]).unwrap();
+        let t = safe_track(&track(&[1.0, 2.0, 3.0, 4.0]), None, &[0.0, 1.0, 1.0, f32::NAN], &[1; 4], 10.0, &[7.0; K])
+            .unwrap();
         assert_eq!(firsts(&t), vec![2.0, 2.0, 3.0, 3.0]);
         // No confident frame at all: the neutral shape; so for non-finite points.
         let mut bad = track(&[1.0, 2.0]);
         bad[K] = f32::NAN;
-        let t = safe_track(&bad, &[0.1, 1.0], &[1; 2], 10.0, &[7.0; K]).unwrap();
+        let t = safe_track(&bad, None, &[0.1, 1.0], &[1; 2], 10.0, &[7.0; K]).unwrap();
         assert_eq!(firsts(&t), vec![7.0, 7.0]);
         assert_eq!(t.held, vec![1, 1]);
     }
@@ -318,7 +324,7 @@ mod tests {
         let n = 12;
         let mut found = vec![1u8; n];
         found[3..10].fill(0);
-        let t = safe_track(&track(&[10.0; 12]), &[1.0; 12], &found, 10.0, &[30.0; K]).unwrap();
+        let t = safe_track(&track(&[10.0; 12]), None, &[1.0; 12], &found, 10.0, &[30.0; K]).unwrap();
         let f = firsts(&t);
         assert_eq!(f[..3], [10.0; 3]);
         assert_eq!(f[3..10], [20.0, 30.0, 30.0, 30.0, 30.0, 30.0, 20.0]);
@@ -328,23 +334,23 @@ mod tests {
         // 0.5 s without a face is not enough; from the clip's start, neutral at once.
         found[3..10].fill(1);
         found[..5].fill(0);
-        let t = safe_track(&track(&[10.0; 12]), &[1.0; 12], &found, 10.0, &[30.0; K]).unwrap();
+        let t = safe_track(&track(&[10.0; 12]), None, &[1.0; 12], &found, 10.0, &[30.0; K]).unwrap();
         assert_eq!(t.ranges, vec![]);
         found[5] = 0;
-        let t = safe_track(&track(&[10.0; 12]), &[1.0; 12], &found, 10.0, &[30.0; K]).unwrap();
+        let t = safe_track(&track(&[10.0; 12]), None, &[1.0; 12], &found, 10.0, &[30.0; K]).unwrap();
         assert_eq!(firsts(&t)[..7], [30.0, 30.0, 30.0, 30.0, 30.0, 20.0, 10.0]);
     }
 
     #[test]
     fn bad_arguments_are_errors() {
         let p = track(&[1.0, 2.0]);
-        assert!(safe_track(&p, &[1.0], &[1; 2], 10.0, &[0.0; K]).is_err());
-        assert!(safe_track(&p, &[1.0; 2], &[1; 3], 10.0, &[0.0; K]).is_err());
-        assert!(safe_track(&p, &[1.0; 2], &[1; 2], 0.0, &[0.0; K]).is_err());
-        assert!(safe_track(&p, &[1.0; 2], &[1; 2], f32::NAN, &[0.0; K]).is_err());
-        assert!(safe_track(&p, &[1.0; 2], &[1; 2], 10.0, &[f32::NAN; K]).is_err());
-        assert!(safe_track(&p, &[1.0; 2], &[1; 2], 10.0, &[0.0; 3]).is_err());
-        let empty = safe_track(&[], &[], &[], 30.0, &[0.0; K]).unwrap();
+        assert!(safe_track(&p, None, &[1.0], &[1; 2], 10.0, &[0.0; K]).is_err());
+        assert!(safe_track(&p, None, &[1.0; 2], &[1; 3], 10.0, &[0.0; K]).is_err());
+        assert!(safe_track(&p, None, &[1.0; 2], &[1; 2], 0.0, &[0.0; K]).is_err());
+        assert!(safe_track(&p, None, &[1.0; 2], &[1; 2], f32::NAN, &[0.0; K]).is_err());
+        assert!(safe_track(&p, None, &[1.0; 2], &[1; 2], 10.0, &[f32::NAN; K]).is_err());
+        assert!(safe_track(&p, None, &[1.0; 2], &[1; 2], 10.0, &[0.0; 3]).is_err());
+        let empty = safe_track(&[], None, &[], &[], 30.0, &[0.0; K]).unwrap();
         assert!(empty.points.is_empty() && empty.ranges.is_empty());
     }
 }

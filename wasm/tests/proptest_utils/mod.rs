@@ -465,11 +465,7 @@ fn safe_track_case(rng: &mut Rng, f: &mut Findings, log: &mut String) {
             .collect()
     });
     log.push_str(&format!("safe_track(n {n}, fps {fps}, head {}) ", heads.is_some()));
-    let r = match &heads {
-        Some(h) => talkface::hold::safe_track_with_head(&pts, h, &conf, &found, fps, &neutral),
-        None => talkface::hold::safe_track(&pts, &conf, &found, fps, &neutral),
-    };
-    let Ok(t) = r else {
+    let Ok(t) = talkface::hold::safe_track(&pts, heads.as_deref(), &conf, &found, fps, &neutral) else {
         return;
     };
     f.ok_calls += 1;

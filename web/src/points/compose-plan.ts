@@ -42,13 +42,13 @@ export function planCompose(t: Tracks | null, onReady: (p: ComposePlan | null) =
 
 /** The plan for the current tracks, once made (null: none needed, or the tracks changed). */
 export async function currentPlan(): Promise<ComposePlan | null> {
-  const p = await pending;
-  return p && p.tracks === state.tracks ? p : plan && plan.tracks === state.tracks ? plan : null;
+  await pending;
+  return plan?.tracks === state.tracks ? plan : null;
 }
 
 /** The points the compositor should use for the current tracks, as far as known now. */
 export function composePoints(t: Tracks): Float32Array {
-  return plan && plan.tracks === t ? plan.points : t.points;
+  return plan?.tracks === t ? plan.points : t.points;
 }
 
 async function makePlan(t: Tracks | null): Promise<ComposePlan | null> {
